@@ -1,0 +1,192 @@
+//! Semantic checks of a parsed graph against its nodes' manifests: every reference resolves,
+//! every edge's types agree, every param is known and typed right, every machine exists.
+
+use crate::diag::{did_you_mean, Diagnostic, Loc};
+use crate::manifest::{Manifest, PortDecl};
+use crate::resolve::{resolve, NodeProgram};
+use crate::spec::{Graph, NodeSpec, Source};
+use gazeflow_msg::MessageKind;
+use std::collections::{BTreeMap, BTreeSet};
+use std::path::Path;
+
+/// Manifests per node id, for nodes whose manifest could be had or inferred.
+pub type Manifests = BTreeMap<String, Manifest>;
+
+/// Finds the manifest of every node and checks the graph; returns manifests and findings.
+pub fn check(graph: &Graph, workspace: Option<&Path>) -> (Manifests, Vec<Diagnostic>) {
+    let mut diags = Vec::new();
+    let mut manifests = Manifests::new();
+    let mut seen: BTreeMap<&str, Loc> = BTreeMap::new();
+    for node in &graph.nodes {
+        if let Some(first) = seen.insert(&node.id, node.locs.id) {
+            diags.push(
+                Diagnostic::error(node.locs.id, format!("duplicate node id `{}`", node.id))
+                    .help(format!("the first `{}` is at line {}; ids must be unique", node.id, first.line)),
+            );
+            continue;
+        }
+        if let Some(m) = &node.machine {
+            if !graph.machines.contains_key(m) {
+                let names: Vec<&str> = graph.machines.keys().map(String::as_str).collect();
+                let help = match did_you_mean(m, names.iter().copied()) {
+                    Some(s) => format!("did you mean `{s}`?"),
+                    None if names.is_empty() => "declare it under `machines:` with its zenoh endpoints".into(),
+                    None => format!("declared machines: {}", names.join(", ")),
+                };
+                diags.push(Diagnostic::error(node.locs.machine, format!("node `{}` is placed on unknown machine `{m}`", node.id)).help(help));
+            }
+        }
+        if let Some(m) = manifest_of(graph, workspace, node, &mut diags) {
+            manifests.insert(node.id.clone(), m);
+        }
+    }
+    for node in &graph.nodes {
+        if let Some(m) = manifests.get(&node.id) {
+            check_ports_and_params(node, m, &mut diags);
+        }
+        check_inputs(graph, node, &manifests, &mut diags);
+    }
+    (manifests, diags)
+}
+
+fn manifest_of(graph: &Graph, workspace: Option<&Path>, node: &NodeSpec, diags: &mut Vec<Diagnostic>) -> Option<Manifest> {
+    if node.path.is_empty() {
+        return None;
+    }
+    let program = resolve(&graph.base_dir, workspace, &node.path);
+    match &program {
+        NodeProgram::Workspace { crate_dir, .. } => match Manifest::from_file(&crate_dir.join("node.yaml")) {
+            Ok(m) => Some(m),
+            Err(e) => {
+                diags.push(Diagnostic::error(node.locs.path, format!("node `{}`: {e}", node.id)));
+                None
+            }
+        },
+        _ if !program.exists() => {
+            let help = match &program {
+                NodeProgram::Program(_) => "use a workspace node name (a folder in nodes/), a path like ./my_node.py, or a program on PATH",
+                _ => "paths are relative to the graph file's folder",
+            };
+            diags.push(Diagnostic::error(node.locs.path, format!("node `{}`: `{}` not found", node.id, node.path)).help(help));
+            None
+        }
+        _ => {
+            let (prog, mut args) = program.command(workspace, "debug");
+            args.extend(node.args.iter().cloned());
+            match Manifest::describe(&prog.display().to_string(), &args) {
+                Ok(m) => Some(m),
+                Err(e) => {
+                    diags.push(
+                        Diagnostic::warning(node.locs.path, format!("node `{}`: {e}; its ports are treated as untyped bytes", node.id))
+                            .help("make the node answer `--describe` (the SDKs do this for you)"),
+                    );
+                    Some(inferred_manifest(node))
+                }
+            }
+        }
+    }
+}
+
+/// A manifest that trusts the graph file: every listed port is untyped bytes.
+fn inferred_manifest(node: &NodeSpec) -> Manifest {
+    let port = |optional| PortDecl { kind: "bytes".into(), doc: String::new(), optional };
+    Manifest {
+        description: String::new(),
+        inputs: node.inputs.keys().map(|k| (k.clone(), port(false))).collect(),
+        outputs: node.outputs.iter().map(|k| (k.clone(), port(false))).collect(),
+        params: BTreeMap::new(),
+    }
+}
+
+fn check_ports_and_params(node: &NodeSpec, m: &Manifest, diags: &mut Vec<Diagnostic>) {
+    let list = |keys: &mut dyn Iterator<Item = &String>| keys.map(String::as_str).collect::<Vec<_>>().join(", ");
+    for out in &node.outputs {
+        if !m.outputs.contains_key(out) {
+            let at = node.locs.outputs.get(out).copied().unwrap_or(node.locs.id);
+            diags.push(
+                Diagnostic::error(at, format!("node `{}` ({}) has no output `{out}`", node.id, node.path))
+                    .help(format!("its outputs: {}", list(&mut m.outputs.keys()))),
+            );
+        }
+    }
+    for name in node.inputs.keys() {
+        if !m.inputs.contains_key(name) {
+            let at = node.locs.inputs.get(name).copied().unwrap_or(node.locs.id);
+            let help = match did_you_mean(name, m.inputs.keys().map(String::as_str)) {
+                Some(s) => format!("did you mean `{s}`?"),
+                None => format!("its inputs: {}", list(&mut m.inputs.keys())),
+            };
+            diags.push(Diagnostic::error(at, format!("node `{}` ({}) has no input `{name}`", node.id, node.path)).help(help));
+        }
+    }
+    for (name, decl) in &m.inputs {
+        if !decl.optional && !node.inputs.contains_key(name) {
+            diags.push(
+                Diagnostic::error(node.locs.id, format!("node `{}` needs input `{name}` ({})", node.id, decl.kind))
+                    .help(format!("add `inputs: {{{name}: NODE/OUTPUT}}`")),
+            );
+        }
+    }
+    for (key, value) in &node.params {
+        let at = node.locs.params.get(key).copied().unwrap_or(node.locs.id);
+        match m.params.get(key) {
+            None => {
+                let help = match did_you_mean(key, m.params.keys().map(String::as_str)) {
+                    Some(s) => format!("did you mean `{s}`?"),
+                    None => format!("its params: {}", list(&mut m.params.keys())),
+                };
+                diags.push(Diagnostic::error(at, format!("node `{}` ({}) has no param `{key}`", node.id, node.path)).help(help));
+            }
+            Some(decl) if !decl.ty.admits(value) => diags.push(
+                Diagnostic::error(at, format!("param `{key}` of node `{}` must be {:?}, found {value}", node.id, decl.ty).to_lowercase())
+                    .help(decl.doc.clone()),
+            ),
+            Some(_) => {}
+        }
+    }
+}
+
+fn check_inputs(graph: &Graph, node: &NodeSpec, manifests: &Manifests, diags: &mut Vec<Diagnostic>) {
+    let ids: BTreeSet<&str> = graph.nodes.iter().map(|n| n.id.as_str()).collect();
+    for (name, input) in &node.inputs {
+        let at = node.locs.inputs.get(name).copied().unwrap_or(node.locs.id);
+        let want = manifests
+            .get(&node.id)
+            .and_then(|m| m.inputs.get(name))
+            .and_then(PortDecl::message_kind);
+        let have = match &input.source {
+            Source::Timer { .. } => Some(MessageKind::Tick),
+            Source::Node { node: src, output } => {
+                if !ids.contains(src.as_str()) {
+                    let help = match did_you_mean(src, ids.iter().copied()) {
+                        Some(s) => format!("did you mean `{s}`?"),
+                        None => format!("nodes in this graph: {}", ids.iter().copied().collect::<Vec<_>>().join(", ")),
+                    };
+                    diags.push(Diagnostic::error(at, format!("input `{name}` of node `{}` reads from `{src}/{output}`, but there is no node `{src}`", node.id)).help(help));
+                    continue;
+                }
+                let Some(src_manifest) = manifests.get(src) else { continue };
+                match src_manifest.outputs.get(output) {
+                    Some(decl) => decl.message_kind(),
+                    None => {
+                        let outs: Vec<&str> = src_manifest.outputs.keys().map(String::as_str).collect();
+                        let help = match did_you_mean(output, outs.iter().copied()) {
+                            Some(s) => format!("did you mean `{src}/{s}`?"),
+                            None => format!("outputs of `{src}`: {}", outs.join(", ")),
+                        };
+                        diags.push(Diagnostic::error(at, format!("input `{name}` of node `{}` reads `{src}/{output}`, but `{src}` has no output `{output}`", node.id)).help(help));
+                        continue;
+                    }
+                }
+            }
+        };
+        if let (Some(want), Some(have)) = (want, have) {
+            if !want.accepts(have) {
+                diags.push(
+                    Diagnostic::error(at, format!("type mismatch: input `{name}` of node `{}` takes `{want}`, but `{}` produces `{have}`", node.id, input.source))
+                        .help("connect an output of the right type, or put a converting node in between"),
+                );
+            }
+        }
+    }
+}

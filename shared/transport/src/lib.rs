@@ -1,0 +1,27 @@
+//! Zero-copy local transport over iceoryx2 shared memory.
+//!
+//! Only this crate touches shared memory. Each graph output is one iceoryx2 publish-subscribe
+//! service carrying `[u8]` samples (gazeflow header + payload, see `gazeflow-msg`) and one event
+//! service of the same name that wakes readers. Writers loan a buffer, fill it in place and
+//! send; readers get borrowed views. Every participant of one graph uses the same file prefix
+//! ([`shm_prefix`]), so a graph's files in `/dev/shm` can be found and cleaned up.
+//!
+//! Contract of a port pair (what the SDK and any other transport must keep):
+//! - samples from one writer arrive in order; a reader sees a gap in `sequence` when it lost any;
+//! - a reader is woken by an event after every send, so nobody polls;
+//! - a writer never blocks unless its service was configured for back-pressure.
+
+mod cleanup;
+mod options;
+mod publisher;
+mod session;
+mod subscriber;
+
+pub use cleanup::{cleanup_stale, shm_files};
+pub use options::{OverflowPolicy, ServiceOptions};
+pub use publisher::{LoanedSample, Publisher};
+pub use session::{shm_prefix, service_name, Session, TransportError};
+pub use subscriber::{ReceivedSample, Subscriber};
+
+/// The iceoryx2 service flavour used between processes.
+pub type Ipc = iceoryx2::prelude::ipc::Service;

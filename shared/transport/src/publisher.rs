@@ -1,0 +1,119 @@
+//! The writing end of an output: loan a buffer, fill it in place, send, wake the readers.
+
+use crate::options::{OverflowPolicy, ServiceOptions};
+use crate::session::{Session, TransportError};
+use crate::Ipc;
+use iceoryx2::port::notifier::Notifier;
+use iceoryx2::port::publisher::Publisher as IoxPublisher;
+use iceoryx2::prelude::*;
+use iceoryx2::sample_mut::SampleMut;
+
+/// Writes samples of one output into shared memory.
+pub struct Publisher {
+    service: String,
+    publisher: IoxPublisher<Ipc, [u8], ()>,
+    notifier: Notifier<Ipc>,
+}
+
+impl std::fmt::Debug for Publisher {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Publisher")
+            .field("service", &self.service)
+            .finish_non_exhaustive()
+    }
+}
+
+/// A buffer in shared memory that the writer fills before sending; no copy follows.
+pub struct LoanedSample<'a> {
+    sample: SampleMut<Ipc, [u8], ()>,
+    owner: &'a Publisher,
+}
+
+impl Publisher {
+    pub(crate) fn create(
+        session: &Session,
+        service: &str,
+        opts: &ServiceOptions,
+        initial_len: usize,
+    ) -> Result<Self, TransportError> {
+        let (data, event) = session.open_services(service, opts)?;
+        let port = |e: String| TransportError::Port {
+            service: service.to_string(),
+            reason: e,
+        };
+        let backpressure = match opts.policy {
+            OverflowPolicy::Block => BackpressureStrategy::RetryUntilDelivered,
+            OverflowPolicy::DropOldest => BackpressureStrategy::DiscardData,
+        };
+        let publisher = data
+            .publisher_builder()
+            .initial_max_slice_len(initial_len.max(64))
+            .allocation_strategy(AllocationStrategy::PowerOfTwo)
+            .backpressure_strategy(backpressure)
+            .max_loaned_samples(2)
+            .create()
+            .map_err(|e| port(format!("{e:?}")))?;
+        let notifier = event
+            .notifier_builder()
+            .create()
+            .map_err(|e| port(format!("{e:?}")))?;
+        Ok(Self {
+            service: service.to_string(),
+            publisher,
+            notifier,
+        })
+    }
+
+    /// The service this writes to.
+    pub fn service(&self) -> &str {
+        &self.service
+    }
+
+    /// Loans `len` bytes of shared memory to fill in place.
+    pub fn loan(&self, len: usize) -> Result<LoanedSample<'_>, TransportError> {
+        let uninit = self
+            .publisher
+            .loan_slice_uninit(len)
+            .map_err(|e| TransportError::Io {
+                service: self.service.clone(),
+                reason: format!("loan of {len} bytes: {e:?}"),
+            })?;
+        // SAFETY: the loaned chunk lies in a mapped shared-memory segment whose bytes are always
+        // initialised at the machine level (zero-filled by the kernel or left by an earlier
+        // sample); callers overwrite what they send, and u8 has no invalid bit patterns.
+        let sample = unsafe { uninit.assume_init() };
+        Ok(LoanedSample {
+            sample,
+            owner: self,
+        })
+    }
+
+    /// Wakes every reader without sending (used after a send and for shutdown).
+    pub fn wake(&self) -> Result<(), TransportError> {
+        self.notifier
+            .notify()
+            .map(|_| ())
+            .map_err(|e| TransportError::Io {
+                service: self.service.clone(),
+                reason: format!("notify: {e:?}"),
+            })
+    }
+}
+
+impl LoanedSample<'_> {
+    /// The whole buffer: header bytes first, then payload.
+    pub fn bytes_mut(&mut self) -> &mut [u8] {
+        self.sample.payload_mut()
+    }
+
+    /// Sends the sample and wakes the readers; returns how many readers got it.
+    pub fn send(self) -> Result<usize, TransportError> {
+        let owner = self.owner;
+        let n = self.sample.send().map_err(|e| TransportError::Io {
+            service: owner.service.clone(),
+            reason: format!("send: {e:?}"),
+        })?;
+        owner.wake()?;
+        Ok(n)
+    }
+}

@@ -1,0 +1,182 @@
+//! One process's handle on the transport: its iceoryx2 node and the graph's configuration.
+
+use crate::options::{OverflowPolicy, ServiceOptions};
+use crate::publisher::Publisher;
+use crate::subscriber::Subscriber;
+use crate::Ipc;
+use iceoryx2::prelude::*;
+
+/// Anything that can go wrong setting up or using shared-memory ports.
+#[derive(Debug, thiserror::Error)]
+pub enum TransportError {
+    /// A name iceoryx2 cannot use (too long, bad characters).
+    #[error("invalid name `{name}`: {reason}")]
+    Name {
+        /// The rejected name.
+        name: String,
+        /// Why.
+        reason: String,
+    },
+    /// Creating the process's iceoryx2 node failed.
+    #[error("cannot create the shared-memory node `{node}`: {reason}")]
+    Node {
+        /// Node name.
+        node: String,
+        /// iceoryx2's reason.
+        reason: String,
+    },
+    /// Opening or creating a service failed (often: settings disagree with a running graph).
+    #[error("cannot open service `{service}`: {reason} (is another graph with the same name running with other settings?)")]
+    Service {
+        /// Service name.
+        service: String,
+        /// iceoryx2's reason.
+        reason: String,
+    },
+    /// Creating a publisher, subscriber, notifier or listener failed.
+    #[error("cannot create a port on `{service}`: {reason}")]
+    Port {
+        /// Service name.
+        service: String,
+        /// iceoryx2's reason.
+        reason: String,
+    },
+    /// Loaning, sending or receiving failed.
+    #[error("shared-memory I/O on `{service}` failed: {reason}")]
+    Io {
+        /// Service name.
+        service: String,
+        /// iceoryx2's reason.
+        reason: String,
+    },
+}
+
+/// The prefix of every shared-memory file of graph `namespace`, so files of one graph can be
+/// told apart from other iceoryx2 users and cleaned up after a crash.
+pub fn shm_prefix(namespace: &str) -> String {
+    let clean: String = namespace
+        .chars()
+        .map(|c| if c.is_ascii_alphanumeric() { c } else { '_' })
+        .take(24)
+        .collect();
+    format!("gzf_{clean}_")
+}
+
+/// The service name of output `output` of node `node` (documented in `docs/wire.md`).
+pub fn service_name(node: &str, output: &str) -> String {
+    format!("gazeflow/{node}/{output}")
+}
+
+/// The iceoryx2 node of one process, scoped to one graph namespace.
+pub struct Session {
+    pub(crate) node: Node<Ipc>,
+    config: Config,
+}
+
+impl std::fmt::Debug for Session {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Session").finish_non_exhaustive()
+    }
+}
+
+impl Session {
+    /// Opens the transport for process `node_name` in graph `namespace`.
+    ///
+    /// Signal handling is left to the caller (the SDK), so SIGINT/SIGTERM reach its own handler.
+    pub fn open(namespace: &str, node_name: &str) -> Result<Self, TransportError> {
+        iceoryx2::prelude::set_log_level_from_env_or(LogLevel::Error);
+        let config = config_for(namespace)?;
+        let name = NodeName::new(node_name).map_err(|e| TransportError::Name {
+            name: node_name.to_string(),
+            reason: format!("{e:?}"),
+        })?;
+        let node = NodeBuilder::new()
+            .name(&name)
+            .config(&config)
+            .signal_handling_mode(SignalHandlingMode::Disabled)
+            .create::<Ipc>()
+            .map_err(|e| TransportError::Node {
+                node: node_name.to_string(),
+                reason: format!("{e:?}"),
+            })?;
+        Ok(Self { node, config })
+    }
+
+    /// The iceoryx2 configuration (prefix) this session uses.
+    pub fn config(&self) -> &Config {
+        &self.config
+    }
+
+    /// Creates the writer of `service`.
+    pub fn publisher(
+        &self,
+        service: &str,
+        opts: &ServiceOptions,
+        initial_len: usize,
+    ) -> Result<Publisher, TransportError> {
+        Publisher::create(self, service, opts, initial_len)
+    }
+
+    /// Creates a reader of `service` with a queue of `queue` samples.
+    pub fn subscriber(
+        &self,
+        service: &str,
+        opts: &ServiceOptions,
+        queue: usize,
+    ) -> Result<Subscriber, TransportError> {
+        Subscriber::create(self, service, opts, queue)
+    }
+
+    /// Opens or creates both services (data and wake-up) of one output.
+    pub(crate) fn open_services(
+        &self,
+        service: &str,
+        opts: &ServiceOptions,
+    ) -> Result<
+        (
+            iceoryx2::service::port_factory::publish_subscribe::PortFactory<Ipc, [u8], ()>,
+            iceoryx2::service::port_factory::event::PortFactory<Ipc>,
+        ),
+        TransportError,
+    > {
+        let name: ServiceName = service.try_into().map_err(|e| TransportError::Name {
+            name: service.to_string(),
+            reason: format!("{e:?}"),
+        })?;
+        let fail = |e: String| TransportError::Service {
+            service: service.to_string(),
+            reason: e,
+        };
+        let data = self
+            .node
+            .service_builder(&name)
+            .publish_subscribe::<[u8]>()
+            .max_publishers(2)
+            .max_subscribers(opts.max_readers.max(1))
+            .subscriber_max_buffer_size(opts.max_queue.max(1))
+            .history_size(0)
+            .enable_safe_overflow(opts.policy == OverflowPolicy::DropOldest)
+            .open_or_create()
+            .map_err(|e| fail(format!("{e:?}")))?;
+        let event = self
+            .node
+            .service_builder(&name)
+            .event()
+            .max_notifiers(2)
+            .max_listeners(opts.max_readers.max(1))
+            .open_or_create()
+            .map_err(|e| fail(format!("{e:?}")))?;
+        Ok((data, event))
+    }
+}
+
+/// The iceoryx2 configuration of graph `namespace`: the default with our file prefix.
+pub(crate) fn config_for(namespace: &str) -> Result<Config, TransportError> {
+    let mut config = Config::default();
+    let prefix = shm_prefix(namespace);
+    config.global.prefix = FileName::new(prefix.as_bytes()).map_err(|e| TransportError::Name {
+        name: prefix.clone(),
+        reason: format!("{e:?}"),
+    })?;
+    Ok(config)
+}

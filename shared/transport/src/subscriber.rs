@@ -1,0 +1,90 @@
+//! The reading end of an input: borrowed views of samples plus a wake-up listener.
+
+use crate::options::ServiceOptions;
+use crate::session::{Session, TransportError};
+use crate::Ipc;
+use iceoryx2::port::listener::Listener;
+use iceoryx2::port::subscriber::Subscriber as IoxSubscriber;
+use iceoryx2::sample::Sample;
+
+/// Reads samples of one output from shared memory.
+pub struct Subscriber {
+    service: String,
+    subscriber: IoxSubscriber<Ipc, [u8], ()>,
+    listener: Listener<Ipc>,
+}
+
+impl std::fmt::Debug for Subscriber {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Subscriber")
+            .field("service", &self.service)
+            .finish_non_exhaustive()
+    }
+}
+
+/// A sample still lying in the writer's shared memory; it is released when dropped.
+pub struct ReceivedSample {
+    sample: Sample<Ipc, [u8], ()>,
+}
+
+impl ReceivedSample {
+    /// The whole sample: header bytes, then payload. Borrowed, never copied.
+    pub fn bytes(&self) -> &[u8] {
+        self.sample.payload()
+    }
+}
+
+impl Subscriber {
+    pub(crate) fn create(
+        session: &Session,
+        service: &str,
+        opts: &ServiceOptions,
+        queue: usize,
+    ) -> Result<Self, TransportError> {
+        let (data, event) = session.open_services(service, opts)?;
+        let port = |e: String| TransportError::Port {
+            service: service.to_string(),
+            reason: e,
+        };
+        let subscriber = data
+            .subscriber_builder()
+            .buffer_size(queue.clamp(1, opts.max_queue.max(1)))
+            .create()
+            .map_err(|e| port(format!("{e:?}")))?;
+        let listener = event
+            .listener_builder()
+            .create()
+            .map_err(|e| port(format!("{e:?}")))?;
+        Ok(Self {
+            service: service.to_string(),
+            subscriber,
+            listener,
+        })
+    }
+
+    /// The service this reads from.
+    pub fn service(&self) -> &str {
+        &self.service
+    }
+
+    /// The next queued sample, if any; never blocks.
+    pub fn try_receive(&self) -> Result<Option<ReceivedSample>, TransportError> {
+        self.subscriber
+            .receive()
+            .map(|s| s.map(|sample| ReceivedSample { sample }))
+            .map_err(|e| TransportError::Io {
+                service: self.service.clone(),
+                reason: format!("receive: {e:?}"),
+            })
+    }
+
+    /// Consumes pending wake-ups so the next wait sleeps until a new send.
+    pub fn clear_wakeups(&self) {
+        let _ = self.listener.try_wait(|_| {});
+    }
+
+    /// The listener to attach to a wait set.
+    pub fn listener(&self) -> &Listener<Ipc> {
+        &self.listener
+    }
+}
