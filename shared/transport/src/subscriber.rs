@@ -88,3 +88,13 @@ impl Subscriber {
         &self.listener
     }
 }
+
+impl Subscriber {
+    /// The descriptor that becomes readable when a writer wakes this reader, for `poll(2)`.
+    pub fn wake_fd(&self) -> i32 {
+        use iceoryx2::prelude::FileDescriptorBased;
+        // SAFETY: the descriptor belongs to the listener, which lives as long as `self`; callers
+        // only poll it and never close it.
+        unsafe { self.listener.file_descriptor().native_handle() }
+    }
+}

@@ -1,0 +1,137 @@
+//! The control channel between a node and its launcher: a Unix socket carrying JSON lines.
+//!
+//! Node → launcher: `hello` once its ports exist, then `stats` every half second.
+//! Launcher → node: `go` (the start-up barrier opened) and `closed` (an upstream node finished,
+//! so the input ends once drained). Losing the launcher never stops a node by itself.
+
+use crate::error::NodeError;
+use crate::signals;
+use crate::stats::{InputCounters, OutputCounters};
+use std::collections::BTreeMap;
+use std::io::{BufRead, BufReader, Write};
+use std::os::unix::net::UnixStream;
+use std::path::Path;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+use std::time::Duration;
+
+/// Message types of the control protocol, shared with the launcher.
+pub mod proto {
+    use crate::stats::{InputStats, OutputStats};
+    use serde::{Deserialize, Serialize};
+    use std::collections::BTreeMap;
+
+    /// What a node tells its launcher.
+    #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+    #[serde(tag = "t", rename_all = "snake_case")]
+    pub enum NodeToLauncher {
+        /// Ports are created; waiting for `go`.
+        Hello {
+            /// Node id.
+            node: String,
+            /// Process id.
+            pid: u32,
+        },
+        /// Counters since start.
+        Stats {
+            /// Node id.
+            node: String,
+            /// Per output.
+            outputs: BTreeMap<String, OutputStats>,
+            /// Per input.
+            inputs: BTreeMap<String, InputStats>,
+        },
+    }
+
+    /// What the launcher tells a node.
+    #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+    #[serde(tag = "t", rename_all = "snake_case")]
+    pub enum LauncherToNode {
+        /// Every node is ready: start sending.
+        Go,
+        /// The node feeding `input` has finished.
+        Closed {
+            /// Input name.
+            input: String,
+        },
+    }
+}
+
+use proto::{LauncherToNode, NodeToLauncher};
+
+/// Per-input "upstream finished" flags set by the control thread.
+pub type ClosedFlags = BTreeMap<String, Arc<AtomicBool>>;
+
+/// Connects, says hello, waits for `go`, then keeps reporting in a background thread.
+pub fn join(
+    socket: &Path,
+    node: &str,
+    outputs: BTreeMap<String, Arc<OutputCounters>>,
+    inputs: BTreeMap<String, Arc<InputCounters>>,
+    closed: ClosedFlags,
+) -> Result<(), NodeError> {
+    let fail = |e: std::io::Error| NodeError::Control(format!("{}: {e}", socket.display()));
+    let stream = UnixStream::connect(socket).map_err(fail)?;
+    let mut writer = stream.try_clone().map_err(fail)?;
+    send(&mut writer, &NodeToLauncher::Hello { node: node.to_string(), pid: std::process::id() }).map_err(fail)?;
+    let mut reader = BufReader::new(stream);
+    loop {
+        if signals::stop_requested() {
+            return Ok(());
+        }
+        let mut line = String::new();
+        reader.get_mut().set_read_timeout(Some(Duration::from_millis(200))).map_err(fail)?;
+        match reader.read_line(&mut line) {
+            Ok(0) => return Err(NodeError::Control("launcher closed the control socket before start".into())),
+            Ok(_) => match serde_json::from_str::<LauncherToNode>(&line) {
+                Ok(LauncherToNode::Go) => break,
+                Ok(LauncherToNode::Closed { input }) => mark_closed(&closed, &input),
+                Err(e) => eprintln!("gazeflow: ignoring bad control message: {e}"),
+            },
+            Err(e) if matches!(e.kind(), std::io::ErrorKind::WouldBlock | std::io::ErrorKind::TimedOut) => {}
+            Err(e) => return Err(fail(e)),
+        }
+    }
+    let _ = reader.get_mut().set_read_timeout(None);
+    let node_id = node.to_string();
+    std::thread::Builder::new()
+        .name("gazeflow-stats".into())
+        .spawn(move || loop {
+            let msg = NodeToLauncher::Stats {
+                node: node_id.clone(),
+                outputs: outputs.iter().map(|(k, c)| (k.clone(), c.snapshot())).collect(),
+                inputs: inputs.iter().map(|(k, c)| (k.clone(), c.snapshot())).collect(),
+            };
+            if send(&mut writer, &msg).is_err() {
+                return;
+            }
+            std::thread::sleep(Duration::from_millis(500));
+        })
+        .map_err(|e| NodeError::Control(e.to_string()))?;
+    std::thread::Builder::new()
+        .name("gazeflow-control".into())
+        .spawn(move || {
+            let mut line = String::new();
+            while matches!(reader.read_line(&mut line), Ok(n) if n > 0) {
+                if let Ok(LauncherToNode::Closed { input }) = serde_json::from_str(&line) {
+                    mark_closed(&closed, &input);
+                }
+                line.clear();
+            }
+        })
+        .map_err(|e| NodeError::Control(e.to_string()))?;
+    Ok(())
+}
+
+fn mark_closed(closed: &ClosedFlags, input: &str) {
+    if let Some(flag) = closed.get(input) {
+        flag.store(true, Ordering::SeqCst);
+        signals::wake();
+    }
+}
+
+fn send(w: &mut UnixStream, msg: &NodeToLauncher) -> std::io::Result<()> {
+    let mut line = serde_json::to_string(msg).map_err(std::io::Error::other)?;
+    line.push('\n');
+    w.write_all(line.as_bytes())
+}

@@ -1,0 +1,296 @@
+//! The node handle: settings, ports and the event loop.
+
+use crate::control;
+use crate::error::NodeError;
+use crate::event::Event;
+use crate::input::{Feed, Input};
+use crate::output::Output;
+use crate::signals;
+use crate::stats::{InputCounters, OutputCounters};
+use gazeflow_graph::runtime::{NodeConfig, ServiceSettings, CONFIG_ENV};
+use gazeflow_graph::spec::{QueuePolicy, Source};
+use gazeflow_graph::Manifest;
+use gazeflow_msg::MessageKind;
+use gazeflow_transport::{OverflowPolicy, ServiceOptions, Session};
+use serde::de::DeserializeOwned;
+use std::collections::BTreeMap;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+/// Longest sleep of the event loop between checks of closed inputs (no data is waited on
+/// this way: data and signals wake it at once).
+const MAX_SLEEP: Duration = Duration::from_millis(200);
+
+/// A running node: its settings, its inputs (read through [`Node::next`]) and its outputs
+/// (taken out with [`Node::take_output`]).
+pub struct Node {
+    config: NodeConfig,
+    manifest: Option<Manifest>,
+    _session: Session,
+    inputs: Vec<Input>,
+    outputs: BTreeMap<String, Output>,
+    round_robin: usize,
+    wake_fd: i32,
+}
+
+impl std::fmt::Debug for Node {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Node").field("id", &self.config.node_id).finish_non_exhaustive()
+    }
+}
+
+fn service_options(s: &ServiceSettings) -> ServiceOptions {
+    ServiceOptions {
+        max_queue: s.max_queue,
+        max_readers: s.max_readers,
+        policy: if s.block { OverflowPolicy::Block } else { OverflowPolicy::DropOldest },
+    }
+}
+
+fn kind_of(name: &str) -> Result<MessageKind, NodeError> {
+    name.parse().map_err(|e: gazeflow_msg::UnknownKind| NodeError::Config(e.to_string()))
+}
+
+/// Handles `--describe` and `--help` for a node with manifest `manifest_yaml`; exits if asked.
+fn answer_cli(manifest: &Manifest) {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    if args.iter().any(|a| a == "--describe") {
+        match serde_json::to_string_pretty(manifest) {
+            Ok(json) => println!("{json}"),
+            Err(e) => eprintln!("cannot print manifest: {e}"),
+        }
+        std::process::exit(0);
+    }
+    if args.iter().any(|a| a == "--help" || a == "-h") {
+        println!("{}\n\nA gazeflow node: start it from a graph with `gazeflow run dataflow.yaml`, or by hand with\n{CONFIG_ENV}='<json>' (see `gazeflow env GRAPH NODE`).\n", manifest.description);
+        for (title, ports) in [("inputs", &manifest.inputs), ("outputs", &manifest.outputs)] {
+            println!("{title}:");
+            for (name, p) in ports.iter() {
+                println!("  {name:<16} {:<14} {}", p.kind, p.doc);
+            }
+        }
+        println!("params:");
+        for (name, p) in &manifest.params {
+            let default = p.default.as_ref().map(|d| format!(" (default {d})")).unwrap_or_default();
+            println!("  {name:<16} {:<14} {}{default}", format!("{:?}", p.ty).to_lowercase(), p.doc);
+        }
+        std::process::exit(0);
+    }
+}
+
+impl Node {
+    /// Joins the graph with the settings in `GAZEFLOW_NODE_CONFIG`, answering `--describe` and
+    /// `--help` from `manifest_yaml` (the node's `node.yaml`, usually via `include_str!`).
+    pub fn from_env(manifest_yaml: &str) -> Result<Self, NodeError> {
+        let manifest = Manifest::from_yaml("node.yaml", manifest_yaml).map_err(|e| NodeError::Config(e.to_string()))?;
+        answer_cli(&manifest);
+        let raw = std::env::var(CONFIG_ENV).map_err(|_| {
+            NodeError::Config(format!(
+                "{CONFIG_ENV} is not set: start this node with `gazeflow run GRAPH`, or by hand with {CONFIG_ENV}=@settings.json (print them with `gazeflow env GRAPH NODE`)"
+            ))
+        })?;
+        let text = match raw.strip_prefix('@') {
+            Some(path) => std::fs::read_to_string(path).map_err(|e| NodeError::Config(format!("{path}: {e}")))?,
+            None => raw,
+        };
+        let mut config: NodeConfig = serde_json::from_str(&text).map_err(|e| NodeError::Config(format!("invalid {CONFIG_ENV}: {e}")))?;
+        config.params = manifest.resolve_params(&config.params);
+        Self::with_config(config, Some(manifest))
+    }
+
+    /// Joins the graph with explicit settings (tests, benchmarks, embedding).
+    pub fn with_config(config: NodeConfig, manifest: Option<Manifest>) -> Result<Self, NodeError> {
+        let wake_fd = signals::install();
+        let session = Session::open(&config.graph, &config.node_id)?;
+        let mut outputs = BTreeMap::new();
+        let mut out_counters = BTreeMap::new();
+        for (name, out) in &config.outputs {
+            let counters = Arc::new(OutputCounters::default());
+            let publisher = session.publisher(&out.service, &service_options(&out.service_settings), 4096)?;
+            out_counters.insert(name.clone(), counters.clone());
+            outputs.insert(name.clone(), Output::new(name.clone(), kind_of(&out.kind)?, config.node_id.clone(), publisher, counters));
+        }
+        let mut inputs = Vec::new();
+        let mut in_counters = BTreeMap::new();
+        let mut closed_flags = BTreeMap::new();
+        for (name, input) in &config.inputs {
+            let counters = Arc::new(InputCounters::default());
+            in_counters.insert(name.clone(), counters.clone());
+            let feed = match (&input.source, &input.service) {
+                (Source::Timer { period_ns }, _) => {
+                    let period = Duration::from_nanos((*period_ns).max(1));
+                    Feed::Timer { period, next: Instant::now() + period }
+                }
+                (Source::Node { .. }, Some(service)) => {
+                    let mut opts = service_options(&input.service_settings);
+                    opts.policy = match input.policy {
+                        QueuePolicy::Block => OverflowPolicy::Block,
+                        QueuePolicy::DropOldest if input.service_settings.block => OverflowPolicy::Block,
+                        QueuePolicy::DropOldest => OverflowPolicy::DropOldest,
+                    };
+                    let sub = session.subscriber(service, &opts, input.queue_size)?;
+                    let closed = Arc::new(AtomicBool::new(false));
+                    closed_flags.insert(name.clone(), closed.clone());
+                    Feed::Shm { sub, last_sequence: None, closed, closed_reported: false }
+                }
+                (Source::Node { .. }, None) => {
+                    return Err(NodeError::Config(format!("input `{name}` has no service")));
+                }
+            };
+            inputs.push(Input::new(name, kind_of(&input.kind)?, feed, counters));
+        }
+        if let Some(socket) = &config.control {
+            control::join(socket, &config.node_id, out_counters, in_counters, closed_flags)?;
+        }
+        // Timers start when the graph starts, not when the ports were created.
+        let now = Instant::now();
+        for input in &mut inputs {
+            if let Feed::Timer { period, next } = &mut input.feed {
+                *next = now + *period;
+            }
+        }
+        Ok(Self { config, manifest, _session: session, inputs, outputs, round_robin: 0, wake_fd })
+    }
+
+    /// This node's id in the graph.
+    pub fn id(&self) -> &str {
+        &self.config.node_id
+    }
+
+    /// The settings this node was started with.
+    pub fn config(&self) -> &NodeConfig {
+        &self.config
+    }
+
+    /// The node's manifest, when started through [`Node::from_env`].
+    pub fn manifest(&self) -> Option<&Manifest> {
+        self.manifest.as_ref()
+    }
+
+    /// One param, deserialized into `T`.
+    pub fn param<T: DeserializeOwned>(&self, name: &str) -> Result<T, NodeError> {
+        let v = self.config.params.get(name).ok_or_else(|| NodeError::Param { name: name.into(), reason: "not set and no default".into() })?;
+        serde_json::from_value(v.clone()).map_err(|e| NodeError::Param { name: name.into(), reason: e.to_string() })
+    }
+
+    /// All params, deserialized into a settings struct.
+    pub fn params<T: DeserializeOwned>(&self) -> Result<T, NodeError> {
+        serde_json::from_value(serde_json::Value::Object(self.config.params.clone()))
+            .map_err(|e| NodeError::Param { name: "(all)".into(), reason: e.to_string() })
+    }
+
+    /// Takes output `name` out of the node, so it can be written while events are read.
+    pub fn take_output(&mut self, name: &str) -> Result<Output, NodeError> {
+        self.outputs.remove(name).ok_or_else(|| NodeError::NoPort {
+            node: self.config.node_id.clone(),
+            what: "output",
+            name: name.into(),
+            have: self.config.outputs.keys().cloned().collect::<Vec<_>>().join(", "),
+        })
+    }
+
+    /// Whether the graph has wired input `name`.
+    pub fn has_input(&self, name: &str) -> bool {
+        self.inputs.iter().any(|i| &*i.name == name)
+    }
+
+    /// Whether SIGINT/SIGTERM asked this node to stop (for nodes running their own loop).
+    pub fn should_stop(&self) -> bool {
+        signals::stop_requested()
+    }
+
+    /// Waits for the next event. `None` means: stop was requested, or every input has ended.
+    pub fn next(&mut self) -> Result<Option<Event>, NodeError> {
+        loop {
+            if signals::stop_requested() {
+                return Ok(None);
+            }
+            let now = Instant::now();
+            for input in &mut self.inputs {
+                if let Some(tick) = input.due_tick(now) {
+                    return Ok(Some(tick));
+                }
+            }
+            if let Some(ev) = self.poll_inputs()? {
+                return Ok(Some(ev));
+            }
+            self.clear_wakeups();
+            if let Some(ev) = self.poll_inputs()? {
+                return Ok(Some(ev));
+            }
+            if let Some(ev) = self.closed_input()? {
+                return Ok(Some(ev));
+            }
+            if !self.inputs.is_empty() && self.inputs.iter().all(Input::is_finished) {
+                return Ok(None);
+            }
+            self.wait(now);
+        }
+    }
+
+    fn poll_inputs(&mut self) -> Result<Option<Event>, NodeError> {
+        let n = self.inputs.len();
+        for i in 0..n {
+            let idx = (self.round_robin + i) % n;
+            if let Some(msg) = self.inputs[idx].try_message()? {
+                self.round_robin = (idx + 1) % n;
+                return Ok(Some(Event::Input(msg)));
+            }
+        }
+        Ok(None)
+    }
+
+    fn clear_wakeups(&self) {
+        signals::clear();
+        for input in &self.inputs {
+            if let Feed::Shm { sub, .. } = &input.feed {
+                sub.clear_wakeups();
+            }
+        }
+    }
+
+    fn closed_input(&mut self) -> Result<Option<Event>, NodeError> {
+        for input in &mut self.inputs {
+            let is_closed = match &input.feed {
+                Feed::Shm { closed, closed_reported: false, .. } => closed.load(Ordering::SeqCst),
+                _ => false,
+            };
+            if is_closed {
+                // The flag was set before this check, so anything still queued is drained first.
+                if let Some(msg) = input.try_message()? {
+                    return Ok(Some(Event::Input(msg)));
+                }
+                if let Feed::Shm { closed_reported, .. } = &mut input.feed {
+                    *closed_reported = true;
+                }
+                return Ok(Some(Event::InputClosed { input: input.name.clone() }));
+            }
+        }
+        Ok(None)
+    }
+
+    fn wait(&self, now: Instant) {
+        let mut timeout = MAX_SLEEP;
+        for input in &self.inputs {
+            if let Some(d) = input.deadline() {
+                timeout = timeout.min(d.saturating_duration_since(now));
+            }
+        }
+        let mut fds = vec![libc::pollfd { fd: self.wake_fd, events: libc::POLLIN, revents: 0 }];
+        for input in &self.inputs {
+            if let Feed::Shm { sub, closed_reported: false, .. } = &input.feed {
+                fds.push(libc::pollfd { fd: sub.wake_fd(), events: libc::POLLIN, revents: 0 });
+            }
+        }
+        let ts = libc::timespec { tv_sec: timeout.as_secs() as libc::time_t, tv_nsec: timeout.subsec_nanos() as libc::c_long };
+        // SAFETY: `fds` is a live, correctly sized array of pollfd; the timespec lives on the
+        // stack for the call; no signal mask is passed.
+        unsafe { libc::ppoll(fds.as_mut_ptr(), fds.len() as libc::nfds_t, &ts, std::ptr::null()) };
+    }
+}
+
+/// Asks a node's event loop to end as if SIGTERM had arrived (tests, embedding).
+pub fn request_stop() {
+    signals::request_stop();
+}

@@ -1,0 +1,113 @@
+//! Writing messages: the header is filled by the SDK, the payload in place by the node.
+
+use crate::error::NodeError;
+use crate::stats::OutputCounters;
+use gazeflow_msg::{FrameInfo, Header, MessageKind, HEADER_LEN};
+use gazeflow_transport::Publisher;
+use std::sync::atomic::Ordering;
+use std::sync::Arc;
+
+/// Which source frame a message derives from: copied from the input that caused it, so the
+/// logger can compute end-to-end latency. `Lineage::default()` on a source means "a new
+/// source frame, captured now".
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct Lineage {
+    /// Capture time of the source frame (ns, Unix epoch); 0 = now.
+    pub capture_ns: u64,
+    /// Sequence of the source frame.
+    pub source_sequence: u64,
+}
+
+/// One output port of this node.
+pub struct Output {
+    name: String,
+    kind: MessageKind,
+    producer: String,
+    publisher: Publisher,
+    sequence: u64,
+    counters: Arc<OutputCounters>,
+}
+
+impl std::fmt::Debug for Output {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Output")
+            .field("name", &self.name)
+            .field("kind", &self.kind)
+            .field("sequence", &self.sequence)
+            .finish_non_exhaustive()
+    }
+}
+
+impl Output {
+    pub(crate) fn new(
+        name: String,
+        kind: MessageKind,
+        producer: String,
+        publisher: Publisher,
+        counters: Arc<OutputCounters>,
+    ) -> Self {
+        Self { name, kind, producer, publisher, sequence: 0, counters }
+    }
+
+    /// The output's name in the graph.
+    pub fn name(&self) -> &str {
+        &self.name
+    }
+
+    /// Sequence number the next message will carry.
+    pub fn next_sequence(&self) -> u64 {
+        self.sequence
+    }
+
+    /// Loans `payload_len` bytes in shared memory, lets `fill` write the payload in place, then
+    /// sends. This is the zero-copy path: nothing is copied after `fill`.
+    pub fn send_with(
+        &mut self,
+        payload_len: usize,
+        lineage: Lineage,
+        fill: impl FnOnce(&mut [u8]),
+    ) -> Result<(), NodeError> {
+        let mut sample = self.publisher.loan(HEADER_LEN + payload_len)?;
+        let bytes = sample.bytes_mut();
+        fill(&mut bytes[HEADER_LEN..]);
+        let now = gazeflow_msg::time::now_ns();
+        let mut header = Header::new(self.kind, &self.producer);
+        header.sequence = self.sequence;
+        header.publish_ns = now;
+        if lineage.capture_ns == 0 {
+            header.capture_ns = now;
+            header.source_sequence = self.sequence;
+        } else {
+            header.capture_ns = lineage.capture_ns;
+            header.source_sequence = lineage.source_sequence;
+        }
+        header.payload_len = payload_len as u32;
+        header.write_to(bytes);
+        sample.send()?;
+        self.sequence += 1;
+        self.counters.sent.fetch_add(1, Ordering::Relaxed);
+        self.counters
+            .bytes
+            .fetch_add((HEADER_LEN + payload_len) as u64, Ordering::Relaxed);
+        Ok(())
+    }
+
+    /// Sends a copy of `payload` (for small messages).
+    pub fn send(&mut self, payload: &[u8], lineage: Lineage) -> Result<(), NodeError> {
+        self.send_with(payload.len(), lineage, |out| out.copy_from_slice(payload))
+    }
+
+    /// Sends an image: writes its geometry, then lets `fill` write `info.pixel_bytes()` bytes of
+    /// pixels straight into shared memory (a camera decodes into it).
+    pub fn send_image(
+        &mut self,
+        info: FrameInfo,
+        lineage: Lineage,
+        fill: impl FnOnce(&mut [u8]),
+    ) -> Result<(), NodeError> {
+        self.send_with(info.payload_len(), lineage, |out| {
+            info.write_to(out);
+            fill(&mut out[gazeflow_msg::FRAME_INFO_LEN..]);
+        })
+    }
+}
