@@ -1,1 +1,82 @@
-fn main() {}
+//! Verifying sink: proves that frames arrived intact, in order, and how fast.
+
+use anyhow::{bail, Result};
+use gazeflow_node::{pattern, Event, Node};
+use serde::{Deserialize, Serialize};
+
+#[derive(Deserialize)]
+struct Params {
+    check_content: bool,
+    expect_frames: u64,
+    width: u32,
+    height: u32,
+    report: String,
+}
+
+#[derive(Serialize, Default)]
+struct Report {
+    frames: u64,
+    corrupt: u64,
+    wrong_size: u64,
+    gaps: u64,
+    restarts_seen: u64,
+    first_sequence: Option<u64>,
+    last_sequence: Option<u64>,
+    p50_us: f64,
+    p99_us: f64,
+    max_us: f64,
+}
+
+fn main() -> Result<()> {
+    let mut node = Node::from_env(include_str!("../node.yaml"))?;
+    let p: Params = node.params()?;
+    let mut r = Report::default();
+    let mut latencies_us = Vec::new();
+    while let Some(event) = node.next()? {
+        let Event::Input(msg) = event else { continue };
+        let seq = msg.header.sequence;
+        match r.last_sequence {
+            Some(last) if seq > last + 1 => r.gaps += seq - last - 1,
+            Some(last) if seq <= last => r.restarts_seen += 1,
+            _ => {}
+        }
+        r.first_sequence.get_or_insert(seq);
+        r.last_sequence = Some(seq);
+        r.frames += 1;
+        latencies_us.push(msg.transport_latency_ns() as f64 / 1e3);
+        let (info, pixels) = match msg.image() {
+            Ok(x) => x,
+            Err(e) => {
+                eprintln!("frame-check: frame {seq}: {e}");
+                r.corrupt += 1;
+                continue;
+            }
+        };
+        if (p.width > 0 && info.width != p.width) || (p.height > 0 && info.height != p.height) {
+            r.wrong_size += 1;
+        }
+        if p.check_content {
+            if let Some(at) = pattern::first_mismatch(pixels, info.stride as usize, seq) {
+                eprintln!("frame-check: frame {seq} differs from the pattern at byte {at}");
+                r.corrupt += 1;
+            }
+        }
+    }
+    latencies_us.sort_by(f64::total_cmp);
+    let pct = |q: f64| latencies_us.get(((latencies_us.len() as f64 - 1.0) * q).round() as usize).copied().unwrap_or(0.0);
+    r.p50_us = pct(0.5);
+    r.p99_us = pct(0.99);
+    r.max_us = latencies_us.last().copied().unwrap_or(0.0);
+    let json = serde_json::to_string(&r)?;
+    println!("frame-check: {json}");
+    if !p.report.is_empty() {
+        std::fs::write(&p.report, &json)?;
+    }
+    if r.corrupt > 0 || r.wrong_size > 0 {
+        bail!("{} corrupt and {} wrongly sized frames", r.corrupt, r.wrong_size);
+    }
+    if p.expect_frames > 0 && r.frames != p.expect_frames {
+        bail!("expected {} frames, got {}", p.expect_frames, r.frames);
+    }
+    Ok(())
+}

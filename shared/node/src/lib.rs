@@ -15,6 +15,7 @@ mod event;
 mod input;
 mod node;
 mod output;
+pub mod pattern;
 mod signals;
 mod stats;
 

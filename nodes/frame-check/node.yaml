@@ -1,0 +1,10 @@
+description: Verifying sink. Checks frames against the test pattern, counts gaps and latency, and fails on corruption.
+inputs:
+  frame: {type: frame, doc: frames to verify}
+outputs: {}
+params:
+  check_content: {type: bool, default: true, doc: compare every byte with the test pattern}
+  expect_frames: {type: int, default: 0, doc: "exit with an error unless exactly this many frames arrived; 0 = any"}
+  width: {type: int, default: 0, doc: "expected width; 0 = any"}
+  height: {type: int, default: 0, doc: "expected height; 0 = any"}
+  report: {type: string, default: "", doc: "write a JSON summary to this file at the end"}
