@@ -63,7 +63,12 @@ fn main() -> Result<()> {
         }
     }
     latencies_us.sort_by(f64::total_cmp);
-    let pct = |q: f64| latencies_us.get(((latencies_us.len() as f64 - 1.0) * q).round() as usize).copied().unwrap_or(0.0);
+    let pct = |q: f64| {
+        latencies_us
+            .get(((latencies_us.len() as f64 - 1.0) * q).round() as usize)
+            .copied()
+            .unwrap_or(0.0)
+    };
     r.p50_us = pct(0.5);
     r.p99_us = pct(0.99);
     r.max_us = latencies_us.last().copied().unwrap_or(0.0);
@@ -73,7 +78,11 @@ fn main() -> Result<()> {
         std::fs::write(&p.report, &json)?;
     }
     if r.corrupt > 0 || r.wrong_size > 0 {
-        bail!("{} corrupt and {} wrongly sized frames", r.corrupt, r.wrong_size);
+        bail!(
+            "{} corrupt and {} wrongly sized frames",
+            r.corrupt,
+            r.wrong_size
+        );
     }
     if p.expect_frames > 0 && r.frames != p.expect_frames {
         bail!("expected {} frames, got {}", p.expect_frames, r.frames);

@@ -32,11 +32,15 @@ fn main() -> Result<()> {
         bail!("width and height must be positive");
     }
     let info = FrameInfo::packed(p.width, p.height, encoding(&p.encoding)?);
-    let mut out = node.take_output("frame").context("test-pattern needs its `frame` output")?;
+    let mut out = node
+        .take_output("frame")
+        .context("test-pattern needs its `frame` output")?;
     let stride = info.stride as usize;
     let send = |out: &mut gazeflow_node::Output| -> Result<()> {
         let seq = out.next_sequence();
-        out.send_image(info, Lineage::default(), |px| pattern::fill(px, stride, seq))?;
+        out.send_image(info, Lineage::default(), |px| {
+            pattern::fill(px, stride, seq)
+        })?;
         Ok(())
     };
     let done = |out: &gazeflow_node::Output| p.frames > 0 && out.next_sequence() >= p.frames;
@@ -62,6 +66,12 @@ fn main() -> Result<()> {
         }
         send(&mut out)?;
     }
-    eprintln!("test-pattern: sent {} frames of {}x{} {}", out.next_sequence(), p.width, p.height, p.encoding);
+    eprintln!(
+        "test-pattern: sent {} frames of {}x{} {}",
+        out.next_sequence(),
+        p.width,
+        p.height,
+        p.encoding
+    );
     Ok(())
 }

@@ -20,8 +20,12 @@ pub fn check(graph: &Graph, workspace: Option<&Path>) -> (Manifests, Vec<Diagnos
     for node in &graph.nodes {
         if let Some(first) = seen.insert(&node.id, node.locs.id) {
             diags.push(
-                Diagnostic::error(node.locs.id, format!("duplicate node id `{}`", node.id))
-                    .help(format!("the first `{}` is at line {}; ids must be unique", node.id, first.line)),
+                Diagnostic::error(node.locs.id, format!("duplicate node id `{}`", node.id)).help(
+                    format!(
+                        "the first `{}` is at line {}; ids must be unique",
+                        node.id, first.line
+                    ),
+                ),
             );
             continue;
         }
@@ -30,10 +34,18 @@ pub fn check(graph: &Graph, workspace: Option<&Path>) -> (Manifests, Vec<Diagnos
                 let names: Vec<&str> = graph.machines.keys().map(String::as_str).collect();
                 let help = match did_you_mean(m, names.iter().copied()) {
                     Some(s) => format!("did you mean `{s}`?"),
-                    None if names.is_empty() => "declare it under `machines:` with its zenoh endpoints".into(),
+                    None if names.is_empty() => {
+                        "declare it under `machines:` with its zenoh endpoints".into()
+                    }
                     None => format!("declared machines: {}", names.join(", ")),
                 };
-                diags.push(Diagnostic::error(node.locs.machine, format!("node `{}` is placed on unknown machine `{m}`", node.id)).help(help));
+                diags.push(
+                    Diagnostic::error(
+                        node.locs.machine,
+                        format!("node `{}` is placed on unknown machine `{m}`", node.id),
+                    )
+                    .help(help),
+                );
             }
         }
         if let Some(m) = manifest_of(graph, workspace, node, &mut diags) {
@@ -49,25 +61,41 @@ pub fn check(graph: &Graph, workspace: Option<&Path>) -> (Manifests, Vec<Diagnos
     (manifests, diags)
 }
 
-fn manifest_of(graph: &Graph, workspace: Option<&Path>, node: &NodeSpec, diags: &mut Vec<Diagnostic>) -> Option<Manifest> {
+fn manifest_of(
+    graph: &Graph,
+    workspace: Option<&Path>,
+    node: &NodeSpec,
+    diags: &mut Vec<Diagnostic>,
+) -> Option<Manifest> {
     if node.path.is_empty() {
         return None;
     }
     let program = resolve(&graph.base_dir, workspace, &node.path);
     match &program {
-        NodeProgram::Workspace { crate_dir, .. } => match Manifest::from_file(&crate_dir.join("node.yaml")) {
-            Ok(m) => Some(m),
-            Err(e) => {
-                diags.push(Diagnostic::error(node.locs.path, format!("node `{}`: {e}", node.id)));
-                None
+        NodeProgram::Workspace { crate_dir, .. } => {
+            match Manifest::from_file(&crate_dir.join("node.yaml")) {
+                Ok(m) => Some(m),
+                Err(e) => {
+                    diags.push(Diagnostic::error(
+                        node.locs.path,
+                        format!("node `{}`: {e}", node.id),
+                    ));
+                    None
+                }
             }
-        },
+        }
         _ if !program.exists() => {
             let help = match &program {
                 NodeProgram::Program(_) => "use a workspace node name (a folder in nodes/), a path like ./my_node.py, or a program on PATH",
                 _ => "paths are relative to the graph file's folder",
             };
-            diags.push(Diagnostic::error(node.locs.path, format!("node `{}`: `{}` not found", node.id, node.path)).help(help));
+            diags.push(
+                Diagnostic::error(
+                    node.locs.path,
+                    format!("node `{}`: `{}` not found", node.id, node.path),
+                )
+                .help(help),
+            );
             None
         }
         _ => {
@@ -77,8 +105,14 @@ fn manifest_of(graph: &Graph, workspace: Option<&Path>, node: &NodeSpec, diags: 
                 Ok(m) => Some(m),
                 Err(e) => {
                     diags.push(
-                        Diagnostic::warning(node.locs.path, format!("node `{}`: {e}; its ports are treated as untyped bytes", node.id))
-                            .help("make the node answer `--describe` (the SDKs do this for you)"),
+                        Diagnostic::warning(
+                            node.locs.path,
+                            format!(
+                                "node `{}`: {e}; its ports are treated as untyped bytes",
+                                node.id
+                            ),
+                        )
+                        .help("make the node answer `--describe` (the SDKs do this for you)"),
                     );
                     Some(inferred_manifest(node))
                 }
@@ -89,23 +123,40 @@ fn manifest_of(graph: &Graph, workspace: Option<&Path>, node: &NodeSpec, diags: 
 
 /// A manifest that trusts the graph file: every listed port is untyped bytes.
 fn inferred_manifest(node: &NodeSpec) -> Manifest {
-    let port = |optional| PortDecl { kind: "bytes".into(), doc: String::new(), optional };
+    let port = |optional| PortDecl {
+        kind: "bytes".into(),
+        doc: String::new(),
+        optional,
+    };
     Manifest {
         description: String::new(),
-        inputs: node.inputs.keys().map(|k| (k.clone(), port(false))).collect(),
-        outputs: node.outputs.iter().map(|k| (k.clone(), port(false))).collect(),
+        inputs: node
+            .inputs
+            .keys()
+            .map(|k| (k.clone(), port(false)))
+            .collect(),
+        outputs: node
+            .outputs
+            .iter()
+            .map(|k| (k.clone(), port(false)))
+            .collect(),
         params: BTreeMap::new(),
     }
 }
 
 fn check_ports_and_params(node: &NodeSpec, m: &Manifest, diags: &mut Vec<Diagnostic>) {
-    let list = |keys: &mut dyn Iterator<Item = &String>| keys.map(String::as_str).collect::<Vec<_>>().join(", ");
+    let list = |keys: &mut dyn Iterator<Item = &String>| {
+        keys.map(String::as_str).collect::<Vec<_>>().join(", ")
+    };
     for out in &node.outputs {
         if !m.outputs.contains_key(out) {
             let at = node.locs.outputs.get(out).copied().unwrap_or(node.locs.id);
             diags.push(
-                Diagnostic::error(at, format!("node `{}` ({}) has no output `{out}`", node.id, node.path))
-                    .help(format!("its outputs: {}", list(&mut m.outputs.keys()))),
+                Diagnostic::error(
+                    at,
+                    format!("node `{}` ({}) has no output `{out}`", node.id, node.path),
+                )
+                .help(format!("its outputs: {}", list(&mut m.outputs.keys()))),
             );
         }
     }
@@ -116,14 +167,23 @@ fn check_ports_and_params(node: &NodeSpec, m: &Manifest, diags: &mut Vec<Diagnos
                 Some(s) => format!("did you mean `{s}`?"),
                 None => format!("its inputs: {}", list(&mut m.inputs.keys())),
             };
-            diags.push(Diagnostic::error(at, format!("node `{}` ({}) has no input `{name}`", node.id, node.path)).help(help));
+            diags.push(
+                Diagnostic::error(
+                    at,
+                    format!("node `{}` ({}) has no input `{name}`", node.id, node.path),
+                )
+                .help(help),
+            );
         }
     }
     for (name, decl) in &m.inputs {
         if !decl.optional && !node.inputs.contains_key(name) {
             diags.push(
-                Diagnostic::error(node.locs.id, format!("node `{}` needs input `{name}` ({})", node.id, decl.kind))
-                    .help(format!("add `inputs: {{{name}: NODE/OUTPUT}}`")),
+                Diagnostic::error(
+                    node.locs.id,
+                    format!("node `{}` needs input `{name}` ({})", node.id, decl.kind),
+                )
+                .help(format!("add `inputs: {{{name}: NODE/OUTPUT}}`")),
             );
         }
     }
@@ -135,18 +195,36 @@ fn check_ports_and_params(node: &NodeSpec, m: &Manifest, diags: &mut Vec<Diagnos
                     Some(s) => format!("did you mean `{s}`?"),
                     None => format!("its params: {}", list(&mut m.params.keys())),
                 };
-                diags.push(Diagnostic::error(at, format!("node `{}` ({}) has no param `{key}`", node.id, node.path)).help(help));
+                diags.push(
+                    Diagnostic::error(
+                        at,
+                        format!("node `{}` ({}) has no param `{key}`", node.id, node.path),
+                    )
+                    .help(help),
+                );
             }
             Some(decl) if !decl.ty.admits(value) => diags.push(
-                Diagnostic::error(at, format!("param `{key}` of node `{}` must be {:?}, found {value}", node.id, decl.ty).to_lowercase())
-                    .help(decl.doc.clone()),
+                Diagnostic::error(
+                    at,
+                    format!(
+                        "param `{key}` of node `{}` must be {:?}, found {value}",
+                        node.id, decl.ty
+                    )
+                    .to_lowercase(),
+                )
+                .help(decl.doc.clone()),
             ),
             Some(_) => {}
         }
     }
 }
 
-fn check_inputs(graph: &Graph, node: &NodeSpec, manifests: &Manifests, diags: &mut Vec<Diagnostic>) {
+fn check_inputs(
+    graph: &Graph,
+    node: &NodeSpec,
+    manifests: &Manifests,
+    diags: &mut Vec<Diagnostic>,
+) {
     let ids: BTreeSet<&str> = graph.nodes.iter().map(|n| n.id.as_str()).collect();
     for (name, input) in &node.inputs {
         let at = node.locs.inputs.get(name).copied().unwrap_or(node.locs.id);
@@ -160,16 +238,22 @@ fn check_inputs(graph: &Graph, node: &NodeSpec, manifests: &Manifests, diags: &m
                 if !ids.contains(src.as_str()) {
                     let help = match did_you_mean(src, ids.iter().copied()) {
                         Some(s) => format!("did you mean `{s}`?"),
-                        None => format!("nodes in this graph: {}", ids.iter().copied().collect::<Vec<_>>().join(", ")),
+                        None => format!(
+                            "nodes in this graph: {}",
+                            ids.iter().copied().collect::<Vec<_>>().join(", ")
+                        ),
                     };
                     diags.push(Diagnostic::error(at, format!("input `{name}` of node `{}` reads from `{src}/{output}`, but there is no node `{src}`", node.id)).help(help));
                     continue;
                 }
-                let Some(src_manifest) = manifests.get(src) else { continue };
+                let Some(src_manifest) = manifests.get(src) else {
+                    continue;
+                };
                 match src_manifest.outputs.get(output) {
                     Some(decl) => decl.message_kind(),
                     None => {
-                        let outs: Vec<&str> = src_manifest.outputs.keys().map(String::as_str).collect();
+                        let outs: Vec<&str> =
+                            src_manifest.outputs.keys().map(String::as_str).collect();
                         let help = match did_you_mean(output, outs.iter().copied()) {
                             Some(s) => format!("did you mean `{src}/{s}`?"),
                             None => format!("outputs of `{src}`: {}", outs.join(", ")),

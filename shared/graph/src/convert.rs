@@ -10,7 +10,16 @@ use std::path::Path;
 
 const TOP_KEYS: &[&str] = &["name", "description", "machines", "nodes"];
 const NODE_KEYS: &[&str] = &[
-    "id", "path", "description", "args", "env", "params", "inputs", "outputs", "restart", "machine",
+    "id",
+    "path",
+    "description",
+    "args",
+    "env",
+    "params",
+    "inputs",
+    "outputs",
+    "restart",
+    "machine",
 ];
 const INPUT_KEYS: &[&str] = &["source", "queue_size", "policy"];
 const RESTART_KEYS: &[&str] = &["policy", "max_restarts", "backoff_ms", "max_backoff_ms"];
@@ -40,8 +49,14 @@ impl Converter {
             if allowed.contains(&k.as_str()) {
                 continue;
             }
-            let mut d = Diagnostic::error(key_loc(k), format!("unknown key `{}` in {what}", k.as_str()));
-            d = match (k.as_str(), did_you_mean(k.as_str(), allowed.iter().copied())) {
+            let mut d = Diagnostic::error(
+                key_loc(k),
+                format!("unknown key `{}` in {what}", k.as_str()),
+            );
+            d = match (
+                k.as_str(),
+                did_you_mean(k.as_str(), allowed.iter().copied()),
+            ) {
                 ("restart_policy", _) => d.help("gazeflow calls this `restart`"),
                 ("deploy", _) | ("_unstable_deploy", _) => {
                     d.help("gazeflow places nodes with `machine: NAME`")
@@ -56,7 +71,10 @@ impl Converter {
     fn mapping<'a>(&mut self, n: &'a Node, what: &str) -> Option<&'a MarkedMappingNode> {
         let m = n.as_mapping();
         if m.is_none() {
-            self.err(Diagnostic::error(loc(n), format!("{what} must be a mapping (`key: value` lines)")));
+            self.err(Diagnostic::error(
+                loc(n),
+                format!("{what} must be a mapping (`key: value` lines)"),
+            ));
         }
         m
     }
@@ -64,7 +82,10 @@ impl Converter {
     fn scalar<'a>(&mut self, n: &'a Node, what: &str) -> Option<&'a MarkedScalarNode> {
         let s = n.as_scalar();
         if s.is_none() {
-            self.err(Diagnostic::error(loc(n), format!("{what} must be a single value")));
+            self.err(Diagnostic::error(
+                loc(n),
+                format!("{what} must be a single value"),
+            ));
         }
         s
     }
@@ -85,7 +106,10 @@ impl Converter {
         match n {
             Node::Sequence(seq) => seq
                 .iter()
-                .filter_map(|item| self.scalar(item, what).map(|s| (s.as_str().to_string(), loc(item))))
+                .filter_map(|item| {
+                    self.scalar(item, what)
+                        .map(|s| (s.as_str().to_string(), loc(item)))
+                })
                 .collect(),
             Node::Scalar(s) if s.as_str().is_empty() => Vec::new(),
             _ => {
@@ -133,7 +157,13 @@ impl Converter {
         }
         let base_dir = base_file
             .parent()
-            .map(|p| if p.as_os_str().is_empty() { Path::new(".") } else { p })
+            .map(|p| {
+                if p.as_os_str().is_empty() {
+                    Path::new(".")
+                } else {
+                    p
+                }
+            })
             .unwrap_or(Path::new("."))
             .to_path_buf();
         Some(Graph {
@@ -160,7 +190,11 @@ impl Converter {
                     if let Some(v) = mm.get_node(field) {
                         *target = match v {
                             Node::Scalar(s) => vec![s.as_str().to_string()],
-                            _ => self.string_list(v, &format!("`{field}`")).into_iter().map(|x| x.0).collect(),
+                            _ => self
+                                .string_list(v, &format!("`{field}`"))
+                                .into_iter()
+                                .map(|x| x.0)
+                                .collect(),
                         };
                     }
                 }
@@ -175,21 +209,35 @@ impl Converter {
         self.check_keys(map, NODE_KEYS, "a node");
         let mut locs = NodeLocs::default();
         let Some(id_node) = map.get_node("id") else {
-            self.err(Diagnostic::error(loc(item), "node without `id`").help("add `id: NAME` (letters, digits, `-`, `_`)"));
+            self.err(
+                Diagnostic::error(loc(item), "node without `id`")
+                    .help("add `id: NAME` (letters, digits, `-`, `_`)"),
+            );
             return None;
         };
         let id = self.scalar(id_node, "`id`")?.as_str().to_string();
         locs.id = loc(id_node);
-        if id.is_empty() || !id.chars().all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_') {
+        if id.is_empty()
+            || !id
+                .chars()
+                .all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_')
+        {
             self.err(
-                Diagnostic::error(locs.id, format!("node id `{id}` may only use letters, digits, `-` and `_`"))
-                    .help("ids name shared-memory services and log files; `/` separates node and output"),
+                Diagnostic::error(
+                    locs.id,
+                    format!("node id `{id}` may only use letters, digits, `-` and `_`"),
+                )
+                .help(
+                    "ids name shared-memory services and log files; `/` separates node and output",
+                ),
             );
         }
         let path = match map.get_node("path") {
             Some(n) => {
                 locs.path = loc(n);
-                self.scalar(n, "`path`").map(|s| s.as_str().to_string()).unwrap_or_default()
+                self.scalar(n, "`path`")
+                    .map(|s| s.as_str().to_string())
+                    .unwrap_or_default()
             }
             None => {
                 self.err(
@@ -203,12 +251,26 @@ impl Converter {
             Some(Node::Scalar(s)) if !s.as_str().is_empty() => {
                 let words: Vec<&str> = s.as_str().split_whitespace().collect();
                 self.err(
-                    Diagnostic::error(Loc::of(s.span()), "`args` must be a list, not a shell string")
-                        .help(format!("write `args: [{}]`", words.iter().map(|w| format!("\"{w}\"")).collect::<Vec<_>>().join(", "))),
+                    Diagnostic::error(
+                        Loc::of(s.span()),
+                        "`args` must be a list, not a shell string",
+                    )
+                    .help(format!(
+                        "write `args: [{}]`",
+                        words
+                            .iter()
+                            .map(|w| format!("\"{w}\""))
+                            .collect::<Vec<_>>()
+                            .join(", ")
+                    )),
                 );
                 Vec::new()
             }
-            Some(n) => self.string_list(n, "`args`").into_iter().map(|x| x.0).collect(),
+            Some(n) => self
+                .string_list(n, "`args`")
+                .into_iter()
+                .map(|x| x.0)
+                .collect(),
             None => Vec::new(),
         };
         let mut env = BTreeMap::new();
@@ -262,7 +324,18 @@ impl Converter {
             }
             None => None,
         };
-        Some(NodeSpec { id, path, args, env, params, inputs, outputs, restart, machine, locs })
+        Some(NodeSpec {
+            id,
+            path,
+            args,
+            env,
+            params,
+            inputs,
+            outputs,
+            restart,
+            machine,
+            locs,
+        })
     }
 
     fn input(&mut self, name: &str, v: &Node) -> Option<(InputSpec, Loc)> {
@@ -276,7 +349,9 @@ impl Converter {
                 self.check_keys(m, INPUT_KEYS, &format!("input `{name}`"));
                 if let Some(q) = m.get_node("queue_size") {
                     match self.uint(q, "`queue_size`") {
-                        Some(0) => self.err(Diagnostic::error(loc(q), "`queue_size` must be at least 1")),
+                        Some(0) => {
+                            self.err(Diagnostic::error(loc(q), "`queue_size` must be at least 1"))
+                        }
                         Some(n) => spec.queue_size = n as usize,
                         None => {}
                     }
@@ -299,7 +374,10 @@ impl Converter {
                 match m.get_node("source") {
                     Some(s) => s,
                     None => {
-                        self.err(Diagnostic::error(loc(v), format!("input `{name}` has no `source`")).help("add `source: NODE/OUTPUT`"));
+                        self.err(
+                            Diagnostic::error(loc(v), format!("input `{name}` has no `source`"))
+                                .help("add `source: NODE/OUTPUT`"),
+                        );
                         return None;
                     }
                 }
@@ -311,7 +389,13 @@ impl Converter {
         match parse_source(text) {
             Ok(source) => spec.source = source,
             Err(help) => {
-                self.err(Diagnostic::error(at, format!("input `{name}`: `{text}` is not a valid source")).help(help));
+                self.err(
+                    Diagnostic::error(
+                        at,
+                        format!("input `{name}`: `{text}` is not a valid source"),
+                    )
+                    .help(help),
+                );
                 return None;
             }
         }
@@ -379,15 +463,24 @@ pub fn parse_source(text: &str) -> Result<Source, String> {
                 "millis" => v * 1e6,
                 "micros" => v * 1e3,
                 "nanos" => v,
-                other => return Err(format!("unknown timer unit `{other}`; use hz, secs, millis, micros or nanos")),
+                other => {
+                    return Err(format!(
+                        "unknown timer unit `{other}`; use hz, secs, millis, micros or nanos"
+                    ))
+                }
             };
-            Ok(Source::Timer { period_ns: period_ns.round().max(1.0) as u64 })
+            Ok(Source::Timer {
+                period_ns: period_ns.round().max(1.0) as u64,
+            })
         }
         [node, output] if !node.is_empty() && !output.is_empty() => Ok(Source::Node {
             node: node.to_string(),
             output: output.to_string(),
         }),
-        _ => Err("write NODE/OUTPUT (e.g. `camera/frame`) or a timer such as `gazeflow/timer/hz/30`".into()),
+        _ => Err(
+            "write NODE/OUTPUT (e.g. `camera/frame`) or a timer such as `gazeflow/timer/hz/30`"
+                .into(),
+        ),
     }
 }
 

@@ -129,7 +129,10 @@ impl Sources {
 }
 
 /// The closest of `candidates` to `word`, if close enough to be a likely typo.
-pub fn did_you_mean<'a>(word: &str, candidates: impl IntoIterator<Item = &'a str>) -> Option<&'a str> {
+pub fn did_you_mean<'a>(
+    word: &str,
+    candidates: impl IntoIterator<Item = &'a str>,
+) -> Option<&'a str> {
     candidates
         .into_iter()
         .map(|c| (edit_distance(word, c), c))
@@ -164,7 +167,10 @@ mod tests {
 
     #[test]
     fn suggests_close_names_only() {
-        assert_eq!(did_you_mean("restrat", ["restart", "inputs"]), Some("restart"));
+        assert_eq!(
+            did_you_mean("restrat", ["restart", "inputs"]),
+            Some("restart")
+        );
         assert_eq!(did_you_mean("xyz", ["restart", "inputs"]), None);
     }
 
@@ -172,7 +178,15 @@ mod tests {
     fn render_quotes_the_line() {
         let mut s = Sources::default();
         let i = s.add("g.yaml", "a: 1\nb: 2\n");
-        let d = Diagnostic::error(Loc { source: i, line: 2, column: 4 }, "bad").help("fix");
+        let d = Diagnostic::error(
+            Loc {
+                source: i,
+                line: 2,
+                column: 4,
+            },
+            "bad",
+        )
+        .help("fix");
         let r = s.render(&d);
         assert!(r.contains("--> g.yaml:2:4"), "{r}");
         assert!(r.contains("2 | b: 2"), "{r}");

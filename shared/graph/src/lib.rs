@@ -40,7 +40,11 @@ impl Loaded {
 
     /// All diagnostics rendered for a terminal.
     pub fn render(&self) -> String {
-        self.diagnostics.iter().map(|d| self.sources.render(d)).collect::<Vec<_>>().join("\n")
+        self.diagnostics
+            .iter()
+            .map(|d| self.sources.render(d))
+            .collect::<Vec<_>>()
+            .join("\n")
     }
 }
 
@@ -54,8 +58,19 @@ pub fn load(base: &Path, overlays: &[PathBuf], sets: &[String]) -> Loaded {
             Ok(t) => texts.push((path.display().to_string(), t)),
             Err(e) => {
                 let idx = sources.add(path.display().to_string(), "");
-                diagnostics.push(Diagnostic::error(Loc { source: idx, line: 0, column: 0 }, format!("cannot read {}: {e}", path.display())));
-                return Loaded { graph: None, diagnostics, sources };
+                diagnostics.push(Diagnostic::error(
+                    Loc {
+                        source: idx,
+                        line: 0,
+                        column: 0,
+                    },
+                    format!("cannot read {}: {e}", path.display()),
+                ));
+                return Loaded {
+                    graph: None,
+                    diagnostics,
+                    sources,
+                };
             }
         }
     }
@@ -78,7 +93,11 @@ pub fn load_texts(base: &Path, texts: &[(String, String)], sets: &[String]) -> L
         }
     }
     let Some(mut root) = root.filter(|_| diagnostics.is_empty()) else {
-        return Loaded { graph: None, diagnostics, sources };
+        return Loaded {
+            graph: None,
+            diagnostics,
+            sources,
+        };
     };
     for set in sets {
         let idx = sources.add(format!("--set {set}"), set.clone());
@@ -88,5 +107,9 @@ pub fn load_texts(base: &Path, texts: &[(String, String)], sets: &[String]) -> L
     }
     let mut conv = convert::Converter { diagnostics };
     let graph = conv.graph(&root, base);
-    Loaded { graph, diagnostics: conv.diagnostics, sources }
+    Loaded {
+        graph,
+        diagnostics: conv.diagnostics,
+        sources,
+    }
 }

@@ -139,11 +139,14 @@ impl Manifest {
             reason,
         };
         let tree = marked_yaml::parse_yaml(0, text).map_err(|e| invalid(e.to_string()))?;
-        let m: Manifest =
-            serde_json::from_value(crate::convert::to_json(&tree)).map_err(|e| invalid(e.to_string()))?;
+        let m: Manifest = serde_json::from_value(crate::convert::to_json(&tree))
+            .map_err(|e| invalid(e.to_string()))?;
         for (name, p) in m.inputs.iter().chain(m.outputs.iter()) {
             if p.message_kind().is_none() {
-                return Err(invalid(format!("port `{name}` has unknown type `{}`", p.kind)));
+                return Err(invalid(format!(
+                    "port `{name}` has unknown type `{}`",
+                    p.kind
+                )));
             }
         }
         Ok(m)
@@ -177,7 +180,9 @@ impl Manifest {
         loop {
             match child.try_wait() {
                 Ok(Some(_)) => break,
-                Ok(None) if Instant::now() < deadline => std::thread::sleep(Duration::from_millis(20)),
+                Ok(None) if Instant::now() < deadline => {
+                    std::thread::sleep(Duration::from_millis(20))
+                }
                 Ok(None) => {
                     let _ = child.kill();
                     let _ = child.wait();

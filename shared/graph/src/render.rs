@@ -36,7 +36,13 @@ pub fn mermaid(graph: &Graph) -> String {
             "  "
         };
         for n in nodes {
-            let _ = writeln!(s, "{indent}{}[\"{}<br/><small>{}</small>\"]", safe(&n.id), n.id, n.path);
+            let _ = writeln!(
+                s,
+                "{indent}{}[\"{}<br/><small>{}</small>\"]",
+                safe(&n.id),
+                n.id,
+                n.path
+            );
         }
         if machine.is_some() {
             s.push_str("  end\n");
@@ -46,11 +52,21 @@ pub fn mermaid(graph: &Graph) -> String {
         for (name, input) in &n.inputs {
             match &input.source {
                 Source::Node { node, output } => {
-                    let _ = writeln!(s, "  {} -- \"{output} → {name}\" --> {}", safe(node), safe(&n.id));
+                    let _ = writeln!(
+                        s,
+                        "  {} -- \"{output} → {name}\" --> {}",
+                        safe(node),
+                        safe(&n.id)
+                    );
                 }
                 Source::Timer { period_ns } => {
                     let t = format!("timer_{}_{}", safe(&n.id), safe(name));
-                    let _ = writeln!(s, "  {t}((\"{}\")) -- \"{name}\" --> {}", timer_label(*period_ns), safe(&n.id));
+                    let _ = writeln!(
+                        s,
+                        "  {t}((\"{}\")) -- \"{name}\" --> {}",
+                        timer_label(*period_ns),
+                        safe(&n.id)
+                    );
                 }
             }
         }
@@ -60,10 +76,16 @@ pub fn mermaid(graph: &Graph) -> String {
 
 /// Graphviz DOT text (`dot -Tsvg`).
 pub fn dot(graph: &Graph) -> String {
-    let mut s = format!("digraph \"{}\" {{\n  rankdir=LR;\n  node [shape=box, style=rounded];\n", graph.name);
+    let mut s = format!(
+        "digraph \"{}\" {{\n  rankdir=LR;\n  node [shape=box, style=rounded];\n",
+        graph.name
+    );
     for (machine, nodes) in by_machine(graph) {
         if let Some(m) = machine {
-            let _ = writeln!(s, "  subgraph \"cluster_{m}\" {{\n    label=\"machine: {m}\";");
+            let _ = writeln!(
+                s,
+                "  subgraph \"cluster_{m}\" {{\n    label=\"machine: {m}\";"
+            );
         }
         for n in nodes {
             let _ = writeln!(s, "    \"{}\" [label=\"{}\\n{}\"];", n.id, n.id, n.path);
@@ -76,7 +98,11 @@ pub fn dot(graph: &Graph) -> String {
         for (name, input) in &n.inputs {
             match &input.source {
                 Source::Node { node, output } => {
-                    let _ = writeln!(s, "  \"{node}\" -> \"{}\" [label=\"{output} → {name}\"];", n.id);
+                    let _ = writeln!(
+                        s,
+                        "  \"{node}\" -> \"{}\" [label=\"{output} → {name}\"];",
+                        n.id
+                    );
                 }
                 Source::Timer { period_ns } => {
                     let t = format!("timer:{}:{}", n.id, name);

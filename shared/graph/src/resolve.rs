@@ -39,7 +39,11 @@ pub fn find_workspace(start: &Path) -> Option<PathBuf> {
 pub fn resolve(graph_dir: &Path, workspace: Option<&Path>, path: &str) -> NodeProgram {
     if path.contains('/') || path.starts_with('.') {
         let p = Path::new(path);
-        return NodeProgram::File(if p.is_absolute() { p.to_path_buf() } else { graph_dir.join(p) });
+        return NodeProgram::File(if p.is_absolute() {
+            p.to_path_buf()
+        } else {
+            graph_dir.join(p)
+        });
     }
     if let Some(ws) = workspace {
         let dir = ws.join("nodes").join(path);
@@ -58,7 +62,11 @@ pub fn target_dir(workspace: &Path, profile: &str) -> PathBuf {
     let base = std::env::var_os("CARGO_TARGET_DIR")
         .map(PathBuf::from)
         .unwrap_or_else(|| workspace.join("target"));
-    let base = if base.is_absolute() { base } else { workspace.join(base) };
+    let base = if base.is_absolute() {
+        base
+    } else {
+        workspace.join(base)
+    };
     base.join(profile)
 }
 

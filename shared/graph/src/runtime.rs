@@ -91,12 +91,18 @@ pub fn service_settings(graph: &Graph, node: &str, output: &str) -> ServiceSetti
 }
 
 /// Computes every node's config. Nodes missing from `manifests` get only what the graph says.
-pub fn plan(graph: &Graph, manifests: &Manifests, control: Option<PathBuf>) -> BTreeMap<String, NodeConfig> {
+pub fn plan(
+    graph: &Graph,
+    manifests: &Manifests,
+    control: Option<PathBuf>,
+) -> BTreeMap<String, NodeConfig> {
     let mut out = BTreeMap::new();
     for node in &graph.nodes {
         let manifest = manifests.get(&node.id);
         let mut outputs = BTreeMap::new();
-        let mut names: Vec<String> = manifest.map(|m| m.outputs.keys().cloned().collect()).unwrap_or_default();
+        let mut names: Vec<String> = manifest
+            .map(|m| m.outputs.keys().cloned().collect())
+            .unwrap_or_default();
         names.extend(node.outputs.iter().cloned());
         names.sort();
         names.dedup();
@@ -127,7 +133,14 @@ pub fn plan(graph: &Graph, manifests: &Manifests, control: Option<PathBuf>) -> B
                         Some(service_name(src, output)),
                         service_settings(graph, src, output),
                     ),
-                    Source::Timer { .. } => (None, ServiceSettings { max_queue: 1, max_readers: 1, block: false }),
+                    Source::Timer { .. } => (
+                        None,
+                        ServiceSettings {
+                            max_queue: 1,
+                            max_readers: 1,
+                            block: false,
+                        },
+                    ),
                 };
                 let cfg = InputConfig {
                     source: input.source.clone(),

@@ -195,12 +195,15 @@ impl Graph {
         output: &'a str,
     ) -> impl Iterator<Item = (&'a NodeSpec, &'a str, &'a InputSpec)> + 'a {
         self.nodes.iter().flat_map(move |n| {
-            n.inputs.iter().filter_map(move |(name, input)| match &input.source {
-                Source::Node { node: src, output: out } if src == node && out == output => {
-                    Some((n, name.as_str(), input))
-                }
-                _ => None,
-            })
+            n.inputs
+                .iter()
+                .filter_map(move |(name, input)| match &input.source {
+                    Source::Node {
+                        node: src,
+                        output: out,
+                    } if src == node && out == output => Some((n, name.as_str(), input)),
+                    _ => None,
+                })
         })
     }
 }

@@ -23,18 +23,24 @@ fn load_error(source: usize, e: LoadError) -> Diagnostic {
     };
     match e {
         LoadError::TopLevelMustBeMapping(m) | LoadError::TopLevelMustBeSequence(m) => {
-            Diagnostic::error(at(&m), "a graph file must be a mapping with a `nodes:` list")
+            Diagnostic::error(
+                at(&m),
+                "a graph file must be a mapping with a `nodes:` list",
+            )
         }
-        LoadError::UnexpectedAnchor(m) => {
-            Diagnostic::error(at(&m), "YAML anchors and aliases are not supported in graph files")
-                .help("write the value out; use an overlay (-f) to share settings")
-        }
+        LoadError::UnexpectedAnchor(m) => Diagnostic::error(
+            at(&m),
+            "YAML anchors and aliases are not supported in graph files",
+        )
+        .help("write the value out; use an overlay (-f) to share settings"),
         LoadError::MappingKeyMustBeScalar(m) => {
             Diagnostic::error(at(&m), "mapping keys must be plain names")
         }
         LoadError::UnexpectedTag(m) => Diagnostic::error(at(&m), "YAML tags are not supported"),
-        LoadError::ScanError(m, err) => Diagnostic::error(at(&m), format!("YAML syntax error: {err}"))
-            .help("check indentation and that every `key: value` has a space after the colon"),
+        LoadError::ScanError(m, err) => {
+            Diagnostic::error(at(&m), format!("YAML syntax error: {err}"))
+                .help("check indentation and that every `key: value` has a space after the colon")
+        }
         LoadError::DuplicateKey(inner) => {
             let first = Loc::of(inner.prev_key.span());
             Diagnostic::error(
@@ -102,19 +108,32 @@ fn merge_nodes(base: &mut MarkedSequenceNode, over: &MarkedSequenceNode) {
 
 /// Applies one `--set node.key.key=value` override (registered as source `source`).
 pub fn apply_set(root: &mut Node, source: usize, text: &str) -> Result<(), Diagnostic> {
-    let loc = Loc { source, line: 1, column: 1 };
+    let loc = Loc {
+        source,
+        line: 1,
+        column: 1,
+    };
     let Some((path, value)) = text.split_once('=') else {
         return Err(Diagnostic::error(loc, format!("`--set {text}` has no `=`"))
             .help("write --set NODE.KEY=VALUE, e.g. --set camera.params.fps=15"));
     };
     let parts: Vec<&str> = path.split('.').collect();
     if parts.len() < 2 || parts.iter().any(|p| p.is_empty()) {
-        return Err(Diagnostic::error(loc, format!("`--set {path}` needs NODE.KEY"))
-            .help("e.g. --set camera.params.fps=15 or --set camera.path=./my-camera"));
+        return Err(
+            Diagnostic::error(loc, format!("`--set {path}` needs NODE.KEY"))
+                .help("e.g. --set camera.params.fps=15 or --set camera.path=./my-camera"),
+        );
     }
     let value_tree = parse(source, &format!("v: {value}"))?;
-    let Some(value_node) = value_tree.as_mapping().and_then(|m| m.get_node("v")).cloned() else {
-        return Err(Diagnostic::error(loc, format!("`{value}` is not a YAML value")));
+    let Some(value_node) = value_tree
+        .as_mapping()
+        .and_then(|m| m.get_node("v"))
+        .cloned()
+    else {
+        return Err(Diagnostic::error(
+            loc,
+            format!("`{value}` is not a YAML value"),
+        ));
     };
     let nodes = root
         .as_mapping_mut()
@@ -132,13 +151,18 @@ pub fn apply_set(root: &mut Node, source: usize, text: &str) -> Result<(), Diagn
         }
     };
     let Some(mut cur) = target else {
-        return Err(Diagnostic::error(loc, format!("`--set {path}`: no node `{}`", parts[0]))
-            .help(format!("nodes in this graph: {}", known.join(", "))));
+        return Err(
+            Diagnostic::error(loc, format!("`--set {path}`: no node `{}`", parts[0]))
+                .help(format!("nodes in this graph: {}", known.join(", "))),
+        );
     };
     for (i, part) in parts[1..].iter().enumerate() {
         let last = i == parts.len() - 2;
         let Some(map) = cur.as_mapping_mut() else {
-            return Err(Diagnostic::error(loc, format!("`--set {path}`: `{part}` is inside a value that is not a mapping")));
+            return Err(Diagnostic::error(
+                loc,
+                format!("`--set {path}`: `{part}` is inside a value that is not a mapping"),
+            ));
         };
         if last {
             map.insert(MarkedScalarNode::new(Span::new_blank(), *part), value_node);

@@ -143,9 +143,8 @@ impl Header {
             return Err(HeaderError::TooShort(sample.len()));
         }
         let u16_at = |i: usize| u16::from_le_bytes([sample[i], sample[i + 1]]);
-        let u32_at = |i: usize| {
-            u32::from_le_bytes([sample[i], sample[i + 1], sample[i + 2], sample[i + 3]])
-        };
+        let u32_at =
+            |i: usize| u32::from_le_bytes([sample[i], sample[i + 1], sample[i + 2], sample[i + 3]]);
         let u64_at = |i: usize| {
             let mut b = [0u8; 8];
             b.copy_from_slice(&sample[i..i + 8]);
@@ -207,7 +206,10 @@ mod tests {
 
     #[test]
     fn rejects_bad_input() {
-        assert_eq!(Header::read_from(&[0u8; 10]), Err(HeaderError::TooShort(10)));
+        assert_eq!(
+            Header::read_from(&[0u8; 10]),
+            Err(HeaderError::TooShort(10))
+        );
         assert_eq!(Header::read_from(&[0u8; 64]), Err(HeaderError::BadMagic));
         let mut buf = vec![0u8; HEADER_LEN];
         let mut h = Header::new(MessageKind::Bytes, "n");
@@ -215,11 +217,17 @@ mod tests {
         h.write_to(&mut buf);
         assert!(matches!(
             Header::read_from(&buf),
-            Err(HeaderError::Truncated { claimed: 1, actual: 0 })
+            Err(HeaderError::Truncated {
+                claimed: 1,
+                actual: 0
+            })
         ));
         h.payload_len = 0;
         h.version = 9;
         h.write_to(&mut buf);
-        assert_eq!(Header::read_from(&buf), Err(HeaderError::Version { found: 9 }));
+        assert_eq!(
+            Header::read_from(&buf),
+            Err(HeaderError::Version { found: 9 })
+        );
     }
 }

@@ -334,8 +334,16 @@ mod tests {
     #[test]
     fn lists_round_trip_and_reject_lies() {
         let pts = vec![
-            GazePoint { x_px: 1.5, y_px: -2.0, stamp_ns: 9 },
-            GazePoint { x_px: 847.0, y_px: 479.0, stamp_ns: 10 },
+            GazePoint {
+                x_px: 1.5,
+                y_px: -2.0,
+                stamp_ns: 9,
+            },
+            GazePoint {
+                x_px: 847.0,
+                y_px: 479.0,
+                stamp_ns: 10,
+            },
         ];
         let enc = GazePoint::encode_list(&pts);
         assert_eq!(GazePoint::decode_list(&enc), Ok(pts));
@@ -351,8 +359,14 @@ mod tests {
             width_px: 3.0,
             height_px: 4.0,
         }];
-        assert_eq!(Detection::decode_list(&Detection::encode_list(&dets)), Ok(dets));
-        let cmd = DriveCommand { steering_rad: 0.1, speed_mps: 2.0 };
+        assert_eq!(
+            Detection::decode_list(&Detection::encode_list(&dets)),
+            Ok(dets)
+        );
+        let cmd = DriveCommand {
+            steering_rad: 0.1,
+            speed_mps: 2.0,
+        };
         assert_eq!(DriveCommand::decode(&cmd.encode()), Ok(cmd));
         assert!(DriveCommand::decode(&[0u8; 3]).is_err());
     }

@@ -12,7 +12,7 @@ use std::io::{BufRead, BufReader, Write};
 use std::os::unix::net::UnixStream;
 use std::path::Path;
 use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::Arc;
+use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
 /// Message types of the control protocol, shared with the launcher.
@@ -69,43 +69,61 @@ pub fn join(
     outputs: BTreeMap<String, Arc<OutputCounters>>,
     inputs: BTreeMap<String, Arc<InputCounters>>,
     closed: ClosedFlags,
-) -> Result<(), NodeError> {
+) -> Result<Option<Arc<Reporter>>, NodeError> {
     let fail = |e: std::io::Error| NodeError::Control(format!("{}: {e}", socket.display()));
     let stream = UnixStream::connect(socket).map_err(fail)?;
     let mut writer = stream.try_clone().map_err(fail)?;
-    send(&mut writer, &NodeToLauncher::Hello { node: node.to_string(), pid: std::process::id() }).map_err(fail)?;
+    send(
+        &mut writer,
+        &NodeToLauncher::Hello {
+            node: node.to_string(),
+            pid: std::process::id(),
+        },
+    )
+    .map_err(fail)?;
     let mut reader = BufReader::new(stream);
     loop {
         if signals::stop_requested() {
-            return Ok(());
+            return Ok(None);
         }
         let mut line = String::new();
-        reader.get_mut().set_read_timeout(Some(Duration::from_millis(200))).map_err(fail)?;
+        reader
+            .get_mut()
+            .set_read_timeout(Some(Duration::from_millis(200)))
+            .map_err(fail)?;
         match reader.read_line(&mut line) {
-            Ok(0) => return Err(NodeError::Control("launcher closed the control socket before start".into())),
+            Ok(0) => {
+                return Err(NodeError::Control(
+                    "launcher closed the control socket before start".into(),
+                ))
+            }
             Ok(_) => match serde_json::from_str::<LauncherToNode>(&line) {
                 Ok(LauncherToNode::Go) => break,
                 Ok(LauncherToNode::Closed { input }) => mark_closed(&closed, &input),
                 Err(e) => eprintln!("gazeflow: ignoring bad control message: {e}"),
             },
-            Err(e) if matches!(e.kind(), std::io::ErrorKind::WouldBlock | std::io::ErrorKind::TimedOut) => {}
+            Err(e)
+                if matches!(
+                    e.kind(),
+                    std::io::ErrorKind::WouldBlock | std::io::ErrorKind::TimedOut
+                ) => {}
             Err(e) => return Err(fail(e)),
         }
     }
     let _ = reader.get_mut().set_read_timeout(None);
-    let node_id = node.to_string();
+    let reporter = Arc::new(Reporter {
+        node: node.to_string(),
+        writer: Mutex::new(writer),
+        outputs,
+        inputs,
+    });
+    let periodic = reporter.clone();
     std::thread::Builder::new()
         .name("gazeflow-stats".into())
-        .spawn(move || loop {
-            let msg = NodeToLauncher::Stats {
-                node: node_id.clone(),
-                outputs: outputs.iter().map(|(k, c)| (k.clone(), c.snapshot())).collect(),
-                inputs: inputs.iter().map(|(k, c)| (k.clone(), c.snapshot())).collect(),
-            };
-            if send(&mut writer, &msg).is_err() {
-                return;
+        .spawn(move || {
+            while periodic.report() {
+                std::thread::sleep(Duration::from_millis(500));
             }
-            std::thread::sleep(Duration::from_millis(500));
         })
         .map_err(|e| NodeError::Control(e.to_string()))?;
     std::thread::Builder::new()
@@ -120,7 +138,39 @@ pub fn join(
             }
         })
         .map_err(|e| NodeError::Control(e.to_string()))?;
-    Ok(())
+    Ok(Some(reporter))
+}
+
+/// Sends counters to the launcher: periodically, and once more when the node ends, so the
+/// launcher's totals are exact.
+pub struct Reporter {
+    node: String,
+    writer: Mutex<UnixStream>,
+    outputs: BTreeMap<String, Arc<OutputCounters>>,
+    inputs: BTreeMap<String, Arc<InputCounters>>,
+}
+
+impl Reporter {
+    /// Sends one report; false once the launcher is gone.
+    pub fn report(&self) -> bool {
+        let msg = NodeToLauncher::Stats {
+            node: self.node.clone(),
+            outputs: self
+                .outputs
+                .iter()
+                .map(|(k, c)| (k.clone(), c.snapshot()))
+                .collect(),
+            inputs: self
+                .inputs
+                .iter()
+                .map(|(k, c)| (k.clone(), c.snapshot()))
+                .collect(),
+        };
+        match self.writer.lock() {
+            Ok(mut w) => send(&mut w, &msg).is_ok(),
+            Err(_) => false,
+        }
+    }
 }
 
 fn mark_closed(closed: &ClosedFlags, input: &str) {

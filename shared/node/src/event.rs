@@ -1,7 +1,7 @@
 //! What [`crate::Node::next`] hands a node.
 
 use crate::output::Lineage;
-use gazeflow_msg::{FrameInfo, Header, PayloadError, HEADER_LEN, FRAME_INFO_LEN};
+use gazeflow_msg::{FrameInfo, Header, PayloadError, FRAME_INFO_LEN, HEADER_LEN};
 use gazeflow_transport::ReceivedSample;
 use std::rc::Rc;
 

@@ -33,35 +33,61 @@ pub(crate) struct Input {
 
 impl Input {
     pub fn new(name: &str, kind: MessageKind, feed: Feed, counters: Arc<InputCounters>) -> Self {
-        Self { name: name.into(), kind, feed, counters, last_warning: None }
+        Self {
+            name: name.into(),
+            kind,
+            feed,
+            counters,
+            last_warning: None,
+        }
     }
 
     /// The next valid message, if one is queued; malformed ones are counted and skipped.
-    pub fn try_message(&mut self) -> Result<Option<InputMessage>, gazeflow_transport::TransportError> {
-        let Feed::Shm { sub, last_sequence, .. } = &mut self.feed else {
+    pub fn try_message(
+        &mut self,
+    ) -> Result<Option<InputMessage>, gazeflow_transport::TransportError> {
+        let Feed::Shm {
+            sub, last_sequence, ..
+        } = &mut self.feed
+        else {
             return Ok(None);
         };
         while let Some(sample) = sub.try_receive()? {
             let header = match Header::read_from(sample.bytes()) {
                 Ok(h) if self.kind == MessageKind::Bytes || h.kind == self.kind as u16 => h,
                 Ok(h) => {
-                    let why = format!("type {} where {} was expected", h.kind().map(|k| k.name()).unwrap_or("unknown"), self.kind);
+                    let why = format!(
+                        "type {} where {} was expected",
+                        h.kind().map(|k| k.name()).unwrap_or("unknown"),
+                        self.kind
+                    );
                     Self::reject(&self.counters, &mut self.last_warning, &self.name, &why);
                     continue;
                 }
                 Err(e) => {
-                    Self::reject(&self.counters, &mut self.last_warning, &self.name, &e.to_string());
+                    Self::reject(
+                        &self.counters,
+                        &mut self.last_warning,
+                        &self.name,
+                        &e.to_string(),
+                    );
                     continue;
                 }
             };
             if let Some(last) = *last_sequence {
                 if header.sequence > last + 1 {
-                    self.counters.dropped.fetch_add(header.sequence - last - 1, Ordering::Relaxed);
+                    self.counters
+                        .dropped
+                        .fetch_add(header.sequence - last - 1, Ordering::Relaxed);
                 }
             }
             *last_sequence = Some(header.sequence);
             self.counters.received.fetch_add(1, Ordering::Relaxed);
-            return Ok(Some(InputMessage { input: self.name.clone(), header, sample }));
+            return Ok(Some(InputMessage {
+                input: self.name.clone(),
+                header,
+                sample,
+            }));
         }
         Ok(None)
     }
@@ -89,7 +115,10 @@ impl Input {
         if missed > 0 {
             self.counters.dropped.fetch_add(missed, Ordering::Relaxed);
         }
-        Some(Event::Tick { input: self.name.clone(), missed })
+        Some(Event::Tick {
+            input: self.name.clone(),
+            missed,
+        })
     }
 
     /// When this input's timer is next due.
@@ -103,7 +132,9 @@ impl Input {
     /// Whether upstream finished and the end was already reported (or this input never ends).
     pub fn is_finished(&self) -> bool {
         match &self.feed {
-            Feed::Shm { closed_reported, .. } => *closed_reported,
+            Feed::Shm {
+                closed_reported, ..
+            } => *closed_reported,
             Feed::Timer { .. } => false,
         }
     }

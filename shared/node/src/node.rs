@@ -32,11 +32,22 @@ pub struct Node {
     outputs: BTreeMap<String, Output>,
     round_robin: usize,
     wake_fd: i32,
+    reporter: Option<Arc<control::Reporter>>,
+}
+
+impl Drop for Node {
+    fn drop(&mut self) {
+        if let Some(r) = &self.reporter {
+            r.report();
+        }
+    }
 }
 
 impl std::fmt::Debug for Node {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("Node").field("id", &self.config.node_id).finish_non_exhaustive()
+        f.debug_struct("Node")
+            .field("id", &self.config.node_id)
+            .finish_non_exhaustive()
     }
 }
 
@@ -44,12 +55,17 @@ fn service_options(s: &ServiceSettings) -> ServiceOptions {
     ServiceOptions {
         max_queue: s.max_queue,
         max_readers: s.max_readers,
-        policy: if s.block { OverflowPolicy::Block } else { OverflowPolicy::DropOldest },
+        policy: if s.block {
+            OverflowPolicy::Block
+        } else {
+            OverflowPolicy::DropOldest
+        },
     }
 }
 
 fn kind_of(name: &str) -> Result<MessageKind, NodeError> {
-    name.parse().map_err(|e: gazeflow_msg::UnknownKind| NodeError::Config(e.to_string()))
+    name.parse()
+        .map_err(|e: gazeflow_msg::UnknownKind| NodeError::Config(e.to_string()))
 }
 
 /// Handles `--describe` and `--help` for a node with manifest `manifest_yaml`; exits if asked.
@@ -72,8 +88,16 @@ fn answer_cli(manifest: &Manifest) {
         }
         println!("params:");
         for (name, p) in &manifest.params {
-            let default = p.default.as_ref().map(|d| format!(" (default {d})")).unwrap_or_default();
-            println!("  {name:<16} {:<14} {}{default}", format!("{:?}", p.ty).to_lowercase(), p.doc);
+            let default = p
+                .default
+                .as_ref()
+                .map(|d| format!(" (default {d})"))
+                .unwrap_or_default();
+            println!(
+                "  {name:<16} {:<14} {}{default}",
+                format!("{:?}", p.ty).to_lowercase(),
+                p.doc
+            );
         }
         std::process::exit(0);
     }
@@ -83,7 +107,8 @@ impl Node {
     /// Joins the graph with the settings in `GAZEFLOW_NODE_CONFIG`, answering `--describe` and
     /// `--help` from `manifest_yaml` (the node's `node.yaml`, usually via `include_str!`).
     pub fn from_env(manifest_yaml: &str) -> Result<Self, NodeError> {
-        let manifest = Manifest::from_yaml("node.yaml", manifest_yaml).map_err(|e| NodeError::Config(e.to_string()))?;
+        let manifest = Manifest::from_yaml("node.yaml", manifest_yaml)
+            .map_err(|e| NodeError::Config(e.to_string()))?;
         answer_cli(&manifest);
         let raw = std::env::var(CONFIG_ENV).map_err(|_| {
             NodeError::Config(format!(
@@ -91,10 +116,12 @@ impl Node {
             ))
         })?;
         let text = match raw.strip_prefix('@') {
-            Some(path) => std::fs::read_to_string(path).map_err(|e| NodeError::Config(format!("{path}: {e}")))?,
+            Some(path) => std::fs::read_to_string(path)
+                .map_err(|e| NodeError::Config(format!("{path}: {e}")))?,
             None => raw,
         };
-        let mut config: NodeConfig = serde_json::from_str(&text).map_err(|e| NodeError::Config(format!("invalid {CONFIG_ENV}: {e}")))?;
+        let mut config: NodeConfig = serde_json::from_str(&text)
+            .map_err(|e| NodeError::Config(format!("invalid {CONFIG_ENV}: {e}")))?;
         config.params = manifest.resolve_params(&config.params);
         Self::with_config(config, Some(manifest))
     }
@@ -107,9 +134,19 @@ impl Node {
         let mut out_counters = BTreeMap::new();
         for (name, out) in &config.outputs {
             let counters = Arc::new(OutputCounters::default());
-            let publisher = session.publisher(&out.service, &service_options(&out.service_settings), 4096)?;
+            let publisher =
+                session.publisher(&out.service, &service_options(&out.service_settings), 4096)?;
             out_counters.insert(name.clone(), counters.clone());
-            outputs.insert(name.clone(), Output::new(name.clone(), kind_of(&out.kind)?, config.node_id.clone(), publisher, counters));
+            outputs.insert(
+                name.clone(),
+                Output::new(
+                    name.clone(),
+                    kind_of(&out.kind)?,
+                    config.node_id.clone(),
+                    publisher,
+                    counters,
+                ),
+            );
         }
         let mut inputs = Vec::new();
         let mut in_counters = BTreeMap::new();
@@ -120,19 +157,29 @@ impl Node {
             let feed = match (&input.source, &input.service) {
                 (Source::Timer { period_ns }, _) => {
                     let period = Duration::from_nanos((*period_ns).max(1));
-                    Feed::Timer { period, next: Instant::now() + period }
+                    Feed::Timer {
+                        period,
+                        next: Instant::now() + period,
+                    }
                 }
                 (Source::Node { .. }, Some(service)) => {
                     let mut opts = service_options(&input.service_settings);
                     opts.policy = match input.policy {
                         QueuePolicy::Block => OverflowPolicy::Block,
-                        QueuePolicy::DropOldest if input.service_settings.block => OverflowPolicy::Block,
+                        QueuePolicy::DropOldest if input.service_settings.block => {
+                            OverflowPolicy::Block
+                        }
                         QueuePolicy::DropOldest => OverflowPolicy::DropOldest,
                     };
                     let sub = session.subscriber(service, &opts, input.queue_size)?;
                     let closed = Arc::new(AtomicBool::new(false));
                     closed_flags.insert(name.clone(), closed.clone());
-                    Feed::Shm { sub, last_sequence: None, closed, closed_reported: false }
+                    Feed::Shm {
+                        sub,
+                        last_sequence: None,
+                        closed,
+                        closed_reported: false,
+                    }
                 }
                 (Source::Node { .. }, None) => {
                     return Err(NodeError::Config(format!("input `{name}` has no service")));
@@ -140,9 +187,16 @@ impl Node {
             };
             inputs.push(Input::new(name, kind_of(&input.kind)?, feed, counters));
         }
-        if let Some(socket) = &config.control {
-            control::join(socket, &config.node_id, out_counters, in_counters, closed_flags)?;
-        }
+        let reporter = match &config.control {
+            Some(socket) => control::join(
+                socket,
+                &config.node_id,
+                out_counters,
+                in_counters,
+                closed_flags,
+            )?,
+            None => None,
+        };
         // Timers start when the graph starts, not when the ports were created.
         let now = Instant::now();
         for input in &mut inputs {
@@ -150,7 +204,16 @@ impl Node {
                 *next = now + *period;
             }
         }
-        Ok(Self { config, manifest, _session: session, inputs, outputs, round_robin: 0, wake_fd })
+        Ok(Self {
+            config,
+            manifest,
+            _session: session,
+            inputs,
+            outputs,
+            round_robin: 0,
+            wake_fd,
+            reporter,
+        })
     }
 
     /// This node's id in the graph.
@@ -170,14 +233,28 @@ impl Node {
 
     /// One param, deserialized into `T`.
     pub fn param<T: DeserializeOwned>(&self, name: &str) -> Result<T, NodeError> {
-        let v = self.config.params.get(name).ok_or_else(|| NodeError::Param { name: name.into(), reason: "not set and no default".into() })?;
-        serde_json::from_value(v.clone()).map_err(|e| NodeError::Param { name: name.into(), reason: e.to_string() })
+        let v = self
+            .config
+            .params
+            .get(name)
+            .ok_or_else(|| NodeError::Param {
+                name: name.into(),
+                reason: "not set and no default".into(),
+            })?;
+        serde_json::from_value(v.clone()).map_err(|e| NodeError::Param {
+            name: name.into(),
+            reason: e.to_string(),
+        })
     }
 
     /// All params, deserialized into a settings struct.
     pub fn params<T: DeserializeOwned>(&self) -> Result<T, NodeError> {
-        serde_json::from_value(serde_json::Value::Object(self.config.params.clone()))
-            .map_err(|e| NodeError::Param { name: "(all)".into(), reason: e.to_string() })
+        serde_json::from_value(serde_json::Value::Object(self.config.params.clone())).map_err(|e| {
+            NodeError::Param {
+                name: "(all)".into(),
+                reason: e.to_string(),
+            }
+        })
     }
 
     /// Takes output `name` out of the node, so it can be written while events are read.
@@ -186,7 +263,13 @@ impl Node {
             node: self.config.node_id.clone(),
             what: "output",
             name: name.into(),
-            have: self.config.outputs.keys().cloned().collect::<Vec<_>>().join(", "),
+            have: self
+                .config
+                .outputs
+                .keys()
+                .cloned()
+                .collect::<Vec<_>>()
+                .join(", "),
         })
     }
 
@@ -253,7 +336,11 @@ impl Node {
     fn closed_input(&mut self) -> Result<Option<Event>, NodeError> {
         for input in &mut self.inputs {
             let is_closed = match &input.feed {
-                Feed::Shm { closed, closed_reported: false, .. } => closed.load(Ordering::SeqCst),
+                Feed::Shm {
+                    closed,
+                    closed_reported: false,
+                    ..
+                } => closed.load(Ordering::SeqCst),
                 _ => false,
             };
             if is_closed {
@@ -261,10 +348,15 @@ impl Node {
                 if let Some(msg) = input.try_message()? {
                     return Ok(Some(Event::Input(msg)));
                 }
-                if let Feed::Shm { closed_reported, .. } = &mut input.feed {
+                if let Feed::Shm {
+                    closed_reported, ..
+                } = &mut input.feed
+                {
                     *closed_reported = true;
                 }
-                return Ok(Some(Event::InputClosed { input: input.name.clone() }));
+                return Ok(Some(Event::InputClosed {
+                    input: input.name.clone(),
+                }));
             }
         }
         Ok(None)
@@ -277,16 +369,39 @@ impl Node {
                 timeout = timeout.min(d.saturating_duration_since(now));
             }
         }
-        let mut fds = vec![libc::pollfd { fd: self.wake_fd, events: libc::POLLIN, revents: 0 }];
+        let mut fds = vec![libc::pollfd {
+            fd: self.wake_fd,
+            events: libc::POLLIN,
+            revents: 0,
+        }];
         for input in &self.inputs {
-            if let Feed::Shm { sub, closed_reported: false, .. } = &input.feed {
-                fds.push(libc::pollfd { fd: sub.wake_fd(), events: libc::POLLIN, revents: 0 });
+            if let Feed::Shm {
+                sub,
+                closed_reported: false,
+                ..
+            } = &input.feed
+            {
+                fds.push(libc::pollfd {
+                    fd: sub.wake_fd(),
+                    events: libc::POLLIN,
+                    revents: 0,
+                });
             }
         }
-        let ts = libc::timespec { tv_sec: timeout.as_secs() as libc::time_t, tv_nsec: timeout.subsec_nanos() as libc::c_long };
+        let ts = libc::timespec {
+            tv_sec: timeout.as_secs() as libc::time_t,
+            tv_nsec: timeout.subsec_nanos() as libc::c_long,
+        };
         // SAFETY: `fds` is a live, correctly sized array of pollfd; the timespec lives on the
         // stack for the call; no signal mask is passed.
-        unsafe { libc::ppoll(fds.as_mut_ptr(), fds.len() as libc::nfds_t, &ts, std::ptr::null()) };
+        unsafe {
+            libc::ppoll(
+                fds.as_mut_ptr(),
+                fds.len() as libc::nfds_t,
+                &ts,
+                std::ptr::null(),
+            )
+        };
     }
 }
 

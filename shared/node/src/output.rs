@@ -46,7 +46,14 @@ impl Output {
         publisher: Publisher,
         counters: Arc<OutputCounters>,
     ) -> Self {
-        Self { name, kind, producer, publisher, sequence: 0, counters }
+        Self {
+            name,
+            kind,
+            producer,
+            publisher,
+            sequence: 0,
+            counters,
+        }
     }
 
     /// The output's name in the graph.

@@ -36,3 +36,34 @@ pub fn shm_files(namespace: &str) -> Vec<std::path::PathBuf> {
         .map(|e| e.path())
         .collect()
 }
+
+/// Once no process of graph `namespace` is alive, removes what iceoryx2 keeps on purpose (the
+/// persistent node-counter segment) and anything else under the graph's prefix, so a clean
+/// stop leaves nothing of ours in `/dev/shm`. Returns the files removed; does nothing while any
+/// node of the graph still lives.
+pub fn remove_idle_namespace(namespace: &str) -> Result<usize, TransportError> {
+    let config = config_for(namespace)?;
+    let mut alive = 0;
+    Node::<Ipc>::list(&config, |state| {
+        if matches!(
+            state,
+            NodeState::Alive(_) | NodeState::Inaccessible(_) | NodeState::Undefined(_)
+        ) {
+            alive += 1;
+        }
+        CallbackProgression::Continue
+    })
+    .map_err(|e| TransportError::Node {
+        node: "(cleanup)".into(),
+        reason: format!("{e:?}"),
+    })?;
+    if alive > 0 {
+        return Ok(0);
+    }
+    let files = shm_files(namespace);
+    let n = files
+        .iter()
+        .filter(|f| std::fs::remove_file(f).is_ok())
+        .count();
+    Ok(n)
+}

@@ -17,10 +17,10 @@ mod publisher;
 mod session;
 mod subscriber;
 
-pub use cleanup::{cleanup_stale, shm_files};
+pub use cleanup::{cleanup_stale, remove_idle_namespace, shm_files};
 pub use options::{OverflowPolicy, ServiceOptions};
 pub use publisher::{LoanedSample, Publisher};
-pub use session::{shm_prefix, service_name, Session, TransportError};
+pub use session::{service_name, shm_prefix, Session, TransportError};
 pub use subscriber::{ReceivedSample, Subscriber};
 
 /// The iceoryx2 service flavour used between processes.

@@ -1,0 +1,12 @@
+//! `gazeflow bench NAME`: measurements that print a table, or one JSON object per case.
+
+pub mod transport;
+
+/// Percentile `q` (0..1) of sorted values.
+pub fn percentile(sorted: &[f64], q: f64) -> f64 {
+    if sorted.is_empty() {
+        return 0.0;
+    }
+    let idx = ((sorted.len() as f64 - 1.0) * q).round() as usize;
+    sorted[idx.min(sorted.len() - 1)]
+}

@@ -1,0 +1,209 @@
+//! One-way node-to-node latency over the SDK between two processes, per payload size.
+//!
+//! The writer loans a sample, stamps the header and sends (payload untouched: the point is that
+//! latency does not grow with size); the reader wakes on the event, reads the header and
+//! records `now - publish_ns`. Warm-up messages (first segment mappings) are not counted.
+
+use super::percentile;
+use anyhow::{bail, Context, Result};
+use gazeflow_graph::runtime::{InputConfig, NodeConfig, OutputConfig, ServiceSettings};
+use gazeflow_graph::{QueuePolicy, Source};
+use gazeflow_node::{Event, Lineage, Node};
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+use std::io::{BufRead, BufReader};
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+const WARMUP: u64 = 100;
+const DEFAULT_SIZES: [usize; 4] = [1024, 848 * 480 * 3, 8_000_000, 3840 * 2160 * 3];
+
+#[derive(Serialize, Deserialize)]
+struct ReaderJob {
+    namespace: String,
+    service: String,
+    count: u64,
+}
+
+/// Result of one size.
+#[derive(Serialize, Deserialize, Debug)]
+struct Case {
+    size_bytes: usize,
+    count: u64,
+    p50_us: f64,
+    p99_us: f64,
+    p999_us: f64,
+    max_us: f64,
+    lost: u64,
+}
+
+fn settings() -> ServiceSettings {
+    ServiceSettings {
+        max_queue: 16,
+        max_readers: 2,
+        block: false,
+    }
+}
+
+fn reader_config(job: &ReaderJob) -> NodeConfig {
+    let mut inputs = BTreeMap::new();
+    inputs.insert(
+        "data".to_string(),
+        InputConfig {
+            source: Source::Node {
+                node: "writer".into(),
+                output: "data".into(),
+            },
+            service: Some(job.service.clone()),
+            kind: "bytes".into(),
+            queue_size: 16,
+            policy: QueuePolicy::DropOldest,
+            service_settings: settings(),
+        },
+    );
+    NodeConfig {
+        graph: job.namespace.clone(),
+        node_id: "reader".into(),
+        params: Default::default(),
+        inputs,
+        outputs: BTreeMap::new(),
+        control: None,
+    }
+}
+
+fn writer_config(job: &ReaderJob) -> NodeConfig {
+    let mut outputs = BTreeMap::new();
+    outputs.insert(
+        "data".to_string(),
+        OutputConfig {
+            service: job.service.clone(),
+            kind: "bytes".into(),
+            service_settings: settings(),
+        },
+    );
+    NodeConfig {
+        graph: job.namespace.clone(),
+        node_id: "writer".into(),
+        params: Default::default(),
+        inputs: BTreeMap::new(),
+        outputs,
+        control: None,
+    }
+}
+
+fn run_reader(job_json: &str) -> Result<i32> {
+    let job: ReaderJob = serde_json::from_str(job_json).context("bad reader job")?;
+    let mut node = Node::with_config(reader_config(&job), None)?;
+    println!("ready");
+    let total = WARMUP + job.count;
+    let mut lat_us = Vec::with_capacity(job.count as usize);
+    let mut received = 0u64;
+    let mut last_arrival = Instant::now();
+    let stop_after = Duration::from_secs(3);
+    while received < total && last_arrival.elapsed() < stop_after {
+        // next() sleeps at most 200 ms without data, so the silence check above runs.
+        let Some(Event::Input(msg)) = node.next()? else {
+            continue;
+        };
+        let now = gazeflow_msg::time::now_ns();
+        last_arrival = Instant::now();
+        received += 1;
+        if msg.header.sequence >= WARMUP {
+            lat_us.push(now.saturating_sub(msg.header.publish_ns) as f64 / 1e3);
+        }
+    }
+    lat_us.sort_by(f64::total_cmp);
+    let case = Case {
+        size_bytes: 0,
+        count: lat_us.len() as u64,
+        p50_us: percentile(&lat_us, 0.5),
+        p99_us: percentile(&lat_us, 0.99),
+        p999_us: percentile(&lat_us, 0.999),
+        max_us: lat_us.last().copied().unwrap_or(0.0),
+        lost: total.saturating_sub(received),
+    };
+    println!("{}", serde_json::to_string(&case)?);
+    Ok(0)
+}
+
+fn run_case(size: usize, count: u64, rate: f64) -> Result<Case> {
+    let job = ReaderJob {
+        namespace: format!("bench_{}", std::process::id()),
+        service: format!("gazeflow/bench/s{size}"),
+        count,
+    };
+    let mut child = Command::new(std::env::current_exe()?)
+        .args([
+            "bench",
+            "transport",
+            "--reader",
+            &serde_json::to_string(&job)?,
+        ])
+        .stdout(Stdio::piped())
+        .spawn()
+        .context("cannot start the reader process")?;
+    let mut lines = BufReader::new(child.stdout.take().context("reader stdout")?).lines();
+    let mut writer = Node::with_config(writer_config(&job), None)?;
+    let mut out = writer.take_output("data")?;
+    match lines.next() {
+        Some(Ok(l)) if l == "ready" => {}
+        other => bail!("reader did not start: {other:?}"),
+    }
+    std::thread::sleep(Duration::from_millis(100));
+    let period = (rate > 0.0).then(|| Duration::from_secs_f64(1.0 / rate));
+    let start = Instant::now();
+    for i in 0..WARMUP + count {
+        if let Some(p) = period {
+            let due = start + p * i as u32;
+            while Instant::now() < due {
+                std::thread::sleep(
+                    due.saturating_duration_since(Instant::now())
+                        .min(Duration::from_micros(500)),
+                );
+            }
+        }
+        out.send_with(size, Lineage::default(), |_| {})?;
+    }
+    let line = lines.next().context("reader ended without a result")??;
+    let _ = child.wait();
+    let mut case: Case = serde_json::from_str(&line)?;
+    case.size_bytes = size;
+    Ok(case)
+}
+
+/// Entry point of `gazeflow bench transport`.
+pub fn main(
+    json: bool,
+    count: usize,
+    rate: f64,
+    sizes: &[usize],
+    reader: Option<&str>,
+) -> Result<i32> {
+    if let Some(job) = reader {
+        return run_reader(job);
+    }
+    let sizes = if sizes.is_empty() {
+        DEFAULT_SIZES.to_vec()
+    } else {
+        sizes.to_vec()
+    };
+    if !json {
+        println!("one-way latency, writer -> reader process, {count} messages per size at {rate} msg/s (event wake-up)");
+        println!(
+            "{:>12} {:>7} {:>9} {:>9} {:>9} {:>9} {:>6}",
+            "size_bytes", "count", "p50_us", "p99_us", "p99.9_us", "max_us", "lost"
+        );
+    }
+    for size in sizes {
+        let c = run_case(size, count as u64, rate)?;
+        if json {
+            println!("{}", serde_json::to_string(&c)?);
+        } else {
+            println!(
+                "{:>12} {:>7} {:>9.1} {:>9.1} {:>9.1} {:>9.1} {:>6}",
+                c.size_bytes, c.count, c.p50_us, c.p99_us, c.p999_us, c.max_us, c.lost
+            );
+        }
+    }
+    Ok(0)
+}

@@ -1,0 +1,145 @@
+//! Command-line syntax of `gazeflow`.
+
+use clap::{Args, Parser, Subcommand, ValueEnum};
+use std::path::PathBuf;
+
+/// gazeflow: a dataflow runtime for robot perception and learning.
+///
+/// Nodes run as separate processes and pass frames zero-copy through shared memory. A graph
+/// file (dataflow.yaml) wires them; `gazeflow run dataflow.yaml` starts it.
+#[derive(Debug, Parser)]
+#[command(name = "gazeflow", version, about, long_about)]
+pub struct Cli {
+    /// What to do.
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// A graph file plus the overlays and overrides applied to it.
+#[derive(Debug, Args, Clone)]
+pub struct GraphArgs {
+    /// The graph file (dataflow.yaml).
+    pub file: PathBuf,
+    /// Overlay files merged by node id, in order (swap a node by changing its `path`).
+    #[arg(short = 'f', long = "overlay", value_name = "OVERLAY")]
+    pub overlays: Vec<PathBuf>,
+    /// Override one value: NODE.KEY=VALUE, e.g. camera.params.fps=15.
+    #[arg(long = "set", value_name = "NODE.KEY=VALUE")]
+    pub sets: Vec<String>,
+}
+
+/// Output format of `gazeflow graph`.
+#[derive(Debug, Clone, Copy, ValueEnum)]
+pub enum GraphFormat {
+    /// Mermaid flowchart (renders on GitHub).
+    Mermaid,
+    /// Graphviz DOT.
+    Dot,
+}
+
+/// Subcommands.
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Run a graph: build its workspace nodes, start every node, supervise, stop on Ctrl-C.
+    Run {
+        /// The graph.
+        #[command(flatten)]
+        graph: GraphArgs,
+        /// Stop after this many seconds.
+        #[arg(long = "for", value_name = "SECONDS")]
+        duration: Option<f64>,
+        /// Seconds between SIGTERM and SIGKILL when stopping.
+        #[arg(long, default_value_t = 5.0)]
+        grace: f64,
+        /// Do not run cargo; start the binaries that are there.
+        #[arg(long)]
+        no_build: bool,
+        /// Build and run workspace nodes in release mode.
+        #[arg(long)]
+        release: bool,
+        /// Do not echo node output on the console (it still goes to the log files).
+        #[arg(short, long)]
+        quiet: bool,
+    },
+    /// Check a graph without running it; exit 1 on any error.
+    Check {
+        /// The graph.
+        #[command(flatten)]
+        graph: GraphArgs,
+    },
+    /// Print the graph as Mermaid or DOT (machines as clusters).
+    Graph {
+        /// The graph.
+        #[command(flatten)]
+        graph: GraphArgs,
+        /// Output format.
+        #[arg(long, value_enum, default_value_t = GraphFormat::Mermaid)]
+        format: GraphFormat,
+    },
+    /// Print the settings a node is started with, to run it by hand (GAZEFLOW_NODE_CONFIG).
+    Env {
+        /// The graph.
+        #[command(flatten)]
+        graph: GraphArgs,
+        /// Node id.
+        #[arg(long)]
+        node: String,
+    },
+    /// List running graphs: nodes, PIDs, restarts, message rates and drops.
+    List {
+        /// One JSON object per graph.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Show a node's log file.
+    Logs {
+        /// Node id.
+        node: String,
+        /// Graph name, when several are running or for a finished run.
+        #[arg(long)]
+        graph: Option<String>,
+        /// Keep printing new lines.
+        #[arg(short, long)]
+        follow: bool,
+    },
+    /// Restart one node of a running graph, optionally with another program.
+    Restart {
+        /// Node id.
+        node: String,
+        /// New `path` for the node (a workspace node, file or program).
+        #[arg(long)]
+        path: Option<String>,
+        /// Graph name, when several are running.
+        #[arg(long)]
+        graph: Option<String>,
+    },
+    /// Measure: `transport` (node-to-node latency over shared memory).
+    Bench {
+        /// Which benchmark.
+        #[command(subcommand)]
+        which: BenchCommand,
+    },
+}
+
+/// Benchmarks.
+#[derive(Debug, Subcommand)]
+pub enum BenchCommand {
+    /// One-way latency between two processes over the SDK, per payload size.
+    Transport {
+        /// One JSON object per case.
+        #[arg(long)]
+        json: bool,
+        /// Messages per size.
+        #[arg(long, default_value_t = 5000)]
+        count: usize,
+        /// Messages per second sent (0 = as fast as the reader keeps up).
+        #[arg(long, default_value_t = 1000.0)]
+        rate: f64,
+        /// Payload sizes in bytes (default: 1 KB, 1.2 MB, 8 MB, 24.9 MB).
+        #[arg(long, value_delimiter = ',')]
+        sizes: Vec<usize>,
+        /// Internal: run as the reader process.
+        #[arg(long, hide = true)]
+        reader: Option<String>,
+    },
+}

@@ -1,0 +1,41 @@
+//! One function per subcommand; each returns the process exit code.
+
+mod graph_file;
+mod inspect;
+mod run;
+
+use crate::cli::{BenchCommand, Cli, Command};
+use anyhow::Result;
+
+/// Runs the chosen subcommand.
+pub fn dispatch(cli: Cli) -> Result<i32> {
+    match cli.command {
+        Command::Run {
+            graph,
+            duration,
+            grace,
+            no_build,
+            release,
+            quiet,
+        } => run::run(&graph, duration, grace, no_build, release, quiet),
+        Command::Check { graph } => graph_file::check_command(&graph),
+        Command::Graph { graph, format } => graph_file::graph_command(&graph, format),
+        Command::Env { graph, node } => graph_file::env_command(&graph, &node),
+        Command::List { json } => inspect::list(json),
+        Command::Logs {
+            node,
+            graph,
+            follow,
+        } => inspect::logs(&node, graph.as_deref(), follow),
+        Command::Restart { node, path, graph } => inspect::restart(&node, path, graph.as_deref()),
+        Command::Bench { which } => match which {
+            BenchCommand::Transport {
+                json,
+                count,
+                rate,
+                sizes,
+                reader,
+            } => crate::bench::transport::main(json, count, rate, &sizes, reader.as_deref()),
+        },
+    }
+}

@@ -1,0 +1,87 @@
+//! `gazeflow run`: start every node of a graph as its own process, hold them at a start-up
+//! barrier until all ports exist, supervise them with their restart policies, and stop them in
+//! order on Ctrl-C, SIGTERM, `--for`, or when every source has finished.
+
+pub mod build;
+pub mod rundir;
+pub mod server;
+pub mod spawn;
+pub mod state;
+mod supervisor;
+
+use anyhow::{bail, Context, Result};
+use gazeflow_graph::check::Manifests;
+use gazeflow_graph::resolve::{find_workspace, resolve, NodeProgram};
+use gazeflow_graph::Graph;
+use std::path::{Path, PathBuf};
+use std::time::Duration;
+
+pub use supervisor::Outcome;
+
+/// Options of one run.
+#[derive(Debug, Clone)]
+pub struct RunOptions {
+    /// Stop after this long.
+    pub duration: Option<Duration>,
+    /// Grace period between SIGTERM and SIGKILL at stop.
+    pub grace: Duration,
+    /// Skip `cargo build`.
+    pub no_build: bool,
+    /// Cargo profile of workspace nodes.
+    pub profile: String,
+    /// Echo node output on the console.
+    pub echo: bool,
+    /// Folder for `.gazeflow/logs`.
+    pub workdir: PathBuf,
+}
+
+/// Everything needed to (re)start one node.
+pub(crate) fn node_command(
+    graph: &Graph,
+    workspace: Option<&Path>,
+    profile: &str,
+    path: &str,
+    args: &[String],
+) -> (PathBuf, Vec<String>, Option<String>) {
+    let program = resolve(&graph.base_dir, workspace, path);
+    let (prog, mut all_args) = program.command(workspace, profile);
+    all_args.extend(args.iter().cloned());
+    let crate_name = match program {
+        NodeProgram::Workspace { name, .. } => Some(name),
+        _ => None,
+    };
+    (prog, all_args, crate_name)
+}
+
+/// Runs a checked graph until it ends; returns how it went.
+pub fn run(graph: &Graph, manifests: &Manifests, opts: &RunOptions) -> Result<Outcome> {
+    let workspace = find_workspace(&graph.base_dir);
+    let crates: Vec<String> = graph
+        .nodes
+        .iter()
+        .filter_map(|n| {
+            node_command(graph, workspace.as_deref(), &opts.profile, &n.path, &n.args).2
+        })
+        .collect::<std::collections::BTreeSet<_>>()
+        .into_iter()
+        .collect();
+    if !opts.no_build && !crates.is_empty() {
+        let ws = workspace
+            .as_deref()
+            .context("workspace nodes are used but no workspace with nodes/ was found")?;
+        eprintln!(
+            "[gazeflow] building {} ({})",
+            crates.join(", "),
+            opts.profile
+        );
+        build::build(ws, &crates, &opts.profile)?;
+    }
+    if let Some(pid) = rundir::live_launcher(&graph.name) {
+        bail!("graph `{}` is already running (launcher pid {pid}); stop it first, or set another `name:` in the graph file", graph.name);
+    }
+    let cleaned = gazeflow_transport::cleanup_stale(&graph.name).unwrap_or(0);
+    if cleaned > 0 {
+        eprintln!("[gazeflow] removed shared memory of {cleaned} dead process(es) from an earlier run of `{}`", graph.name);
+    }
+    supervisor::Supervisor::start(graph, manifests, workspace, opts)?.run()
+}

@@ -1,0 +1,542 @@
+//! The supervision loop: one [`Proc`] per node, events from the control socket, exits of
+//! children, restarts with back-off, the start-up barrier and the ordered stop.
+
+use super::server::{self, ServerEvent};
+use super::spawn::{self, describe_exit, NodeCommand};
+use super::state::{GraphView, NodeStatus, NodeView, ToolReply};
+use super::{node_command, rundir, RunOptions};
+use anyhow::{Context, Result};
+use gazeflow_graph::check::Manifests;
+use gazeflow_graph::runtime::{plan, CONFIG_ENV};
+use gazeflow_graph::{Graph, RestartMode, Source};
+use std::collections::{BTreeMap, BTreeSet};
+use std::io::Write;
+use std::os::unix::net::{UnixListener, UnixStream};
+use std::path::PathBuf;
+use std::process::Child;
+use std::sync::atomic::{AtomicU32, Ordering};
+use std::sync::mpsc::{self, Receiver};
+use std::sync::{Arc, Mutex};
+use std::time::{Duration, Instant};
+
+/// How long the barrier waits for every node's hello before starting anyway.
+const BARRIER_TIMEOUT: Duration = Duration::from_secs(30);
+const TICK: Duration = Duration::from_millis(20);
+
+static SIGNALS: AtomicU32 = AtomicU32::new(0);
+
+extern "C" fn on_signal(_: libc::c_int) {
+    SIGNALS.fetch_add(1, Ordering::SeqCst);
+}
+
+fn install_signals() {
+    // SAFETY: the handler only increments an atomic, which is async-signal-safe.
+    unsafe {
+        let mut action: libc::sigaction = std::mem::zeroed();
+        action.sa_sigaction = on_signal as *const () as usize;
+        libc::sigemptyset(&mut action.sa_mask);
+        libc::sigaction(libc::SIGINT, &action, std::ptr::null_mut());
+        libc::sigaction(libc::SIGTERM, &action, std::ptr::null_mut());
+    }
+}
+
+/// How a run ended.
+#[derive(Debug)]
+pub struct Outcome {
+    /// Per node: final status, restarts, last exit.
+    pub nodes: Vec<NodeView>,
+    /// Whether any node ended failed.
+    pub failed: bool,
+}
+
+struct Proc {
+    cmd: NodeCommand,
+    child: Option<Child>,
+    status: NodeStatus,
+    restarts: u32,
+    restart_at: Option<Instant>,
+    last_exit: Option<String>,
+    writer: Option<UnixStream>,
+    replace_requested: bool,
+    policy: gazeflow_graph::RestartPolicy,
+    args: Vec<String>,
+}
+
+pub(crate) struct Supervisor<'a> {
+    graph: &'a Graph,
+    workspace: Option<PathBuf>,
+    opts: &'a RunOptions,
+    procs: BTreeMap<String, Proc>,
+    order: Vec<String>,
+    view: Arc<Mutex<GraphView>>,
+    events: Receiver<ServerEvent>,
+    barrier_open: bool,
+    closed_inputs: BTreeMap<String, BTreeSet<String>>,
+    started: Instant,
+    control_dir: PathBuf,
+}
+
+impl<'a> Supervisor<'a> {
+    pub(crate) fn start(
+        graph: &'a Graph,
+        manifests: &Manifests,
+        workspace: Option<PathBuf>,
+        opts: &'a RunOptions,
+    ) -> Result<Self> {
+        install_signals();
+        let control_dir = rundir::control_dir(&graph.name);
+        std::fs::create_dir_all(&control_dir)
+            .with_context(|| format!("cannot create {}", control_dir.display()))?;
+        let socket = rundir::control_socket(&graph.name);
+        let _ = std::fs::remove_file(&socket);
+        let listener = UnixListener::bind(&socket)
+            .with_context(|| format!("cannot listen on {}", socket.display()))?;
+        std::fs::write(
+            control_dir.join("launcher.pid"),
+            std::process::id().to_string(),
+        )?;
+        let log_dir = rundir::log_dir(&opts.workdir, &graph.name);
+        spawn::ensure_dir(&log_dir)
+            .with_context(|| format!("cannot create log folder {}", log_dir.display()))?;
+        let configs = plan(graph, manifests, Some(socket));
+        let mut procs = BTreeMap::new();
+        let mut views = Vec::new();
+        for node in &graph.nodes {
+            let (program, args, _) = node_command(
+                graph,
+                workspace.as_deref(),
+                &opts.profile,
+                &node.path,
+                &node.args,
+            );
+            let config = configs
+                .get(&node.id)
+                .context("internal: node without plan")?;
+            let mut env = node.env.clone();
+            env.insert(CONFIG_ENV.into(), serde_json::to_string(config)?);
+            env.insert("GAZEFLOW_NODE_ID".into(), node.id.clone());
+            let log = log_dir.join(format!("{}.log", node.id));
+            let _ = std::fs::remove_file(&log);
+            views.push(NodeView {
+                id: node.id.clone(),
+                pid: None,
+                status: NodeStatus::Starting,
+                restarts: 0,
+                last_exit: None,
+                outputs: BTreeMap::new(),
+                inputs: BTreeMap::new(),
+                log: log.display().to_string(),
+            });
+            let cmd = NodeCommand {
+                id: node.id.clone(),
+                program,
+                args,
+                env,
+                log,
+                echo: opts.echo,
+            };
+            procs.insert(
+                node.id.clone(),
+                Proc {
+                    cmd,
+                    child: None,
+                    status: NodeStatus::Starting,
+                    restarts: 0,
+                    restart_at: None,
+                    last_exit: None,
+                    writer: None,
+                    replace_requested: false,
+                    policy: node.restart,
+                    args: node.args.clone(),
+                },
+            );
+        }
+        let view = Arc::new(Mutex::new(GraphView {
+            graph: graph.name.clone(),
+            pid: std::process::id(),
+            uptime_s: 0.0,
+            nodes: views,
+        }));
+        let (tx, rx) = mpsc::channel();
+        server::serve(listener, view.clone(), tx);
+        Ok(Self {
+            graph,
+            workspace,
+            opts,
+            order: graph.nodes.iter().map(|n| n.id.clone()).collect(),
+            procs,
+            view,
+            events: rx,
+            barrier_open: false,
+            closed_inputs: BTreeMap::new(),
+            started: Instant::now(),
+            control_dir,
+        })
+    }
+
+    pub(crate) fn run(mut self) -> Result<Outcome> {
+        for id in self.order.clone() {
+            self.spawn(&id, "start");
+        }
+        let deadline = self.opts.duration.map(|d| Instant::now() + d);
+        loop {
+            self.handle_events();
+            self.check_barrier();
+            self.reap();
+            self.due_restarts();
+            self.publish_view();
+            if SIGNALS.load(Ordering::SeqCst) > 0 {
+                eprintln!("[gazeflow] stop requested; stopping nodes");
+                break;
+            }
+            if deadline.is_some_and(|d| Instant::now() >= d) {
+                eprintln!("[gazeflow] --for elapsed; stopping nodes");
+                break;
+            }
+            if self
+                .procs
+                .values()
+                .all(|p| p.child.is_none() && p.restart_at.is_none())
+            {
+                break;
+            }
+            std::thread::sleep(TICK);
+        }
+        self.stop_all();
+        self.publish_view();
+        self.finish()
+    }
+
+    fn spawn(&mut self, id: &str, note: &str) {
+        let Some(p) = self.procs.get_mut(id) else {
+            return;
+        };
+        p.writer = None;
+        match spawn::spawn(&p.cmd, note) {
+            Ok(child) => {
+                p.child = Some(child);
+                p.status = NodeStatus::Starting;
+            }
+            Err(e) => {
+                eprintln!("[gazeflow] node `{id}`: {e}");
+                p.last_exit = Some(e.to_string());
+                self.after_exit(id, false);
+            }
+        }
+    }
+
+    fn handle_events(&mut self) {
+        while let Ok(ev) = self.events.try_recv() {
+            match ev {
+                ServerEvent::Hello { node, pid, writer } => self.on_hello(&node, pid, writer),
+                ServerEvent::Restart { node, path, reply } => {
+                    let answer = self.on_restart(&node, path);
+                    let _ = reply.send(answer);
+                }
+            }
+        }
+    }
+
+    fn on_hello(&mut self, node: &str, pid: u32, writer: UnixStream) {
+        let barrier_open = self.barrier_open;
+        let closed: Vec<String> = self
+            .closed_inputs
+            .get(node)
+            .map(|s| s.iter().cloned().collect())
+            .unwrap_or_default();
+        let Some(p) = self.procs.get_mut(node) else {
+            return;
+        };
+        if p.child.as_ref().map(|c| c.id()) != Some(pid) {
+            return;
+        }
+        p.writer = Some(writer);
+        if barrier_open {
+            p.status = NodeStatus::Running;
+            send(p, r#"{"t":"go"}"#);
+            for input in closed {
+                send(p, &format!(r#"{{"t":"closed","input":"{input}"}}"#));
+            }
+        }
+    }
+
+    fn on_restart(&mut self, node: &str, path: Option<String>) -> ToolReply {
+        let Some(p) = self.procs.get_mut(node) else {
+            return ToolReply::Error {
+                message: format!("no node `{node}` in graph `{}`", self.graph.name),
+            };
+        };
+        if let Some(path) = &path {
+            let (program, args, crate_name) = node_command(
+                self.graph,
+                self.workspace.as_deref(),
+                &self.opts.profile,
+                path,
+                &p.args,
+            );
+            if let (Some(c), Some(ws)) = (&crate_name, &self.workspace) {
+                if let Err(e) = super::build::build(ws, std::slice::from_ref(c), &self.opts.profile)
+                {
+                    return ToolReply::Error {
+                        message: e.to_string(),
+                    };
+                }
+            }
+            p.cmd.program = program;
+            p.cmd.args = args;
+        }
+        p.replace_requested = true;
+        match &p.child {
+            Some(child) => spawn::signal(child, libc::SIGTERM),
+            None => {
+                p.restart_at = Some(Instant::now());
+            }
+        }
+        let what = path.map(|p| format!(" with `{p}`")).unwrap_or_default();
+        eprintln!("[gazeflow] replacing node `{node}`{what}");
+        ToolReply::Ok {
+            message: format!("node `{node}` is being restarted{what}"),
+        }
+    }
+
+    fn check_barrier(&mut self) {
+        if self.barrier_open {
+            return;
+        }
+        let waiting: Vec<&String> = self
+            .procs
+            .iter()
+            .filter(|(_, p)| p.child.is_some() && p.writer.is_none())
+            .map(|(id, _)| id)
+            .collect();
+        let timed_out = self.started.elapsed() > BARRIER_TIMEOUT;
+        if !waiting.is_empty() && !timed_out {
+            return;
+        }
+        if timed_out && !waiting.is_empty() {
+            eprintln!(
+                "[gazeflow] starting without {} (no hello within {}s; not using the gazeflow SDK?)",
+                waiting
+                    .iter()
+                    .map(|s| s.as_str())
+                    .collect::<Vec<_>>()
+                    .join(", "),
+                BARRIER_TIMEOUT.as_secs()
+            );
+        }
+        self.barrier_open = true;
+        for p in self.procs.values_mut() {
+            if p.writer.is_some() {
+                p.status = NodeStatus::Running;
+                send(p, r#"{"t":"go"}"#);
+            }
+        }
+    }
+
+    fn reap(&mut self) {
+        let ids: Vec<String> = self.procs.keys().cloned().collect();
+        for id in ids {
+            let Some(p) = self.procs.get_mut(&id) else {
+                continue;
+            };
+            let Some(child) = p.child.as_mut() else {
+                continue;
+            };
+            let status = match child.try_wait() {
+                Ok(Some(s)) => s,
+                Ok(None) => continue,
+                Err(e) => {
+                    eprintln!("[gazeflow] cannot wait for node `{id}`: {e}");
+                    continue;
+                }
+            };
+            p.child = None;
+            p.writer = None;
+            p.last_exit = Some(describe_exit(&status));
+            // A node killed by a signal may have left shared memory behind: reclaim it now.
+            let _ = gazeflow_transport::cleanup_stale(&self.graph.name);
+            self.after_exit(&id, status.success());
+        }
+    }
+
+    fn after_exit(&mut self, id: &str, success: bool) {
+        let Some(p) = self.procs.get_mut(id) else {
+            return;
+        };
+        let exit = p.last_exit.clone().unwrap_or_default();
+        if p.replace_requested {
+            p.replace_requested = false;
+            p.restart_at = Some(Instant::now());
+            p.status = NodeStatus::Restarting;
+            return;
+        }
+        let wants_restart = match p.policy.mode {
+            RestartMode::Never => false,
+            RestartMode::OnFailure => !success,
+            RestartMode::Always => true,
+        };
+        if wants_restart && p.restarts < p.policy.max_restarts {
+            let delay = p.policy.backoff(p.restarts);
+            p.restarts += 1;
+            p.restart_at = Some(Instant::now() + delay);
+            p.status = NodeStatus::Restarting;
+            eprintln!(
+                "[gazeflow] node `{id}` exited ({exit}); restart {}/{} in {} ms",
+                p.restarts,
+                p.policy.max_restarts,
+                delay.as_millis()
+            );
+            return;
+        }
+        p.status = if success {
+            NodeStatus::Finished
+        } else {
+            NodeStatus::Failed
+        };
+        if !success {
+            let why = if wants_restart {
+                format!("; gave up after {} restarts", p.restarts)
+            } else {
+                String::new()
+            };
+            eprintln!(
+                "[gazeflow] node `{id}` failed ({exit}){why}; the rest of the graph keeps running"
+            );
+        }
+        self.close_downstream(id);
+    }
+
+    /// Tells every reader of `id`'s outputs that no more data will come.
+    fn close_downstream(&mut self, id: &str) {
+        for reader in &self.graph.nodes {
+            for (input, spec) in &reader.inputs {
+                if let Source::Node { node, .. } = &spec.source {
+                    if node == id {
+                        self.closed_inputs
+                            .entry(reader.id.clone())
+                            .or_default()
+                            .insert(input.clone());
+                        if let Some(p) = self.procs.get_mut(&reader.id) {
+                            send(p, &format!(r#"{{"t":"closed","input":"{input}"}}"#));
+                        }
+                    }
+                }
+            }
+        }
+    }
+
+    fn due_restarts(&mut self) {
+        let now = Instant::now();
+        let due: Vec<String> = self
+            .procs
+            .iter()
+            .filter(|(_, p)| p.restart_at.is_some_and(|t| t <= now))
+            .map(|(id, _)| id.clone())
+            .collect();
+        for id in due {
+            let note = match self.procs.get_mut(&id) {
+                Some(p) => {
+                    p.restart_at = None;
+                    format!("restart {}", p.restarts)
+                }
+                None => continue,
+            };
+            self.spawn(&id, &note);
+        }
+    }
+
+    fn publish_view(&mut self) {
+        let Ok(mut v) = self.view.lock() else { return };
+        v.uptime_s = self.started.elapsed().as_secs_f64();
+        for n in v.nodes.iter_mut() {
+            if let Some(p) = self.procs.get(&n.id) {
+                n.pid = p.child.as_ref().map(|c| c.id());
+                n.status = p.status;
+                n.restarts = p.restarts;
+                n.last_exit = p.last_exit.clone();
+            }
+        }
+    }
+
+    fn stop_all(&mut self) {
+        let signals_before = SIGNALS.load(Ordering::SeqCst);
+        for p in self.procs.values_mut() {
+            p.restart_at = None;
+            if let Some(child) = &p.child {
+                spawn::signal(child, libc::SIGTERM);
+            }
+        }
+        let deadline = Instant::now() + self.opts.grace;
+        loop {
+            let mut running = 0;
+            for p in self.procs.values_mut() {
+                if let Some(child) = p.child.as_mut() {
+                    match child.try_wait() {
+                        Ok(Some(status)) => {
+                            p.last_exit = Some(describe_exit(&status));
+                            p.child = None;
+                            if matches!(
+                                p.status,
+                                NodeStatus::Running | NodeStatus::Starting | NodeStatus::Restarting
+                            ) {
+                                p.status = NodeStatus::Stopped;
+                            }
+                        }
+                        _ => running += 1,
+                    }
+                } else if p.status == NodeStatus::Restarting {
+                    p.status = NodeStatus::Stopped;
+                }
+            }
+            if running == 0 {
+                break;
+            }
+            let again = SIGNALS.load(Ordering::SeqCst) > signals_before;
+            if Instant::now() >= deadline || again {
+                for (id, p) in self.procs.iter_mut() {
+                    if let Some(child) = p.child.as_mut() {
+                        eprintln!("[gazeflow] node `{id}` did not stop in time; killing it");
+                        spawn::signal(child, libc::SIGKILL);
+                        let _ = child.wait();
+                        p.child = None;
+                        p.last_exit = Some("killed at stop".into());
+                        p.status = NodeStatus::Stopped;
+                    }
+                }
+                break;
+            }
+            std::thread::sleep(TICK);
+        }
+    }
+
+    fn finish(self) -> Result<Outcome> {
+        let _ = gazeflow_transport::cleanup_stale(&self.graph.name);
+        let _ = gazeflow_transport::remove_idle_namespace(&self.graph.name);
+        let left = gazeflow_transport::shm_files(&self.graph.name);
+        if !left.is_empty() {
+            eprintln!(
+                "[gazeflow] warning: {} shared-memory file(s) of `{}` remain in /dev/shm",
+                left.len(),
+                self.graph.name
+            );
+        }
+        let _ = std::fs::remove_file(self.control_dir.join("control.sock"));
+        let _ = std::fs::remove_file(self.control_dir.join("launcher.pid"));
+        let _ = std::fs::remove_dir(&self.control_dir);
+        let nodes = self
+            .view
+            .lock()
+            .map(|v| v.nodes.clone())
+            .unwrap_or_default();
+        let failed = nodes.iter().any(|n| n.status == NodeStatus::Failed);
+        Ok(Outcome { nodes, failed })
+    }
+}
+
+fn send(p: &mut Proc, line: &str) {
+    if let Some(w) = p.writer.as_mut() {
+        if w.write_all(format!("{line}\n").as_bytes()).is_err() {
+            p.writer = None;
+        }
+    }
+}
