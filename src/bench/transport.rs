@@ -102,7 +102,7 @@ fn run_reader(job_json: &str) -> Result<i32> {
     let stop_after = Duration::from_secs(3);
     while received < total && last_arrival.elapsed() < stop_after {
         // next() sleeps at most 200 ms without data, so the silence check above runs.
-        let Some(Event::Input(msg)) = node.next()? else {
+        let Some(Event::Input(msg)) = node.recv()? else {
             continue;
         };
         let now = gazeflow_msg::time::now_ns();
@@ -153,6 +153,10 @@ fn run_case(size: usize, count: u64, rate: f64) -> Result<Case> {
     let period = (rate > 0.0).then(|| Duration::from_secs_f64(1.0 / rate));
     let start = Instant::now();
     for i in 0..WARMUP + count {
+        if writer.should_stop() {
+            let _ = child.kill();
+            bail!("interrupted");
+        }
         if let Some(p) = period {
             let due = start + p * i as u32;
             while Instant::now() < due {

@@ -123,7 +123,10 @@ pub fn logs(node: &str, graph: Option<&str>, follow: bool) -> Result<i32> {
     let mut text = String::new();
     file.read_to_string(&mut text)?;
     print!("{text}");
-    while follow {
+    if !follow {
+        return Ok(0);
+    }
+    loop {
         std::thread::sleep(std::time::Duration::from_millis(200));
         let pos = file.stream_position()?;
         let len = file.metadata()?.len();
@@ -134,7 +137,6 @@ pub fn logs(node: &str, graph: Option<&str>, follow: bool) -> Result<i32> {
         file.read_to_string(&mut more)?;
         print!("{more}");
     }
-    Ok(0)
 }
 
 /// `gazeflow restart`.

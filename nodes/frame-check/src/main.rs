@@ -32,7 +32,7 @@ fn main() -> Result<()> {
     let p: Params = node.params()?;
     let mut r = Report::default();
     let mut latencies_us = Vec::new();
-    while let Some(event) = node.next()? {
+    while let Some(event) = node.recv()? {
         let Event::Input(msg) = event else { continue };
         let seq = msg.header.sequence;
         match r.last_sequence {

@@ -45,7 +45,7 @@ fn main() -> Result<()> {
     };
     let done = |out: &gazeflow_node::Output| p.frames > 0 && out.next_sequence() >= p.frames;
     if node.has_input("tick") {
-        while let Some(event) = node.next()? {
+        while let Some(event) = node.recv()? {
             if let Event::Tick { .. } = event {
                 send(&mut out)?;
                 if done(&out) {

@@ -1,4 +1,4 @@
-//! What [`crate::Node::next`] hands a node.
+//! What [`crate::Node::recv`] hands a node.
 
 use crate::output::Lineage;
 use gazeflow_msg::{FrameInfo, Header, PayloadError, FRAME_INFO_LEN, HEADER_LEN};

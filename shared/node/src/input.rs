@@ -12,7 +12,7 @@ use std::time::{Duration, Instant};
 
 pub(crate) enum Feed {
     Shm {
-        sub: Subscriber,
+        sub: Box<Subscriber>,
         last_sequence: Option<u64>,
         closed: Arc<AtomicBool>,
         closed_reported: bool,

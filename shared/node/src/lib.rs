@@ -2,7 +2,7 @@
 //!
 //! [`Node::from_env`] reads the settings the launcher passed (or a file, when a node is started
 //! by hand), creates every port, reports ready and waits for the start-up barrier, so no first
-//! message is lost. [`Node::next`] then sleeps until an input has data, a timer is due, an
+//! message is lost. [`Node::recv`] then sleeps until an input has data, a timer is due, an
 //! upstream node finished, or a stop was requested; there is no busy polling. Outputs write in
 //! place into shared memory. The SDK counts, per port, messages, bytes, drops (sequence gaps)
 //! and malformed messages, and reports them to the launcher for `gazeflow list`.

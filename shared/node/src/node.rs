@@ -22,7 +22,7 @@ use std::time::{Duration, Instant};
 /// this way: data and signals wake it at once).
 const MAX_SLEEP: Duration = Duration::from_millis(200);
 
-/// A running node: its settings, its inputs (read through [`Node::next`]) and its outputs
+/// A running node: its settings, its inputs (read through [`Node::recv`]) and its outputs
 /// (taken out with [`Node::take_output`]).
 pub struct Node {
     config: NodeConfig,
@@ -175,7 +175,7 @@ impl Node {
                     let closed = Arc::new(AtomicBool::new(false));
                     closed_flags.insert(name.clone(), closed.clone());
                     Feed::Shm {
-                        sub,
+                        sub: Box::new(sub),
                         last_sequence: None,
                         closed,
                         closed_reported: false,
@@ -284,7 +284,27 @@ impl Node {
     }
 
     /// Waits for the next event. `None` means: stop was requested, or every input has ended.
-    pub fn next(&mut self) -> Result<Option<Event>, NodeError> {
+    pub fn recv(&mut self) -> Result<Option<Event>, NodeError> {
+        loop {
+            if let Some(ev) = self.recv_timeout(MAX_SLEEP)? {
+                return Ok(Some(ev));
+            }
+            if self.is_finished() {
+                return Ok(None);
+            }
+        }
+    }
+
+    /// Whether the event loop is over: stop was requested, or every input has ended.
+    pub fn is_finished(&self) -> bool {
+        signals::stop_requested()
+            || (!self.inputs.is_empty() && self.inputs.iter().all(Input::is_finished))
+    }
+
+    /// Like [`Node::recv`], but returns `None` also when nothing happened within `timeout`
+    /// (for nodes that must notice silence); [`Node::is_finished`] tells the cases apart.
+    pub fn recv_timeout(&mut self, timeout: Duration) -> Result<Option<Event>, NodeError> {
+        let deadline = Instant::now() + timeout;
         loop {
             if signals::stop_requested() {
                 return Ok(None);
@@ -305,10 +325,10 @@ impl Node {
             if let Some(ev) = self.closed_input()? {
                 return Ok(Some(ev));
             }
-            if !self.inputs.is_empty() && self.inputs.iter().all(Input::is_finished) {
+            if self.is_finished() || now >= deadline {
                 return Ok(None);
             }
-            self.wait(now);
+            self.wait(now, deadline);
         }
     }
 
@@ -362,8 +382,8 @@ impl Node {
         Ok(None)
     }
 
-    fn wait(&self, now: Instant) {
-        let mut timeout = MAX_SLEEP;
+    fn wait(&self, now: Instant, deadline: Instant) {
+        let mut timeout = MAX_SLEEP.min(deadline.saturating_duration_since(now));
         for input in &self.inputs {
             if let Some(d) = input.deadline() {
                 timeout = timeout.min(d.saturating_duration_since(now));

@@ -67,6 +67,12 @@ pub fn service_name(node: &str, output: &str) -> String {
     format!("gazeflow/{node}/{output}")
 }
 
+/// Factory of an output's data service.
+pub(crate) type DataFactory =
+    iceoryx2::service::port_factory::publish_subscribe::PortFactory<Ipc, [u8], ()>;
+/// Factory of an output's wake-up service.
+pub(crate) type EventFactory = iceoryx2::service::port_factory::event::PortFactory<Ipc>;
+
 /// The iceoryx2 node of one process, scoped to one graph namespace.
 pub struct Session {
     pub(crate) node: Node<Ipc>,
@@ -132,13 +138,7 @@ impl Session {
         &self,
         service: &str,
         opts: &ServiceOptions,
-    ) -> Result<
-        (
-            iceoryx2::service::port_factory::publish_subscribe::PortFactory<Ipc, [u8], ()>,
-            iceoryx2::service::port_factory::event::PortFactory<Ipc>,
-        ),
-        TransportError,
-    > {
+    ) -> Result<(DataFactory, EventFactory), TransportError> {
         let name: ServiceName = service.try_into().map_err(|e| TransportError::Name {
             name: service.to_string(),
             reason: format!("{e:?}"),

@@ -1,0 +1,140 @@
+//! One helper for every end-to-end test: a fresh folder, the real `gazeflow` binary, a
+//! watchdog, and checks that nothing of a graph stays behind (processes, shared memory).
+#![allow(dead_code)]
+
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Output, Stdio};
+use std::time::{Duration, Instant};
+
+/// The workspace root (where `nodes/` lives).
+pub fn workspace() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+/// A fresh temporary folder for one test, removed when dropped.
+pub struct TestDir {
+    pub path: PathBuf,
+}
+
+impl TestDir {
+    pub fn new(name: &str) -> Self {
+        let path =
+            std::env::temp_dir().join(format!("gazeflow-test-{name}-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&path);
+        std::fs::create_dir_all(&path).expect("create test dir");
+        Self { path }
+    }
+
+    pub fn write(&self, name: &str, text: &str) -> PathBuf {
+        let p = self.path.join(name);
+        std::fs::write(&p, text).expect("write test file");
+        p
+    }
+}
+
+impl Drop for TestDir {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.path);
+    }
+}
+
+/// `gazeflow ARGS` in `dir`, with a scrubbed environment pointing at this workspace.
+pub fn gazeflow(dir: &Path, args: &[&str]) -> Command {
+    let mut cmd = Command::new(env!("CARGO_BIN_EXE_gazeflow"));
+    cmd.current_dir(dir)
+        .args(args)
+        .env("GAZEFLOW_WORKSPACE", workspace())
+        .env_remove("GAZEFLOW_NODE_CONFIG")
+        .stdin(Stdio::null());
+    cmd
+}
+
+/// Runs to completion with a watchdog; panics with the output if it takes longer.
+pub fn run_with_timeout(mut cmd: Command, limit: Duration) -> Output {
+    cmd.stdout(Stdio::piped()).stderr(Stdio::piped());
+    let child = cmd.spawn().expect("spawn gazeflow");
+    wait_output(child, limit)
+}
+
+/// Waits for `child` with a watchdog.
+pub fn wait_output(mut child: Child, limit: Duration) -> Output {
+    let start = Instant::now();
+    loop {
+        match child.try_wait().expect("wait") {
+            Some(_) => return child.wait_with_output().expect("output"),
+            None if start.elapsed() > limit => {
+                let _ = child.kill();
+                let out = child.wait_with_output().expect("output");
+                panic!(
+                    "timed out after {limit:?}\nstdout:\n{}\nstderr:\n{}",
+                    String::from_utf8_lossy(&out.stdout),
+                    String::from_utf8_lossy(&out.stderr)
+                );
+            }
+            None => std::thread::sleep(Duration::from_millis(50)),
+        }
+    }
+}
+
+/// Text of both streams, for assertions and failure messages.
+pub fn text(out: &Output) -> String {
+    format!(
+        "{}{}",
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    )
+}
+
+/// Shared-memory files of graph `name`.
+pub fn shm_files(name: &str) -> Vec<String> {
+    gazeflow_transport::shm_files(name)
+        .iter()
+        .map(|p| p.display().to_string())
+        .collect()
+}
+
+/// Whether process `pid` exists.
+pub fn alive(pid: u32) -> bool {
+    // SAFETY: signal 0 only checks for existence.
+    unsafe { libc::kill(pid as i32, 0) == 0 }
+}
+
+/// Polls `gazeflow list --json` until `pred` holds for graph `name`; returns that view.
+pub fn wait_for_view(
+    dir: &Path,
+    name: &str,
+    limit: Duration,
+    pred: impl Fn(&serde_json::Value) -> bool,
+) -> serde_json::Value {
+    let start = Instant::now();
+    loop {
+        let out = gazeflow(dir, &["list", "--json"]).output().expect("list");
+        for line in String::from_utf8_lossy(&out.stdout).lines() {
+            if let Ok(v) = serde_json::from_str::<serde_json::Value>(line) {
+                if v["graph"] == name && pred(&v) {
+                    return v;
+                }
+            }
+        }
+        assert!(
+            start.elapsed() < limit,
+            "graph `{name}` never reached the expected state"
+        );
+        std::thread::sleep(Duration::from_millis(100));
+    }
+}
+
+/// The pid of node `id` in a `gazeflow list --json` view.
+pub fn node_pid(view: &serde_json::Value, id: &str) -> Option<u32> {
+    view["nodes"].as_array()?.iter().find(|n| n["id"] == id)?["pid"]
+        .as_u64()
+        .map(|p| p as u32)
+}
+
+/// Nodes of a view by id.
+pub fn node<'a>(view: &'a serde_json::Value, id: &str) -> &'a serde_json::Value {
+    view["nodes"]
+        .as_array()
+        .and_then(|ns| ns.iter().find(|n| n["id"] == id))
+        .expect("node in view")
+}

@@ -1,0 +1,188 @@
+//! End-to-end runs of real graphs through `gazeflow run`: content, restarts, stops and
+//! shared-memory hygiene.
+
+mod common;
+
+use common::*;
+use std::time::Duration;
+
+#[test]
+fn two_nodes_pass_1000_frames_intact() {
+    let dir = TestDir::new("thousand");
+    let report = dir.path.join("report.json");
+    let graph = format!(
+        "name: e2e_thousand\nnodes:\n  - id: cam\n    path: test-pattern\n    params: {{frames: 1000, fps: 0, width: 320, height: 240}}\n  - id: check\n    path: frame-check\n    inputs:\n      frame: {{source: cam/frame, queue_size: 4, policy: block}}\n    params: {{expect_frames: 1000, width: 320, height: 240, report: \"{}\"}}\n",
+        report.display()
+    );
+    let file = dir.write("g.yaml", &graph);
+    let out = run_with_timeout(
+        gazeflow(&dir.path, &["run", file.to_str().expect("utf8")]),
+        Duration::from_secs(300),
+    );
+    assert!(out.status.success(), "{}", text(&out));
+    let r: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&report).expect("report")).expect("json");
+    assert_eq!(r["frames"], 1000);
+    assert_eq!(r["corrupt"], 0);
+    assert_eq!(r["gaps"], 0);
+    assert_eq!(r["last_sequence"], 999);
+    let t = text(&out);
+    assert!(t.contains("check            finished"), "{t}");
+    assert!(
+        shm_files("e2e_thousand").is_empty(),
+        "{:?}",
+        shm_files("e2e_thousand")
+    );
+    let log = std::fs::read_to_string(dir.path.join(".gazeflow/logs/e2e_thousand/check.log"))
+        .expect("per-node log");
+    assert!(log.contains("\"frames\":1000"), "{log}");
+}
+
+#[test]
+fn kill_9_of_a_node_restarts_it_and_the_graph_goes_on() {
+    let dir = TestDir::new("restart");
+    let report = dir.path.join("report.json");
+    let graph = format!(
+        "name: e2e_restart\nnodes:\n  - id: cam\n    path: test-pattern\n    params: {{fps: 50, width: 160, height: 120}}\n    restart: {{policy: on-failure, max_restarts: 3, backoff_ms: 100}}\n  - id: check\n    path: frame-check\n    inputs:\n      frame: cam/frame\n    params: {{report: \"{}\"}}\n",
+        report.display()
+    );
+    let file = dir.write("g.yaml", &graph);
+    let launcher = gazeflow(
+        &dir.path,
+        &["run", file.to_str().expect("utf8"), "--for", "8"],
+    )
+    .stdout(std::process::Stdio::piped())
+    .stderr(std::process::Stdio::piped())
+    .spawn()
+    .expect("run");
+    let view = wait_for_view(&dir.path, "e2e_restart", Duration::from_secs(120), |v| {
+        node(v, "check")["inputs"]["frame"]["count"]
+            .as_u64()
+            .unwrap_or(0)
+            > 20
+    });
+    let cam_pid = node_pid(&view, "cam").expect("cam pid");
+    let check_pid = node_pid(&view, "check").expect("check pid");
+    // SAFETY: killing a child process of the launcher we started.
+    unsafe { libc::kill(cam_pid as i32, libc::SIGKILL) };
+    let after = wait_for_view(&dir.path, "e2e_restart", Duration::from_secs(30), |v| {
+        node(v, "cam")["restarts"] == 1 && node(v, "cam")["status"] == "running"
+    });
+    assert_ne!(node_pid(&after, "cam"), Some(cam_pid));
+    assert_eq!(
+        node_pid(&after, "check"),
+        Some(check_pid),
+        "the reader must keep running"
+    );
+    let out = wait_output(launcher, Duration::from_secs(60));
+    assert!(out.status.success(), "{}", text(&out));
+    let r: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&report).expect("report")).expect("json");
+    assert!(r["restarts_seen"].as_u64() >= Some(1), "{r}");
+    assert_eq!(r["corrupt"], 0, "{r}");
+    assert!(r["frames"].as_u64() > Some(100), "{r}");
+    assert!(
+        shm_files("e2e_restart").is_empty(),
+        "{:?}",
+        shm_files("e2e_restart")
+    );
+}
+
+#[test]
+fn sigint_stops_everything_and_leaves_no_shared_memory() {
+    let dir = TestDir::new("sigint");
+    let file = dir.write("g.yaml", "name: e2e_sigint\nnodes:\n  - id: cam\n    path: test-pattern\n    params: {fps: 30, width: 64, height: 48}\n  - id: check\n    path: frame-check\n    inputs: {frame: cam/frame}\n");
+    let launcher = gazeflow(&dir.path, &["run", file.to_str().expect("utf8")])
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("run");
+    let view = wait_for_view(&dir.path, "e2e_sigint", Duration::from_secs(120), |v| {
+        node(v, "check")["inputs"]["frame"]["count"]
+            .as_u64()
+            .unwrap_or(0)
+            > 5
+    });
+    let pids: Vec<u32> = ["cam", "check"]
+        .iter()
+        .filter_map(|n| node_pid(&view, n))
+        .collect();
+    assert_eq!(pids.len(), 2);
+    assert!(
+        !shm_files("e2e_sigint").is_empty(),
+        "a running graph has shared memory"
+    );
+    // SAFETY: signalling the launcher we started.
+    unsafe { libc::kill(launcher.id() as i32, libc::SIGINT) };
+    let out = wait_output(launcher, Duration::from_secs(30));
+    assert!(out.status.success(), "{}", text(&out));
+    for pid in pids {
+        assert!(!alive(pid), "node process {pid} survived the stop");
+    }
+    assert!(
+        shm_files("e2e_sigint").is_empty(),
+        "{:?}",
+        shm_files("e2e_sigint")
+    );
+}
+
+#[test]
+fn kill_9_of_the_launcher_takes_nodes_down_and_the_next_start_cleans_up() {
+    let dir = TestDir::new("launcher-kill");
+    let file = dir.write("g.yaml", "name: e2e_lkill\nnodes:\n  - id: cam\n    path: test-pattern\n    params: {fps: 30, width: 64, height: 48}\n  - id: check\n    path: frame-check\n    inputs: {frame: cam/frame}\n");
+    let mut launcher = gazeflow(&dir.path, &["run", file.to_str().expect("utf8")])
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .expect("run");
+    let view = wait_for_view(&dir.path, "e2e_lkill", Duration::from_secs(120), |v| {
+        node(v, "check")["inputs"]["frame"]["count"]
+            .as_u64()
+            .unwrap_or(0)
+            > 5
+    });
+    let pids: Vec<u32> = ["cam", "check"]
+        .iter()
+        .filter_map(|n| node_pid(&view, n))
+        .collect();
+    launcher.kill().expect("kill -9 launcher");
+    let _ = launcher.wait();
+    let start = std::time::Instant::now();
+    while pids.iter().any(|p| alive(*p)) && start.elapsed() < Duration::from_secs(10) {
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    for pid in &pids {
+        assert!(!alive(*pid), "node {pid} outlived its launcher");
+    }
+    // The next run of the same graph starts, cleans up and leaves nothing behind.
+    let out = run_with_timeout(
+        gazeflow(
+            &dir.path,
+            &["run", file.to_str().expect("utf8"), "--for", "2"],
+        ),
+        Duration::from_secs(120),
+    );
+    assert!(out.status.success(), "{}", text(&out));
+    assert!(
+        shm_files("e2e_lkill").is_empty(),
+        "{:?}",
+        shm_files("e2e_lkill")
+    );
+}
+
+#[test]
+fn a_node_that_keeps_crashing_is_given_up_and_the_run_fails() {
+    let dir = TestDir::new("crashloop");
+    let file = dir.write("g.yaml", "name: e2e_crash\nnodes:\n  - id: cam\n    path: test-pattern\n    params: {width: 0}\n    restart: {policy: on-failure, max_restarts: 2, backoff_ms: 50}\n  - id: check\n    path: frame-check\n    inputs: {frame: cam/frame}\n");
+    let out = run_with_timeout(
+        gazeflow(&dir.path, &["run", file.to_str().expect("utf8")]),
+        Duration::from_secs(120),
+    );
+    let t = text(&out);
+    assert_eq!(out.status.code(), Some(1), "{t}");
+    assert!(t.contains("gave up after 2 restarts"), "{t}");
+    assert!(
+        t.contains("check            finished"),
+        "the reader ends cleanly once its source is gone: {t}"
+    );
+}
