@@ -138,6 +138,10 @@ pub enum BenchCommand {
         /// Payload sizes in bytes (default: 1 KB, 1.2 MB, 8 MB, 24.9 MB).
         #[arg(long, value_delimiter = ',')]
         sizes: Vec<usize>,
+        /// Where writer and reader run: `same-core` (both pinned to CPU 0, no cross-CPU wake-up)
+        /// and/or `any-core` (the scheduler decides). Default: both.
+        #[arg(long, value_delimiter = ',')]
+        placement: Vec<String>,
         /// Internal: run as the reader process.
         #[arg(long, hide = true)]
         reader: Option<String>,

@@ -186,3 +186,26 @@ fn a_node_that_keeps_crashing_is_given_up_and_the_run_fails() {
         "the reader ends cleanly once its source is gone: {t}"
     );
 }
+
+#[test]
+fn a_finishing_source_loses_nothing_still_queued() {
+    // A source that sends 3 frames and exits at once: the reader connects to a writer on its
+    // first wake-up, and iceoryx2 discards the samples of a writer that is already gone by then;
+    // the drain protocol keeps the writer until the reader has them.
+    let dir = TestDir::new("drain");
+    let report = dir.path.join("report.json");
+    let graph = format!(
+        "name: e2e_drain\nnodes:\n  - id: cam\n    path: test-pattern\n    params: {{frames: 3, fps: 0, width: 64, height: 48}}\n  - id: check\n    path: frame-check\n    inputs:\n      frame: {{source: cam/frame, queue_size: 8, policy: block}}\n    params: {{expect_frames: 3, report: \"{}\"}}\n",
+        report.display()
+    );
+    let file = dir.write("g.yaml", &graph);
+    let out = run_with_timeout(
+        gazeflow(&dir.path, &["run", file.to_str().expect("utf8")]),
+        Duration::from_secs(300),
+    );
+    assert!(out.status.success(), "{}", text(&out));
+    let r: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&report).expect("report")).expect("json");
+    assert_eq!(r["frames"], 3, "{r}");
+    assert_eq!(r["corrupt"], 0, "{r}");
+}

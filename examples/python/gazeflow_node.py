@@ -16,6 +16,7 @@ import ctypes
 import gc
 import json
 import os
+import select
 import signal
 import socket
 import struct
@@ -36,6 +37,7 @@ BYTES_PER_PIXEL = {0: 3, 1: 3, 2: 1, 3: 2, 4: 4}  # rgb8, bgr8, mono8, mono16, m
 KINDS = {"bytes": 0, "tick": 1, "frame": 2, "gaze_points": 3, "attention_map": 4,
          "detections": 5, "drive_command": 6}
 STATS_PERIOD_S = 0.5
+DRAIN_TIMEOUT_S = 10.0  # longest wait at exit for readers to take what was sent
 # Rust uses `publish_subscribe::<[u8]>()` with user header `()`. Slice[c_uint8] gives the same
 # type details: type name "u8", dynamic, size 1, align 1, and Python's default user header "()".
 PAYLOAD_TYPE = iox2.Slice[ctypes.c_uint8]
@@ -255,6 +257,7 @@ class Node:
         self._guards.append(self._waitset.attach_notification_fd(
             iox2.FileDescriptor.non_owning_new(self._sig_r)))
         self._control, self._control_guard, self._buf, self._go = None, None, b"", False
+        self._drained = False
         self._next_stats = time.monotonic()
         if self.config.get("control"):
             self._join(self.config["control"])
@@ -308,6 +311,7 @@ class Node:
                 print(f"gazeflow: ignoring bad control message {line!r}", file=sys.stderr)
                 continue
             self._go |= m.get("t") == "go"
+            self._drained |= m.get("t") == "drained"
             if m.get("t") == "closed" and m.get("input") in self.inputs:
                 self.inputs[m["input"]].closed = True
 
@@ -363,10 +367,24 @@ class Node:
         except BlockingIOError:
             pass
 
+    def _drain(self):
+        """Keeps the outputs alive until the launcher says every reader has what they sent:
+        iceoryx2 discards the queued samples of a writer that goes away."""
+        sent = {n: o.stats["sent"] for n, o in self.outputs.items() if o.stats["sent"]}
+        if self._control is None or self.stop_requested or not sent:
+            return
+        self._drained = False
+        self._send({"t": "finishing", "node": self.id, "outputs": sent})
+        deadline = time.monotonic() + DRAIN_TIMEOUT_S
+        while self._control is not None and not self._drained and time.monotonic() < deadline:
+            if select.select([self._control], [], [], deadline - time.monotonic())[0]:
+                self._read_control()
+
     def close(self):
-        """Sends the final stats, then deletes every iceoryx2 object (ports first, the node
-        last), so nothing of this process stays in /dev/shm."""
+        """Sends the final stats, waits until readers drained the outputs, then deletes every
+        iceoryx2 object (ports first, the node last), so nothing stays in /dev/shm."""
         self.report(force=True)
+        self._drain()
         for port in [*self.outputs.values(), *self.inputs.values()]:
             port.close()
         self._control_guard, self._guards, self._waitset = None, [], None

@@ -28,6 +28,8 @@ struct ReaderJob {
 /// Result of one size.
 #[derive(Serialize, Deserialize, Debug)]
 struct Case {
+    #[serde(default)]
+    placement: String,
     size_bytes: usize,
     count: u64,
     p50_us: f64,
@@ -101,8 +103,10 @@ fn run_reader(job_json: &str) -> Result<i32> {
     let mut last_arrival = Instant::now();
     let stop_after = Duration::from_secs(3);
     while received < total && last_arrival.elapsed() < stop_after {
-        // next() sleeps at most 200 ms without data, so the silence check above runs.
-        let Some(Event::Input(msg)) = node.recv()? else {
+        let Some(Event::Input(msg)) = node.recv_timeout(Duration::from_millis(200))? else {
+            if node.is_finished() {
+                break;
+            }
             continue;
         };
         let now = gazeflow_msg::time::now_ns();
@@ -114,6 +118,7 @@ fn run_reader(job_json: &str) -> Result<i32> {
     }
     lat_us.sort_by(f64::total_cmp);
     let case = Case {
+        placement: String::new(),
         size_bytes: 0,
         count: lat_us.len() as u64,
         p50_us: percentile(&lat_us, 0.5),
@@ -124,6 +129,31 @@ fn run_reader(job_json: &str) -> Result<i32> {
     };
     println!("{}", serde_json::to_string(&case)?);
     Ok(0)
+}
+
+/// Pins this process (and the reader it spawns next) to CPU 0, or lets both float on all CPUs.
+fn set_placement(same_core: bool) -> Result<()> {
+    // SAFETY: cpu_set_t is plain data; CPU_* only write inside it; sched_setaffinity reads it.
+    unsafe {
+        let mut set: libc::cpu_set_t = std::mem::zeroed();
+        let cpus = if same_core {
+            1
+        } else {
+            std::thread::available_parallelism()
+                .map(|n| n.get())
+                .unwrap_or(1)
+        };
+        for cpu in 0..cpus {
+            libc::CPU_SET(cpu, &mut set);
+        }
+        if libc::sched_setaffinity(0, std::mem::size_of::<libc::cpu_set_t>(), &set) != 0 {
+            bail!(
+                "sched_setaffinity failed: {}",
+                std::io::Error::last_os_error()
+            );
+        }
+    }
+    Ok(())
 }
 
 fn run_case(size: usize, count: u64, rate: f64) -> Result<Case> {
@@ -181,6 +211,7 @@ pub fn main(
     count: usize,
     rate: f64,
     sizes: &[usize],
+    placements: &[String],
     reader: Option<&str>,
 ) -> Result<i32> {
     if let Some(job) = reader {
@@ -191,23 +222,45 @@ pub fn main(
     } else {
         sizes.to_vec()
     };
+    let placements: Vec<String> = if placements.is_empty() {
+        vec!["same-core".into(), "any-core".into()]
+    } else {
+        placements.to_vec()
+    };
     if !json {
         println!("one-way latency, writer -> reader process, {count} messages per size at {rate} msg/s (event wake-up)");
         println!(
-            "{:>12} {:>7} {:>9} {:>9} {:>9} {:>9} {:>6}",
-            "size_bytes", "count", "p50_us", "p99_us", "p99.9_us", "max_us", "lost"
+            "{:<10} {:>12} {:>7} {:>9} {:>9} {:>9} {:>9} {:>6}",
+            "placement", "size_bytes", "count", "p50_us", "p99_us", "p99.9_us", "max_us", "lost"
         );
     }
-    for size in sizes {
-        let c = run_case(size, count as u64, rate)?;
-        if json {
-            println!("{}", serde_json::to_string(&c)?);
-        } else {
-            println!(
-                "{:>12} {:>7} {:>9.1} {:>9.1} {:>9.1} {:>9.1} {:>6}",
-                c.size_bytes, c.count, c.p50_us, c.p99_us, c.p999_us, c.max_us, c.lost
-            );
+    for placement in &placements {
+        let same_core = match placement.as_str() {
+            "same-core" => true,
+            "any-core" => false,
+            other => bail!("unknown placement `{other}` (same-core, any-core)"),
+        };
+        set_placement(same_core)?;
+        for &size in &sizes {
+            let mut c = run_case(size, count as u64, rate)?;
+            c.placement = placement.clone();
+            if json {
+                println!("{}", serde_json::to_string(&c)?);
+            } else {
+                println!(
+                    "{:<10} {:>12} {:>7} {:>9.1} {:>9.1} {:>9.1} {:>9.1} {:>6}",
+                    c.placement,
+                    c.size_bytes,
+                    c.count,
+                    c.p50_us,
+                    c.p99_us,
+                    c.p999_us,
+                    c.max_us,
+                    c.lost
+                );
+            }
         }
     }
+    set_placement(false)?;
     Ok(0)
 }

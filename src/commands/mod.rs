@@ -34,8 +34,16 @@ pub fn dispatch(cli: Cli) -> Result<i32> {
                 count,
                 rate,
                 sizes,
+                placement,
                 reader,
-            } => crate::bench::transport::main(json, count, rate, &sizes, reader.as_deref()),
+            } => crate::bench::transport::main(
+                json,
+                count,
+                rate,
+                &sizes,
+                &placement,
+                reader.as_deref(),
+            ),
         },
     }
 }

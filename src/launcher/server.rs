@@ -21,6 +21,13 @@ pub enum ServerEvent {
         /// Where to send `go` and `closed`.
         writer: UnixStream,
     },
+    /// A node is about to exit and waits until its readers consumed what it sent.
+    Finishing {
+        /// Node id.
+        node: String,
+        /// Per output, messages sent.
+        outputs: std::collections::BTreeMap<String, u64>,
+    },
     /// A tool asks to replace a node's process.
     Restart {
         /// Node id.
@@ -65,7 +72,7 @@ fn connection(
             pid,
             writer: writer.try_clone()?,
         });
-        return node_reports(reader, view, &node);
+        return node_reports(reader, view, &node, events);
     }
     let reply = match serde_json::from_str::<ToolRequest>(&line) {
         Ok(ToolRequest::List) => match view.lock() {
@@ -99,6 +106,7 @@ fn node_reports(
     mut reader: BufReader<UnixStream>,
     view: &Mutex<GraphView>,
     node: &str,
+    events: &Sender<ServerEvent>,
 ) -> std::io::Result<()> {
     let mut line = String::new();
     let mut last = Instant::now();
@@ -107,17 +115,22 @@ fn node_reports(
         if reader.read_line(&mut line)? == 0 {
             return Ok(());
         }
-        if let Ok(NodeToLauncher::Stats {
-            outputs, inputs, ..
-        }) = serde_json::from_str(&line)
-        {
-            let dt = last.elapsed().as_secs_f64();
-            last = Instant::now();
-            if let Ok(mut v) = view.lock() {
-                if let Some(n) = v.nodes.iter_mut().find(|n| n.id == node) {
-                    apply_stats(n, &outputs, &inputs, dt);
+        match serde_json::from_str(&line) {
+            Ok(NodeToLauncher::Stats {
+                outputs, inputs, ..
+            }) => {
+                let dt = last.elapsed().as_secs_f64();
+                last = Instant::now();
+                if let Ok(mut v) = view.lock() {
+                    if let Some(n) = v.nodes.iter_mut().find(|n| n.id == node) {
+                        apply_stats(n, &outputs, &inputs, dt);
+                    }
                 }
             }
+            Ok(NodeToLauncher::Finishing { node, outputs }) => {
+                let _ = events.send(ServerEvent::Finishing { node, outputs });
+            }
+            _ => {}
         }
     }
 }

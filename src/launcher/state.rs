@@ -34,6 +34,9 @@ pub struct PortView {
     pub dropped: u64,
     /// Rejected malformed messages (inputs).
     pub malformed: u64,
+    /// One past the newest sequence received (inputs).
+    #[serde(default)]
+    pub next_sequence: u64,
 }
 
 /// One node as `gazeflow list` shows it.
@@ -128,5 +131,6 @@ pub fn apply_stats(
         v.count = s.received;
         v.dropped = s.dropped;
         v.malformed = s.malformed;
+        v.next_sequence = s.next_sequence;
     }
 }

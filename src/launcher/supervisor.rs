@@ -72,6 +72,8 @@ pub(crate) struct Supervisor<'a> {
     events: Receiver<ServerEvent>,
     barrier_open: bool,
     closed_inputs: BTreeMap<String, BTreeSet<String>>,
+    /// Finishing nodes waiting until readers consumed what they sent.
+    drains: Vec<(String, BTreeMap<String, u64>)>,
     started: Instant,
     control_dir: PathBuf,
 }
@@ -169,6 +171,7 @@ impl<'a> Supervisor<'a> {
             events: rx,
             barrier_open: false,
             closed_inputs: BTreeMap::new(),
+            drains: Vec::new(),
             started: Instant::now(),
             control_dir,
         })
@@ -185,6 +188,7 @@ impl<'a> Supervisor<'a> {
             self.reap();
             self.due_restarts();
             self.publish_view();
+            self.release_drains(false);
             if SIGNALS.load(Ordering::SeqCst) > 0 {
                 eprintln!("[gazeflow] stop requested; stopping nodes");
                 break;
@@ -229,6 +233,7 @@ impl<'a> Supervisor<'a> {
         while let Ok(ev) = self.events.try_recv() {
             match ev {
                 ServerEvent::Hello { node, pid, writer } => self.on_hello(&node, pid, writer),
+                ServerEvent::Finishing { node, outputs } => self.drains.push((node, outputs)),
                 ServerEvent::Restart { node, path, reply } => {
                     let answer = self.on_restart(&node, path);
                     let _ = reply.send(answer);
@@ -445,6 +450,40 @@ impl<'a> Supervisor<'a> {
         }
     }
 
+    /// Answers `drained` to finishing nodes whose readers have all consumed their last message
+    /// (or are gone); with `all`, to every waiting node (the graph is stopping).
+    fn release_drains(&mut self, all: bool) {
+        let pending = std::mem::take(&mut self.drains);
+        let view = self
+            .view
+            .lock()
+            .map(|v| v.nodes.clone())
+            .unwrap_or_default();
+        for (node, outputs) in pending {
+            let done = all
+                || outputs.iter().all(|(output, sent)| {
+                    self.graph
+                        .readers_of(&node, output)
+                        .all(|(reader, input, _)| {
+                            let gone = self.procs.get(&reader.id).is_none_or(|p| p.child.is_none());
+                            let consumed = view
+                                .iter()
+                                .find(|n| n.id == reader.id)
+                                .and_then(|n| n.inputs.get(input))
+                                .is_some_and(|p| p.next_sequence >= *sent);
+                            gone || consumed
+                        })
+                });
+            if done {
+                if let Some(p) = self.procs.get_mut(&node) {
+                    send(p, r#"{"t":"drained"}"#);
+                }
+            } else {
+                self.drains.push((node, outputs));
+            }
+        }
+    }
+
     fn publish_view(&mut self) {
         let Ok(mut v) = self.view.lock() else { return };
         v.uptime_s = self.started.elapsed().as_secs_f64();
@@ -468,6 +507,8 @@ impl<'a> Supervisor<'a> {
         }
         let deadline = Instant::now() + self.opts.grace;
         loop {
+            self.handle_events();
+            self.release_drains(true);
             let mut running = 0;
             for p in self.procs.values_mut() {
                 if let Some(child) = p.child.as_mut() {

@@ -41,6 +41,14 @@ pub mod proto {
             /// Per input.
             inputs: BTreeMap<String, InputStats>,
         },
+        /// The node is about to exit: it keeps its outputs alive until the launcher says
+        /// `drained`, because iceoryx2 discards a writer's queued samples when it goes away.
+        Finishing {
+            /// Node id.
+            node: String,
+            /// Per output: how many messages were sent (the next sequence).
+            outputs: BTreeMap<String, u64>,
+        },
     }
 
     /// What the launcher tells a node.
@@ -54,6 +62,8 @@ pub mod proto {
             /// Input name.
             input: String,
         },
+        /// Every reader has taken what this node sent (or is gone): it may exit.
+        Drained,
     }
 }
 
@@ -61,6 +71,9 @@ use proto::{LauncherToNode, NodeToLauncher};
 
 /// Per-input "upstream finished" flags set by the control thread.
 pub type ClosedFlags = BTreeMap<String, Arc<AtomicBool>>;
+
+/// How long a finishing node waits for its readers to drain what it sent.
+const DRAIN_TIMEOUT: Duration = Duration::from_secs(10);
 
 /// Connects, says hello, waits for `go`, then keeps reporting in a background thread.
 pub fn join(
@@ -100,6 +113,7 @@ pub fn join(
             Ok(_) => match serde_json::from_str::<LauncherToNode>(&line) {
                 Ok(LauncherToNode::Go) => break,
                 Ok(LauncherToNode::Closed { input }) => mark_closed(&closed, &input),
+                Ok(LauncherToNode::Drained) => {}
                 Err(e) => eprintln!("gazeflow: ignoring bad control message: {e}"),
             },
             Err(e)
@@ -111,11 +125,13 @@ pub fn join(
         }
     }
     let _ = reader.get_mut().set_read_timeout(None);
+    let drained = Arc::new(AtomicBool::new(false));
     let reporter = Arc::new(Reporter {
         node: node.to_string(),
         writer: Mutex::new(writer),
         outputs,
         inputs,
+        drained: drained.clone(),
     });
     let periodic = reporter.clone();
     std::thread::Builder::new()
@@ -131,8 +147,10 @@ pub fn join(
         .spawn(move || {
             let mut line = String::new();
             while matches!(reader.read_line(&mut line), Ok(n) if n > 0) {
-                if let Ok(LauncherToNode::Closed { input }) = serde_json::from_str(&line) {
-                    mark_closed(&closed, &input);
+                match serde_json::from_str(&line) {
+                    Ok(LauncherToNode::Closed { input }) => mark_closed(&closed, &input),
+                    Ok(LauncherToNode::Drained) => drained.store(true, Ordering::SeqCst),
+                    _ => {}
                 }
                 line.clear();
             }
@@ -148,9 +166,41 @@ pub struct Reporter {
     writer: Mutex<UnixStream>,
     outputs: BTreeMap<String, Arc<OutputCounters>>,
     inputs: BTreeMap<String, Arc<InputCounters>>,
+    drained: Arc<AtomicBool>,
 }
 
 impl Reporter {
+    /// Before output `name` goes away: final counters, then wait (bounded) until its readers
+    /// have consumed what it sent, so the last messages of a finishing source are not lost.
+    pub fn drain(&self, name: &str) {
+        self.report();
+        if signals::stop_requested() {
+            return;
+        }
+        let sent = self
+            .outputs
+            .get(name)
+            .map(|c| c.snapshot().sent)
+            .unwrap_or(0);
+        if sent == 0 {
+            return;
+        }
+        self.drained.store(false, Ordering::SeqCst);
+        let outputs = BTreeMap::from([(name.to_string(), sent)]);
+        let msg = NodeToLauncher::Finishing {
+            node: self.node.clone(),
+            outputs,
+        };
+        let sent = match self.writer.lock() {
+            Ok(mut w) => send(&mut w, &msg).is_ok(),
+            Err(_) => false,
+        };
+        let deadline = std::time::Instant::now() + DRAIN_TIMEOUT;
+        while sent && !self.drained.load(Ordering::SeqCst) && std::time::Instant::now() < deadline {
+            std::thread::sleep(Duration::from_millis(5));
+        }
+    }
+
     /// Sends one report; false once the launcher is gone.
     pub fn report(&self) -> bool {
         let msg = NodeToLauncher::Stats {

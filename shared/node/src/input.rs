@@ -82,6 +82,9 @@ impl Input {
                 }
             }
             *last_sequence = Some(header.sequence);
+            self.counters
+                .next_sequence
+                .store(header.sequence + 1, Ordering::Relaxed);
             self.counters.received.fetch_add(1, Ordering::Relaxed);
             return Ok(Some(InputMessage {
                 input: self.name.clone(),

@@ -197,6 +197,9 @@ impl Node {
             )?,
             None => None,
         };
+        for out in outputs.values_mut() {
+            out.set_reporter(reporter.clone());
+        }
         // Timers start when the graph starts, not when the ports were created.
         let now = Instant::now();
         for input in &mut inputs {
@@ -271,6 +274,14 @@ impl Node {
                 .collect::<Vec<_>>()
                 .join(", "),
         })
+    }
+
+    /// Counters of input `name` (received, dropped, malformed) so far.
+    pub fn input_stats(&self, name: &str) -> Option<crate::InputStats> {
+        self.inputs
+            .iter()
+            .find(|i| &*i.name == name)
+            .map(|i| i.counters.snapshot())
     }
 
     /// Whether the graph has wired input `name`.

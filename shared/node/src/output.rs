@@ -26,6 +26,16 @@ pub struct Output {
     publisher: Publisher,
     sequence: u64,
     counters: Arc<OutputCounters>,
+    reporter: Option<Arc<crate::control::Reporter>>,
+}
+
+impl Drop for Output {
+    fn drop(&mut self) {
+        // iceoryx2 discards queued samples of a writer that goes away: let readers drain first.
+        if let Some(r) = &self.reporter {
+            r.drain(&self.name);
+        }
+    }
 }
 
 impl std::fmt::Debug for Output {
@@ -53,7 +63,12 @@ impl Output {
             publisher,
             sequence: 0,
             counters,
+            reporter: None,
         }
+    }
+
+    pub(crate) fn set_reporter(&mut self, reporter: Option<Arc<crate::control::Reporter>>) {
+        self.reporter = reporter;
     }
 
     /// The output's name in the graph.

@@ -16,6 +16,8 @@ pub struct InputCounters {
     pub(crate) received: AtomicU64,
     pub(crate) dropped: AtomicU64,
     pub(crate) malformed: AtomicU64,
+    /// Sequence + 1 of the newest message handed over (0 = none yet).
+    pub(crate) next_sequence: AtomicU64,
 }
 
 /// A snapshot of an output's counters.
@@ -36,6 +38,10 @@ pub struct InputStats {
     pub dropped: u64,
     /// Messages rejected as malformed (bad header, wrong type, short payload).
     pub malformed: u64,
+    /// One past the sequence of the newest message handed over (0 = none yet); the launcher
+    /// uses it to know when a finishing writer's last message was consumed.
+    #[serde(default)]
+    pub next_sequence: u64,
 }
 
 impl OutputCounters {
@@ -55,6 +61,7 @@ impl InputCounters {
             received: self.received.load(Ordering::Relaxed),
             dropped: self.dropped.load(Ordering::Relaxed),
             malformed: self.malformed.load(Ordering::Relaxed),
+            next_sequence: self.next_sequence.load(Ordering::Relaxed),
         }
     }
 }
