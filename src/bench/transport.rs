@@ -37,6 +37,8 @@ struct Case {
     p999_us: f64,
     max_us: f64,
     lost: u64,
+    /// Lost while the first segments were mapped (not part of the measurement).
+    warmup_lost: u64,
 }
 
 fn settings() -> ServiceSettings {
@@ -125,7 +127,8 @@ fn run_reader(job_json: &str) -> Result<i32> {
         p99_us: percentile(&lat_us, 0.99),
         p999_us: percentile(&lat_us, 0.999),
         max_us: lat_us.last().copied().unwrap_or(0.0),
-        lost: total.saturating_sub(received),
+        lost: job.count.saturating_sub(lat_us.len() as u64),
+        warmup_lost: (total.saturating_sub(received)).saturating_sub(job.count.saturating_sub(lat_us.len() as u64)),
     };
     println!("{}", serde_json::to_string(&case)?);
     Ok(0)
@@ -230,8 +233,8 @@ pub fn main(
     if !json {
         println!("one-way latency, writer -> reader process, {count} messages per size at {rate} msg/s (event wake-up)");
         println!(
-            "{:<10} {:>12} {:>7} {:>9} {:>9} {:>9} {:>9} {:>6}",
-            "placement", "size_bytes", "count", "p50_us", "p99_us", "p99.9_us", "max_us", "lost"
+            "{:<10} {:>12} {:>7} {:>9} {:>9} {:>9} {:>9} {:>6} {:>11}",
+            "placement", "size_bytes", "count", "p50_us", "p99_us", "p99.9_us", "max_us", "lost", "warmup_lost"
         );
     }
     for placement in &placements {
@@ -248,7 +251,7 @@ pub fn main(
                 println!("{}", serde_json::to_string(&c)?);
             } else {
                 println!(
-                    "{:<10} {:>12} {:>7} {:>9.1} {:>9.1} {:>9.1} {:>9.1} {:>6}",
+                    "{:<10} {:>12} {:>7} {:>9.1} {:>9.1} {:>9.1} {:>9.1} {:>6} {:>11}",
                     c.placement,
                     c.size_bytes,
                     c.count,
@@ -256,7 +259,8 @@ pub fn main(
                     c.p99_us,
                     c.p999_us,
                     c.max_us,
-                    c.lost
+                    c.lost,
+                    c.warmup_lost
                 );
             }
         }

@@ -1,6 +1,8 @@
 //! The supervision loop: one [`Proc`] per node, events from the control socket, exits of
 //! children, restarts with back-off, the start-up barrier and the ordered stop.
 
+mod shutdown;
+
 use super::server::{self, ServerEvent};
 use super::spawn::{self, describe_exit, NodeCommand};
 use super::state::{GraphView, NodeStatus, NodeView, ToolReply};
@@ -497,81 +499,6 @@ impl<'a> Supervisor<'a> {
         }
     }
 
-    fn stop_all(&mut self) {
-        let signals_before = SIGNALS.load(Ordering::SeqCst);
-        for p in self.procs.values_mut() {
-            p.restart_at = None;
-            if let Some(child) = &p.child {
-                spawn::signal(child, libc::SIGTERM);
-            }
-        }
-        let deadline = Instant::now() + self.opts.grace;
-        loop {
-            self.handle_events();
-            self.release_drains(true);
-            let mut running = 0;
-            for p in self.procs.values_mut() {
-                if let Some(child) = p.child.as_mut() {
-                    match child.try_wait() {
-                        Ok(Some(status)) => {
-                            p.last_exit = Some(describe_exit(&status));
-                            p.child = None;
-                            if matches!(
-                                p.status,
-                                NodeStatus::Running | NodeStatus::Starting | NodeStatus::Restarting
-                            ) {
-                                p.status = NodeStatus::Stopped;
-                            }
-                        }
-                        _ => running += 1,
-                    }
-                } else if p.status == NodeStatus::Restarting {
-                    p.status = NodeStatus::Stopped;
-                }
-            }
-            if running == 0 {
-                break;
-            }
-            let again = SIGNALS.load(Ordering::SeqCst) > signals_before;
-            if Instant::now() >= deadline || again {
-                for (id, p) in self.procs.iter_mut() {
-                    if let Some(child) = p.child.as_mut() {
-                        eprintln!("[gazeflow] node `{id}` did not stop in time; killing it");
-                        spawn::signal(child, libc::SIGKILL);
-                        let _ = child.wait();
-                        p.child = None;
-                        p.last_exit = Some("killed at stop".into());
-                        p.status = NodeStatus::Stopped;
-                    }
-                }
-                break;
-            }
-            std::thread::sleep(TICK);
-        }
-    }
-
-    fn finish(self) -> Result<Outcome> {
-        let _ = gazeflow_transport::cleanup_stale(&self.graph.name);
-        let _ = gazeflow_transport::remove_idle_namespace(&self.graph.name);
-        let left = gazeflow_transport::shm_files(&self.graph.name);
-        if !left.is_empty() {
-            eprintln!(
-                "[gazeflow] warning: {} shared-memory file(s) of `{}` remain in /dev/shm",
-                left.len(),
-                self.graph.name
-            );
-        }
-        let _ = std::fs::remove_file(self.control_dir.join("control.sock"));
-        let _ = std::fs::remove_file(self.control_dir.join("launcher.pid"));
-        let _ = std::fs::remove_dir(&self.control_dir);
-        let nodes = self
-            .view
-            .lock()
-            .map(|v| v.nodes.clone())
-            .unwrap_or_default();
-        let failed = nodes.iter().any(|n| n.status == NodeStatus::Failed);
-        Ok(Outcome { nodes, failed })
-    }
 }
 
 fn send(p: &mut Proc, line: &str) {
