@@ -4,26 +4,53 @@
 use std::path::Path;
 
 fn deps(krate: &str) -> String {
-    let manifest = Path::new(env!("CARGO_MANIFEST_DIR")).join(krate).join("Cargo.toml");
+    let manifest = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join(krate)
+        .join("Cargo.toml");
     let text = std::fs::read_to_string(&manifest).expect("manifest");
-    text.split("[dependencies]").nth(1).unwrap_or("").split("\n[").next().unwrap_or("").to_string()
+    text.split("[dependencies]")
+        .nth(1)
+        .unwrap_or("")
+        .split("\n[")
+        .next()
+        .unwrap_or("")
+        .to_string()
 }
 
 #[test]
 fn message_types_depend_on_no_workspace_crate() {
-    assert!(!deps("shared/msg").contains("gazeflow-"), "{}", deps("shared/msg"));
+    assert!(
+        !deps("shared/msg").contains("gazeflow-"),
+        "{}",
+        deps("shared/msg")
+    );
 }
 
 #[test]
 fn graph_spec_knows_nothing_of_transport_or_sdk() {
     let d = deps("shared/graph");
-    assert!(!d.contains("gazeflow-transport") && !d.contains("gazeflow-node") && !d.contains("iceoryx2"), "{d}");
+    assert!(
+        !d.contains("gazeflow-transport")
+            && !d.contains("gazeflow-node")
+            && !d.contains("iceoryx2"),
+        "{d}"
+    );
 }
 
 #[test]
 fn only_the_transport_crate_touches_shared_memory() {
-    for krate in ["shared/msg", "shared/graph", "shared/node", "nodes/test-pattern", "nodes/frame-check", "."] {
-        assert!(!deps(krate).contains("iceoryx2"), "{krate} depends on iceoryx2 directly");
+    for krate in [
+        "shared/msg",
+        "shared/graph",
+        "shared/node",
+        "nodes/test-pattern",
+        "nodes/frame-check",
+        ".",
+    ] {
+        assert!(
+            !deps(krate).contains("iceoryx2"),
+            "{krate} depends on iceoryx2 directly"
+        );
     }
     assert!(deps("shared/transport").contains("iceoryx2"));
 }

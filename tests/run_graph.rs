@@ -214,32 +214,62 @@ fn a_finishing_source_loses_nothing_still_queued() {
 fn restart_replaces_one_node_and_logs_show_its_output() {
     let dir = TestDir::new("swap");
     let file = dir.write("g.yaml", "name: e2e_swap\nnodes:\n  - id: cam\n    path: test-pattern\n    params: {fps: 30, width: 64, height: 48}\n  - id: check\n    path: frame-check\n    inputs: {frame: cam/frame}\n");
-    let launcher = gazeflow(&dir.path, &["run", file.to_str().expect("utf8"), "--for", "6"])
-        .stdout(std::process::Stdio::piped())
-        .stderr(std::process::Stdio::piped())
-        .spawn()
-        .expect("run");
+    let launcher = gazeflow(
+        &dir.path,
+        &["run", file.to_str().expect("utf8"), "--for", "6"],
+    )
+    .stdout(std::process::Stdio::piped())
+    .stderr(std::process::Stdio::piped())
+    .spawn()
+    .expect("run");
     let view = wait_for_view(&dir.path, "e2e_swap", Duration::from_secs(120), |v| {
-        node(v, "check")["inputs"]["frame"]["count"].as_u64().unwrap_or(0) > 5
+        node(v, "check")["inputs"]["frame"]["count"]
+            .as_u64()
+            .unwrap_or(0)
+            > 5
     });
     let cam_pid = node_pid(&view, "cam").expect("cam");
     let check_pid = node_pid(&view, "check").expect("check");
     // Swap `check` for the same program given by path: a new process, the source untouched.
     let path = workspace().join("target/debug/frame-check");
-    let out = run_with_timeout(gazeflow(&dir.path, &["restart", "check", "--path", path.to_str().expect("utf8")]), Duration::from_secs(120));
+    let out = run_with_timeout(
+        gazeflow(
+            &dir.path,
+            &["restart", "check", "--path", path.to_str().expect("utf8")],
+        ),
+        Duration::from_secs(120),
+    );
     assert!(out.status.success(), "{}", text(&out));
     let after = wait_for_view(&dir.path, "e2e_swap", Duration::from_secs(30), |v| {
-        node_pid(v, "check").is_some_and(|p| p != check_pid) && node(v, "check")["status"] == "running"
+        node_pid(v, "check").is_some_and(|p| p != check_pid)
+            && node(v, "check")["status"] == "running"
     });
-    assert_eq!(node_pid(&after, "cam"), Some(cam_pid), "the other nodes are not touched");
-    assert_eq!(node(&after, "check")["restarts"], 0, "a requested replacement is not a crash restart");
-    let bad = run_with_timeout(gazeflow(&dir.path, &["restart", "nosuch", "--graph", "e2e_swap"]), Duration::from_secs(30));
+    assert_eq!(
+        node_pid(&after, "cam"),
+        Some(cam_pid),
+        "the other nodes are not touched"
+    );
+    assert_eq!(
+        node(&after, "check")["restarts"],
+        0,
+        "a requested replacement is not a crash restart"
+    );
+    let bad = run_with_timeout(
+        gazeflow(&dir.path, &["restart", "nosuch", "--graph", "e2e_swap"]),
+        Duration::from_secs(30),
+    );
     assert_eq!(bad.status.code(), Some(1));
     assert!(text(&bad).contains("no node `nosuch`"), "{}", text(&bad));
     let out = wait_output(launcher, Duration::from_secs(60));
     assert!(out.status.success(), "{}", text(&out));
-    let logs = run_with_timeout(gazeflow(&dir.path, &["logs", "check", "--graph", "e2e_swap"]), Duration::from_secs(30));
+    let logs = run_with_timeout(
+        gazeflow(&dir.path, &["logs", "check", "--graph", "e2e_swap"]),
+        Duration::from_secs(30),
+    );
     let t = String::from_utf8_lossy(&logs.stdout);
-    assert!(t.contains("--- gazeflow: start ---") && t.contains("--- gazeflow: restart 0 ---"), "{t}");
+    assert!(
+        t.contains("--- gazeflow: start ---") && t.contains("--- gazeflow: restart 0 ---"),
+        "{t}"
+    );
     assert!(t.contains("frame-check: {"), "{t}");
 }

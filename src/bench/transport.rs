@@ -2,7 +2,9 @@
 //!
 //! The writer loans a sample, stamps the header and sends (payload untouched: the point is that
 //! latency does not grow with size); the reader wakes on the event, reads the header and
-//! records `now - publish_ns`. Warm-up messages (first segment mappings) are not counted.
+//! records `now - publish_ns`. Warm-up messages (first segment mappings) are not counted. The
+//! edge uses back-pressure (`block`, queue 16), so `lost` must be 0: see BENCHMARKS.md for what
+//! `drop_oldest` does at this rate.
 
 use super::percentile;
 use anyhow::{bail, Context, Result};
@@ -45,7 +47,7 @@ fn settings() -> ServiceSettings {
     ServiceSettings {
         max_queue: 16,
         max_readers: 2,
-        block: false,
+        block: true,
     }
 }
 
@@ -61,7 +63,7 @@ fn reader_config(job: &ReaderJob) -> NodeConfig {
             service: Some(job.service.clone()),
             kind: "bytes".into(),
             queue_size: 16,
-            policy: QueuePolicy::DropOldest,
+            policy: QueuePolicy::Block,
             service_settings: settings(),
         },
     );
@@ -128,7 +130,8 @@ fn run_reader(job_json: &str) -> Result<i32> {
         p999_us: percentile(&lat_us, 0.999),
         max_us: lat_us.last().copied().unwrap_or(0.0),
         lost: job.count.saturating_sub(lat_us.len() as u64),
-        warmup_lost: (total.saturating_sub(received)).saturating_sub(job.count.saturating_sub(lat_us.len() as u64)),
+        warmup_lost: (total.saturating_sub(received))
+            .saturating_sub(job.count.saturating_sub(lat_us.len() as u64)),
     };
     println!("{}", serde_json::to_string(&case)?);
     Ok(0)
@@ -234,7 +237,15 @@ pub fn main(
         println!("one-way latency, writer -> reader process, {count} messages per size at {rate} msg/s (event wake-up)");
         println!(
             "{:<10} {:>12} {:>7} {:>9} {:>9} {:>9} {:>9} {:>6} {:>11}",
-            "placement", "size_bytes", "count", "p50_us", "p99_us", "p99.9_us", "max_us", "lost", "warmup_lost"
+            "placement",
+            "size_bytes",
+            "count",
+            "p50_us",
+            "p99_us",
+            "p99.9_us",
+            "max_us",
+            "lost",
+            "warmup_lost"
         );
     }
     for placement in &placements {

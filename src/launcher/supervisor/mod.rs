@@ -498,7 +498,6 @@ impl<'a> Supervisor<'a> {
             }
         }
     }
-
 }
 
 fn send(p: &mut Proc, line: &str) {
