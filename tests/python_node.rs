@@ -49,8 +49,7 @@ fn python_relay_between_rust_nodes_keeps_every_byte() {
         Duration::from_secs(300),
     );
     assert!(out.status.success(), "{}", text(&out));
-    let r: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(&report).expect("report")).expect("json");
+    let r = read_report(&report);
     assert_eq!(r["frames"], 200, "{r}");
     assert_eq!(r["corrupt"], 0, "{r}");
     assert!(

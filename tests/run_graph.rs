@@ -14,14 +14,9 @@ fn two_nodes_pass_1000_frames_intact() {
         "name: e2e_thousand\nnodes:\n  - id: cam\n    path: test-pattern\n    params: {{frames: 1000, fps: 0, width: 320, height: 240}}\n  - id: check\n    path: frame-check\n    inputs:\n      frame: {{source: cam/frame, queue_size: 4, policy: block}}\n    params: {{expect_frames: 1000, width: 320, height: 240, report: \"{}\"}}\n",
         report.display()
     );
-    let file = dir.write("g.yaml", &graph);
-    let out = run_with_timeout(
-        gazeflow(&dir.path, &["run", file.to_str().expect("utf8")]),
-        Duration::from_secs(300),
-    );
+    let out = run_graph(&dir, &graph);
     assert!(out.status.success(), "{}", text(&out));
-    let r: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(&report).expect("report")).expect("json");
+    let r = read_report(&report);
     assert_eq!(r["frames"], 1000);
     assert_eq!(r["corrupt"], 0);
     assert_eq!(r["gaps"], 0);
@@ -49,7 +44,7 @@ fn kill_9_of_a_node_restarts_it_and_the_graph_goes_on() {
     let file = dir.write("g.yaml", &graph);
     let launcher = gazeflow(
         &dir.path,
-        &["run", file.to_str().expect("utf8"), "--for", "8"],
+        &["run", file.to_str().expect("utf8"), "--for", "10"],
     )
     .stdout(std::process::Stdio::piped())
     .stderr(std::process::Stdio::piped())
@@ -76,8 +71,7 @@ fn kill_9_of_a_node_restarts_it_and_the_graph_goes_on() {
     );
     let out = wait_output(launcher, Duration::from_secs(60));
     assert!(out.status.success(), "{}", text(&out));
-    let r: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(&report).expect("report")).expect("json");
+    let r = read_report(&report);
     assert!(r["restarts_seen"].as_u64() >= Some(1), "{r}");
     assert_eq!(r["corrupt"], 0, "{r}");
     assert!(r["frames"].as_u64() > Some(100), "{r}");
@@ -198,14 +192,9 @@ fn a_finishing_source_loses_nothing_still_queued() {
         "name: e2e_drain\nnodes:\n  - id: cam\n    path: test-pattern\n    params: {{frames: 3, fps: 0, width: 64, height: 48}}\n  - id: check\n    path: frame-check\n    inputs:\n      frame: {{source: cam/frame, queue_size: 8, policy: block}}\n    params: {{expect_frames: 3, report: \"{}\"}}\n",
         report.display()
     );
-    let file = dir.write("g.yaml", &graph);
-    let out = run_with_timeout(
-        gazeflow(&dir.path, &["run", file.to_str().expect("utf8")]),
-        Duration::from_secs(300),
-    );
+    let out = run_graph(&dir, &graph);
     assert!(out.status.success(), "{}", text(&out));
-    let r: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(&report).expect("report")).expect("json");
+    let r = read_report(&report);
     assert_eq!(r["frames"], 3, "{r}");
     assert_eq!(r["corrupt"], 0, "{r}");
 }
@@ -216,7 +205,7 @@ fn restart_replaces_one_node_and_logs_show_its_output() {
     let file = dir.write("g.yaml", "name: e2e_swap\nnodes:\n  - id: cam\n    path: test-pattern\n    params: {fps: 30, width: 64, height: 48}\n  - id: check\n    path: frame-check\n    inputs: {frame: cam/frame}\n");
     let launcher = gazeflow(
         &dir.path,
-        &["run", file.to_str().expect("utf8"), "--for", "6"],
+        &["run", file.to_str().expect("utf8"), "--for", "10"],
     )
     .stdout(std::process::Stdio::piped())
     .stderr(std::process::Stdio::piped())
@@ -235,7 +224,14 @@ fn restart_replaces_one_node_and_logs_show_its_output() {
     let out = run_with_timeout(
         gazeflow(
             &dir.path,
-            &["restart", "check", "--path", path.to_str().expect("utf8")],
+            &[
+                "restart",
+                "check",
+                "--graph",
+                "e2e_swap",
+                "--path",
+                path.to_str().expect("utf8"),
+            ],
         ),
         Duration::from_secs(120),
     );
@@ -272,4 +268,48 @@ fn restart_replaces_one_node_and_logs_show_its_output() {
         "{t}"
     );
     assert!(t.contains("frame-check: {"), "{t}");
+}
+
+#[test]
+fn a_builtin_timer_drives_a_node() {
+    let dir = TestDir::new("timer");
+    let report = dir.path.join("report.json");
+    let graph = format!(
+        "name: e2e_timer\nnodes:\n  - id: cam\n    path: test-pattern\n    inputs:\n      tick: gazeflow/timer/hz/50\n    params: {{frames: 25, width: 32, height: 24}}\n  - id: check\n    path: frame-check\n    inputs:\n      frame: {{source: cam/frame, policy: block}}\n    params: {{expect_frames: 25, report: \"{}\"}}\n",
+        report.display()
+    );
+    let file = dir.write("g.yaml", &graph);
+    let started = std::time::Instant::now();
+    let out = run_with_timeout(
+        gazeflow(&dir.path, &["run", file.to_str().expect("utf8")]),
+        Duration::from_secs(300),
+    );
+    assert!(out.status.success(), "{}", text(&out));
+    let r = read_report(&report);
+    assert_eq!(r["frames"], 25, "{r}");
+    // 25 ticks at 50 Hz take at least 0.5 s: the timer paces, it does not flood.
+    assert!(started.elapsed() >= Duration::from_millis(500));
+}
+
+#[test]
+fn env_prints_the_settings_to_start_a_node_by_hand() {
+    let dir = TestDir::new("env");
+    let file = dir.write("g.yaml", "name: e2e_env\nnodes:\n  - id: cam\n    path: test-pattern\n    params: {fps: 5}\n  - id: check\n    path: frame-check\n    inputs: {frame: {source: cam/frame, queue_size: 7}}\n");
+    let out = run_with_timeout(
+        gazeflow(
+            &dir.path,
+            &["env", file.to_str().expect("utf8"), "--node", "check"],
+        ),
+        Duration::from_secs(60),
+    );
+    assert!(out.status.success(), "{}", text(&out));
+    let cfg: serde_json::Value = serde_json::from_slice(&out.stdout).expect("json");
+    assert_eq!(cfg["node_id"], "check");
+    assert_eq!(cfg["inputs"]["frame"]["service"], "gazeflow/cam/frame");
+    assert_eq!(cfg["inputs"]["frame"]["queue_size"], 7);
+    assert_eq!(
+        cfg["params"]["check_content"], true,
+        "manifest defaults are filled in"
+    );
+    assert!(cfg["control"].is_null());
 }

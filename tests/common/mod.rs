@@ -138,3 +138,19 @@ pub fn node<'a>(view: &'a serde_json::Value, id: &str) -> &'a serde_json::Value 
         .and_then(|ns| ns.iter().find(|n| n["id"] == id))
         .expect("node in view")
 }
+
+/// Writes `graph` to `g.yaml` in `dir` and runs it to completion (5-minute watchdog).
+pub fn run_graph(dir: &TestDir, graph: &str) -> Output {
+    let file = dir.write("g.yaml", graph);
+    run_with_timeout(
+        gazeflow(&dir.path, &["run", file.to_str().expect("utf8")]),
+        Duration::from_secs(300),
+    )
+}
+
+/// The JSON report a `frame-check` node wrote.
+pub fn read_report(path: &Path) -> serde_json::Value {
+    let text = std::fs::read_to_string(path)
+        .unwrap_or_else(|e| panic!("no report at {}: {e}", path.display()));
+    serde_json::from_str(&text).expect("report is JSON")
+}

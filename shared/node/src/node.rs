@@ -79,7 +79,7 @@ fn answer_cli(manifest: &Manifest) {
         std::process::exit(0);
     }
     if args.iter().any(|a| a == "--help" || a == "-h") {
-        println!("{}\n\nA gazeflow node: start it from a graph with `gazeflow run dataflow.yaml`, or by hand with\n{CONFIG_ENV}='<json>' (see `gazeflow env GRAPH NODE`).\n", manifest.description);
+        println!("{}\n\nA gazeflow node: start it from a graph with `gazeflow run dataflow.yaml`, or by hand with\n{CONFIG_ENV}='<json>' (see `gazeflow env GRAPH --node NODE`).\n", manifest.description);
         for (title, ports) in [("inputs", &manifest.inputs), ("outputs", &manifest.outputs)] {
             println!("{title}:");
             for (name, p) in ports.iter() {
@@ -112,7 +112,7 @@ impl Node {
         answer_cli(&manifest);
         let raw = std::env::var(CONFIG_ENV).map_err(|_| {
             NodeError::Config(format!(
-                "{CONFIG_ENV} is not set: start this node with `gazeflow run GRAPH`, or by hand with {CONFIG_ENV}=@settings.json (print them with `gazeflow env GRAPH NODE`)"
+                "{CONFIG_ENV} is not set: start this node with `gazeflow run GRAPH`, or by hand with {CONFIG_ENV}=@settings.json (print them with `gazeflow env GRAPH --node NODE`)"
             ))
         })?;
         let text = match raw.strip_prefix('@') {
