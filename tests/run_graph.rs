@@ -42,20 +42,8 @@ fn kill_9_of_a_node_restarts_it_and_the_graph_goes_on() {
         report.display()
     );
     let file = dir.write("g.yaml", &graph);
-    let launcher = gazeflow(
-        &dir.path,
-        &["run", file.to_str().expect("utf8"), "--for", "10"],
-    )
-    .stdout(std::process::Stdio::piped())
-    .stderr(std::process::Stdio::piped())
-    .spawn()
-    .expect("run");
-    let view = wait_for_view(&dir.path, "e2e_restart", Duration::from_secs(120), |v| {
-        node(v, "check")["inputs"]["frame"]["count"]
-            .as_u64()
-            .unwrap_or(0)
-            > 20
-    });
+    let launcher = spawn_graph(&dir.path, &file, &["--for", "10"]);
+    let view = wait_for_input(&dir.path, "e2e_restart", "check", "frame", 20);
     let cam_pid = node_pid(&view, "cam").expect("cam pid");
     let check_pid = node_pid(&view, "check").expect("check pid");
     // SAFETY: killing a child process of the launcher we started.
@@ -86,17 +74,8 @@ fn kill_9_of_a_node_restarts_it_and_the_graph_goes_on() {
 fn sigint_stops_everything_and_leaves_no_shared_memory() {
     let dir = TestDir::new("sigint");
     let file = dir.write("g.yaml", "name: e2e_sigint\nnodes:\n  - id: cam\n    path: test-pattern\n    params: {fps: 30, width: 64, height: 48}\n  - id: check\n    path: frame-check\n    inputs: {frame: cam/frame}\n");
-    let launcher = gazeflow(&dir.path, &["run", file.to_str().expect("utf8")])
-        .stdout(std::process::Stdio::piped())
-        .stderr(std::process::Stdio::piped())
-        .spawn()
-        .expect("run");
-    let view = wait_for_view(&dir.path, "e2e_sigint", Duration::from_secs(120), |v| {
-        node(v, "check")["inputs"]["frame"]["count"]
-            .as_u64()
-            .unwrap_or(0)
-            > 5
-    });
+    let launcher = spawn_graph(&dir.path, &file, &[]);
+    let view = wait_for_input(&dir.path, "e2e_sigint", "check", "frame", 5);
     let pids: Vec<u32> = ["cam", "check"]
         .iter()
         .filter_map(|n| node_pid(&view, n))
@@ -124,17 +103,8 @@ fn sigint_stops_everything_and_leaves_no_shared_memory() {
 fn kill_9_of_the_launcher_takes_nodes_down_and_the_next_start_cleans_up() {
     let dir = TestDir::new("launcher-kill");
     let file = dir.write("g.yaml", "name: e2e_lkill\nnodes:\n  - id: cam\n    path: test-pattern\n    params: {fps: 30, width: 64, height: 48}\n  - id: check\n    path: frame-check\n    inputs: {frame: cam/frame}\n");
-    let mut launcher = gazeflow(&dir.path, &["run", file.to_str().expect("utf8")])
-        .stdout(std::process::Stdio::null())
-        .stderr(std::process::Stdio::null())
-        .spawn()
-        .expect("run");
-    let view = wait_for_view(&dir.path, "e2e_lkill", Duration::from_secs(120), |v| {
-        node(v, "check")["inputs"]["frame"]["count"]
-            .as_u64()
-            .unwrap_or(0)
-            > 5
-    });
+    let mut launcher = spawn_graph(&dir.path, &file, &[]);
+    let view = wait_for_input(&dir.path, "e2e_lkill", "check", "frame", 5);
     let pids: Vec<u32> = ["cam", "check"]
         .iter()
         .filter_map(|n| node_pid(&view, n))
@@ -203,20 +173,8 @@ fn a_finishing_source_loses_nothing_still_queued() {
 fn restart_replaces_one_node_and_logs_show_its_output() {
     let dir = TestDir::new("swap");
     let file = dir.write("g.yaml", "name: e2e_swap\nnodes:\n  - id: cam\n    path: test-pattern\n    params: {fps: 30, width: 64, height: 48}\n  - id: check\n    path: frame-check\n    inputs: {frame: cam/frame}\n");
-    let launcher = gazeflow(
-        &dir.path,
-        &["run", file.to_str().expect("utf8"), "--for", "10"],
-    )
-    .stdout(std::process::Stdio::piped())
-    .stderr(std::process::Stdio::piped())
-    .spawn()
-    .expect("run");
-    let view = wait_for_view(&dir.path, "e2e_swap", Duration::from_secs(120), |v| {
-        node(v, "check")["inputs"]["frame"]["count"]
-            .as_u64()
-            .unwrap_or(0)
-            > 5
-    });
+    let launcher = spawn_graph(&dir.path, &file, &["--for", "10"]);
+    let view = wait_for_input(&dir.path, "e2e_swap", "check", "frame", 5);
     let cam_pid = node_pid(&view, "cam").expect("cam");
     let check_pid = node_pid(&view, "check").expect("check");
     // Swap `check` for the same program given by path: a new process, the source untouched.

@@ -154,3 +154,21 @@ pub fn read_report(path: &Path) -> serde_json::Value {
         .unwrap_or_else(|e| panic!("no report at {}: {e}", path.display()));
     serde_json::from_str(&text).expect("report is JSON")
 }
+
+/// Starts `gazeflow run FILE ARGS` in the background (output captured for failure messages).
+pub fn spawn_graph(dir: &Path, file: &Path, args: &[&str]) -> Child {
+    let mut all = vec!["run", file.to_str().expect("utf8 path")];
+    all.extend_from_slice(args);
+    gazeflow(dir, &all)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("start gazeflow run")
+}
+
+/// Waits until input `input` of node `id` in graph `name` has received more than `n` messages.
+pub fn wait_for_input(dir: &Path, name: &str, id: &str, input: &str, n: u64) -> serde_json::Value {
+    wait_for_view(dir, name, Duration::from_secs(120), |v| {
+        node(v, id)["inputs"][input]["count"].as_u64().unwrap_or(0) > n
+    })
+}

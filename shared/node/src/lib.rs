@@ -17,6 +17,8 @@ mod node;
 mod output;
 pub mod pattern;
 mod signals;
+
+pub use signals::on_termination;
 mod stats;
 
 pub use control::proto;

@@ -20,15 +20,22 @@ pub fn install() -> i32 {
     // SAFETY: eventfd has no memory-safety preconditions; a failure returns -1, handled below.
     let fd = unsafe { libc::eventfd(0, libc::EFD_NONBLOCK | libc::EFD_CLOEXEC) };
     WAKE_FD.store(fd, Ordering::SeqCst);
-    // SAFETY: the handler only touches atomics and calls write(2), both async-signal-safe.
+    on_termination(on_signal);
+    fd
+}
+
+/// Routes SIGINT and SIGTERM to `handler`, which must be async-signal-safe (touch atomics,
+/// call write(2)); used by nodes and by the launcher.
+pub fn on_termination(handler: extern "C" fn(libc::c_int)) {
+    // SAFETY: sigaction with a zeroed, then filled action struct; the handler's safety is the
+    // caller's contract above.
     unsafe {
         let mut action: libc::sigaction = std::mem::zeroed();
-        action.sa_sigaction = on_signal as *const () as usize;
+        action.sa_sigaction = handler as *const () as usize;
         libc::sigemptyset(&mut action.sa_mask);
         libc::sigaction(libc::SIGINT, &action, std::ptr::null_mut());
         libc::sigaction(libc::SIGTERM, &action, std::ptr::null_mut());
     }
-    fd
 }
 
 /// Wakes the event loop (from a signal handler or another thread).

@@ -32,14 +32,7 @@ extern "C" fn on_signal(_: libc::c_int) {
 }
 
 fn install_signals() {
-    // SAFETY: the handler only increments an atomic, which is async-signal-safe.
-    unsafe {
-        let mut action: libc::sigaction = std::mem::zeroed();
-        action.sa_sigaction = on_signal as *const () as usize;
-        libc::sigemptyset(&mut action.sa_mask);
-        libc::sigaction(libc::SIGINT, &action, std::ptr::null_mut());
-        libc::sigaction(libc::SIGTERM, &action, std::ptr::null_mut());
-    }
+    gazeflow_node::on_termination(on_signal);
 }
 
 /// How a run ended.
