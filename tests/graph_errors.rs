@@ -28,6 +28,7 @@ const CASES: &[(&str, &str, usize)] = &[
     ("nodes:\n  - id: t\n    path: test-pattern\n    inputs:\n      tick: gazeflow/timer/parsecs/3\n", "unknown timer unit `parsecs`", 5),
     ("name: x\nname: y\nnodes: []\n", "duplicate key `name`", 2),
     ("nodes:\n  - id: cam\n    path: test-pattern\n    outputs: [frame, depth]\n", "has no output `depth`", 4),
+    ("nodes:\n  - id: cam\n    path: test-pattern\n    cpus: [zero]\n", "`cpus` takes CPU numbers", 4),
 ];
 
 fn diagnostics(text: &str) -> Vec<gazeflow_graph::Diagnostic> {

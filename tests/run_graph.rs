@@ -271,3 +271,30 @@ fn env_prints_the_settings_to_start_a_node_by_hand() {
     );
     assert!(cfg["control"].is_null());
 }
+
+#[test]
+fn cpus_pins_a_node_to_the_listed_cpus() {
+    let dir = TestDir::new("cpus");
+    let file = dir.write("g.yaml", "name: e2e_cpus\nnodes:\n  - id: cam\n    path: test-pattern\n    params: {fps: 30, width: 32, height: 24}\n    cpus: [0]\n  - id: check\n    path: frame-check\n    inputs: {frame: cam/frame}\n");
+    let launcher = spawn_graph(&dir.path, &file, &["--for", "10"]);
+    let view = wait_for_input(&dir.path, "e2e_cpus", "check", "frame", 3);
+    let status = |id: &str| {
+        let pid = node_pid(&view, id).expect("pid");
+        let text = std::fs::read_to_string(format!("/proc/{pid}/status")).expect("status");
+        text.lines()
+            .find(|l| l.starts_with("Cpus_allowed_list:"))
+            .map(|l| l.split_whitespace().last().unwrap_or("").to_string())
+            .expect("cpus line")
+    };
+    assert_eq!(status("cam"), "0");
+    let all = std::thread::available_parallelism()
+        .map(|n| n.get())
+        .unwrap_or(1);
+    if all > 1 {
+        assert_ne!(status("check"), "0", "nodes without `cpus` are not pinned");
+    }
+    // SAFETY: signalling the launcher we started.
+    unsafe { libc::kill(launcher.id() as i32, libc::SIGINT) };
+    let out = wait_output(launcher, Duration::from_secs(30));
+    assert!(out.status.success(), "{}", text(&out));
+}

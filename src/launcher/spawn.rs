@@ -25,6 +25,8 @@ pub struct NodeCommand {
     pub log: PathBuf,
     /// Whether to echo output to the console.
     pub echo: bool,
+    /// CPUs the process may run on (empty = any).
+    pub cpus: Vec<usize>,
 }
 
 /// Starts the node; `note` is written to its log first (e.g. "restart 2").
@@ -43,11 +45,22 @@ pub fn spawn(cmd: &NodeCommand, note: &str) -> std::io::Result<Child> {
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
         .process_group(0);
-    // SAFETY: the closure runs in the forked child before exec and only calls prctl, which is
-    // async-signal-safe; it asks the kernel to SIGTERM the node if the launcher dies.
+    let mut set: libc::cpu_set_t = empty_cpu_set();
+    for &cpu in &cmd.cpus {
+        // SAFETY: CPU_SET writes a bit inside `set`; indexes were checked against the machine.
+        unsafe { libc::CPU_SET(cpu, &mut set) };
+    }
+    let pin = !cmd.cpus.is_empty();
+    // SAFETY: the closure runs in the forked child before exec and only calls prctl and
+    // sched_setaffinity on a set prepared before the fork, both async-signal-safe; it asks the
+    // kernel to SIGTERM the node if the launcher dies and applies the node's CPU list.
     unsafe {
-        command.pre_exec(|| {
+        command.pre_exec(move || {
             libc::prctl(libc::PR_SET_PDEATHSIG, libc::SIGTERM);
+            if pin && libc::sched_setaffinity(0, std::mem::size_of::<libc::cpu_set_t>(), &set) != 0
+            {
+                return Err(std::io::Error::last_os_error());
+            }
             Ok(())
         });
     }
@@ -93,6 +106,11 @@ fn tee(
             buf.clear();
         }
     });
+}
+
+fn empty_cpu_set() -> libc::cpu_set_t {
+    // SAFETY: cpu_set_t is a plain bit array; all zeroes is the empty set.
+    unsafe { std::mem::zeroed() }
 }
 
 /// Sends `signal` to a node's process group (the node and anything it started).

@@ -20,6 +20,7 @@ const NODE_KEYS: &[&str] = &[
     "outputs",
     "restart",
     "machine",
+    "cpus",
 ];
 const INPUT_KEYS: &[&str] = &["source", "queue_size", "policy"];
 const RESTART_KEYS: &[&str] = &["policy", "max_restarts", "backoff_ms", "max_backoff_ms"];
@@ -324,6 +325,10 @@ impl Converter {
             }
             None => None,
         };
+        let cpus = match map.get_node("cpus") {
+            Some(n) => self.cpus(n),
+            None => Vec::new(),
+        };
         Some(NodeSpec {
             id,
             path,
@@ -334,8 +339,27 @@ impl Converter {
             outputs,
             restart,
             machine,
+            cpus,
             locs,
         })
+    }
+
+    fn cpus(&mut self, n: &Node) -> Vec<usize> {
+        let available = std::thread::available_parallelism()
+            .map(|c| c.get())
+            .unwrap_or(1);
+        let mut out = Vec::new();
+        for (text, at) in self.string_list(n, "`cpus`") {
+            match text.parse::<usize>() {
+                Ok(c) if c < available => out.push(c),
+                Ok(c) => self.err(
+                    Diagnostic::warning(at, format!("CPU {c} does not exist on this machine ({available} CPUs); it is ignored here"))
+                        .help("CPUs are numbered from 0; the graph may be meant for another machine"),
+                ),
+                Err(_) => self.err(Diagnostic::error(at, format!("`cpus` takes CPU numbers, found `{text}`")).help("e.g. `cpus: [0]` or `cpus: [2, 3]`")),
+            }
+        }
+        out
     }
 
     fn input(&mut self, name: &str, v: &Node) -> Option<(InputSpec, Loc)> {

@@ -52,6 +52,10 @@ pub struct NodeSpec {
     pub restart: RestartPolicy,
     /// Placement; `None` means the machine the launcher runs on.
     pub machine: Option<String>,
+    /// CPUs the node may run on (empty = any). Putting a reader on its writer's CPU saves the
+    /// cross-CPU wake-up (see BENCHMARKS.md).
+    #[serde(default)]
+    pub cpus: Vec<usize>,
     /// Where things were written, for diagnostics.
     #[serde(skip)]
     pub locs: NodeLocs,

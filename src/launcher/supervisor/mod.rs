@@ -125,6 +125,7 @@ impl<'a> Supervisor<'a> {
                 log: log.display().to_string(),
             });
             let cmd = NodeCommand {
+                cpus: node.cpus.clone(),
                 id: node.id.clone(),
                 program,
                 args,
