@@ -28,6 +28,30 @@ pub struct GraphArgs {
     pub sets: Vec<String>,
 }
 
+/// Options of `gazeflow run`.
+#[derive(Debug, Args, Clone)]
+pub struct RunArgs {
+    /// Stop after this many seconds.
+    #[arg(long = "for", value_name = "SECONDS")]
+    pub duration: Option<f64>,
+    /// Seconds between SIGTERM and SIGKILL when stopping.
+    #[arg(long, default_value_t = 5.0)]
+    pub grace: f64,
+    /// Do not run cargo; start the binaries that are there.
+    #[arg(long)]
+    pub no_build: bool,
+    /// Build and run workspace nodes in release mode.
+    #[arg(long)]
+    pub release: bool,
+    /// Do not echo node output on the console (it still goes to the log files).
+    #[arg(short, long)]
+    pub quiet: bool,
+    /// Do not start this node (repeatable): start it yourself, e.g. under a debugger, with the
+    /// settings from `gazeflow env FILE --node NODE`.
+    #[arg(long, value_name = "NODE")]
+    pub skip: Vec<String>,
+}
+
 /// Output format of `gazeflow graph`.
 #[derive(Debug, Clone, Copy, ValueEnum)]
 pub enum GraphFormat {
@@ -45,21 +69,9 @@ pub enum Command {
         /// The graph.
         #[command(flatten)]
         graph: GraphArgs,
-        /// Stop after this many seconds.
-        #[arg(long = "for", value_name = "SECONDS")]
-        duration: Option<f64>,
-        /// Seconds between SIGTERM and SIGKILL when stopping.
-        #[arg(long, default_value_t = 5.0)]
-        grace: f64,
-        /// Do not run cargo; start the binaries that are there.
-        #[arg(long)]
-        no_build: bool,
-        /// Build and run workspace nodes in release mode.
-        #[arg(long)]
-        release: bool,
-        /// Do not echo node output on the console (it still goes to the log files).
-        #[arg(short, long)]
-        quiet: bool,
+        /// How to run it.
+        #[command(flatten)]
+        run: RunArgs,
     },
     /// Check a graph without running it; exit 1 on any error.
     Check {

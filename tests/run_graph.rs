@@ -298,3 +298,51 @@ fn cpus_pins_a_node_to_the_listed_cpus() {
     let out = wait_output(launcher, Duration::from_secs(30));
     assert!(out.status.success(), "{}", text(&out));
 }
+
+#[test]
+fn a_skipped_node_started_by_hand_joins_the_running_graph() {
+    let dir = TestDir::new("by-hand");
+    let report = dir.path.join("report.json");
+    let graph = format!(
+        "name: e2e_hand\nnodes:\n  - id: cam\n    path: test-pattern\n    params: {{fps: 30, width: 32, height: 24}}\n  - id: check\n    path: frame-check\n    inputs: {{frame: cam/frame}}\n    params: {{report: \"{}\"}}\n",
+        report.display()
+    );
+    let file = dir.write("g.yaml", &graph);
+    let env = run_with_timeout(
+        gazeflow(
+            &dir.path,
+            &["env", file.to_str().expect("utf8"), "--node", "check"],
+        ),
+        Duration::from_secs(60),
+    );
+    assert!(env.status.success(), "{}", text(&env));
+    let launcher = spawn_graph(&dir.path, &file, &["--skip", "check", "--for", "20"]);
+    wait_for_view(&dir.path, "e2e_hand", Duration::from_secs(120), |v| {
+        node(v, "cam")["outputs"]["frame"]["count"]
+            .as_u64()
+            .unwrap_or(0)
+            > 3
+    });
+    let by_hand = std::process::Command::new(workspace().join("target/debug/frame-check"))
+        .env(
+            "GAZEFLOW_NODE_CONFIG",
+            String::from_utf8_lossy(&env.stdout).trim(),
+        )
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("start frame-check by hand");
+    std::thread::sleep(Duration::from_secs(2));
+    // SAFETY: signalling processes this test started.
+    unsafe {
+        libc::kill(by_hand.id() as i32, libc::SIGINT);
+        libc::kill(launcher.id() as i32, libc::SIGINT);
+    }
+    let hand = wait_output(by_hand, Duration::from_secs(30));
+    assert!(hand.status.success(), "{}", text(&hand));
+    let r = read_report(&report);
+    assert!(r["frames"].as_u64() > Some(20), "{r}");
+    assert_eq!(r["corrupt"], 0, "{r}");
+    let out = wait_output(launcher, Duration::from_secs(30));
+    assert!(out.status.success(), "{}", text(&out));
+}

@@ -10,14 +10,7 @@ use anyhow::Result;
 /// Runs the chosen subcommand.
 pub fn dispatch(cli: Cli) -> Result<i32> {
     match cli.command {
-        Command::Run {
-            graph,
-            duration,
-            grace,
-            no_build,
-            release,
-            quiet,
-        } => run::run(&graph, duration, grace, no_build, release, quiet),
+        Command::Run { graph, run } => run::run(&graph, &run),
         Command::Check { graph } => graph_file::check_command(&graph),
         Command::Graph { graph, format } => graph_file::graph_command(&graph, format),
         Command::Env { graph, node } => graph_file::env_command(&graph, &node),

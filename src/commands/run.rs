@@ -1,35 +1,34 @@
 //! `gazeflow run`.
 
 use super::graph_file::load_checked;
-use crate::cli::GraphArgs;
+use crate::cli::{GraphArgs, RunArgs};
 use crate::launcher::state::NodeStatus;
 use crate::launcher::{self, build::default_profile, RunOptions};
-use anyhow::Result;
+use anyhow::{bail, Result};
 use std::time::Duration;
 
 /// Runs the graph and prints a summary table; exit 1 if a node failed.
-pub fn run(
-    args: &GraphArgs,
-    duration: Option<f64>,
-    grace: f64,
-    no_build: bool,
-    release: bool,
-    quiet: bool,
-) -> Result<i32> {
+pub fn run(args: &GraphArgs, run: &RunArgs) -> Result<i32> {
     let Some((graph, manifests)) = load_checked(args) else {
         return Ok(1);
     };
+    for id in &run.skip {
+        if graph.node(id).is_none() {
+            bail!("--skip {id}: no node `{id}` in {}", args.file.display());
+        }
+    }
     let opts = RunOptions {
-        duration: duration.map(Duration::from_secs_f64),
-        grace: Duration::from_secs_f64(grace.max(0.0)),
-        no_build,
-        profile: if release {
+        duration: run.duration.map(Duration::from_secs_f64),
+        grace: Duration::from_secs_f64(run.grace.max(0.0)),
+        no_build: run.no_build,
+        profile: if run.release {
             "release".into()
         } else {
             default_profile().into()
         },
-        echo: !quiet,
+        echo: !run.quiet,
         workdir: std::env::current_dir()?,
+        skip: run.skip.clone(),
     };
     let outcome = launcher::run(&graph, &manifests, &opts)?;
     eprintln!(

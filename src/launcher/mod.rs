@@ -33,6 +33,8 @@ pub struct RunOptions {
     pub echo: bool,
     /// Folder for `.gazeflow/logs`.
     pub workdir: PathBuf,
+    /// Nodes the launcher does not start (started by hand).
+    pub skip: Vec<String>,
 }
 
 /// Everything needed to (re)start one node.

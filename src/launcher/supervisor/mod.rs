@@ -175,6 +175,14 @@ impl<'a> Supervisor<'a> {
 
     pub(crate) fn run(mut self) -> Result<Outcome> {
         for id in self.order.clone() {
+            if self.opts.skip.contains(&id) {
+                eprintln!("[gazeflow] not starting `{id}` (--skip): start it with GAZEFLOW_NODE_CONFIG from `gazeflow env`");
+                if let Some(p) = self.procs.get_mut(&id) {
+                    p.status = NodeStatus::Stopped;
+                    p.last_exit = Some("skipped".into());
+                }
+                continue;
+            }
             self.spawn(&id, "start");
         }
         let deadline = self.opts.duration.map(|d| Instant::now() + d);
