@@ -29,6 +29,7 @@ const CASES: &[(&str, &str, usize)] = &[
     ("name: x\nname: y\nnodes: []\n", "duplicate key `name`", 2),
     ("nodes:\n  - id: cam\n    path: test-pattern\n    outputs: [frame, depth]\n", "has no output `depth`", 4),
     ("nodes:\n  - id: cam\n    path: test-pattern\n    cpus: [zero]\n", "`cpus` takes CPU numbers", 4),
+    ("name: my-graph\nnodes:\n  - id: cam\n    path: test-pattern\n", "graph name `my-graph` must be", 1),
 ];
 
 fn diagnostics(text: &str) -> Vec<gazeflow_graph::Diagnostic> {

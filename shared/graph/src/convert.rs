@@ -125,15 +125,19 @@ impl Converter {
         let map = self.mapping(root, "the graph file")?;
         self.check_keys(map, TOP_KEYS, "the graph file");
         let name = match map.get_node("name") {
-            Some(n) => self.scalar(n, "`name`").map(|s| s.as_str().to_string()),
+            Some(n) => self.scalar(n, "`name`").map(|s| {
+                let name = s.as_str().to_string();
+                if !is_graph_name(&name) {
+                    self.err(
+                        Diagnostic::error(loc(n), format!("graph name `{name}` must be 1 to {MAX_GRAPH_NAME} letters, digits or `_`"))
+                            .help("the name namespaces the graph's shared memory, so it must be usable in file names as it is"),
+                    );
+                }
+                name
+            }),
             None => None,
         }
-        .unwrap_or_else(|| {
-            base_file
-                .file_stem()
-                .map(|s| s.to_string_lossy().into_owned())
-                .unwrap_or_else(|| "graph".into())
-        });
+        .unwrap_or_else(|| default_graph_name(base_file));
         let machines = match map.get_node("machines") {
             Some(n) => self.machines(n),
             None => BTreeMap::new(),
@@ -467,6 +471,33 @@ impl Converter {
             }
         }
         policy
+    }
+}
+
+/// Longest graph name (it prefixes shared-memory file names).
+pub const MAX_GRAPH_NAME: usize = 24;
+
+fn is_graph_name(name: &str) -> bool {
+    !name.is_empty()
+        && name.len() <= MAX_GRAPH_NAME
+        && name.chars().all(|c| c.is_ascii_alphanumeric() || c == '_')
+}
+
+/// The graph name when the file sets none: its file stem, with other characters as `_`.
+fn default_graph_name(base_file: &Path) -> String {
+    let stem = base_file
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let clean: String = stem
+        .chars()
+        .map(|c| if c.is_ascii_alphanumeric() { c } else { '_' })
+        .take(MAX_GRAPH_NAME)
+        .collect();
+    if clean.is_empty() {
+        "graph".into()
+    } else {
+        clean
     }
 }
 
