@@ -26,17 +26,45 @@ pub enum NodeStatus {
 /// Per-port counters with rates.
 #[derive(Debug, Clone, Default, Serialize, Deserialize)]
 pub struct PortView {
-    /// Messages so far.
+    /// Messages so far in this run (all processes of the node, across restarts).
     pub count: u64,
     /// Messages per second over the last report interval.
     pub rate_hz: f64,
-    /// Lost messages (inputs).
+    /// Lost messages (inputs), across restarts.
     pub dropped: u64,
-    /// Rejected malformed messages (inputs).
+    /// Rejected malformed messages (inputs), across restarts.
     pub malformed: u64,
-    /// One past the newest sequence received (inputs).
+    /// One past the newest sequence received (inputs), current process.
     #[serde(default)]
     pub next_sequence: u64,
+    /// (count, dropped, malformed) of the node's earlier processes.
+    #[serde(skip)]
+    earlier: [u64; 3],
+    /// The last report of the current process.
+    #[serde(skip)]
+    last: [u64; 3],
+}
+
+impl PortView {
+    /// Takes one report `[count, dropped, malformed]` of the current process; a count lower than
+    /// the last one means the node restarted, so the old process's totals are carried over.
+    fn update(&mut self, raw: [u64; 3], dt_s: f64) {
+        if raw[0] < self.last[0] {
+            for (e, l) in self.earlier.iter_mut().zip(self.last) {
+                *e += l;
+            }
+            self.last = [0; 3];
+        }
+        self.rate_hz = if dt_s > 0.0 {
+            (raw[0] - self.last[0]) as f64 / dt_s
+        } else {
+            0.0
+        };
+        self.last = raw;
+        self.count = self.earlier[0] + raw[0];
+        self.dropped = self.earlier[1] + raw[1];
+        self.malformed = self.earlier[2] + raw[2];
+    }
 }
 
 /// One node as `gazeflow list` shows it.
@@ -113,24 +141,35 @@ pub fn apply_stats(
     inputs: &BTreeMap<String, InputStats>,
     dt_s: f64,
 ) {
-    let rate = |new: u64, old: u64| {
-        if dt_s > 0.0 {
-            new.saturating_sub(old) as f64 / dt_s
-        } else {
-            0.0
-        }
-    };
     for (name, s) in outputs {
-        let v = view.outputs.entry(name.clone()).or_default();
-        v.rate_hz = rate(s.sent, v.count);
-        v.count = s.sent;
+        view.outputs
+            .entry(name.clone())
+            .or_default()
+            .update([s.sent, 0, 0], dt_s);
     }
     for (name, s) in inputs {
         let v = view.inputs.entry(name.clone()).or_default();
-        v.rate_hz = rate(s.received, v.count);
-        v.count = s.received;
-        v.dropped = s.dropped;
-        v.malformed = s.malformed;
+        v.update([s.received, s.dropped, s.malformed], dt_s);
         v.next_sequence = s.next_sequence;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn totals_survive_a_restart_and_rates_do_not_go_negative() {
+        let mut v = PortView::default();
+        v.update([10, 1, 0], 1.0);
+        v.update([30, 2, 0], 1.0);
+        assert_eq!((v.count, v.dropped, v.rate_hz), (30, 2, 20.0));
+        v.update([5, 0, 1], 1.0); // the process restarted
+        assert_eq!(
+            (v.count, v.dropped, v.malformed, v.rate_hz),
+            (35, 2, 1, 5.0)
+        );
+        v.update([15, 0, 1], 0.5);
+        assert_eq!((v.count, v.rate_hz), (45, 20.0));
     }
 }
