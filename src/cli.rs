@@ -125,7 +125,7 @@ pub enum Command {
         #[arg(long)]
         graph: Option<String>,
     },
-    /// Measure: `transport` (node-to-node latency over shared memory).
+    /// Measure: `transport` (node-to-node latency over shared memory), `heatmap` (attention maps).
     Bench {
         /// Which benchmark.
         #[command(subcommand)]
@@ -136,6 +136,15 @@ pub enum Command {
 /// Benchmarks.
 #[derive(Debug, Subcommand)]
 pub enum BenchCommand {
+    /// Time per 848x480 attention-map frame with 16 focus points: this crate vs a naive version.
+    Heatmap {
+        /// One JSON object per case.
+        #[arg(long)]
+        json: bool,
+        /// Frames per case.
+        #[arg(long, default_value_t = 300)]
+        frames: usize,
+    },
     /// One-way latency between two processes over the SDK, per payload size.
     Transport {
         /// One JSON object per case.

@@ -1,5 +1,6 @@
 //! `gazeflow bench NAME`: measurements that print a table, or one JSON object per case.
 
+pub mod heatmap;
 pub mod transport;
 
 /// Percentile `q` (0..1) of sorted values.

@@ -22,6 +22,7 @@ pub fn dispatch(cli: Cli) -> Result<i32> {
         } => inspect::logs(&node, graph.as_deref(), follow),
         Command::Restart { node, path, graph } => inspect::restart(&node, path, graph.as_deref()),
         Command::Bench { which } => match which {
+            BenchCommand::Heatmap { json, frames } => crate::bench::heatmap::main(json, frames),
             BenchCommand::Transport {
                 json,
                 count,
