@@ -27,6 +27,15 @@ fn message_types_depend_on_no_workspace_crate() {
 }
 
 #[test]
+fn attention_maps_depend_on_nothing() {
+    assert!(
+        deps("shared/heatmap").trim().is_empty(),
+        "{}",
+        deps("shared/heatmap")
+    );
+}
+
+#[test]
 fn graph_spec_knows_nothing_of_transport_or_sdk() {
     let d = deps("shared/graph");
     assert!(
