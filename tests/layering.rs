@@ -54,6 +54,7 @@ fn only_the_transport_crate_touches_shared_memory() {
         "shared/node",
         "nodes/test-pattern",
         "nodes/frame-check",
+        "nodes/heatmap-aggregator",
         ".",
     ] {
         assert!(

@@ -76,6 +76,12 @@ impl Output {
         &self.name
     }
 
+    /// Readers currently subscribed to this output (for tools and tests that start processes
+    /// without the launcher's barrier).
+    pub fn reader_count(&self) -> usize {
+        self.publisher.reader_count()
+    }
+
     /// Sequence number the next message will carry.
     pub fn next_sequence(&self) -> u64 {
         self.sequence

@@ -11,6 +11,7 @@ use iceoryx2::sample_mut::SampleMut;
 /// Writes samples of one output into shared memory.
 pub struct Publisher {
     service: String,
+    data: crate::session::DataFactory,
     publisher: IoxPublisher<Ipc, [u8], ()>,
     notifier: Notifier<Ipc>,
 }
@@ -59,6 +60,7 @@ impl Publisher {
             .map_err(|e| port(format!("{e:?}")))?;
         Ok(Self {
             service: service.to_string(),
+            data,
             publisher,
             notifier,
         })
@@ -67,6 +69,12 @@ impl Publisher {
     /// The service this writes to.
     pub fn service(&self) -> &str {
         &self.service
+    }
+
+    /// Readers currently subscribed to the service (in any process).
+    pub fn reader_count(&self) -> usize {
+        use iceoryx2::prelude::PortFactory;
+        self.data.dynamic_config().number_of_subscribers()
     }
 
     /// Loans `len` bytes of shared memory to fill in place.
