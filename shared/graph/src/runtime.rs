@@ -70,7 +70,7 @@ pub struct NodeConfig {
     pub control: Option<PathBuf>,
 }
 
-/// Service name of `node`'s `output` (also in `gazeflow-transport`; the wire doc names both).
+/// Service name of `node`'s `output` (the one place it is made; see `docs/wire.md`).
 pub fn service_name(node: &str, output: &str) -> String {
     format!("gazeflow/{node}/{output}")
 }

@@ -20,7 +20,7 @@ mod subscriber;
 pub use cleanup::{cleanup_stale, remove_idle_namespace, shm_files};
 pub use options::{OverflowPolicy, ServiceOptions};
 pub use publisher::{LoanedSample, Publisher};
-pub use session::{service_name, shm_prefix, Session, TransportError};
+pub use session::{shm_prefix, Session, TransportError};
 pub use subscriber::{ReceivedSample, Subscriber};
 
 /// The iceoryx2 service flavour used between processes.

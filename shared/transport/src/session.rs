@@ -62,11 +62,6 @@ pub fn shm_prefix(namespace: &str) -> String {
     format!("gzf_{clean}_")
 }
 
-/// The service name of output `output` of node `node` (documented in `docs/wire.md`).
-pub fn service_name(node: &str, output: &str) -> String {
-    format!("gazeflow/{node}/{output}")
-}
-
 /// Factory of an output's data service.
 pub(crate) type DataFactory =
     iceoryx2::service::port_factory::publish_subscribe::PortFactory<Ipc, [u8], ()>;

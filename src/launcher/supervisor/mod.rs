@@ -457,6 +457,9 @@ impl<'a> Supervisor<'a> {
     /// Answers `drained` to finishing nodes whose readers have all consumed their last message
     /// (or are gone); with `all`, to every waiting node (the graph is stopping).
     fn release_drains(&mut self, all: bool) {
+        if self.drains.is_empty() {
+            return;
+        }
         let pending = std::mem::take(&mut self.drains);
         let view = self
             .view
