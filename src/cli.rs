@@ -125,7 +125,8 @@ pub enum Command {
         #[arg(long)]
         graph: Option<String>,
     },
-    /// Measure: `transport` (node-to-node latency over shared memory), `heatmap` (attention maps).
+    /// Measure: `transport` (node-to-node latency over shared memory), `heatmap` (attention maps),
+    /// `sim` (simulator frames per second).
     Bench {
         /// Which benchmark.
         #[command(subcommand)]
@@ -144,6 +145,19 @@ pub enum BenchCommand {
         /// Frames per case.
         #[arg(long, default_value_t = 300)]
         frames: usize,
+    },
+    /// Frames per second of the built-in simulator on one core (car camera, scene view, all
+    /// streams together).
+    Sim {
+        /// One JSON object per case.
+        #[arg(long)]
+        json: bool,
+        /// Car frames to simulate.
+        #[arg(long, default_value_t = 600)]
+        frames: usize,
+        /// Seed of the drive.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
     },
     /// One-way latency between two processes over the SDK, per payload size.
     Transport {

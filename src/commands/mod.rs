@@ -23,6 +23,7 @@ pub fn dispatch(cli: Cli) -> Result<i32> {
         Command::Restart { node, path, graph } => inspect::restart(&node, path, graph.as_deref()),
         Command::Bench { which } => match which {
             BenchCommand::Heatmap { json, frames } => crate::bench::heatmap::main(json, frames),
+            BenchCommand::Sim { json, frames, seed } => crate::bench::sim::main(json, frames, seed),
             BenchCommand::Transport {
                 json,
                 count,
