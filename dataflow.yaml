@@ -1,23 +1,31 @@
 # The default graph: `cargo run --release -- run dataflow.yaml`.
 #
-# Until the camera simulator lands (see README, "Status"), the default graph drives the
-# runtime end to end with the test-pattern camera at the paper's 848x480 / 30 FPS for one
-# minute, verified byte by byte by frame-check. It ends by itself.
+# One simulated drive of a minute on the built-in simulator (a procedural indoor track with
+# boxes and other cars, an expert driver, and a human driver's eyes behind eye-tracking
+# glasses), in real time at the paper's 848x480 / 30 FPS. It ends by itself.
+#
+# Until the gaze projector lands (see README, "Status"), the simulator's exact gaze in
+# car-camera pixels (`gaze_truth`) stands in for the projector's output.
 name: gazeflow
 nodes:
   - id: camera
-    path: test-pattern
+    path: camera-source
     params:
-      width: 848
-      height: 480
-      fps: 30
+      backend: sim
+      seed: 1
       frames: 1800          # one minute at 30 FPS, then the graph ends by itself
     restart: on-failure
+
+  - id: heatmap
+    path: heatmap-aggregator
+    inputs:
+      gaze: {source: camera/gaze_truth, queue_size: 8}
 
   - id: check
     path: frame-check
     inputs:
       frame: {source: camera/frame, queue_size: 4, policy: drop_oldest}
     params:
+      check_content: false  # simulator frames are not the test pattern: check size, order, rate
       width: 848
       height: 480

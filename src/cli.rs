@@ -125,6 +125,12 @@ pub enum Command {
         #[arg(long)]
         graph: Option<String>,
     },
+    /// The built-in simulator: `record` writes a labelled drive to an MCAP file for training.
+    Sim {
+        /// What to do.
+        #[command(subcommand)]
+        which: SimCommand,
+    },
     /// Measure: `transport` (node-to-node latency over shared memory), `heatmap` (attention maps),
     /// `sim` (simulator frames per second).
     Bench {
@@ -132,6 +138,47 @@ pub enum Command {
         #[command(subcommand)]
         which: BenchCommand,
     },
+}
+
+/// Simulator tools.
+#[derive(Debug, Subcommand)]
+pub enum SimCommand {
+    /// Drive at full speed and write every stream (car frames, scene view, gaze in scene and car
+    /// pixels, obstacle labels, expert commands) to an MCAP file under the camera-source's topic
+    /// names (`camera/frame`, ...), for data sets and replay.
+    Record(SimRecordArgs),
+}
+
+/// Options of `gazeflow sim record`.
+#[derive(Debug, clap::Args)]
+pub struct SimRecordArgs {
+    /// The MCAP file to write.
+    pub out: std::path::PathBuf,
+    /// Car frames to record (30 per simulated second).
+    #[arg(long, default_value_t = 1800)]
+    pub frames: u64,
+    /// Seed of the drive: track, obstacles, lighting, head motion, eyes.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Chunk compression: zstd, lz4 or none.
+    #[arg(long, default_value = "zstd")]
+    pub compression: String,
+    /// Leave out the glasses' scene view (the largest stream).
+    #[arg(long)]
+    pub no_scene: bool,
+    /// Cardboard boxes on the track.
+    #[arg(long, default_value_t = 5)]
+    pub boxes: usize,
+    /// Other cars on the track.
+    #[arg(long, default_value_t = 2)]
+    pub cars: usize,
+    /// Time of the first frame, ns since the Unix epoch (default: now). Pin it to get a
+    /// byte-identical file for a seed.
+    #[arg(long)]
+    pub epoch_ns: Option<u64>,
+    /// Topic prefix (the node id the recording stands in for).
+    #[arg(long, default_value = "camera")]
+    pub node: String,
 }
 
 /// Benchmarks.

@@ -3,8 +3,9 @@
 mod graph_file;
 mod inspect;
 mod run;
+mod sim_record;
 
-use crate::cli::{BenchCommand, Cli, Command};
+use crate::cli::{BenchCommand, Cli, Command, SimCommand};
 use anyhow::Result;
 
 /// Runs the chosen subcommand.
@@ -21,6 +22,9 @@ pub fn dispatch(cli: Cli) -> Result<i32> {
             follow,
         } => inspect::logs(&node, graph.as_deref(), follow),
         Command::Restart { node, path, graph } => inspect::restart(&node, path, graph.as_deref()),
+        Command::Sim { which } => match which {
+            SimCommand::Record(args) => sim_record::record(&args),
+        },
         Command::Bench { which } => match which {
             BenchCommand::Heatmap { json, frames } => crate::bench::heatmap::main(json, frames),
             BenchCommand::Sim { json, frames, seed } => crate::bench::sim::main(json, frames, seed),

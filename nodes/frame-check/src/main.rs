@@ -11,6 +11,7 @@ struct Params {
     width: u32,
     height: u32,
     report: String,
+    digests: bool,
 }
 
 #[derive(Serialize, Default)]
@@ -25,6 +26,17 @@ struct Report {
     p50_us: f64,
     p99_us: f64,
     max_us: f64,
+    /// Per frame, when asked: which source frame it was and an xxh3-64 digest of its payload
+    /// (geometry and pixels), for comparing two runs byte for byte.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    digests: Vec<Digest>,
+}
+
+#[derive(Serialize)]
+struct Digest {
+    source_sequence: u64,
+    capture_ns: u64,
+    xxh3: String,
 }
 
 fn main() -> Result<()> {
@@ -44,6 +56,13 @@ fn main() -> Result<()> {
         r.last_sequence = Some(seq);
         r.frames += 1;
         latencies_us.push(msg.transport_latency_ns() as f64 / 1e3);
+        if p.digests {
+            r.digests.push(Digest {
+                source_sequence: msg.header.source_sequence,
+                capture_ns: msg.header.capture_ns,
+                xxh3: format!("{:016x}", xxhash_rust::xxh3::xxh3_64(msg.payload())),
+            });
+        }
         let (info, pixels) = match msg.image() {
             Ok(x) => x,
             Err(e) => {

@@ -180,6 +180,10 @@ pub struct DriveCommand {
     pub speed_mps: f32,
 }
 
+/// Object classes of [`Detection::class_id`], shared by the simulator's labels, the detector
+/// and the recordings, so a class number means the same thing everywhere.
+pub const CLASS_NAMES: [&str; 2] = ["box", "car"];
+
 /// Bytes of one encoded [`GazePoint`].
 pub const GAZE_POINT_LEN: usize = 16;
 /// Bytes of one encoded [`Detection`].

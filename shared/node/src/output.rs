@@ -82,6 +82,11 @@ impl Output {
         self.publisher.reader_count()
     }
 
+    /// The message kind this output sends (from the node's manifest).
+    pub fn kind(&self) -> MessageKind {
+        self.kind
+    }
+
     /// Sequence number the next message will carry.
     pub fn next_sequence(&self) -> u64 {
         self.sequence
@@ -95,9 +100,29 @@ impl Output {
         lineage: Lineage,
         fill: impl FnOnce(&mut [u8]),
     ) -> Result<(), NodeError> {
+        match self.try_send_with(payload_len, lineage, |out| {
+            fill(out);
+            Ok::<(), std::convert::Infallible>(())
+        })? {
+            Ok(()) => Ok(()),
+            Err(never) => match never {},
+        }
+    }
+
+    /// Like [`Output::send_with`], but `fill` may fail (a decoder hitting a corrupt file): then
+    /// the loan goes back unsent and the error is returned inside `Ok`, so a reader never sees
+    /// a half-written message.
+    pub fn try_send_with<E>(
+        &mut self,
+        payload_len: usize,
+        lineage: Lineage,
+        fill: impl FnOnce(&mut [u8]) -> Result<(), E>,
+    ) -> Result<Result<(), E>, NodeError> {
         let mut sample = self.publisher.loan(HEADER_LEN + payload_len)?;
         let bytes = sample.bytes_mut();
-        fill(&mut bytes[HEADER_LEN..]);
+        if let Err(e) = fill(&mut bytes[HEADER_LEN..]) {
+            return Ok(Err(e));
+        }
         let now = gazeflow_msg::time::now_ns();
         let mut header = Header::new(self.kind, &self.producer);
         header.sequence = self.sequence;
@@ -117,7 +142,20 @@ impl Output {
         self.counters
             .bytes
             .fetch_add((HEADER_LEN + payload_len) as u64, Ordering::Relaxed);
-        Ok(())
+        Ok(Ok(()))
+    }
+
+    /// [`Output::try_send_with`] for images: geometry first, then `fill` writes the pixels.
+    pub fn try_send_image<E>(
+        &mut self,
+        info: FrameInfo,
+        lineage: Lineage,
+        fill: impl FnOnce(&mut [u8]) -> Result<(), E>,
+    ) -> Result<Result<(), E>, NodeError> {
+        self.try_send_with(info.payload_len(), lineage, |out| {
+            info.write_to(out);
+            fill(&mut out[gazeflow_msg::FRAME_INFO_LEN..])
+        })
     }
 
     /// Sends a copy of `payload` (for small messages).

@@ -13,6 +13,7 @@ pub mod gaze;
 pub mod lighting;
 pub mod render;
 pub mod scene;
+pub mod streams;
 pub mod texture;
 pub mod track;
 pub mod world;
@@ -273,6 +274,11 @@ impl Sim {
     /// The car camera's geometry.
     pub fn intrinsics(&self) -> &Intrinsics {
         self.renderer.intrinsics()
+    }
+
+    /// Simulated time of the event [`Sim::advance`] last returned (ns since the drive began).
+    pub fn event_time_ns(&self) -> u64 {
+        self.due.map_or(0, |(_, t)| t)
     }
 
     /// Car frames that have come due so far.

@@ -14,8 +14,8 @@ pub enum ObstacleClass {
     Car = 1,
 }
 
-/// Class names by class id, for label files and the detector.
-pub const CLASS_NAMES: [&str; 2] = ["box", "car"];
+/// Class names by class id (the message crate's list, so labels and detector agree).
+pub use gazeflow_msg::payload::CLASS_NAMES;
 
 /// An obstacle standing on the floor: an oriented box.
 #[derive(Debug, Clone)]

@@ -1,0 +1,30 @@
+description: >-
+  Camera source. Publishes camera frames from the built-in simulator (default), an image
+  directory, a video file or an MCAP recording (replay); the simulator also publishes the eye tracker, the glasses'
+  scene view, obstacle labels and the expert's drive commands, with ground truth.
+outputs:
+  frame: {type: frame, doc: "car camera frame, rgb8"}
+  scene: {type: frame, optional: true, doc: "sim: the eye-tracking glasses' scene view (the monitor showing the car stream), rgb8; lineage = the car frame on the monitor"}
+  gaze: {type: gaze_points, optional: true, doc: "sim: one eye-tracker sample in scene pixels (empty list during a blink); lineage = the car frame on the monitor"}
+  gaze_truth: {type: gaze_points, optional: true, doc: "sim: the same sample in car-frame pixels, exact (may lie outside the frame); lineage as gaze"}
+  labels: {type: detections, optional: true, doc: "sim: exact boxes of the visible obstacles (class 0 box, 1 car; score 1); lineage = the frame"}
+  expert: {type: drive_command, optional: true, doc: "sim: the expert driver's steering and speed at this frame; lineage = the frame"}
+params:
+  backend: {type: string, default: sim, doc: "sim, images (a directory of PNG/JPEG files, sorted by name), video (H.264 in .mp4/.mkv) or mcap (replay a gazeflow recording)"}
+  path: {type: string, default: "", doc: "images: the directory; video: the file; mcap: the recording"}
+  topic_prefix: {type: string, default: "", doc: "mcap: the recorded node whose topics to replay (NODE/frame, NODE/gaze, ...); default: the only node with a frame topic"}
+  frames: {type: int, default: 0, doc: "car frames to publish before finishing; 0 = all (images, video) or forever (sim)"}
+  pace: {type: string, default: realtime, doc: "realtime (the source's own rate) or fast (as fast as readers accept, for building data sets; sim stamps stay simulated time)"}
+  fps: {type: float, default: 30, doc: "sim and images: frames per second"}
+  seed: {type: int, default: 1, doc: "sim: seed of track, obstacles, lighting, head motion and eyes; the same seed gives byte-identical output"}
+  width: {type: int, default: 848, doc: "sim: car camera width"}
+  height: {type: int, default: 480, doc: "sim: car camera height"}
+  gaze_hz: {type: float, default: 60, doc: "sim: eye-tracker rate"}
+  scene_width: {type: int, default: 960, doc: "sim: scene camera width"}
+  scene_height: {type: int, default: 540, doc: "sim: scene camera height"}
+  scene_fps: {type: float, default: 30, doc: "sim: scene camera rate"}
+  boxes: {type: int, default: 5, doc: "sim: cardboard boxes on the track"}
+  cars: {type: int, default: 2, doc: "sim: other cars driving the track"}
+  brightness: {type: float, default: 1.0, doc: "sim: exposure gain"}
+  tint: {type: list, default: [1.0, 1.0, 1.0], doc: "sim: red, green, blue gains on top of brightness"}
+  lighting_jitter: {type: float, default: 0.15, doc: "sim: random lighting variation per drive (fraction)"}

@@ -1,0 +1,53 @@
+//! Camera source: the simulator, an image directory, a video file or an MCAP recording, written straight into
+//! loaned shared-memory frames.
+
+mod images;
+mod pacing;
+mod replay;
+mod sim_source;
+
+use anyhow::{bail, Result};
+use gazeflow_node::Node;
+use serde::Deserialize;
+
+/// The node's params (see node.yaml for what each means).
+#[derive(Debug, Deserialize)]
+pub struct Params {
+    backend: String,
+    path: String,
+    topic_prefix: String,
+    frames: u64,
+    pace: String,
+    fps: f64,
+    seed: u64,
+    width: u32,
+    height: u32,
+    gaze_hz: f64,
+    scene_width: u32,
+    scene_height: u32,
+    scene_fps: f64,
+    boxes: usize,
+    cars: usize,
+    brightness: f32,
+    tint: Vec<f32>,
+    lighting_jitter: f32,
+}
+
+fn main() -> Result<()> {
+    let mut node = Node::from_env(include_str!("../node.yaml"))?;
+    let p: Params = node.params()?;
+    let realtime = match p.pace.as_str() {
+        "realtime" => true,
+        "fast" => false,
+        other => bail!("pace must be `realtime` or `fast`, not `{other}`"),
+    };
+    if !(p.fps > 0.0 && p.fps.is_finite()) {
+        bail!("fps must be positive, got {}", p.fps);
+    }
+    match p.backend.as_str() {
+        "sim" => sim_source::run(&mut node, &p, realtime),
+        "images" => images::run(&mut node, &p, realtime),
+        "mcap" => replay::run(&mut node, &p, realtime),
+        other => bail!("unknown backend `{other}` (sim, images, mcap)"),
+    }
+}

@@ -1,0 +1,193 @@
+//! A drive as gazeflow messages: the one loop that turns simulator events into the six streams
+//! a car with eye-tracking glasses publishes, shared by the camera-source node (into shared
+//! memory) and `gazeflow sim record` (into an MCAP file), so both give the same messages.
+
+use crate::{Due, Sim};
+use gazeflow_msg::{Detection, DriveCommand, FrameInfo, GazePoint, MessageKind, PixelEncoding};
+
+/// One of the streams of a drive; `name()` is the camera-source output it goes to.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Stream {
+    /// Car camera frames (rgb8).
+    Frame,
+    /// The glasses' scene view (rgb8).
+    Scene,
+    /// Eye-tracker samples in scene pixels.
+    Gaze,
+    /// The same samples in car-frame pixels, exact.
+    GazeTruth,
+    /// Exact obstacle boxes per frame.
+    Labels,
+    /// The expert's command per frame.
+    Expert,
+}
+
+impl Stream {
+    /// Every stream, in output order.
+    pub const ALL: [Stream; 6] = [
+        Stream::Frame,
+        Stream::Scene,
+        Stream::Gaze,
+        Stream::GazeTruth,
+        Stream::Labels,
+        Stream::Expert,
+    ];
+
+    /// The output name.
+    pub fn name(self) -> &'static str {
+        match self {
+            Stream::Frame => "frame",
+            Stream::Scene => "scene",
+            Stream::Gaze => "gaze",
+            Stream::GazeTruth => "gaze_truth",
+            Stream::Labels => "labels",
+            Stream::Expert => "expert",
+        }
+    }
+
+    /// The message kind it carries.
+    pub fn kind(self) -> MessageKind {
+        match self {
+            Stream::Frame | Stream::Scene => MessageKind::Frame,
+            Stream::Gaze | Stream::GazeTruth => MessageKind::GazePoints,
+            Stream::Labels => MessageKind::Detections,
+            Stream::Expert => MessageKind::DriveCommand,
+        }
+    }
+}
+
+/// Which car frame a message belongs to: its capture time and number.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct FrameRef {
+    /// Capture time of the car frame (ns, on the caller's epoch).
+    pub capture_ns: u64,
+    /// The car frame's number.
+    pub sequence: u64,
+}
+
+/// Where a drive's messages go.
+pub trait Sink {
+    /// What the sink fails with.
+    type Error;
+
+    /// Whether anyone takes this stream (a scene view nobody reads is not rendered).
+    fn wants(&self, stream: Stream) -> bool;
+
+    /// Called before each event with its simulated time; return false to end the drive.
+    fn before(&mut self, event_ns: u64) -> bool;
+
+    /// Publishes an image; `render` fills the pixels (after the info block is set).
+    fn image(
+        &mut self,
+        stream: Stream,
+        info: FrameInfo,
+        of: FrameRef,
+        render: &mut dyn FnMut(&mut [u8]),
+    ) -> Result<(), Self::Error>;
+
+    /// Publishes a small message.
+    fn message(&mut self, stream: Stream, payload: &[u8], of: FrameRef) -> Result<(), Self::Error>;
+}
+
+/// What a drive published.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct DriveCounts {
+    /// Car frames.
+    pub frames: u64,
+    /// Scene frames rendered.
+    pub scenes: u64,
+    /// Scene frames skipped because nobody wanted them.
+    pub scenes_skipped: u64,
+    /// Eye-tracker samples.
+    pub gaze_samples: u64,
+}
+
+/// Runs the drive until `frames` car frames went out (0 = until the sink says stop), with
+/// capture times `epoch_ns` + simulated time.
+pub fn drive<S: Sink>(
+    sim: &mut Sim,
+    sink: &mut S,
+    frames: u64,
+    epoch_ns: u64,
+) -> Result<DriveCounts, S::Error> {
+    let cfg = sim.config().clone();
+    let frame_info = FrameInfo::packed(cfg.width, cfg.height, PixelEncoding::Rgb8);
+    let scene_info = FrameInfo::packed(cfg.scene_width, cfg.scene_height, PixelEncoding::Rgb8);
+    let mut counts = DriveCounts::default();
+    let mut shown = FrameRef::default();
+    loop {
+        let due = sim.advance();
+        if !sink.before(sim.event_time_ns()) {
+            break;
+        }
+        match due {
+            Due::Frame => {
+                if frames > 0 && counts.frames >= frames {
+                    break;
+                }
+                let of = FrameRef {
+                    capture_ns: epoch_ns + sim.event_time_ns(),
+                    sequence: counts.frames,
+                };
+                let mut truth = None;
+                sink.image(Stream::Frame, frame_info, of, &mut |px| {
+                    truth = Some(sim.render_frame(px));
+                })?;
+                counts.frames += 1;
+                shown = of;
+                let Some(truth) = truth else { continue };
+                if sink.wants(Stream::Labels) {
+                    let dets: Vec<Detection> = truth
+                        .labels
+                        .iter()
+                        .map(|l| Detection {
+                            class_id: l.class_id,
+                            score: 1.0,
+                            x_px: l.x0 as f32,
+                            y_px: l.y0 as f32,
+                            width_px: (l.x1 - l.x0) as f32,
+                            height_px: (l.y1 - l.y0) as f32,
+                        })
+                        .collect();
+                    sink.message(Stream::Labels, &Detection::encode_list(&dets), of)?;
+                }
+                if sink.wants(Stream::Expert) {
+                    let cmd = DriveCommand {
+                        steering_rad: truth.command.steering_rad,
+                        speed_mps: truth.command.speed_mps,
+                    };
+                    sink.message(Stream::Expert, &cmd.encode(), of)?;
+                }
+            }
+            Due::Scene => {
+                if sink.wants(Stream::Scene) {
+                    sink.image(Stream::Scene, scene_info, shown, &mut |px| {
+                        sim.render_scene(px);
+                    })?;
+                    counts.scenes += 1;
+                } else {
+                    counts.scenes_skipped += 1;
+                }
+            }
+            Due::Gaze => {
+                let g = sim.gaze();
+                counts.gaze_samples += 1;
+                let stamp_ns = epoch_ns + g.time_ns;
+                for (stream, point) in [(Stream::Gaze, g.scene_px), (Stream::GazeTruth, g.car_px)] {
+                    if sink.wants(stream) {
+                        let points: Vec<GazePoint> = point
+                            .map(|v| GazePoint {
+                                x_px: v.x,
+                                y_px: v.y,
+                                stamp_ns,
+                            })
+                            .into_iter()
+                            .collect();
+                        sink.message(stream, &GazePoint::encode_list(&points), shown)?;
+                    }
+                }
+            }
+        }
+    }
+    Ok(counts)
+}

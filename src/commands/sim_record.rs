@@ -1,0 +1,149 @@
+//! `gazeflow sim record`: a simulated drive straight into an MCAP file, at full speed.
+
+use crate::cli::SimRecordArgs;
+use anyhow::{bail, Context, Result};
+use gazeflow_msg::{time::now_ns, FrameInfo, Header, FRAME_INFO_LEN};
+use gazeflow_record::{Compression, RecordError, RecordOptions, Recorder, TopicId};
+use gazeflow_sim::streams::{drive, FrameRef, Sink, Stream};
+use gazeflow_sim::world::ObstacleCounts;
+use gazeflow_sim::{Sim, SimConfig};
+use std::collections::BTreeMap;
+use std::time::Instant;
+
+/// Writes each stream to its topic with the headers the camera-source node would send.
+struct RecordSink {
+    recorder: Recorder,
+    topics: Vec<(Stream, TopicId, u64)>,
+    producer: String,
+    epoch_ns: u64,
+    now_sim_ns: u64,
+    scratch: Vec<u8>,
+}
+
+impl RecordSink {
+    fn write(&mut self, stream: Stream, payload: &[u8], of: FrameRef) -> Result<(), RecordError> {
+        let Some(slot) = self.topics.iter_mut().find(|(s, _, _)| *s == stream) else {
+            return Ok(());
+        };
+        let mut h = Header::new(stream.kind(), &self.producer);
+        h.sequence = slot.2;
+        h.capture_ns = of.capture_ns;
+        h.source_sequence = of.sequence;
+        // Sent the moment it is due: the simulated event time on the recording's clock.
+        h.publish_ns = self.epoch_ns + self.now_sim_ns;
+        h.payload_len = payload.len() as u32;
+        slot.2 += 1;
+        let topic = slot.1;
+        self.recorder.write(topic, h.publish_ns, &h, payload)
+    }
+}
+
+impl Sink for RecordSink {
+    type Error = RecordError;
+
+    fn wants(&self, stream: Stream) -> bool {
+        self.topics.iter().any(|(s, _, _)| *s == stream)
+    }
+
+    fn before(&mut self, event_ns: u64) -> bool {
+        self.now_sim_ns = event_ns;
+        true
+    }
+
+    fn image(
+        &mut self,
+        stream: Stream,
+        info: FrameInfo,
+        of: FrameRef,
+        render: &mut dyn FnMut(&mut [u8]),
+    ) -> Result<(), RecordError> {
+        let mut buf = std::mem::take(&mut self.scratch);
+        buf.resize(info.payload_len(), 0);
+        info.write_to(&mut buf);
+        render(&mut buf[FRAME_INFO_LEN..]);
+        let r = self.write(stream, &buf, of);
+        self.scratch = buf;
+        r
+    }
+
+    fn message(&mut self, stream: Stream, payload: &[u8], of: FrameRef) -> Result<(), RecordError> {
+        self.write(stream, payload, of)
+    }
+}
+
+/// Runs the command.
+pub fn record(args: &SimRecordArgs) -> Result<i32> {
+    let compression: Compression = args.compression.parse().map_err(anyhow::Error::msg)?;
+    if args.frames == 0 {
+        bail!("--frames must be at least 1");
+    }
+    let epoch_ns = args.epoch_ns.unwrap_or_else(now_ns);
+    if epoch_ns == 0 {
+        bail!("--epoch-ns must be positive (0 means `no capture time` on the wire)");
+    }
+    let cfg = SimConfig {
+        seed: args.seed,
+        obstacles: ObstacleCounts {
+            boxes: args.boxes,
+            cars: args.cars,
+        },
+        ..SimConfig::default()
+    };
+    let mut sim = Sim::new(cfg).context("cannot set up the simulator")?;
+    let options = RecordOptions {
+        compression,
+        ..RecordOptions::default()
+    };
+    let mut recorder = Recorder::create(&args.out, &options)?;
+    let mut topics = Vec::new();
+    for stream in Stream::ALL {
+        if stream == Stream::Scene && args.no_scene {
+            continue;
+        }
+        let id = recorder.add_topic(&format!("{}/{}", args.node, stream.name()), stream.kind())?;
+        topics.push((stream, id, 0));
+    }
+    let mut sink = RecordSink {
+        recorder,
+        topics,
+        producer: args.node.clone(),
+        epoch_ns,
+        now_sim_ns: 0,
+        scratch: Vec::new(),
+    };
+    let start = Instant::now();
+    let counts = drive(&mut sim, &mut sink, args.frames, epoch_ns)?;
+    let stats = sim.stats();
+    let mut facts = BTreeMap::new();
+    for (k, v) in [
+        ("seed", args.seed.to_string()),
+        ("frames", counts.frames.to_string()),
+        ("gaze_samples", counts.gaze_samples.to_string()),
+        ("scene_frames", counts.scenes.to_string()),
+        ("distance_m", format!("{:.2}", stats.distance_m)),
+        ("obstacle_contacts", stats.collisions.to_string()),
+        ("off_track_ticks", stats.off_track_ticks.to_string()),
+        ("boxes", args.boxes.to_string()),
+        ("cars", args.cars.to_string()),
+    ] {
+        facts.insert(k.to_string(), v);
+    }
+    sink.recorder.metadata("gazeflow.sim", facts)?;
+    let bytes_in = sink.recorder.bytes_in();
+    sink.recorder.finish()?;
+    let secs = start.elapsed().as_secs_f64();
+    let size = std::fs::metadata(&args.out).map(|m| m.len()).unwrap_or(0);
+    println!(
+        "recorded {} frames, {} scene frames, {} gaze samples of seed {} to {} in {:.1} s ({:.1} frames/s, {:.0} MB/s in, {:.1} MB on disk)",
+        counts.frames,
+        counts.scenes,
+        counts.gaze_samples,
+        args.seed,
+        args.out.display(),
+        secs,
+        counts.frames as f64 / secs,
+        bytes_in as f64 / secs / 1e6,
+        size as f64 / 1e6
+    );
+    Ok(0)
+}
