@@ -83,3 +83,31 @@ fn a_missing_image_directory_is_a_clear_error() {
         "{log}"
     );
 }
+
+#[test]
+fn a_video_file_from_an_independent_encoder_plays_through_a_graph() {
+    let dir = TestDir::new("video");
+    let clip = dir.path.join("clip.mkv");
+    let status = std::process::Command::new("ffmpeg")
+        .args(["-loglevel", "error", "-y", "-f", "lavfi", "-i"])
+        .arg("testsrc=size=320x240:rate=30")
+        .args(["-frames:v", "45", "-c:v", "libx264", "-pix_fmt", "yuv420p"])
+        .arg(&clip)
+        .status()
+        .expect("ffmpeg must be installed (.ci/run installs Debian's ffmpeg)");
+    assert!(status.success());
+    let report = dir.path.join("report.json");
+    let graph = format!(
+        "name: e2e_video\nnodes:\n  - id: cam\n    path: camera-source\n    params: {{backend: video, path: \"{}\", pace: fast}}\n  - id: check\n    path: frame-check\n    inputs:\n      frame: {{source: cam/frame, queue_size: 4, policy: block}}\n    params: {{check_content: false, expect_frames: 45, width: 320, height: 240, report: \"{}\"}}\n",
+        clip.display(),
+        report.display()
+    );
+    let out = run_graph(&dir, &graph);
+    assert!(out.status.success(), "{}", text(&out));
+    let r = read_report(&report);
+    assert_eq!(r["frames"], 45, "{r}");
+    assert_eq!(r["gaps"], 0, "{r}");
+    let log = std::fs::read_to_string(dir.path.join(".gazeflow/logs/e2e_video/cam.log"))
+        .unwrap_or_default();
+    assert!(log.contains("sent 45 frames"), "{log}");
+}

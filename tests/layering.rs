@@ -70,3 +70,13 @@ fn the_sdk_does_not_pull_in_learning_crates() {
     let d = deps("shared/node");
     assert!(!d.contains("burn"), "{d}");
 }
+
+#[test]
+fn recordings_and_the_simulator_need_only_the_message_types() {
+    for krate in ["shared/record", "shared/sim"] {
+        let d = deps(krate);
+        let workspace: Vec<&str> = d.lines().filter(|l| l.starts_with("gazeflow-")).collect();
+        assert_eq!(workspace, ["gazeflow-msg.workspace = true"], "{krate}: {d}");
+        assert!(!d.contains("iceoryx2"), "{krate}: {d}");
+    }
+}

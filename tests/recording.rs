@@ -139,3 +139,60 @@ fn replaying_a_file_that_is_not_a_recording_is_a_clear_error() {
         .expect("cam log");
     assert!(log.contains("junk.mcap"), "{log}");
 }
+
+fn python_has_mcap() -> bool {
+    std::process::Command::new("python3")
+        .args(["-c", "import mcap, mcap_protobuf"])
+        .output()
+        .map(|o| o.status.success())
+        .unwrap_or(false)
+}
+
+#[test]
+fn the_official_python_mcap_reader_decodes_every_stream() {
+    if !python_has_mcap() {
+        // CI installs the packages (.ci/run); there, a missing package is a failure.
+        assert!(
+            std::env::var_os("CI").is_none(),
+            "python3 cannot import mcap (pip install mcap mcap-protobuf-support)"
+        );
+        eprintln!("skipped: python3 cannot import mcap (pip install mcap mcap-protobuf-support)");
+        return;
+    }
+    let dir = TestDir::new("python-mcap");
+    let file = record(&dir, "drive.mcap", &["--frames", "8", "--seed", "6"]);
+    let export = dir.path.join("frames");
+    let out = std::process::Command::new("python3")
+        .arg(workspace().join("examples/python/read_recording.py"))
+        .arg(&file)
+        .args(["--export", "camera/frame"])
+        .arg(&export)
+        .output()
+        .expect("python3 runs");
+    assert!(out.status.success(), "{}", text(&out));
+    let summary: serde_json::Value =
+        serde_json::from_slice(&out.stdout).expect("script prints JSON");
+    let topics = Recording::open(&file)
+        .expect("open")
+        .topics()
+        .expect("topics");
+    assert_eq!(topics.len(), 6);
+    for t in &topics {
+        let py = &summary["topics"][&t.name];
+        assert_eq!(py["messages"], t.messages.unwrap_or(0), "{}: {py}", t.name);
+        assert_eq!(py["schema"], t.schema.as_str(), "{}", t.name);
+    }
+    assert_eq!(summary["topics"]["camera/frame"]["size"][0], 848);
+    assert_eq!(summary["topics"]["camera/gaze"]["circles"], 16);
+    assert_eq!(summary["exported"], 8);
+    for r in frames_of(&file, "camera/frame") {
+        let ppm = std::fs::read(export.join(format!("{:06}.ppm", r.sample.header.sequence)))
+            .expect("exported frame");
+        let pixels = &ppm[ppm.len() - (r.sample.payload.len() - 16)..];
+        assert!(
+            pixels == &r.sample.payload[16..],
+            "frame {} differs",
+            r.sample.header.sequence
+        );
+    }
+}

@@ -1,10 +1,12 @@
 //! Camera source: the simulator, an image directory, a video file or an MCAP recording, written straight into
 //! loaned shared-memory frames.
 
+mod demux;
 mod images;
 mod pacing;
 mod replay;
 mod sim_source;
+mod video;
 
 use anyhow::{bail, Result};
 use gazeflow_node::Node;
@@ -47,7 +49,8 @@ fn main() -> Result<()> {
     match p.backend.as_str() {
         "sim" => sim_source::run(&mut node, &p, realtime),
         "images" => images::run(&mut node, &p, realtime),
+        "video" => video::run(&mut node, &p, realtime),
         "mcap" => replay::run(&mut node, &p, realtime),
-        other => bail!("unknown backend `{other}` (sim, images, mcap)"),
+        other => bail!("unknown backend `{other}` (sim, images, video, mcap)"),
     }
 }
