@@ -4,8 +4,12 @@
 mod demux;
 mod images;
 mod pacing;
+#[cfg(any(feature = "v4l2", test))]
+mod pixels;
 mod replay;
 mod sim_source;
+#[cfg(feature = "v4l2")]
+mod v4l2;
 mod video;
 
 use anyhow::{bail, Result};
@@ -33,6 +37,7 @@ pub struct Params {
     brightness: f32,
     tint: Vec<f32>,
     lighting_jitter: f32,
+    fourcc: String,
 }
 
 fn main() -> Result<()> {
@@ -46,11 +51,20 @@ fn main() -> Result<()> {
     if !(p.fps > 0.0 && p.fps.is_finite()) {
         bail!("fps must be positive, got {}", p.fps);
     }
+    if !matches!(p.fourcc.as_str(), "YUYV" | "MJPG") {
+        bail!("fourcc must be YUYV or MJPG, not `{}`", p.fourcc);
+    }
     match p.backend.as_str() {
         "sim" => sim_source::run(&mut node, &p, realtime),
         "images" => images::run(&mut node, &p, realtime),
         "video" => video::run(&mut node, &p, realtime),
         "mcap" => replay::run(&mut node, &p, realtime),
-        other => bail!("unknown backend `{other}` (sim, images, video, mcap)"),
+        #[cfg(feature = "v4l2")]
+        "v4l2" => v4l2::run(&mut node, &p),
+        #[cfg(not(feature = "v4l2"))]
+        "v4l2" => bail!(
+            "this camera-source was built without V4L2: cargo build --release -p camera-source --features v4l2"
+        ),
+        other => bail!("unknown backend `{other}` (sim, images, video, mcap, v4l2)"),
     }
 }

@@ -203,11 +203,9 @@ mod tests {
         std::fs::create_dir_all(&dir).expect("mkdir");
         let bad = dir.join("bad.mp4");
         std::fs::write(&bad, b"not an mp4 at all").expect("write");
-        let err = decode_file(&bad, |_| Ok(true)).err().expect("fails");
+        let err = decode_file(&bad, |_| Ok(true)).expect_err("fails");
         assert!(format!("{err:#}").contains("bad.mp4"), "{err:#}");
-        let err = decode_file(&dir.join("clip.avi"), |_| Ok(true))
-            .err()
-            .expect("fails");
+        let err = decode_file(&dir.join("clip.avi"), |_| Ok(true)).expect_err("fails");
         assert!(format!("{err:#}").contains(".mp4 or .mkv"), "{err:#}");
         let _ = std::fs::remove_dir_all(&dir);
     }
