@@ -5,7 +5,8 @@
 # glasses), in real time at the paper's 848x480 / 30 FPS. It ends by itself.
 #
 # Until the gaze projector lands (see README, "Status"), the simulator's exact gaze in
-# car-camera pixels (`gaze_truth`) stands in for the projector's output.
+# car-camera pixels (`gaze_truth`) stands in for the projector's output. The logger records
+# the drive to recordings/<UTC time>.mcap (open it in Foxglove, or `gazeflow mcap info FILE`).
 name: gazeflow
 nodes:
   - id: camera
@@ -29,3 +30,16 @@ nodes:
       check_content: false  # simulator frames are not the test pattern: check size, order, rate
       width: 848
       height: 480
+
+  - id: log
+    path: logger
+    # With no `inputs` the logger records every output. Here the glasses' scene view is left
+    # out: it is the largest stream, and nobody else reads it, so the simulator does not even
+    # render it.
+    inputs:
+      frame: camera/frame
+      gaze: camera/gaze
+      gaze_truth: camera/gaze_truth
+      labels: camera/labels
+      expert: camera/expert
+      attention: heatmap/attention

@@ -131,12 +131,40 @@ pub enum Command {
         #[command(subcommand)]
         which: SimCommand,
     },
+    /// Recordings: `info` (topics, rates, drops, latency), `recover` (rescue a killed writer's file).
+    Mcap {
+        /// What to do.
+        #[command(subcommand)]
+        which: McapCommand,
+    },
     /// Measure: `transport` (node-to-node latency over shared memory), `heatmap` (attention maps),
     /// `sim` (simulator frames per second).
     Bench {
         /// Which benchmark.
         #[command(subcommand)]
         which: BenchCommand,
+    },
+}
+
+/// Recording tools.
+#[derive(Debug, Subcommand)]
+pub enum McapCommand {
+    /// Channels, schemas, message counts, rates, duration, drops and latency per topic: the last
+    /// edge (log time − publish time) and the pipeline (publish time − capture time).
+    Info {
+        /// The recording.
+        file: std::path::PathBuf,
+        /// One JSON object.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Rewrite a file whose writer was killed (no summary, maybe a cut-off last chunk) with
+    /// everything up to its last complete chunk, indexes and a summary.
+    Recover {
+        /// The damaged recording.
+        input: std::path::PathBuf,
+        /// Where to write the repaired one.
+        output: std::path::PathBuf,
     },
 }
 
@@ -205,6 +233,20 @@ pub enum BenchCommand {
         /// Seed of the drive.
         #[arg(long, default_value_t = 1)]
         seed: u64,
+    },
+    /// Recording throughput: the recorder alone on drive content (zstd, lz4, none), and the
+    /// logger node behind a camera at ~300 MB/s, with its drops.
+    Logger {
+        /// One JSON object per case.
+        #[arg(long)]
+        json: bool,
+        /// Passes over 30 frames of drive content (3.6 MB each) per recorder case.
+        #[arg(long, default_value_t = 4)]
+        rounds: usize,
+        /// Where to write the recordings (default: .gazeflow/bench); a disk, not a tmpfs, to
+        /// measure what a car would get.
+        #[arg(long)]
+        dir: Option<std::path::PathBuf>,
     },
     /// One-way latency between two processes over the SDK, per payload size.
     Transport {

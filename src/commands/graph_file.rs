@@ -3,7 +3,7 @@
 
 use crate::cli::{GraphArgs, GraphFormat};
 use anyhow::{bail, Result};
-use gazeflow_graph::check::{check, Manifests};
+use gazeflow_graph::check::{check, wire_recorders, Manifests};
 use gazeflow_graph::resolve::find_workspace;
 use gazeflow_graph::runtime::plan;
 use gazeflow_graph::Graph;
@@ -27,6 +27,8 @@ pub fn load_checked(args: &GraphArgs) -> Option<(Graph, Manifests)> {
         eprintln!("{}: {errors} error(s)", args.file.display());
         return None;
     }
+    let mut graph = graph;
+    wire_recorders(&mut graph, &manifests);
     Some((graph, manifests))
 }
 

@@ -1,11 +1,12 @@
 //! One function per subcommand; each returns the process exit code.
 
-mod graph_file;
+pub(crate) mod graph_file;
 mod inspect;
+mod mcap;
 mod run;
 mod sim_record;
 
-use crate::cli::{BenchCommand, Cli, Command, SimCommand};
+use crate::cli::{BenchCommand, Cli, Command, McapCommand, SimCommand};
 use anyhow::Result;
 
 /// Runs the chosen subcommand.
@@ -22,12 +23,19 @@ pub fn dispatch(cli: Cli) -> Result<i32> {
             follow,
         } => inspect::logs(&node, graph.as_deref(), follow),
         Command::Restart { node, path, graph } => inspect::restart(&node, path, graph.as_deref()),
+        Command::Mcap { which } => match which {
+            McapCommand::Info { file, json } => mcap::info(&file, json),
+            McapCommand::Recover { input, output } => mcap::recover(&input, &output),
+        },
         Command::Sim { which } => match which {
             SimCommand::Record(args) => sim_record::record(&args),
         },
         Command::Bench { which } => match which {
             BenchCommand::Heatmap { json, frames } => crate::bench::heatmap::main(json, frames),
             BenchCommand::Sim { json, frames, seed } => crate::bench::sim::main(json, frames, seed),
+            BenchCommand::Logger { json, rounds, dir } => {
+                crate::bench::logger::main(json, rounds, dir.as_deref())
+            }
             BenchCommand::Transport {
                 json,
                 count,

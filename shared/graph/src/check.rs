@@ -141,6 +141,7 @@ fn inferred_manifest(node: &NodeSpec) -> Manifest {
             .map(|k| (k.clone(), port(false)))
             .collect(),
         params: BTreeMap::new(),
+        recorder: false,
     }
 }
 
@@ -161,7 +162,7 @@ fn check_ports_and_params(node: &NodeSpec, m: &Manifest, diags: &mut Vec<Diagnos
         }
     }
     for name in node.inputs.keys() {
-        if !m.inputs.contains_key(name) {
+        if !m.inputs.contains_key(name) && !m.recorder {
             let at = node.locs.inputs.get(name).copied().unwrap_or(node.locs.id);
             let help = match did_you_mean(name, m.inputs.keys().map(String::as_str)) {
                 Some(s) => format!("did you mean `{s}`?"),
@@ -271,6 +272,43 @@ fn check_inputs(
                         .help("connect an output of the right type, or put a converting node in between"),
                 );
             }
+        }
+    }
+}
+
+/// Queue of each input a recorder gets by default: deep enough to ride out a slow disk write,
+/// drop-oldest so a recorder never slows the car.
+pub const RECORDER_QUEUE: usize = 16;
+
+/// Gives every recorder node that lists no inputs one input per output of every other
+/// (non-recorder) node, named `NODE.OUTPUT`. Run after [`check`] and before planning, so the
+/// outputs' services are sized for the extra reader.
+pub fn wire_recorders(graph: &mut Graph, manifests: &Manifests) {
+    let is_recorder = |id: &str| manifests.get(id).is_some_and(|m| m.recorder);
+    let mut sources: Vec<(String, String)> = Vec::new();
+    for node in graph.nodes.iter().filter(|n| !is_recorder(&n.id)) {
+        let mut outs: BTreeSet<&str> = node.outputs.iter().map(String::as_str).collect();
+        if let Some(m) = manifests.get(&node.id) {
+            outs.extend(m.outputs.keys().map(String::as_str));
+        }
+        sources.extend(outs.into_iter().map(|o| (node.id.clone(), o.to_string())));
+    }
+    for node in graph.nodes.iter_mut() {
+        if !is_recorder(&node.id) || !node.inputs.is_empty() {
+            continue;
+        }
+        for (src, output) in &sources {
+            node.inputs.insert(
+                format!("{src}.{output}"),
+                crate::spec::InputSpec {
+                    source: Source::Node {
+                        node: src.clone(),
+                        output: output.clone(),
+                    },
+                    queue_size: RECORDER_QUEUE,
+                    policy: crate::spec::QueuePolicy::DropOldest,
+                },
+            );
         }
     }
 }

@@ -27,6 +27,10 @@ pub struct Manifest {
     /// Params by name.
     #[serde(default)]
     pub params: BTreeMap<String, ParamDecl>,
+    /// A recorder (the logger): takes inputs of any name and kind, and when the graph file lists
+    /// none, reads every output of every other node (see [`crate::check::wire_recorders`]).
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub recorder: bool,
 }
 
 /// One port.

@@ -124,9 +124,19 @@ pub fn plan(
             .inputs
             .iter()
             .map(|(name, input)| {
+                // An input the node does not declare (a recorder's) takes the kind its source
+                // sends, so the node learns what it records.
+                let source_kind = || match &input.source {
+                    Source::Node { node: src, output } => manifests
+                        .get(src)
+                        .and_then(|m| m.outputs.get(output))
+                        .map(|p| p.kind.clone()),
+                    Source::Timer { .. } => Some("tick".into()),
+                };
                 let kind = manifest
                     .and_then(|m| m.inputs.get(name))
                     .map(|p| p.kind.clone())
+                    .or_else(source_kind)
                     .unwrap_or_else(|| "bytes".into());
                 let (service, settings) = match &input.source {
                     Source::Node { node: src, output } => (

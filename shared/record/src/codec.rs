@@ -152,6 +152,31 @@ pub fn decode(kind: MessageKind, data: &[u8]) -> Result<Sample, CodecError> {
     Ok(Sample { header, payload })
 }
 
+/// Just the gazeflow header of a stored message: cheap (skips over pixel data), for statistics
+/// over whole files.
+pub fn header_only(kind: MessageKind, data: &[u8]) -> Result<Header, CodecError> {
+    let head = match kind {
+        MessageKind::DriveCommand | MessageKind::Tick | MessageKind::Bytes => {
+            let v: serde_json::Value =
+                serde_json::from_slice(data).map_err(|e| CodecError::Json(e.to_string()))?;
+            let s = v["gazeflow_header"].as_str().ok_or(CodecError::NoHeader)?;
+            B64.decode(s).map_err(|e| CodecError::Json(e.to_string()))?
+        }
+        _ => proto::find_bytes(data, HEADER_FIELD)?
+            .ok_or(CodecError::NoHeader)?
+            .to_vec(),
+    };
+    if head.len() != HEADER_LEN {
+        return Err(HeaderError::TooShort(head.len()).into());
+    }
+    // The payload is not here: validate the rest with a zero length, then put the length back.
+    let mut probe = head.clone();
+    probe[40..44].copy_from_slice(&0u32.to_le_bytes());
+    let mut h = Header::read_from(&probe)?;
+    h.payload_len = u32::from_le_bytes([head[40], head[41], head[42], head[43]]);
+    Ok(h)
+}
+
 fn decode_json(kind: MessageKind, data: &[u8]) -> Result<(Vec<u8>, Vec<u8>), CodecError> {
     let bad = |e: &dyn std::fmt::Display| CodecError::Json(e.to_string());
     let v: serde_json::Value = serde_json::from_slice(data).map_err(|e| bad(&e))?;
@@ -284,6 +309,7 @@ mod tests {
         encode(&h, &payload, &mut out).expect("encodes");
         let back = decode(kind, &out).expect("decodes");
         assert_eq!(back.header, h, "{kind:?}");
+        assert_eq!(header_only(kind, &out).expect("header"), h, "{kind:?}");
         assert_eq!(back.payload, payload, "{kind:?}");
         out
     }

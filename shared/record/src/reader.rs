@@ -109,6 +109,13 @@ impl Recording {
         }
     }
 
+    /// Every message in file order. A file cut off by a crash reads up to its last complete
+    /// chunk and then yields one error.
+    pub fn stream(&self) -> Result<mcap::MessageStream<'_>, ReadError> {
+        mcap::MessageStream::new_with_options(&self.map, mcap::read::Options::IgnoreEndMagic.into())
+            .map_err(|e| self.mcap_err(e))
+    }
+
     /// The summary section, if the file was finished properly.
     pub fn summary(&self) -> Result<Option<mcap::Summary>, ReadError> {
         mcap::Summary::read(&self.map).map_err(|e| self.mcap_err(e))
@@ -133,7 +140,7 @@ impl Recording {
                 topics.insert(ch.topic.clone(), info);
             }
         } else {
-            for m in mcap::MessageStream::new(&self.map).map_err(|e| self.mcap_err(e))? {
+            for m in self.stream()? {
                 let m = m.map_err(|e| self.mcap_err(e))?;
                 let entry = topics
                     .entry(m.channel.topic.clone())
@@ -160,7 +167,7 @@ impl Recording {
         &'a self,
         wanted: impl Fn(&str) -> bool + 'a,
     ) -> Result<impl Iterator<Item = Result<Recorded, ReadError>> + 'a, ReadError> {
-        let stream = mcap::MessageStream::new(&self.map).map_err(|e| self.mcap_err(e))?;
+        let stream = self.stream()?;
         Ok(stream.filter_map(move |m| {
             let m = match m {
                 Ok(m) => m,
