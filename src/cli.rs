@@ -131,6 +131,38 @@ pub enum Command {
         #[command(subcommand)]
         which: SimCommand,
     },
+    /// Run a graph with recorded nodes replaced by their recordings: every source node the
+    /// recording has topics of (or the owners of --topics), so the rest of the graph runs again
+    /// on identical input. Combine with -f to compare a swapped node against the original.
+    Replay {
+        /// The recording (.mcap, from the logger or `gazeflow sim record`).
+        #[arg(value_name = "RECORDING")]
+        recording: PathBuf,
+        /// The graph.
+        #[command(flatten)]
+        graph: GraphArgs,
+        /// Playback speed (1 = as recorded; 0 = as fast as readers accept).
+        #[arg(long, default_value_t = 1.0)]
+        speed: f64,
+        /// Only these recorded topics (NODE/OUTPUT, comma-separated); their nodes are replaced.
+        #[arg(long, value_delimiter = ',')]
+        topics: Vec<String>,
+        /// How to run it.
+        #[command(flatten)]
+        run: RunArgs,
+    },
+    /// Internal: the process `replay` starts in place of a recorded node.
+    #[command(hide = true)]
+    ReplayNode {
+        /// The recording.
+        recording: PathBuf,
+        /// Playback speed.
+        #[arg(long, default_value_t = 1.0)]
+        speed: f64,
+        /// Only these topics.
+        #[arg(long, value_delimiter = ',')]
+        topics: Vec<String>,
+    },
     /// Recordings: `info` (topics, rates, drops, latency), `recover` (rescue a killed writer's file).
     Mcap {
         /// What to do.

@@ -295,3 +295,67 @@ fn split_files_each_stand_alone_and_a_logged_run_replays_byte_for_byte() {
         assert_eq!(d["capture_ns"], f.sample.header.capture_ns);
     }
 }
+
+#[test]
+fn gazeflow_replay_stands_in_for_the_recorded_camera_and_downstream_runs_again_identically() {
+    let dir = TestDir::new("replay-graph");
+    let first = dir.path.join("first.mcap");
+    let second = dir.path.join("second.mcap");
+    let graph = |log: &Path| {
+        format!(
+            "name: e2e_replay_graph\nnodes:\n{SOURCES}  - id: check\n    path: frame-check\n    inputs:\n      frame: {{source: cam/frame, queue_size: 4, policy: block}}\n    params: {{check_content: false, digests: true, report: \"{}\"}}\n  - id: log\n    path: logger\n    inputs:\n      frame: {{source: cam/frame, queue_size: 8, policy: block}}\n      gaze: {{source: cam/gaze_truth, queue_size: 8, policy: block}}\n      attention: {{source: heat/attention, queue_size: 8, policy: block}}\n    params: {{path: \"{}\"}}\n",
+            dir.path.join("report.json").display(),
+            log.display()
+        )
+    };
+    let out = run_graph(&dir, &graph(&first));
+    assert!(out.status.success(), "{}", text(&out));
+    let g2 = dir.write(
+        "replay.yaml",
+        &graph(&second).replace("name: e2e_replay_graph", "name: e2e_replay_graph2"),
+    );
+    let out = run_with_timeout(
+        gazeflow(
+            &dir.path,
+            &[
+                "replay",
+                first.to_str().expect("utf8"),
+                g2.to_str().expect("utf8"),
+                "--speed",
+                "0",
+            ],
+        ),
+        Duration::from_secs(300),
+    );
+    let t = text(&out);
+    assert!(out.status.success(), "{t}");
+    assert!(t.contains("cam replays from"), "{t}");
+    let topic = |file: &Path, name: &str| -> Vec<gazeflow_record::Sample> {
+        Recording::open(file)
+            .expect("open")
+            .samples(|t| t == name)
+            .expect("samples")
+            .map(|r| r.expect("decode").sample)
+            .collect()
+    };
+    for name in ["cam/frame", "cam/gaze_truth"] {
+        let (a, b) = (topic(&first, name), topic(&second, name));
+        let seqs: Vec<u64> = b.iter().map(|x| x.header.sequence).collect();
+        assert_eq!(a.len(), b.len(), "{name}: got sequences {seqs:?}\n{t}");
+        for (x, y) in a.iter().zip(&b) {
+            assert_eq!(x.payload, y.payload, "{name}");
+            assert_eq!(x.header.capture_ns, y.header.capture_ns, "{name}");
+        }
+    }
+    // The aggregator ran again on the replayed gaze: the same maps, byte for byte.
+    let (a, b) = (
+        topic(&first, "heat/attention"),
+        topic(&second, "heat/attention"),
+    );
+    assert_eq!(a.len(), 80);
+    assert_eq!(a.len(), b.len(), "{t}");
+    assert!(
+        a.iter().zip(&b).all(|(x, y)| x.payload == y.payload),
+        "maps differ"
+    );
+}

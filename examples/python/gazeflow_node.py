@@ -4,7 +4,7 @@ It keeps the wire contract of the Rust SDK (shared/node, shared/transport, share
 output is a publish-subscribe service of `[u8]` slices `gazeflow/<node>/<output>` plus an event
 service of the same name that wakes readers; all share the file prefix `gzf_<graph>_` and the
 launcher's service settings; every sample starts with the 64-byte header; the control socket
-carries JSON lines (hello -> go, stats, closed). Only shared-memory inputs (no timers).
+carries JSON lines (hello -> connect -> connected -> go, stats, closed). Only shared-memory inputs (no timers).
 
     node = gazeflow_node.Node(MANIFEST)      # answers --describe, joins the graph
     for msg in node.messages():               # ends on SIGINT/SIGTERM or closed inputs
@@ -310,6 +310,12 @@ class Node:
             except ValueError:
                 print(f"gazeflow: ignoring bad control message {line!r}", file=sys.stderr)
                 continue
+            if m.get("t") == "connect":
+                # Attach every input to its writers now, so `block` holds from the first
+                # message (has_samples attaches first), then confirm.
+                for i in self.inputs.values():
+                    i._sub.has_samples()
+                self._send({"t": "connected", "node": self.id})
             self._go |= m.get("t") == "go"
             self._drained |= m.get("t") == "drained"
             if m.get("t") == "closed" and m.get("input") in self.inputs:

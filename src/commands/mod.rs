@@ -3,6 +3,7 @@
 pub(crate) mod graph_file;
 mod inspect;
 mod mcap;
+mod replay;
 mod run;
 mod sim_record;
 
@@ -23,6 +24,18 @@ pub fn dispatch(cli: Cli) -> Result<i32> {
             follow,
         } => inspect::logs(&node, graph.as_deref(), follow),
         Command::Restart { node, path, graph } => inspect::restart(&node, path, graph.as_deref()),
+        Command::Replay {
+            recording,
+            graph,
+            speed,
+            topics,
+            run,
+        } => replay::replay_command(&recording, &graph, &run, speed, &topics),
+        Command::ReplayNode {
+            recording,
+            speed,
+            topics,
+        } => replay::replay_node(&recording, speed, &topics),
         Command::Mcap { which } => match which {
             McapCommand::Info { file, json } => mcap::info(&file, json),
             McapCommand::Recover { input, output } => mcap::recover(&input, &output),

@@ -5,6 +5,8 @@ use crate::cli::{GraphArgs, RunArgs};
 use crate::launcher::state::NodeStatus;
 use crate::launcher::{self, build::default_profile, RunOptions};
 use anyhow::{bail, Result};
+use gazeflow_graph::check::Manifests;
+use gazeflow_graph::Graph;
 use std::time::Duration;
 
 /// Runs the graph and prints a summary table; exit 1 if a node failed.
@@ -12,6 +14,16 @@ pub fn run(args: &GraphArgs, run: &RunArgs) -> Result<i32> {
     let Some((graph, manifests)) = load_checked(args) else {
         return Ok(1);
     };
+    run_checked(&graph, &manifests, args, run)
+}
+
+/// Runs a loaded, checked graph (`run`, and `replay` after it swapped in its stand-ins).
+pub fn run_checked(
+    graph: &Graph,
+    manifests: &Manifests,
+    args: &GraphArgs,
+    run: &RunArgs,
+) -> Result<i32> {
     for id in &run.skip {
         if graph.node(id).is_none() {
             bail!("--skip {id}: no node `{id}` in {}", args.file.display());
@@ -30,7 +42,7 @@ pub fn run(args: &GraphArgs, run: &RunArgs) -> Result<i32> {
         workdir: std::env::current_dir()?,
         skip: run.skip.clone(),
     };
-    let outcome = launcher::run(&graph, &manifests, &opts)?;
+    let outcome = launcher::run(graph, manifests, &opts)?;
     eprintln!(
         "\n{:<16} {:<9} {:>8} {:<22} {:>10} {:>10} {:>8}",
         "node", "status", "restarts", "last exit", "sent", "received", "dropped"

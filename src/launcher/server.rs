@@ -21,6 +21,11 @@ pub enum ServerEvent {
         /// Where to send `go` and `closed`.
         writer: UnixStream,
     },
+    /// A node attached its inputs to their writers (answer to `connect`).
+    Connected {
+        /// Node id.
+        node: String,
+    },
     /// A node is about to exit and waits until its readers consumed what it sent.
     Finishing {
         /// Node id.
@@ -126,6 +131,9 @@ fn node_reports(
                         apply_stats(n, &outputs, &inputs, dt);
                     }
                 }
+            }
+            Ok(NodeToLauncher::Connected { node }) => {
+                let _ = events.send(ServerEvent::Connected { node });
             }
             Ok(NodeToLauncher::Finishing { node, outputs }) => {
                 let _ = events.send(ServerEvent::Finishing { node, outputs });

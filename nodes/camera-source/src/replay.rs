@@ -1,11 +1,11 @@
 //! The `mcap` backend: replays a recording made by the logger or `gazeflow sim record`, byte for
 //! byte, with the recorded lineage, each stream to the output of the same name.
 
-use crate::pacing::Pacer;
 use crate::Params;
-use anyhow::{bail, Context, Result};
-use gazeflow_node::{Lineage, Node, Output};
+use anyhow::{bail, Result};
+use gazeflow_node::Node;
 use gazeflow_record::Recording;
+use gazeflow_replay::{replay, take_outputs, ReplayOptions};
 use std::path::Path;
 
 /// Output names the camera source can replay into.
@@ -45,56 +45,26 @@ pub fn run(node: &mut Node, p: &Params, realtime: bool) -> Result<()> {
     let rec = Recording::open(Path::new(&p.path))?;
     let prefix = prefix(&rec, p)?;
     let recorded = rec.topics()?;
-    let mut outputs: Vec<(String, Output)> = Vec::new();
-    for name in OUTPUTS {
-        let topic = format!("{prefix}/{name}");
-        let Some(info) = recorded.iter().find(|t| t.name == topic) else {
-            continue;
-        };
-        let out = node.take_output(name)?;
-        if info.kind != Some(out.kind()) {
-            bail!(
-                "topic {topic} holds {} messages, output `{name}` sends {}",
-                info.kind.map_or("foreign", |k| k.name()),
-                out.kind().name()
-            );
-        }
-        outputs.push((topic, out));
+    let streams: Vec<(String, String)> = OUTPUTS
+        .iter()
+        .map(|name| (format!("{prefix}/{name}"), name.to_string()))
+        .filter(|(topic, _)| recorded.iter().any(|t| &t.name == topic))
+        .collect();
+    let frame_topic = format!("{prefix}/frame");
+    if !streams.iter().any(|(t, _)| *t == frame_topic) {
+        bail!("{} has no topic {frame_topic}", p.path);
     }
-    if !outputs.iter().any(|(t, _)| t.ends_with("/frame")) {
-        bail!("{} has no topic {prefix}/frame", p.path);
-    }
-    let pacer = Pacer::new(realtime);
-    let mut first_log: Option<u64> = None;
-    let (mut frames, mut messages) = (0u64, 0u64);
-    let wanted: Vec<String> = outputs.iter().map(|(t, _)| t.clone()).collect();
-    let samples = rec.samples(move |t| wanted.iter().any(|name| name == t))?;
-    for item in samples {
-        let item = item.with_context(|| format!("replaying {}", p.path))?;
-        let t0 = *first_log.get_or_insert(item.log_time_ns);
-        pacer.wait_until(item.log_time_ns.saturating_sub(t0));
-        if node.should_stop() {
-            break;
-        }
-        let Some((topic, out)) = outputs.iter_mut().find(|(name, _)| *name == item.topic) else {
-            continue;
-        };
-        let is_frame = topic.ends_with("/frame");
-        if is_frame && p.frames > 0 && frames >= p.frames {
-            break;
-        }
-        let h = item.sample.header;
-        let lineage = Lineage {
-            capture_ns: h.capture_ns,
-            source_sequence: h.source_sequence,
-        };
-        out.send(&item.sample.payload, lineage)?;
-        messages += 1;
-        frames += u64::from(is_frame);
-    }
+    let outputs = take_outputs(node, &rec, &streams)?;
+    let opts = ReplayOptions {
+        speed: if realtime { 1.0 } else { 0.0 },
+        limit: (p.frames > 0).then(|| (frame_topic.clone(), p.frames)),
+    };
+    let stats = replay(node, &rec, outputs, &opts)?;
     eprintln!(
-        "camera-source: replayed {frames} frames ({messages} messages on {} topics of {prefix}) from {}",
-        outputs.len(),
+        "camera-source: replayed {} frames ({} messages on {} topics of {prefix}) from {}",
+        stats.sent.get(&frame_topic).copied().unwrap_or(0),
+        stats.total(),
+        streams.len(),
         p.path
     );
     Ok(())

@@ -32,6 +32,11 @@ pub mod proto {
             /// Process id.
             pid: u32,
         },
+        /// Answer to `connect`: every input is attached to its writers.
+        Connected {
+            /// Node id.
+            node: String,
+        },
         /// Counters since start.
         Stats {
             /// Node id.
@@ -55,6 +60,9 @@ pub mod proto {
     #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
     #[serde(tag = "t", rename_all = "snake_case")]
     pub enum LauncherToNode {
+        /// Every node has created its ports: attach inputs to their writers, then say
+        /// `connected`.
+        Connect,
         /// Every node is ready: start sending.
         Go,
         /// The node feeding `input` has finished.
@@ -75,13 +83,15 @@ pub type ClosedFlags = BTreeMap<String, Arc<AtomicBool>>;
 /// How long a finishing node waits for its readers to drain what it sent.
 const DRAIN_TIMEOUT: Duration = Duration::from_secs(10);
 
-/// Connects, says hello, waits for `go`, then keeps reporting in a background thread.
+/// Connects, says hello, attaches the inputs on `connect` (calling `attach`), waits for `go`,
+/// then keeps reporting in a background thread.
 pub fn join(
     socket: &Path,
     node: &str,
     outputs: BTreeMap<String, Arc<OutputCounters>>,
     inputs: BTreeMap<String, Arc<InputCounters>>,
     closed: ClosedFlags,
+    attach: &dyn Fn(),
 ) -> Result<Option<Arc<Reporter>>, NodeError> {
     let fail = |e: std::io::Error| NodeError::Control(format!("{}: {e}", socket.display()));
     let stream = UnixStream::connect(socket).map_err(fail)?;
@@ -111,6 +121,16 @@ pub fn join(
                 ))
             }
             Ok(_) => match serde_json::from_str::<LauncherToNode>(&line) {
+                Ok(LauncherToNode::Connect) => {
+                    attach();
+                    send(
+                        &mut writer,
+                        &NodeToLauncher::Connected {
+                            node: node.to_string(),
+                        },
+                    )
+                    .map_err(fail)?;
+                }
                 Ok(LauncherToNode::Go) => break,
                 Ok(LauncherToNode::Closed { input }) => mark_closed(&closed, &input),
                 Ok(LauncherToNode::Drained) => {}

@@ -103,25 +103,41 @@ fn answer_cli(manifest: &Manifest) {
     }
 }
 
+/// The settings the launcher passed in `GAZEFLOW_NODE_CONFIG` (JSON, or `@file`).
+fn config_from_env() -> Result<NodeConfig, NodeError> {
+    let raw = std::env::var(CONFIG_ENV).map_err(|_| {
+            NodeError::Config(format!(
+                "{CONFIG_ENV} is not set: start this node with `gazeflow run GRAPH`, or by hand with {CONFIG_ENV}=@settings.json (print them with `gazeflow env GRAPH --node NODE`)"
+            ))
+        })?;
+    let text = match raw.strip_prefix('@') {
+        Some(path) => {
+            std::fs::read_to_string(path).map_err(|e| NodeError::Config(format!("{path}: {e}")))?
+        }
+        None => raw,
+    };
+    let config: NodeConfig = serde_json::from_str(&text)
+        .map_err(|e| NodeError::Config(format!("invalid {CONFIG_ENV}: {e}")))?;
+    Ok(config)
+}
+
 impl Node {
+    /// Joins the graph as a stand-in for the node the settings in `GAZEFLOW_NODE_CONFIG` name,
+    /// with that node's outputs and none of its inputs: `gazeflow replay` sends a recorded
+    /// node's streams this way, and upstream nodes must not wait for a reader that never reads.
+    pub fn stand_in() -> Result<Self, NodeError> {
+        let mut config = config_from_env()?;
+        config.inputs.clear();
+        Self::with_config(config, None)
+    }
+
     /// Joins the graph with the settings in `GAZEFLOW_NODE_CONFIG`, answering `--describe` and
     /// `--help` from `manifest_yaml` (the node's `node.yaml`, usually via `include_str!`).
     pub fn from_env(manifest_yaml: &str) -> Result<Self, NodeError> {
         let manifest = Manifest::from_yaml("node.yaml", manifest_yaml)
             .map_err(|e| NodeError::Config(e.to_string()))?;
         answer_cli(&manifest);
-        let raw = std::env::var(CONFIG_ENV).map_err(|_| {
-            NodeError::Config(format!(
-                "{CONFIG_ENV} is not set: start this node with `gazeflow run GRAPH`, or by hand with {CONFIG_ENV}=@settings.json (print them with `gazeflow env GRAPH --node NODE`)"
-            ))
-        })?;
-        let text = match raw.strip_prefix('@') {
-            Some(path) => std::fs::read_to_string(path)
-                .map_err(|e| NodeError::Config(format!("{path}: {e}")))?,
-            None => raw,
-        };
-        let mut config: NodeConfig = serde_json::from_str(&text)
-            .map_err(|e| NodeError::Config(format!("invalid {CONFIG_ENV}: {e}")))?;
+        let mut config = config_from_env()?;
         config.params = manifest.resolve_params(&config.params);
         Self::with_config(config, Some(manifest))
     }
@@ -188,13 +204,25 @@ impl Node {
             inputs.push(Input::new(name, kind_of(&input.kind)?, feed, counters));
         }
         let reporter = match &config.control {
-            Some(socket) => control::join(
-                socket,
-                &config.node_id,
-                out_counters,
-                in_counters,
-                closed_flags,
-            )?,
+            Some(socket) => {
+                let attach = || {
+                    for input in &inputs {
+                        if let Feed::Shm { sub, .. } = &input.feed {
+                            if let Err(e) = sub.connect() {
+                                eprintln!("gazeflow: input `{}`: {e}", input.name);
+                            }
+                        }
+                    }
+                };
+                control::join(
+                    socket,
+                    &config.node_id,
+                    out_counters,
+                    in_counters,
+                    closed_flags,
+                    &attach,
+                )?
+            }
             None => None,
         };
         for out in outputs.values_mut() {

@@ -78,6 +78,21 @@ impl Subscriber {
             })
     }
 
+    /// Attaches to every writer of the service that exists now. A writer's `block` policy only
+    /// holds for attached readers (iceoryx2 skips a full queue whose reader never attached), so
+    /// readers attach at the start-up barrier, before any writer sends.
+    pub fn connect(&self) -> Result<(), TransportError> {
+        // `has_samples` attaches to new writers first (iceoryx2 0.10 has no public call for
+        // only that).
+        self.subscriber
+            .has_samples()
+            .map(|_| ())
+            .map_err(|e| TransportError::Io {
+                service: self.service.clone(),
+                reason: format!("connect: {e:?}"),
+            })
+    }
+
     /// Consumes pending wake-ups so the next wait sleeps until a new send.
     pub fn clear_wakeups(&self) {
         let _ = self.listener.try_wait(|_| {});

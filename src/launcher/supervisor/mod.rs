@@ -23,6 +23,9 @@ use std::time::{Duration, Instant};
 
 /// How long the barrier waits for every node's hello before starting anyway.
 const BARRIER_TIMEOUT: Duration = Duration::from_secs(30);
+/// How long it then waits for every node to attach its inputs (nodes without our SDK's
+/// `connect` step, older Python helpers, never answer).
+const CONNECT_TIMEOUT: Duration = Duration::from_secs(5);
 const TICK: Duration = Duration::from_millis(20);
 
 static SIGNALS: AtomicU32 = AtomicU32::new(0);
@@ -52,6 +55,8 @@ struct Proc {
     restart_at: Option<Instant>,
     last_exit: Option<String>,
     writer: Option<UnixStream>,
+    /// Answered `connect`: its inputs are attached, so `block` holds from the first message.
+    connected: bool,
     replace_requested: bool,
     policy: gazeflow_graph::RestartPolicy,
     args: Vec<String>,
@@ -66,6 +71,8 @@ pub(crate) struct Supervisor<'a> {
     view: Arc<Mutex<GraphView>>,
     events: Receiver<ServerEvent>,
     barrier_open: bool,
+    /// When `connect` went out (phase two of the barrier), if it has.
+    connect_sent: Option<Instant>,
     closed_inputs: BTreeMap<String, BTreeSet<String>>,
     /// Finishing nodes waiting until readers consumed what they sent.
     drains: Vec<(String, BTreeMap<String, u64>)>,
@@ -143,6 +150,7 @@ impl<'a> Supervisor<'a> {
                     restart_at: None,
                     last_exit: None,
                     writer: None,
+                    connected: false,
                     replace_requested: false,
                     policy: node.restart,
                     args: node.args.clone(),
@@ -166,6 +174,7 @@ impl<'a> Supervisor<'a> {
             view,
             events: rx,
             barrier_open: false,
+            connect_sent: None,
             closed_inputs: BTreeMap::new(),
             drains: Vec::new(),
             started: Instant::now(),
@@ -220,6 +229,7 @@ impl<'a> Supervisor<'a> {
             return;
         };
         p.writer = None;
+        p.connected = false;
         match spawn::spawn(&p.cmd, note) {
             Ok(child) => {
                 p.child = Some(child);
@@ -237,6 +247,7 @@ impl<'a> Supervisor<'a> {
         while let Ok(ev) = self.events.try_recv() {
             match ev {
                 ServerEvent::Hello { node, pid, writer } => self.on_hello(&node, pid, writer),
+                ServerEvent::Connected { node } => self.on_connected(&node),
                 ServerEvent::Finishing { node, outputs } => self.drains.push((node, outputs)),
                 ServerEvent::Restart { node, path, reply } => {
                     let answer = self.on_restart(&node, path);
@@ -247,6 +258,23 @@ impl<'a> Supervisor<'a> {
     }
 
     fn on_hello(&mut self, node: &str, pid: u32, writer: UnixStream) {
+        // A node that comes after the first phase (late, or restarted) attaches at once.
+        let attach_now = self.barrier_open || self.connect_sent.is_some();
+        let Some(p) = self.procs.get_mut(node) else {
+            return;
+        };
+        if p.child.as_ref().map(|c| c.id()) != Some(pid) {
+            return;
+        }
+        p.writer = Some(writer);
+        if attach_now {
+            send(p, r#"{"t":"connect"}"#);
+        }
+    }
+
+    /// A node attached its inputs: once the barrier is open (a late or restarted node) it
+    /// starts at once, learning which of its inputs already ended.
+    fn on_connected(&mut self, node: &str) {
         let barrier_open = self.barrier_open;
         let closed: Vec<String> = self
             .closed_inputs
@@ -256,10 +284,7 @@ impl<'a> Supervisor<'a> {
         let Some(p) = self.procs.get_mut(node) else {
             return;
         };
-        if p.child.as_ref().map(|c| c.id()) != Some(pid) {
-            return;
-        }
-        p.writer = Some(writer);
+        p.connected = true;
         if barrier_open {
             p.status = NodeStatus::Running;
             send(p, r#"{"t":"go"}"#);
@@ -308,8 +333,40 @@ impl<'a> Supervisor<'a> {
         }
     }
 
+    /// Two phases: when every node said hello (all ports exist), `connect`; when every node
+    /// answered `connected` (all inputs attached), `go`.
     fn check_barrier(&mut self) {
         if self.barrier_open {
+            return;
+        }
+        if let Some(since) = self.connect_sent {
+            let waiting: Vec<&String> = self
+                .procs
+                .iter()
+                .filter(|(_, p)| p.child.is_some() && p.writer.is_some() && !p.connected)
+                .map(|(id, _)| id)
+                .collect();
+            if !waiting.is_empty() && since.elapsed() < CONNECT_TIMEOUT {
+                return;
+            }
+            if !waiting.is_empty() {
+                eprintln!(
+                    "[gazeflow] starting although {} did not confirm its inputs within {}s",
+                    waiting
+                        .iter()
+                        .map(|s| s.as_str())
+                        .collect::<Vec<_>>()
+                        .join(", "),
+                    CONNECT_TIMEOUT.as_secs()
+                );
+            }
+            self.barrier_open = true;
+            for p in self.procs.values_mut() {
+                if p.writer.is_some() {
+                    p.status = NodeStatus::Running;
+                    send(p, r#"{"t":"go"}"#);
+                }
+            }
             return;
         }
         let waiting: Vec<&String> = self
@@ -333,11 +390,10 @@ impl<'a> Supervisor<'a> {
                 BARRIER_TIMEOUT.as_secs()
             );
         }
-        self.barrier_open = true;
+        self.connect_sent = Some(Instant::now());
         for p in self.procs.values_mut() {
             if p.writer.is_some() {
-                p.status = NodeStatus::Running;
-                send(p, r#"{"t":"go"}"#);
+                send(p, r#"{"t":"connect"}"#);
             }
         }
     }
@@ -361,6 +417,7 @@ impl<'a> Supervisor<'a> {
             };
             p.child = None;
             p.writer = None;
+            p.connected = false;
             p.last_exit = Some(describe_exit(&status));
             // A node killed by a signal may have left shared memory behind: reclaim it now.
             let _ = gazeflow_transport::cleanup_stale(&self.graph.name);
@@ -509,6 +566,7 @@ fn send(p: &mut Proc, line: &str) {
     if let Some(w) = p.writer.as_mut() {
         if w.write_all(format!("{line}\n").as_bytes()).is_err() {
             p.writer = None;
+            p.connected = false;
         }
     }
 }
