@@ -359,3 +359,108 @@ fn gazeflow_replay_stands_in_for_the_recorded_camera_and_downstream_runs_again_i
         "maps differ"
     );
 }
+
+#[test]
+fn ctrl_c_finalises_the_recording_and_an_unwritable_path_is_a_clear_error() {
+    let dir = TestDir::new("logger-sigint");
+    let file = dir.path.join("live.mcap");
+    let graph = format!(
+        "name: e2e_logint\nnodes:\n  - id: cam\n    path: camera-source\n    params: {{pace: realtime, width: 320, height: 180}}\n  - id: log\n    path: logger\n    params: {{path: \"{}\"}}\n",
+        file.display()
+    );
+    let g = dir.write("g.yaml", &graph);
+    let launcher = spawn_graph(&dir.path, &g, &[]);
+    wait_for_input(&dir.path, "e2e_logint", "log", "cam.frame", 20);
+    // SAFETY: signalling the launcher we started, as Ctrl-C in its terminal would.
+    unsafe { libc::kill(launcher.id() as i32, libc::SIGINT) };
+    let out = wait_output(launcher, Duration::from_secs(60));
+    let t = text(&out);
+    assert!(t.contains("logger: wrote"), "{t}");
+    let rec = Recording::open(&file).expect("open");
+    assert!(
+        rec.summary().expect("readable").is_some(),
+        "no summary after Ctrl-C"
+    );
+    assert!(count(&rec, "cam/frame") >= 20);
+
+    let bad = "name: e2e_logbad\nnodes:\n  - id: cam\n    path: camera-source\n    params: {frames: 5, pace: fast, width: 64, height: 48}\n  - id: log\n    path: logger\n    restart: never\n    params: {path: /proc/gazeflow-cannot-write-here/x.mcap}\n";
+    let out = run_graph(&dir, bad);
+    assert!(!out.status.success());
+    let log =
+        std::fs::read_to_string(dir.path.join(".gazeflow/logs/e2e_logbad/log.log")).expect("log");
+    assert!(
+        log.contains("/proc/gazeflow-cannot-write-here"),
+        "the error names the path: {log}"
+    );
+}
+
+#[test]
+fn compressed_images_are_foxglove_compressed_png_exact_and_jpeg_close() {
+    let dir = TestDir::new("logger-codec");
+    let log = |id: &str, codec: &str| {
+        format!(
+            "  - id: {id}\n    path: logger\n    inputs:\n      frame: {{source: cam/frame, queue_size: 8, policy: block}}\n      attention: {{source: heat/attention, queue_size: 8, policy: block}}\n    params: {{path: \"{}\", image_codec: {codec}}}\n",
+            dir.path.join(format!("{id}.mcap")).display()
+        )
+    };
+    let graph = format!(
+        "name: e2e_logcodec\nnodes:\n{SOURCES}{}{}{}",
+        log("raw", "raw"),
+        log("png", "png"),
+        log("jpeg", "jpeg")
+    );
+    let out = run_graph(&dir, &graph);
+    assert!(out.status.success(), "{}", text(&out));
+    let samples = |id: &str, topic: &str| -> Vec<gazeflow_record::Sample> {
+        Recording::open(&dir.path.join(format!("{id}.mcap")))
+            .expect("open")
+            .samples(|t| t == topic)
+            .expect("samples")
+            .map(|r| r.expect("decode").sample)
+            .collect()
+    };
+    let schema = |id: &str| {
+        Recording::open(&dir.path.join(format!("{id}.mcap")))
+            .expect("open")
+            .topics()
+            .expect("topics")
+            .into_iter()
+            .find(|t| t.name == "cam/frame")
+            .map(|t| t.schema)
+            .unwrap_or_default()
+    };
+    assert_eq!(schema("raw"), "foxglove.RawImage");
+    assert_eq!(schema("png"), "foxglove.CompressedImage");
+    assert_eq!(schema("jpeg"), "foxglove.CompressedImage");
+    for topic in ["cam/frame", "heat/attention"] {
+        let raw = samples("raw", topic);
+        let png = samples("png", topic);
+        let jpeg = samples("jpeg", topic);
+        assert_eq!(raw.len(), png.len(), "{topic}");
+        assert_eq!(raw.len(), jpeg.len(), "{topic}");
+        for ((r, p), j) in raw.iter().zip(&png).zip(&jpeg) {
+            assert_eq!(r.header, p.header, "{topic}");
+            assert!(r.payload == p.payload, "{topic}: png is not lossless");
+            assert_eq!(r.header, j.header, "{topic}");
+            assert_eq!(r.payload.len(), j.payload.len(), "{topic}");
+            let err: u64 = r.payload[16..]
+                .iter()
+                .zip(&j.payload[16..])
+                .map(|(a, b)| u64::from(a.abs_diff(*b)))
+                .sum();
+            let mean = err as f64 / (r.payload.len() - 16) as f64;
+            assert!(mean < 4.0, "{topic}: jpeg mean error {mean:.2}");
+        }
+    }
+    let size = |id: &str| {
+        std::fs::metadata(dir.path.join(format!("{id}.mcap")))
+            .map(|m| m.len())
+            .unwrap_or(0)
+    };
+    assert!(
+        size("jpeg") * 2 < size("raw"),
+        "jpeg {} raw {}",
+        size("jpeg"),
+        size("raw")
+    );
+}

@@ -16,3 +16,5 @@ params:
   queue_mb: {type: float, default: 512, doc: "most bytes waiting for the disk; beyond it new messages are dropped and counted"}
   split_mb: {type: float, default: 0, doc: "start a new file (PATH_001.mcap, ...) after this many MB of messages; 0 = never"}
   split_secs: {type: float, default: 0, doc: "start a new file after this many seconds; 0 = never"}
+  image_codec: {type: string, default: raw, doc: "frames and maps: raw (foxglove.RawImage, byte-exact), png (foxglove.CompressedImage, lossless) or jpeg (CompressedImage, lossy, about 10x smaller); 16-bit and float images stay raw"}
+  jpeg_quality: {type: int, default: 90, doc: "JPEG quality 1-100 when image_codec is jpeg"}

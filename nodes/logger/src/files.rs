@@ -3,7 +3,7 @@
 
 use anyhow::{Context, Result};
 use gazeflow_msg::{Header, MessageKind};
-use gazeflow_record::{RecordOptions, Recorder, TopicId};
+use gazeflow_record::{ImageCodec, RecordOptions, Recorder, TopicId};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
@@ -49,6 +49,7 @@ struct Open {
 pub struct Files {
     base: PathBuf,
     options: RecordOptions,
+    codec: ImageCodec,
     split: Split,
     flush: Option<Duration>,
     topics: Vec<Topic>,
@@ -74,6 +75,7 @@ impl Files {
     pub fn create(
         base: PathBuf,
         options: RecordOptions,
+        codec: ImageCodec,
         split: Split,
         flush: Option<Duration>,
         topics: Vec<Topic>,
@@ -85,6 +87,7 @@ impl Files {
         let mut files = Self {
             base,
             options,
+            codec,
             split,
             flush,
             topics,
@@ -100,7 +103,7 @@ impl Files {
         let mut recorder = Recorder::create(&path, &self.options)?;
         let mut ids = Vec::with_capacity(self.topics.len());
         for t in &self.topics {
-            ids.push(recorder.add_topic(&t.name, t.kind)?);
+            ids.push(recorder.add_topic_as(&t.name, t.kind, self.codec)?);
         }
         let now = Instant::now();
         self.open = Some(Open {

@@ -12,7 +12,7 @@ use crossbeam_channel::{Receiver, RecvTimeoutError, Sender};
 use files::{Counts, Files, Split, Topic};
 use gazeflow_msg::{time::now_ns, Header, MessageKind, HEADER_LEN};
 use gazeflow_node::{Event, Node};
-use gazeflow_record::RecordOptions;
+use gazeflow_record::{ImageCodec, RecordOptions};
 use serde::Deserialize;
 use std::collections::HashMap;
 use std::path::PathBuf;
@@ -30,6 +30,8 @@ struct Params {
     queue_mb: f64,
     split_mb: f64,
     split_secs: f64,
+    image_codec: String,
+    jpeg_quality: u8,
 }
 
 /// Per-topic counters shared by the two threads.
@@ -116,6 +118,10 @@ fn main() -> Result<()> {
     let mut node = Node::from_env(include_str!("../node.yaml"))?;
     let p: Params = node.params()?;
     let compression = p.compression.parse().map_err(anyhow::Error::msg)?;
+    let codec = match p.image_codec.parse().map_err(anyhow::Error::msg)? {
+        ImageCodec::Jpeg(_) => ImageCodec::Jpeg(p.jpeg_quality.clamp(1, 100)),
+        other => other,
+    };
     if !(p.chunk_mb > 0.0 && p.queue_mb > 0.0) {
         bail!("chunk_mb and queue_mb must be positive");
     }
@@ -157,7 +163,7 @@ fn main() -> Result<()> {
     let topics: Vec<Topic> = inputs.into_iter().map(|(_, t)| t).collect();
     let topic_names: Vec<String> = topics.iter().map(|t| t.name.clone()).collect();
     let path = expand_path(&p.path);
-    let files = Files::create(path.clone(), options, split, flush, topics)
+    let files = Files::create(path.clone(), options, codec, split, flush, topics)
         .with_context(|| format!("cannot start recording {}", path.display()))?;
     eprintln!(
         "logger: recording {} topics to {}",

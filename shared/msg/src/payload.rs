@@ -124,6 +124,14 @@ impl FrameInfo {
 
     /// Reads the info block and checks that the pixels fit in `payload`.
     pub fn read_from(payload: &[u8]) -> Result<Self, PayloadError> {
+        let info = Self::parse(payload)?;
+        need(payload, info.payload_len())?;
+        Ok(info)
+    }
+
+    /// Reads and checks just the 16-byte info block (the pixels may be elsewhere, e.g.
+    /// compressed in a recording).
+    pub fn parse(payload: &[u8]) -> Result<Self, PayloadError> {
         need(payload, FRAME_INFO_LEN)?;
         let info = Self {
             width: u32_at(payload, 0),
@@ -138,7 +146,6 @@ impl FrameInfo {
                 row,
             });
         }
-        need(payload, info.payload_len())?;
         Ok(info)
     }
 }

@@ -6,6 +6,7 @@
 //! keep the 16-byte [`FrameInfo`] block in [`PAYLOAD_FIELD`]; annotation messages keep the whole
 //! original payload there, so decoding gives back the exact bytes that were sent.
 
+use crate::compressed::{self, ImageCodec};
 use crate::proto::{self, Value};
 use base64::Engine;
 use gazeflow_msg::payload::CLASS_NAMES;
@@ -39,6 +40,9 @@ pub enum CodecError {
     /// JSON message is malformed.
     #[error("bad JSON message: {0}")]
     Json(String),
+    /// A compressed image cannot be encoded or decoded.
+    #[error("image codec: {0}")]
+    Image(String),
     /// A stored message lacks the gazeflow header (not written by gazeflow).
     #[error("message has no gazeflow header")]
     NoHeader,
@@ -56,8 +60,24 @@ pub struct Sample {
 /// Encodes one sample (`header` + `payload`) as its kind's MCAP message into `out` (cleared
 /// first). Validates the payload against its kind's layout.
 pub fn encode(header: &Header, payload: &[u8], out: &mut Vec<u8>) -> Result<(), CodecError> {
+    encode_as(header, payload, ImageCodec::Raw, out)
+}
+
+/// [`encode`] with images stored by `codec` (see [`ImageCodec::handles`]).
+pub fn encode_as(
+    header: &Header,
+    payload: &[u8],
+    codec: ImageCodec,
+    out: &mut Vec<u8>,
+) -> Result<(), CodecError> {
     out.clear();
     let kind = header.kind().ok_or(CodecError::UnknownKind(header.kind))?;
+    if matches!(kind, MessageKind::Frame | MessageKind::AttentionMap) {
+        let info = FrameInfo::read_from(payload)?;
+        if codec.handles(info.encoding) {
+            return compressed::encode(header, info, payload, codec, out);
+        }
+    }
     let mut head = [0u8; HEADER_LEN];
     header.write_to(&mut head);
     let stamp = header.capture_ns;
@@ -111,6 +131,9 @@ pub fn encode(header: &Header, payload: &[u8], out: &mut Vec<u8>) -> Result<(), 
 /// Decodes a stored message of `kind` back into the exact sample that was recorded.
 pub fn decode(kind: MessageKind, data: &[u8]) -> Result<Sample, CodecError> {
     let (head, payload) = match kind {
+        MessageKind::Frame | MessageKind::AttentionMap if compressed::is_compressed(data) => {
+            compressed::decode(data)?
+        }
         MessageKind::Frame | MessageKind::AttentionMap => {
             let (mut head, mut info, mut pixels) = (None, None, None);
             for f in proto::fields(data) {
@@ -354,6 +377,35 @@ mod tests {
         assert_eq!(v["timestamp"]["nsec"], 123_456_789);
         round_trip(MessageKind::Tick, Vec::new());
         round_trip(MessageKind::Bytes, b"\x00\x01 any bytes".to_vec());
+    }
+
+    #[test]
+    fn png_is_lossless_and_jpeg_is_close() {
+        let info = FrameInfo::packed(32, 24, PixelEncoding::Rgb8);
+        let mut frame = vec![0u8; info.payload_len()];
+        info.write_to(&mut frame);
+        for (i, b) in frame[FRAME_INFO_LEN..].iter_mut().enumerate() {
+            *b = ((i / 3) % 32 * 8) as u8;
+        }
+        let h = header(MessageKind::Frame, frame.len());
+        let mut out = Vec::new();
+        encode_as(&h, &frame, ImageCodec::Png, &mut out).expect("png");
+        assert!(out.windows(3).any(|w| w == b"png"));
+        let back = decode(MessageKind::Frame, &out).expect("decodes");
+        assert_eq!(back.header, h);
+        assert_eq!(back.payload, frame);
+        encode_as(&h, &frame, ImageCodec::Jpeg(95), &mut out).expect("jpeg");
+        let back = decode(MessageKind::Frame, &out).expect("decodes");
+        assert_eq!(back.payload.len(), frame.len());
+        let worst = back
+            .payload
+            .iter()
+            .zip(&frame)
+            .skip(FRAME_INFO_LEN)
+            .map(|(a, b)| a.abs_diff(*b))
+            .max();
+        assert!(worst.is_some_and(|d| d < 40), "{worst:?}");
+        assert_eq!(header_only(MessageKind::Frame, &out).expect("header"), h);
     }
 
     #[test]

@@ -8,11 +8,13 @@
 //! for the layout a Python reader sees.
 
 pub mod codec;
+pub mod compressed;
 pub mod proto;
 pub mod reader;
 pub mod schema;
 pub mod writer;
 
 pub use codec::{CodecError, Sample};
+pub use compressed::ImageCodec;
 pub use reader::{ReadError, Recorded, Recording, TopicInfo};
 pub use writer::{Compression, RecordError, RecordOptions, Recorder, TopicId};

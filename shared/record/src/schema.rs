@@ -5,6 +5,8 @@ use gazeflow_msg::MessageKind;
 
 /// `foxglove.RawImage` (camera frames, attention maps).
 pub const RAW_IMAGE: &str = "foxglove.RawImage";
+/// `foxglove.CompressedImage` (frames and maps when a codec is chosen).
+pub const COMPRESSED_IMAGE: &str = "foxglove.CompressedImage";
 /// `foxglove.ImageAnnotations` (gaze points, detections).
 pub const IMAGE_ANNOTATIONS: &str = "foxglove.ImageAnnotations";
 /// JSON: drive commands.
@@ -33,6 +35,7 @@ pub struct SchemaSpec {
 }
 
 const RAW_IMAGE_FDS: &[u8] = include_bytes!("../schemas/RawImage.bin");
+const COMPRESSED_IMAGE_FDS: &[u8] = include_bytes!("../schemas/CompressedImage.bin");
 const IMAGE_ANNOTATIONS_FDS: &[u8] = include_bytes!("../schemas/ImageAnnotations.bin");
 
 const HEADER_PROPERTY: &str = r#""gazeflow_header": {"type": "string", "contentEncoding": "base64", "description": "the message's 64-byte gazeflow header (lineage, capture and publish time), see docs/wire.md"}"#;
@@ -43,6 +46,20 @@ fn json_schema(title: &str, extra: &str) -> String {
     format!(
         r#"{{"title": "{title}", "type": "object", "properties": {{{TIMESTAMP_PROPERTY}, {extra}{HEADER_PROPERTY}}}}}"#
     )
+}
+
+/// The schema a message kind is stored under when images use `codec`.
+pub fn for_kind_as(kind: MessageKind, codec: crate::ImageCodec) -> SchemaSpec {
+    let image = matches!(kind, MessageKind::Frame | MessageKind::AttentionMap);
+    if image && codec != crate::ImageCodec::Raw {
+        return SchemaSpec {
+            name: COMPRESSED_IMAGE,
+            encoding: "protobuf",
+            data: COMPRESSED_IMAGE_FDS,
+            message_encoding: "protobuf",
+        };
+    }
+    for_kind(kind)
 }
 
 /// The schema a message kind is stored under.

@@ -2,6 +2,7 @@
 
 use crate::codec::{self, CodecError};
 use crate::schema::{self, KIND_KEY, SOURCE_KEY};
+use crate::ImageCodec;
 use gazeflow_msg::{Header, MessageKind, HEADER_LEN};
 use std::collections::{BTreeMap, HashMap};
 use std::fs::File;
@@ -100,6 +101,7 @@ pub struct TopicId(usize);
 struct Topic {
     name: String,
     kind: MessageKind,
+    codec: ImageCodec,
     channel: u16,
     sequence: u32,
 }
@@ -166,7 +168,18 @@ impl Recorder {
 
     /// Adds a channel named `topic` (by convention `node/output`) for messages of `kind`.
     pub fn add_topic(&mut self, topic: &str, kind: MessageKind) -> Result<TopicId, RecordError> {
-        let spec = schema::for_kind(kind);
+        self.add_topic_as(topic, kind, ImageCodec::Raw)
+    }
+
+    /// [`Recorder::add_topic`] with images stored by `codec` (`foxglove.CompressedImage`).
+    /// Images a codec cannot hold (16-bit, float) are stored raw on the same channel.
+    pub fn add_topic_as(
+        &mut self,
+        topic: &str,
+        kind: MessageKind,
+        codec: ImageCodec,
+    ) -> Result<TopicId, RecordError> {
+        let spec = schema::for_kind_as(kind, codec);
         let schema_id = match self.schemas.get(spec.name) {
             Some(&id) => id,
             None => {
@@ -189,6 +202,7 @@ impl Recorder {
         self.topics.push(Topic {
             name: topic.to_string(),
             kind,
+            codec,
             channel,
             sequence: 0,
         });
@@ -230,8 +244,9 @@ impl Recorder {
                 got: header.kind,
             });
         }
+        let image_codec = t.codec;
         let mut scratch = std::mem::take(&mut self.scratch);
-        let encoded = codec::encode(header, payload, &mut scratch);
+        let encoded = codec::encode_as(header, payload, image_codec, &mut scratch);
         if let Err(e) = encoded {
             self.scratch = scratch;
             return Err(self.codec_err(topic, e));
