@@ -79,17 +79,7 @@ fn content(sets: usize) -> Result<Vec<Set>> {
                 let map = image_payload(FrameInfo::packed(w, h, PixelEncoding::Mono8), |px| {
                     heat.write_mono8(px)
                 });
-                let dets: Vec<Detection> = labels
-                    .iter()
-                    .map(|l| Detection {
-                        class_id: l.class_id,
-                        score: 1.0,
-                        x_px: l.x0 as f32,
-                        y_px: l.y0 as f32,
-                        width_px: (l.x1 - l.x0) as f32,
-                        height_px: (l.y1 - l.y0) as f32,
-                    })
-                    .collect();
+                let dets = gazeflow_sim::streams::detections(&labels);
                 out.push(Set {
                     frame,
                     scene: scene.clone(),

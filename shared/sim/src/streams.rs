@@ -89,6 +89,21 @@ pub trait Sink {
     fn message(&mut self, stream: Stream, payload: &[u8], of: FrameRef) -> Result<(), Self::Error>;
 }
 
+/// Exact labels as detector messages (score 1), the form the detector is trained to give.
+pub fn detections(labels: &[crate::render::Label]) -> Vec<Detection> {
+    labels
+        .iter()
+        .map(|l| Detection {
+            class_id: l.class_id,
+            score: 1.0,
+            x_px: l.x0 as f32,
+            y_px: l.y0 as f32,
+            width_px: (l.x1 - l.x0) as f32,
+            height_px: (l.y1 - l.y0) as f32,
+        })
+        .collect()
+}
+
 /// What a drive published.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
 pub struct DriveCounts {
@@ -137,18 +152,7 @@ pub fn drive<S: Sink>(
                 shown = of;
                 let Some(truth) = truth else { continue };
                 if sink.wants(Stream::Labels) {
-                    let dets: Vec<Detection> = truth
-                        .labels
-                        .iter()
-                        .map(|l| Detection {
-                            class_id: l.class_id,
-                            score: 1.0,
-                            x_px: l.x0 as f32,
-                            y_px: l.y0 as f32,
-                            width_px: (l.x1 - l.x0) as f32,
-                            height_px: (l.y1 - l.y0) as f32,
-                        })
-                        .collect();
+                    let dets = detections(&truth.labels);
                     sink.message(Stream::Labels, &Detection::encode_list(&dets), of)?;
                 }
                 if sink.wants(Stream::Expert) {
