@@ -275,6 +275,9 @@ pub enum BenchCommand {
         /// Passes over 30 frames of drive content (3.6 MB each) per recorder case.
         #[arg(long, default_value_t = 4)]
         rounds: usize,
+        /// Car frames of the simulated drive replayed into the logger (all streams).
+        #[arg(long, default_value_t = 600)]
+        drive_frames: u64,
         /// Where to write the recordings (default: .gazeflow/bench); a disk, not a tmpfs, to
         /// measure what a car would get.
         #[arg(long)]

@@ -18,3 +18,4 @@ params:
   split_secs: {type: float, default: 0, doc: "start a new file after this many seconds; 0 = never"}
   image_codec: {type: string, default: raw, doc: "frames and maps: raw (foxglove.RawImage, byte-exact), png (foxglove.CompressedImage, lossless) or jpeg (CompressedImage, lossy, about 10x smaller); 16-bit and float images stay raw"}
   jpeg_quality: {type: int, default: 90, doc: "JPEG quality 1-100 when image_codec is jpeg"}
+  threads: {type: int, default: 0, doc: "zstd worker threads beside the writer thread (0 = none); more sustain higher rates on a free core"}

@@ -2,7 +2,7 @@
 //! compression, and the whole logger node behind a camera sending 848x480 frames at ~300 MB/s,
 //! with the drops it had to make.
 
-use crate::cli::GraphArgs;
+use crate::cli::{GraphArgs, SimRecordArgs};
 use crate::commands::graph_file::load_checked;
 use crate::launcher::{self, build::default_profile, RunOptions};
 use anyhow::{Context, Result};
@@ -70,6 +70,10 @@ fn content(sets: usize) -> Result<Vec<Set>> {
                     gaze = (p.x, p.y);
                 }
             }
+            // Sets start with the first scene frame, so each carries all six streams.
+            Due::Frame if scene.is_empty() => {
+                sim.render_frame(&mut vec![0u8; sim.frame_len()]);
+            }
             Due::Frame => {
                 let mut labels = Vec::new();
                 let frame = image_payload(FrameInfo::packed(w, h, PixelEncoding::Rgb8), |px| {
@@ -104,12 +108,19 @@ fn content(sets: usize) -> Result<Vec<Set>> {
 }
 
 /// The recorder alone: `rounds` passes over the content, 30 sets per simulated second.
-fn writer_case(sets: &[Set], rounds: usize, compression: Compression, dir: &Path) -> Result<Case> {
+fn writer_case(
+    sets: &[Set],
+    rounds: usize,
+    compression: Compression,
+    threads: u32,
+    dir: &Path,
+) -> Result<Case> {
     let path = dir.join("bench-writer.mcap");
     let mut rec = Recorder::create(
         &path,
         &RecordOptions {
             compression,
+            threads,
             ..RecordOptions::default()
         },
     )?;
@@ -150,7 +161,7 @@ fn writer_case(sets: &[Set], rounds: usize, compression: Compression, dir: &Path
     let disk = std::fs::metadata(&path).map(|m| m.len()).unwrap_or(0);
     let _ = std::fs::remove_file(&path);
     Ok(Case {
-        case: "recorder, drive content".into(),
+        case: format!("recorder, drive content, {threads} zstd threads"),
         compression: format!("{compression:?}").to_lowercase(),
         messages: seq * 6,
         size_bytes: bytes,
@@ -162,11 +173,38 @@ fn writer_case(sets: &[Set], rounds: usize, compression: Compression, dir: &Path
     })
 }
 
-/// The whole logger node behind the test-pattern camera at `fps` 848x480 rgb8 frames.
-fn graph_case(fps: f64, frames: u64, compression: &str, dir: &Path) -> Result<Case> {
+/// Where the bench graph's camera gets its frames.
+enum Source<'a> {
+    /// The test-pattern camera at this rate (very compressible content).
+    Pattern(f64),
+    /// A simulated drive replayed as fast as the logger takes it (real content, every stream).
+    Drive(&'a Path),
+}
+
+/// The whole logger node behind a camera, recording everything it sends.
+fn graph_case(
+    source: &Source<'_>,
+    frames: u64,
+    compression: &str,
+    threads: u32,
+    dir: &Path,
+) -> Result<Case> {
     let file = dir.join("bench-graph.mcap");
+    let (cam, what) = match source {
+        Source::Pattern(fps) => (
+            format!("path: test-pattern\n    params: {{fps: {fps}, frames: {frames}}}"),
+            format!("test pattern at {fps} fps"),
+        ),
+        Source::Drive(rec) => (
+            format!(
+                "path: camera-source\n    params: {{backend: mcap, path: \"{}\", pace: fast}}",
+                rec.display()
+            ),
+            "replayed drive, all streams".to_string(),
+        ),
+    };
     let text = format!(
-        "name: bench_logger\nnodes:\n  - id: cam\n    path: test-pattern\n    params: {{fps: {fps}, frames: {frames}}}\n  - id: log\n    path: logger\n    inputs:\n      frame: {{source: cam/frame, queue_size: 16}}\n    params: {{path: \"{}\", compression: {compression}}}\n",
+        "name: bench_logger\nnodes:\n  - id: cam\n    {cam}\n  - id: log\n    path: logger\n    params: {{path: \"{}\", compression: {compression}, threads: {threads}}}\n",
         file.display()
     );
     let graph_file = dir.join("bench-logger.yaml");
@@ -215,7 +253,7 @@ fn graph_case(fps: f64, frames: u64, compression: &str, dir: &Path) -> Result<Ca
     let disk = std::fs::metadata(&file).map(|m| m.len()).unwrap_or(0);
     let _ = std::fs::remove_file(&file);
     Ok(Case {
-        case: format!("logger node, test pattern at {fps} fps"),
+        case: format!("logger node, {what}, {threads} zstd threads"),
         compression: compression.into(),
         messages: received,
         size_bytes: bytes,
@@ -223,13 +261,16 @@ fn graph_case(fps: f64, frames: u64, compression: &str, dir: &Path) -> Result<Ca
         mb_per_s: bytes as f64 / seconds.max(1e-9) / 1e6,
         disk_mb: disk as f64 / 1e6,
         dropped,
-        // Sequence gaps on the input plus frames that never arrived at all (a gap at the end).
-        lost: lost.max(frames.saturating_sub(received + dropped)),
+        // Sequence gaps on the inputs, or frames that never arrived at all (a gap at the end).
+        lost: match source {
+            Source::Pattern(_) => lost.max(frames.saturating_sub(received + dropped)),
+            Source::Drive(_) => lost,
+        },
     })
 }
 
 /// Entry point of `gazeflow bench logger`.
-pub fn main(json: bool, rounds: usize, dir: Option<&Path>) -> Result<i32> {
+pub fn main(json: bool, rounds: usize, drive_frames: u64, dir: Option<&Path>) -> Result<i32> {
     let dir = match dir {
         Some(d) => d.to_owned(),
         None => std::env::current_dir()?.join(".gazeflow/bench"),
@@ -237,12 +278,33 @@ pub fn main(json: bool, rounds: usize, dir: Option<&Path>) -> Result<i32> {
     std::fs::create_dir_all(&dir).with_context(|| format!("cannot create {}", dir.display()))?;
     let sets = content(30)?;
     let mut cases = Vec::new();
-    for c in [Compression::Zstd, Compression::Lz4, Compression::None] {
-        cases.push(writer_case(&sets, rounds, c, &dir)?);
+    for (c, threads) in [
+        (Compression::Zstd, 0),
+        (Compression::Zstd, 2),
+        (Compression::Lz4, 0),
+        (Compression::None, 0),
+    ] {
+        cases.push(writer_case(&sets, rounds, c, threads, &dir)?);
     }
-    for c in ["zstd", "none"] {
-        cases.push(graph_case(250.0, 2500, c, &dir)?);
+    for (c, threads) in [("zstd", 0), ("zstd", 1), ("none", 0)] {
+        cases.push(graph_case(&Source::Pattern(250.0), 2500, c, threads, &dir)?);
     }
+    let drive = dir.join("bench-drive.mcap");
+    crate::commands::sim_record::write_drive(&SimRecordArgs {
+        out: drive.clone(),
+        frames: drive_frames,
+        seed: 1,
+        compression: "lz4".into(),
+        no_scene: false,
+        boxes: 5,
+        cars: 2,
+        epoch_ns: None,
+        node: "cam".into(),
+    })?;
+    for (c, threads) in [("zstd", 0), ("zstd", 1)] {
+        cases.push(graph_case(&Source::Drive(&drive), 0, c, threads, &dir)?);
+    }
+    let _ = std::fs::remove_file(&drive);
     if json {
         for c in &cases {
             println!("{}", serde_json::to_string(c)?);

@@ -5,7 +5,7 @@ mod inspect;
 mod mcap;
 mod replay;
 mod run;
-mod sim_record;
+pub(crate) mod sim_record;
 
 use crate::cli::{BenchCommand, Cli, Command, McapCommand, SimCommand};
 use anyhow::Result;
@@ -46,9 +46,12 @@ pub fn dispatch(cli: Cli) -> Result<i32> {
         Command::Bench { which } => match which {
             BenchCommand::Heatmap { json, frames } => crate::bench::heatmap::main(json, frames),
             BenchCommand::Sim { json, frames, seed } => crate::bench::sim::main(json, frames, seed),
-            BenchCommand::Logger { json, rounds, dir } => {
-                crate::bench::logger::main(json, rounds, dir.as_deref())
-            }
+            BenchCommand::Logger {
+                json,
+                rounds,
+                drive_frames,
+                dir,
+            } => crate::bench::logger::main(json, rounds, drive_frames, dir.as_deref()),
             BenchCommand::Transport {
                 json,
                 count,

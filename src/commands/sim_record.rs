@@ -73,6 +73,12 @@ impl Sink for RecordSink {
 
 /// Runs the command.
 pub fn record(args: &SimRecordArgs) -> Result<i32> {
+    println!("{}", write_drive(args)?);
+    Ok(0)
+}
+
+/// Writes the drive; returns the one-line summary.
+pub fn write_drive(args: &SimRecordArgs) -> Result<String> {
     let compression: Compression = args.compression.parse().map_err(anyhow::Error::msg)?;
     if args.frames == 0 {
         bail!("--frames must be at least 1");
@@ -133,7 +139,7 @@ pub fn record(args: &SimRecordArgs) -> Result<i32> {
     sink.recorder.finish()?;
     let secs = start.elapsed().as_secs_f64();
     let size = std::fs::metadata(&args.out).map(|m| m.len()).unwrap_or(0);
-    println!(
+    Ok(format!(
         "recorded {} frames, {} scene frames, {} gaze samples of seed {} to {} in {:.1} s ({:.1} frames/s, {:.0} MB/s in, {:.1} MB on disk)",
         counts.frames,
         counts.scenes,
@@ -144,6 +150,5 @@ pub fn record(args: &SimRecordArgs) -> Result<i32> {
         counts.frames as f64 / secs,
         bytes_in as f64 / secs / 1e6,
         size as f64 / 1e6
-    );
-    Ok(0)
+    ))
 }

@@ -32,6 +32,7 @@ struct Params {
     split_secs: f64,
     image_codec: String,
     jpeg_quality: u8,
+    threads: u32,
 }
 
 /// Per-topic counters shared by the two threads.
@@ -154,6 +155,7 @@ fn main() -> Result<()> {
         compression,
         chunk_bytes: (p.chunk_mb * 1e6) as u64,
         level: p.level,
+        threads: p.threads,
     };
     let split = Split {
         bytes: (p.split_mb * 1e6) as u64,

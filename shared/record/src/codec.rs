@@ -26,10 +26,10 @@ const B64: base64::engine::GeneralPurpose = base64::engine::general_purpose::STA
 #[derive(Debug, thiserror::Error)]
 pub enum CodecError {
     /// The sample's header is invalid.
-    #[error("bad gazeflow header: {0}")]
+    #[error(transparent)]
     Header(#[from] HeaderError),
     /// The payload does not match its kind's layout.
-    #[error("bad payload: {0}")]
+    #[error(transparent)]
     Payload(#[from] PayloadError),
     /// The header names a kind this build does not know.
     #[error("unknown message kind {0}")]

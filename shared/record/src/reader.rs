@@ -11,23 +11,23 @@ use std::path::{Path, PathBuf};
 #[derive(Debug, thiserror::Error)]
 pub enum ReadError {
     /// The file cannot be opened or mapped.
-    #[error("cannot read recording {path}: {source}")]
+    #[error("cannot read recording {path}: {error}")]
     Io {
         /// The recording.
         path: PathBuf,
         /// The OS error.
-        source: std::io::Error,
+        error: std::io::Error,
     },
     /// The file is not valid MCAP (or is cut off: see `gazeflow mcap recover`).
-    #[error("{path}: {source}")]
+    #[error("{path}: {error}")]
     Mcap {
         /// The recording.
         path: PathBuf,
         /// What the library said.
-        source: mcap::McapError,
+        error: mcap::McapError,
     },
     /// A message on a gazeflow channel cannot be decoded.
-    #[error("{path}: topic {topic}, message {sequence}: {source}")]
+    #[error("{path}: topic {topic}, message {sequence}: {error}")]
     Codec {
         /// The recording.
         path: PathBuf,
@@ -36,7 +36,7 @@ pub enum ReadError {
         /// Its MCAP sequence number.
         sequence: u32,
         /// Why.
-        source: CodecError,
+        error: CodecError,
     },
 }
 
@@ -78,14 +78,23 @@ fn kind_of(channel: &mcap::Channel<'_>) -> Option<MessageKind> {
 impl Recording {
     /// Opens and maps the file.
     pub fn open(path: &Path) -> Result<Self, ReadError> {
-        let io = |source| ReadError::Io {
+        let io = |error| ReadError::Io {
             path: path.to_owned(),
-            source,
+            error,
         };
         let file = File::open(path).map_err(io)?;
         // SAFETY: the map is read-only; a recording being appended to by another process only
         // grows, and the reader never trusts lengths without bounds checks (mcap validates).
         let map = unsafe { memmap2::Mmap::map(&file) }.map_err(io)?;
+        if !map.starts_with(mcap::MAGIC) {
+            return Err(ReadError::Io {
+                path: path.to_owned(),
+                error: std::io::Error::new(
+                    std::io::ErrorKind::InvalidData,
+                    "not an MCAP file (it does not start with the MCAP magic bytes)",
+                ),
+            });
+        }
         Ok(Self {
             map,
             path: path.to_owned(),
@@ -102,10 +111,10 @@ impl Recording {
         &self.path
     }
 
-    fn mcap_err(&self, source: mcap::McapError) -> ReadError {
+    fn mcap_err(&self, error: mcap::McapError) -> ReadError {
         ReadError::Mcap {
             path: self.path.clone(),
-            source,
+            error,
         }
     }
 
@@ -184,11 +193,11 @@ impl Recording {
                         log_time_ns: m.log_time,
                         sample,
                     })
-                    .map_err(|source| ReadError::Codec {
+                    .map_err(|error| ReadError::Codec {
                         path: self.path.clone(),
                         topic: m.channel.topic.clone(),
                         sequence: m.sequence,
-                        source,
+                        error,
                     }),
             )
         }))

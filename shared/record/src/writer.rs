@@ -43,6 +43,8 @@ pub struct RecordOptions {
     pub chunk_bytes: u64,
     /// Compression level (0 = the library's default).
     pub level: u32,
+    /// zstd worker threads (0 = compress on the writing thread).
+    pub threads: u32,
 }
 
 impl Default for RecordOptions {
@@ -51,6 +53,7 @@ impl Default for RecordOptions {
             compression: Compression::Zstd,
             chunk_bytes: 8 << 20,
             level: 1,
+            threads: 0,
         }
     }
 }
@@ -59,28 +62,28 @@ impl Default for RecordOptions {
 #[derive(Debug, thiserror::Error)]
 pub enum RecordError {
     /// The file could not be created or written (disk full, permissions).
-    #[error("{path}: {source}")]
+    #[error("{path}: {error}")]
     Io {
         /// The recording.
         path: PathBuf,
         /// The OS error.
-        source: std::io::Error,
+        error: std::io::Error,
     },
     /// The MCAP library refused (usually an I/O error underneath).
-    #[error("{path}: {source}")]
+    #[error("{path}: {error}")]
     Mcap {
         /// The recording.
         path: PathBuf,
         /// What the library said.
-        source: mcap::McapError,
+        error: mcap::McapError,
     },
     /// The sample cannot be encoded.
-    #[error("topic {topic}: {source}")]
+    #[error("topic {topic}: {error}")]
     Codec {
         /// The topic.
         topic: String,
         /// Why.
-        source: CodecError,
+        error: CodecError,
     },
     /// The sample's kind is not the topic's kind.
     #[error("topic {topic} records {expected} messages, got {got}")]
@@ -119,9 +122,9 @@ pub struct Recorder {
 impl Recorder {
     /// Creates (or truncates) the file at `path`.
     pub fn create(path: &Path, options: &RecordOptions) -> Result<Self, RecordError> {
-        let file = File::create(path).map_err(|source| RecordError::Io {
+        let file = File::create(path).map_err(|error| RecordError::Io {
             path: path.to_owned(),
-            source,
+            error,
         })?;
         let compression = match options.compression {
             Compression::Zstd => Some(mcap::Compression::Zstd),
@@ -133,11 +136,12 @@ impl Recorder {
             .library(concat!("gazeflow ", env!("CARGO_PKG_VERSION")))
             .compression(compression)
             .compression_level(options.level)
+            .compression_threads(options.threads)
             .chunk_size(Some(options.chunk_bytes))
             .create(BufWriter::with_capacity(1 << 20, file))
-            .map_err(|source| RecordError::Mcap {
+            .map_err(|error| RecordError::Mcap {
                 path: path.to_owned(),
-                source,
+                error,
             })?;
         Ok(Self {
             writer,
@@ -159,10 +163,10 @@ impl Recorder {
         self.bytes_in
     }
 
-    fn mcap_err(&self, source: mcap::McapError) -> RecordError {
+    fn mcap_err(&self, error: mcap::McapError) -> RecordError {
         RecordError::Mcap {
             path: self.path.clone(),
-            source,
+            error,
         }
     }
 
@@ -221,10 +225,10 @@ impl Recorder {
         self.write(topic, log_time_ns, &header, &sample[HEADER_LEN..end])
     }
 
-    fn codec_err(&self, topic: TopicId, source: CodecError) -> RecordError {
+    fn codec_err(&self, topic: TopicId, error: CodecError) -> RecordError {
         RecordError::Codec {
             topic: self.topics[topic.0].name.clone(),
-            source,
+            error,
         }
     }
 
