@@ -185,10 +185,19 @@ fn a_full_disk_is_a_clear_error_and_keeps_what_was_written() {
         "name: e2e_logfull\nnodes:\n  - id: cam\n    path: camera-source\n    params: {{frames: 200, pace: fast, width: 320, height: 180}}\n  - id: log\n    path: logger\n    restart: never\n    inputs:\n      frame: {{source: cam/frame, queue_size: 8, policy: block}}\n    params: {{path: \"{}\", compression: none, chunk_mb: 1}}\n",
         file.display()
     );
+    // Build the nodes first, without the limit (the compiler writes large files).
+    let warm = run_graph(
+        &dir,
+        &format!(
+            "name: e2e_logfull_build\nnodes:\n  - id: cam\n    path: camera-source\n    params: {{frames: 1, pace: fast, width: 64, height: 48}}\n  - id: log\n    path: logger\n    params: {{path: \"{}\"}}\n",
+            dir.path.join("warm.mcap").display()
+        ),
+    );
+    assert!(warm.status.success(), "{}", text(&warm));
     let g = dir.write("g.yaml", &graph);
     // A 12 MB file-size limit for the whole run stands in for a full disk: writes past it fail
     // (EFBIG) like they would with ENOSPC. Logs and the other nodes write far less.
-    let mut cmd = gazeflow(&dir.path, &["run", g.to_str().expect("utf8")]);
+    let mut cmd = gazeflow(&dir.path, &["run", "--no-build", g.to_str().expect("utf8")]);
     // SAFETY: setrlimit is async-signal-safe and only affects the child.
     unsafe {
         cmd.pre_exec(|| {

@@ -23,8 +23,8 @@ pub enum ReadError {
     Mcap {
         /// The recording.
         path: PathBuf,
-        /// What the library said.
-        error: mcap::McapError,
+        /// What the library said, with its causes.
+        error: String,
     },
     /// A message on a gazeflow channel cannot be decoded.
     #[error("{path}: topic {topic}, message {sequence}: {error}")]
@@ -114,7 +114,7 @@ impl Recording {
     fn mcap_err(&self, error: mcap::McapError) -> ReadError {
         ReadError::Mcap {
             path: self.path.clone(),
-            error,
+            error: crate::error_chain(&error),
         }
     }
 

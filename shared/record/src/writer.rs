@@ -74,8 +74,8 @@ pub enum RecordError {
     Mcap {
         /// The recording.
         path: PathBuf,
-        /// What the library said.
-        error: mcap::McapError,
+        /// What the library said, with its causes.
+        error: String,
     },
     /// The sample cannot be encoded.
     #[error("topic {topic}: {error}")]
@@ -141,7 +141,7 @@ impl Recorder {
             .create(BufWriter::with_capacity(1 << 20, file))
             .map_err(|error| RecordError::Mcap {
                 path: path.to_owned(),
-                error,
+                error: crate::error_chain(&error),
             })?;
         Ok(Self {
             writer,
@@ -166,7 +166,7 @@ impl Recorder {
     fn mcap_err(&self, error: mcap::McapError) -> RecordError {
         RecordError::Mcap {
             path: self.path.clone(),
-            error,
+            error: crate::error_chain(&error),
         }
     }
 
