@@ -315,12 +315,12 @@ pub fn main(json: bool, rounds: usize, drive_frames: u64, dir: Option<&Path>) ->
             dir.display()
         );
         println!(
-            "{:<38} {:<6} {:>9} {:>10} {:>8} {:>9} {:>9} {:>8} {:>6}",
+            "{:<54} {:<6} {:>9} {:>10} {:>8} {:>9} {:>9} {:>8} {:>6}",
             "case", "codec", "messages", "MB", "seconds", "mb_per_s", "disk_mb", "dropped", "lost"
         );
         for c in &cases {
             println!(
-                "{:<38} {:<6} {:>9} {:>10.1} {:>8.2} {:>9.1} {:>9.1} {:>8} {:>6}",
+                "{:<54} {:<6} {:>9} {:>10.1} {:>8.2} {:>9.1} {:>9.1} {:>8} {:>6}",
                 c.case,
                 c.compression,
                 c.messages,
