@@ -131,9 +131,12 @@ pub enum Command {
         #[command(subcommand)]
         which: SimCommand,
     },
-    /// Run a graph with recorded nodes replaced by their recordings: every source node the
-    /// recording has topics of (or the owners of --topics), so the rest of the graph runs again
-    /// on identical input. Combine with -f to compare a swapped node against the original.
+    /// Run a graph with recorded nodes replaced by their recordings.
+    ///
+    /// Every source node (no inputs) that the recording has topics of, or the owners of
+    /// --topics, is replaced by a process that sends the recorded streams, so the rest of the
+    /// graph runs again on identical input. Combine with -f to compare a swapped node against
+    /// the original.
     Replay {
         /// The recording (.mcap, from the logger or `gazeflow sim record`).
         #[arg(value_name = "RECORDING")]
@@ -169,8 +172,8 @@ pub enum Command {
         #[command(subcommand)]
         which: McapCommand,
     },
-    /// Measure: `transport` (node-to-node latency over shared memory), `heatmap` (attention maps),
-    /// `sim` (simulator frames per second).
+    /// Measure: `transport` (node-to-node latency), `heatmap` (attention maps), `sim` (simulator
+    /// FPS), `logger` (recording MB/s and drops).
     Bench {
         /// Which benchmark.
         #[command(subcommand)]
