@@ -98,7 +98,7 @@ fn a_video_file_from_an_independent_encoder_plays_through_a_graph() {
     assert!(status.success());
     let report = dir.path.join("report.json");
     let graph = format!(
-        "name: e2e_video\nnodes:\n  - id: cam\n    path: camera-source\n    params: {{backend: video, path: \"{}\", pace: fast}}\n  - id: check\n    path: frame-check\n    inputs:\n      frame: {{source: cam/frame, queue_size: 4, policy: block}}\n    params: {{check_content: false, expect_frames: 45, width: 320, height: 240, report: \"{}\"}}\n",
+        "name: e2e_video\nnodes:\n  - id: cam\n    path: camera-source\n    params: {{backend: video, path: \"{}\", pace: fast}}\n  - id: check\n    path: frame-check\n    inputs:\n      frame: {{source: cam/frame, queue_size: 4, policy: block}}\n    params: {{check_content: false, expect_frames: 45, width: 320, height: 240, digests: true, report: \"{}\"}}\n",
         clip.display(),
         report.display()
     );
@@ -107,6 +107,18 @@ fn a_video_file_from_an_independent_encoder_plays_through_a_graph() {
     let r = read_report(&report);
     assert_eq!(r["frames"], 45, "{r}");
     assert_eq!(r["gaps"], 0, "{r}");
+    // Even played as fast as possible, capture times follow the clip's 30 FPS timestamps.
+    let stamps: Vec<u64> = r["digests"]
+        .as_array()
+        .expect("digests")
+        .iter()
+        .filter_map(|d| d["capture_ns"].as_u64())
+        .collect();
+    assert_eq!(stamps.len(), 45);
+    for (i, w) in stamps.windows(2).enumerate() {
+        let dt = w[1] as f64 - w[0] as f64;
+        assert!((dt - 1e9 / 30.0).abs() < 1e6, "frame {i}: {dt} ns apart");
+    }
     let log = std::fs::read_to_string(dir.path.join(".gazeflow/logs/e2e_video/cam.log"))
         .unwrap_or_default();
     assert!(log.contains("sent 45 frames"), "{log}");

@@ -14,7 +14,7 @@ params:
   path: {type: string, default: "", doc: "images: the directory; video: the file; mcap: the recording; v4l2: the device (default /dev/video0)"}
   topic_prefix: {type: string, default: "", doc: "mcap: the recorded node whose topics to replay (NODE/frame, NODE/gaze, ...); default: the only node with a frame topic"}
   frames: {type: int, default: 0, doc: "car frames to publish before finishing; 0 = all (images, video) or forever (sim)"}
-  pace: {type: string, default: realtime, doc: "realtime (the source's own rate) or fast (as fast as readers accept, for building data sets; sim stamps stay simulated time)"}
+  pace: {type: string, default: realtime, doc: "realtime (the source's own rate) or fast (as fast as readers accept, for building data sets; sim and video capture times stay simulated or presentation time from the start)"}
   fps: {type: float, default: 30, doc: "sim, images and v4l2: frames per second"}
   seed: {type: int, default: 1, doc: "sim: seed of track, obstacles, lighting, head motion and eyes; the same seed gives byte-identical output"}
   width: {type: int, default: 848, doc: "sim and v4l2: car camera width"}

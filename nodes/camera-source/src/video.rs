@@ -88,6 +88,9 @@ pub fn run(node: &mut Node, p: &Params, realtime: bool) -> Result<()> {
         .take_output("frame")
         .context("camera-source needs its `frame` output")?;
     let pacer = Pacer::new(realtime);
+    // Capture times follow the container's presentation times from the start of the run, so
+    // gaze recorded against the same video lines up by time, not by an assumed frame rate.
+    let epoch = gazeflow_node::msg::time::now_ns();
     let mut first_pts = None;
     let (pictures, rejected) = decode_file(path, |pic| {
         if node.should_stop() || (p.frames > 0 && out.next_sequence() >= p.frames) {
@@ -97,7 +100,11 @@ pub fn run(node: &mut Node, p: &Params, realtime: bool) -> Result<()> {
         pacer.wait_until(pic.pts_ns.saturating_sub(t0));
         let (w, h) = pic.yuv.dimensions();
         let info = FrameInfo::packed(w as u32, h as u32, PixelEncoding::Rgb8);
-        out.send_image(info, Lineage::default(), |px| pic.yuv.write_rgb8(px))?;
+        let lineage = Lineage {
+            capture_ns: epoch + pic.pts_ns.saturating_sub(t0),
+            source_sequence: out.next_sequence(),
+        };
+        out.send_image(info, lineage, |px| pic.yuv.write_rgb8(px))?;
         Ok(true)
     })?;
     eprintln!(
