@@ -27,6 +27,12 @@ fn message_types_depend_on_no_workspace_crate() {
 }
 
 #[test]
+fn gaze_sources_depend_on_no_workspace_crate() {
+    let d = deps("shared/gaze");
+    assert!(!d.contains("gazeflow-") && !d.contains("iceoryx2"), "{d}");
+}
+
+#[test]
 fn attention_maps_depend_on_nothing() {
     assert!(
         deps("shared/heatmap").trim().is_empty(),
