@@ -19,6 +19,7 @@ pub struct Cli {
 #[derive(Debug, Args, Clone)]
 pub struct GraphArgs {
     /// The graph file (dataflow.yaml).
+    #[arg(value_name = "GRAPH")]
     pub file: PathBuf,
     /// Overlay files merged by node id, in order (swap a node by changing its `path`).
     #[arg(short = 'f', long = "overlay", value_name = "OVERLAY")]

@@ -71,36 +71,52 @@ fn kind_of(name: &str) -> Result<MessageKind, NodeError> {
 /// Handles `--describe` and `--help` for a node with manifest `manifest_yaml`; exits if asked.
 fn answer_cli(manifest: &Manifest) {
     let args: Vec<String> = std::env::args().skip(1).collect();
-    if args.iter().any(|a| a == "--describe") {
+    let text = if args.iter().any(|a| a == "--describe") {
         match serde_json::to_string_pretty(manifest) {
-            Ok(json) => println!("{json}"),
-            Err(e) => eprintln!("cannot print manifest: {e}"),
-        }
-        std::process::exit(0);
-    }
-    if args.iter().any(|a| a == "--help" || a == "-h") {
-        println!("{}\n\nA gazeflow node: start it from a graph with `gazeflow run dataflow.yaml`, or by hand with\n{CONFIG_ENV}='<json>' (see `gazeflow env GRAPH --node NODE`).\n", manifest.description);
-        for (title, ports) in [("inputs", &manifest.inputs), ("outputs", &manifest.outputs)] {
-            println!("{title}:");
-            for (name, p) in ports.iter() {
-                println!("  {name:<16} {:<14} {}", p.kind, p.doc);
+            Ok(json) => json + "\n",
+            Err(e) => {
+                eprintln!("cannot print manifest: {e}");
+                std::process::exit(1);
             }
         }
-        println!("params:");
-        for (name, p) in &manifest.params {
-            let default = p
-                .default
-                .as_ref()
-                .map(|d| format!(" (default {d})"))
-                .unwrap_or_default();
-            println!(
-                "  {name:<16} {:<14} {}{default}",
-                format!("{:?}", p.ty).to_lowercase(),
-                p.doc
-            );
+    } else if args.iter().any(|a| a == "--help" || a == "-h") {
+        help_text(manifest)
+    } else {
+        return;
+    };
+    // A closed pipe (`--help | head`) is not an error worth a panic.
+    use std::io::Write;
+    let _ = std::io::stdout().lock().write_all(text.as_bytes());
+    std::process::exit(0);
+}
+
+fn help_text(manifest: &Manifest) -> String {
+    use std::fmt::Write;
+    let mut t = format!("{}\n\nA gazeflow node: start it from a graph with `gazeflow run dataflow.yaml`, or by hand with\n{CONFIG_ENV}='<json>' (see `gazeflow env GRAPH --node NODE`).\n\n", manifest.description);
+    for (title, ports) in [("inputs", &manifest.inputs), ("outputs", &manifest.outputs)] {
+        let _ = writeln!(t, "{title}:");
+        if title == "inputs" && manifest.recorder {
+            let _ = writeln!(t, "  any name, any type; with none listed in the graph, every output of every other node");
         }
-        std::process::exit(0);
+        for (name, p) in ports.iter() {
+            let _ = writeln!(t, "  {name:<16} {:<14} {}", p.kind, p.doc);
+        }
     }
+    let _ = writeln!(t, "params:");
+    for (name, p) in &manifest.params {
+        let default = p
+            .default
+            .as_ref()
+            .map(|d| format!(" (default {d})"))
+            .unwrap_or_default();
+        let _ = writeln!(
+            t,
+            "  {name:<16} {:<14} {}{default}",
+            format!("{:?}", p.ty).to_lowercase(),
+            p.doc
+        );
+    }
+    t
 }
 
 /// The settings the launcher passed in `GAZEFLOW_NODE_CONFIG` (JSON, or `@file`).
