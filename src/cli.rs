@@ -174,7 +174,7 @@ pub enum Command {
         which: McapCommand,
     },
     /// Measure: `transport` (node-to-node latency), `heatmap` (attention maps), `sim` (simulator
-    /// FPS), `logger` (recording MB/s and drops).
+    /// FPS), `logger` (recording MB/s and drops), `projector` (gaze projection accuracy, FPS).
     Bench {
         /// Which benchmark.
         #[command(subcommand)]
@@ -269,6 +269,23 @@ pub enum BenchCommand {
         /// Seed of the drive.
         #[arg(long, default_value_t = 1)]
         seed: u64,
+    },
+    /// Gaze projection accuracy and speed on simulated drives: projected gaze against the
+    /// simulator's exact gaze in car pixels (median, p95), share of scene frames registered,
+    /// frames per second on one core.
+    Projector {
+        /// One JSON object per case.
+        #[arg(long)]
+        json: bool,
+        /// Car frames per drive (30 per simulated second).
+        #[arg(long, default_value_t = 900)]
+        frames: u64,
+        /// Drives (seeds), comma-separated.
+        #[arg(long, value_delimiter = ',', default_values_t = vec![1, 2, 3])]
+        seeds: Vec<u64>,
+        /// Smoothing settings to compare (0 = none), comma-separated.
+        #[arg(long, value_delimiter = ',', default_values_t = vec![0.3])]
+        smoothing: Vec<f64>,
     },
     /// Recording throughput: the recorder alone on drive content (zstd, lz4, none), and the
     /// logger node behind a camera at ~300 MB/s, with its drops.

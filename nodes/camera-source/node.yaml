@@ -4,7 +4,7 @@ description: >-
   scene view, obstacle labels and the expert's drive commands, with ground truth.
 outputs:
   frame: {type: frame, doc: "car camera frame, rgb8"}
-  scene: {type: frame, optional: true, doc: "sim: the eye-tracking glasses' scene view (the monitor showing the car stream), rgb8; lineage = the car frame on the monitor"}
+  scene: {type: frame, optional: true, doc: "sim: the eye-tracking glasses' scene view (the monitor showing the car stream), rgb8; its own capture time and scene-frame number (the glasses are a camera of their own)"}
   gaze: {type: gaze_points, optional: true, doc: "sim: one eye-tracker sample in scene pixels (empty list during a blink); lineage = the car frame on the monitor"}
   gaze_truth: {type: gaze_points, optional: true, doc: "sim: the same sample in car-frame pixels, exact (may lie outside the frame); lineage as gaze"}
   labels: {type: detections, optional: true, doc: "sim: exact boxes of the visible obstacles (class 0 box, 1 car; score 1); lineage = the frame"}

@@ -2,6 +2,7 @@
 
 pub mod heatmap;
 pub mod logger;
+pub mod projector;
 pub mod sim;
 pub mod transport;
 

@@ -46,6 +46,12 @@ pub fn dispatch(cli: Cli) -> Result<i32> {
         Command::Bench { which } => match which {
             BenchCommand::Heatmap { json, frames } => crate::bench::heatmap::main(json, frames),
             BenchCommand::Sim { json, frames, seed } => crate::bench::sim::main(json, frames, seed),
+            BenchCommand::Projector {
+                json,
+                frames,
+                seeds,
+                smoothing,
+            } => crate::bench::projector::main(json, frames, &seeds, &smoothing),
             BenchCommand::Logger {
                 json,
                 rounds,

@@ -112,17 +112,14 @@ impl Detector {
         if roi.width() <= 2 * BORDER + 2 || roi.height() <= 2 * BORDER + 2 || max == 0 {
             return Features::default();
         }
-        let crop = image::imageops::crop_imm(img, roi.x0, roi.y0, roi.width(), roi.height())
-            .to_image();
+        let crop =
+            image::imageops::crop_imm(img, roi.x0, roi.y0, roi.width(), roi.height()).to_image();
         let corners = corners_fast9(&crop, self.fast_threshold);
         let corners = imageproc::suppress::local_maxima(&corners, 3);
         let (w, h) = (crop.width(), crop.height());
         let inside = |c: &Corner| {
             c.x > BORDER && c.y > BORDER && c.x + BORDER < w && c.y + BORDER < h && {
-                let (x, y) = (
-                    (c.x + roi.x0) as f64 + 0.5,
-                    (c.y + roi.y0) as f64 + 0.5,
-                );
+                let (x, y) = ((c.x + roi.x0) as f64 + 0.5, (c.y + roi.y0) as f64 + 0.5);
                 keep(x, y)
             }
         };

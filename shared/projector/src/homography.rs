@@ -93,28 +93,10 @@ impl Homography {
         for (&s, &d) in src.iter().zip(dst) {
             let (x, y) = ns.map(s);
             let (u, v) = nd.map(d);
-            let r1 = SVector::<f64, 9>::from_row_slice(&[
-                -x,
-                -y,
-                -1.0,
-                0.0,
-                0.0,
-                0.0,
-                u * x,
-                u * y,
-                u,
-            ]);
-            let r2 = SVector::<f64, 9>::from_row_slice(&[
-                0.0,
-                0.0,
-                0.0,
-                -x,
-                -y,
-                -1.0,
-                v * x,
-                v * y,
-                v,
-            ]);
+            let r1 =
+                SVector::<f64, 9>::from_row_slice(&[-x, -y, -1.0, 0.0, 0.0, 0.0, u * x, u * y, u]);
+            let r2 =
+                SVector::<f64, 9>::from_row_slice(&[0.0, 0.0, 0.0, -x, -y, -1.0, v * x, v * y, v]);
             ata += r1 * r1.transpose() + r2 * r2.transpose();
         }
         let eig = SymmetricEigen::new(ata);
@@ -147,11 +129,7 @@ impl Normalizer {
         let n = pts.len() as f64;
         let cx = pts.iter().map(|p| p.0).sum::<f64>() / n;
         let cy = pts.iter().map(|p| p.1).sum::<f64>() / n;
-        let d = pts
-            .iter()
-            .map(|p| (p.0 - cx).hypot(p.1 - cy))
-            .sum::<f64>()
-            / n;
+        let d = pts.iter().map(|p| (p.0 - cx).hypot(p.1 - cy)).sum::<f64>() / n;
         (d > 1e-9).then(|| Self {
             cx,
             cy,
@@ -249,7 +227,10 @@ pub fn ransac(src: &[(f64, f64)], dst: &[(f64, f64)], p: &RansacParams) -> Optio
         for (i, m) in mask.iter_mut().enumerate() {
             *m = err2(&h, src[i], dst[i]) < t2;
         }
-        let (s, d): (Vec<_>, Vec<_>) = (0..n).filter(|&i| mask[i]).map(|i| (src[i], dst[i])).unzip();
+        let (s, d): (Vec<_>, Vec<_>) = (0..n)
+            .filter(|&i| mask[i])
+            .map(|i| (src[i], dst[i]))
+            .unzip();
         h = Homography::fit(&s, &d)?;
     }
     for (i, m) in mask.iter_mut().enumerate() {
@@ -338,7 +319,9 @@ mod tests {
     use super::*;
 
     fn truth() -> Homography {
-        Homography([1.8, 0.05, -400.0, -0.03, 1.75, -200.0, 0.0001, -0.00005, 1.0])
+        Homography([
+            1.8, 0.05, -400.0, -0.03, 1.75, -200.0, 0.0001, -0.00005, 1.0,
+        ])
     }
 
     #[test]
@@ -372,29 +355,33 @@ mod tests {
         let mut dst = Vec::new();
         let mut rng = SplitMix(7);
         for i in 0..300 {
-            let p = (
-                (rng.below(800) + 20) as f64,
-                (rng.below(440) + 20) as f64,
-            );
+            let p = ((rng.below(800) + 20) as f64, (rng.below(440) + 20) as f64);
             let q = h.apply(p.0, p.1).expect("f");
             src.push(p);
             if i % 3 == 0 {
                 dst.push(((rng.below(900)) as f64, (rng.below(500)) as f64));
             } else {
                 // Half a pixel of noise.
-                let n = |r: &mut SplitMix| (r.below(1000) as f64 / 1000.0 - 0.5);
+                let n = |r: &mut SplitMix| r.below(1000) as f64 / 1000.0 - 0.5;
                 dst.push((q.0 + n(&mut rng), q.1 + n(&mut rng)));
             }
         }
         let fit = ransac(&src, &dst, &RansacParams::default()).expect("fits");
-        assert!(fit.inlier_count >= 195 && fit.inlier_count <= 210, "{}", fit.inlier_count);
+        assert!(
+            fit.inlier_count >= 195 && fit.inlier_count <= 210,
+            "{}",
+            fit.inlier_count
+        );
         for (i, &m) in fit.inliers.iter().enumerate() {
             if i % 3 != 0 {
                 assert!(m, "good match {i} rejected");
             }
         }
         assert!(fit.rms_px < 0.6, "rms {}", fit.rms_px);
-        let (a, b) = (h.apply(400.0, 240.0).expect("f"), fit.h.apply(400.0, 240.0).expect("f"));
+        let (a, b) = (
+            h.apply(400.0, 240.0).expect("f"),
+            fit.h.apply(400.0, 240.0).expect("f"),
+        );
         assert!((a.0 - b.0).hypot(a.1 - b.1) < 0.3);
         assert!(ransac(&src[..3], &dst[..3], &RansacParams::default()).is_none());
     }

@@ -9,10 +9,13 @@
 //! counting) what falls outside. The gaze-projector node and `gazeflow bench projector` are thin
 //! shells around [`project::Projector`].
 
+pub mod calibration;
 pub mod features;
 pub mod homography;
 pub mod matching;
+pub mod project;
 pub mod register;
+pub mod track;
 
 pub use homography::Homography;
-pub use register::{Registrar, Registration, RegisterError, RegisterParams};
+pub use register::{RegisterError, RegisterParams, Registrar, Registration};

@@ -91,16 +91,16 @@ mod tests {
         let d2 = [0xFFFF_FFFFu128, 0];
         let a = feats(&[(10.0, 10.0), (50.0, 50.0)], &[d0, d1]);
         // b: a close copy of d0 (3 bits), an exact d1 far away, d2 (32 bits from d0).
-        let b = feats(&[(12.0, 10.0), (300.0, 50.0), (11.0, 11.0)], &[[0b111, 0], d1, d2]);
+        let b = feats(
+            &[(12.0, 10.0), (300.0, 50.0), (11.0, 11.0)],
+            &[[0b111, 0], d1, d2],
+        );
         let p = MatchParams::default();
         assert_eq!(match_features(&a, &b, None, &p), vec![(0, 0), (1, 1)]);
         // Within 20 px, d1 has no candidate at all.
         assert_eq!(match_features(&a, &b, Some(20.0), &p), vec![(0, 0)]);
         // A strict ratio rejects the d0 match (3 vs 32 passes at 0.85, fails at 0.05).
-        let strict = MatchParams {
-            ratio: 0.05,
-            ..p
-        };
+        let strict = MatchParams { ratio: 0.05, ..p };
         assert_eq!(match_features(&a, &b, Some(20.0), &strict), vec![]);
     }
 }

@@ -119,6 +119,9 @@ pub enum RegisterError {
     Implausible(&'static str),
 }
 
+/// A prior's view of the car frame: its inverse, the screen's corners, the region around them.
+type Footprint = (Homography, [(f64, f64); 4], Rect);
+
 /// Finds scene-to-car maps; holds the detector so its pattern is built once.
 #[derive(Debug, Clone, Default)]
 pub struct Registrar {
@@ -235,15 +238,16 @@ impl Registrar {
         scene: &GrayImage,
         car: &GrayImage,
         prior: &Homography,
-    ) -> Result<(Homography, [(f64, f64); 4], Rect), RegisterError> {
+    ) -> Result<Footprint, RegisterError> {
         let to_scene = prior
             .inverse()
             .ok_or(RegisterError::Implausible("prior map is singular"))?;
         let (cw, ch) = (car.width() as f64, car.height() as f64);
         let quad = screen_quad(&to_scene, cw, ch)
             .ok_or(RegisterError::Implausible("car frame maps to infinity"))?;
-        let roi = bounding_rect(&quad, scene.width(), scene.height(), 8.0)
-            .ok_or(RegisterError::Implausible("car frame is outside the scene view"))?;
+        let roi = bounding_rect(&quad, scene.width(), scene.height(), 8.0).ok_or(
+            RegisterError::Implausible("car frame is outside the scene view"),
+        )?;
         Ok((to_scene, quad, roi))
     }
 
@@ -308,12 +312,11 @@ impl Registrar {
                 continue;
             }
             let small = resize(car, w, h);
-            let fc = self.detector.detect(
-                &small,
-                Rect::full(w, h),
-                p.search_features / 2,
-                &|_, _| true,
-            );
+            let fc =
+                self.detector
+                    .detect(&small, Rect::full(w, h), p.search_features / 2, &|_, _| {
+                        true
+                    });
             let matches = match_features(&fs, &fc, None, &p.matching);
             let src: Vec<(f64, f64)> = matches.iter().map(|&(i, _)| fs.points[i]).collect();
             let sx = car.width() as f64 / w as f64;

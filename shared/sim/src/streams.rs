@@ -165,7 +165,14 @@ pub fn drive<S: Sink>(
             }
             Due::Scene => {
                 if sink.wants(Stream::Scene) {
-                    sink.image(Stream::Scene, scene_info, shown, &mut |px| {
+                    // The glasses are a camera of their own: a scene frame carries its own
+                    // capture time and number; which car frame it shows is the projector's
+                    // job to work out (the one on screen at that time).
+                    let own = FrameRef {
+                        capture_ns: epoch_ns + sim.event_time_ns(),
+                        sequence: counts.scenes,
+                    };
+                    sink.image(Stream::Scene, scene_info, own, &mut |px| {
                         sim.render_scene(px);
                     })?;
                     counts.scenes += 1;

@@ -1,0 +1,20 @@
+description: >-
+  Gaze projector. Maps eye-tracker gaze from the glasses' scene-camera pixels into the car
+  camera's pixels: registers every scene frame to the car frame on screen at that time (FAST +
+  BRIEF features, RANSAC homography, smoothed over time) or uses a fixed calibrated homography,
+  and publishes per car frame the gaze points that fall inside it.
+inputs:
+  frame: {type: frame, doc: "car camera frames (rgb8 or bgr8), the frames the driver watches"}
+  scene: {type: frame, optional: true, doc: "the glasses' scene-camera frames, each with its own capture time (needed unless mode is fixed)"}
+  gaze: {type: gaze_points, doc: "eye-tracker samples in scene-camera pixels, each with its own time stamp; an empty message says the tracker is alive (blink)"}
+outputs:
+  points: {type: gaze_points, doc: "per car frame, the gaze inside it in car pixels (empty = no fixation on screen); lineage = that car frame"}
+params:
+  mode: {type: string, default: register, doc: "register (per scene frame) or fixed (one homography from `calibration`)"}
+  calibration: {type: string, default: "", doc: "fixed mode: JSON file with scene_to_car (as printed by `gazeflow gaze register --json`)"}
+  display_latency_ms: {type: float, default: 0.0, doc: "time from a car frame's capture to it being on the driver's screen"}
+  smoothing: {type: float, default: 0.3, doc: "homography smoothing, 0 (none) to 0.9 (heavy); a constant-velocity filter over the screen corners"}
+  max_wait_frames: {type: int, default: 3, doc: "a car frame's points go out at the latest when this many newer frames have arrived"}
+  min_inliers: {type: int, default: 24, doc: "fewer RANSAC inliers than this and the scene frame is not registered"}
+  max_rms_px: {type: float, default: 2.0, doc: "inlier RMS error (car pixels) above which the scene frame is not registered"}
+  report_secs: {type: float, default: 10.0, doc: "seconds between summary lines in the log (0 = only at the end)"}

@@ -1,0 +1,208 @@
+//! Gaze projector: eye-tracker gaze in scene pixels in, gaze in car pixels per car frame out.
+
+use anyhow::{bail, Context, Result};
+use gazeflow_node::msg::{GazePoint, PixelEncoding};
+use gazeflow_node::{Event, InputMessage, Lineage, Node, Output};
+use gazeflow_projector::calibration::Calibration;
+use gazeflow_projector::project::{
+    FrameGaze, Mapping, Projector, ProjectorParams, SceneError, SceneGaze,
+};
+use gazeflow_projector::register::{RegisterParams, Registrar};
+use gazeflow_projector::track::TrackParams;
+use serde::Deserialize;
+use std::time::{Duration, Instant};
+
+#[derive(Deserialize)]
+struct Params {
+    mode: String,
+    calibration: String,
+    display_latency_ms: f64,
+    smoothing: f64,
+    max_wait_frames: usize,
+    min_inliers: usize,
+    max_rms_px: f64,
+    report_secs: f64,
+}
+
+fn mapping(p: &Params) -> Result<Mapping> {
+    match p.mode.as_str() {
+        "register" => {
+            if !(0.0..=0.95).contains(&p.smoothing) {
+                bail!("smoothing must be in 0..=0.95, got {}", p.smoothing);
+            }
+            let reg = Registrar::new(RegisterParams {
+                min_inliers: p.min_inliers.max(8),
+                max_rms_px: p.max_rms_px,
+                ..RegisterParams::default()
+            });
+            let track = TrackParams {
+                smoothing: p.smoothing,
+                ..TrackParams::default()
+            };
+            Ok(Mapping::Register(Box::new(reg), track))
+        }
+        "fixed" => {
+            if p.calibration.is_empty() {
+                bail!("mode fixed needs `calibration`: a JSON file with scene_to_car");
+            }
+            Ok(Mapping::Fixed(
+                Calibration::load(&p.calibration)?.homography(),
+            ))
+        }
+        other => bail!("unknown mode `{other}` (register or fixed)"),
+    }
+}
+
+/// Rate-limited log of why scene frames failed.
+struct FailureLog {
+    shown: u64,
+}
+
+impl FailureLog {
+    fn note(&mut self, scene_seq: u64, e: &SceneError, failed: u64) {
+        // The first few, then every hundredth: a lost screen must not flood the log.
+        if self.shown < 5 || failed.is_multiple_of(100) {
+            eprintln!(
+                "gaze-projector: scene frame {scene_seq} not registered: {e} (no points from it)"
+            );
+            self.shown += 1;
+        }
+    }
+}
+
+fn rgb_view(msg: &InputMessage) -> Result<(u32, u32, usize, &[u8]), String> {
+    let (info, px) = msg.image().map_err(|e| e.to_string())?;
+    match info.encoding {
+        PixelEncoding::Rgb8 | PixelEncoding::Bgr8 => {
+            Ok((info.width, info.height, info.stride as usize, px))
+        }
+        other => Err(format!(
+            "{} frames are not supported (rgb8 or bgr8)",
+            other.name()
+        )),
+    }
+}
+
+fn publish(
+    out: &mut Output,
+    frames: Vec<FrameGaze>,
+    lineage_of: impl Fn(&FrameGaze) -> Lineage,
+) -> Result<()> {
+    for f in frames {
+        let pts: Vec<GazePoint> = f
+            .points
+            .iter()
+            .map(|p| GazePoint {
+                x_px: p.x,
+                y_px: p.y,
+                stamp_ns: p.stamp_ns,
+            })
+            .collect();
+        out.send(&GazePoint::encode_list(&pts), lineage_of(&f))?;
+    }
+    Ok(())
+}
+
+fn main() -> Result<()> {
+    let mut node = Node::from_env(include_str!("../node.yaml"))?;
+    let p: Params = node.params()?;
+    let mapping = mapping(&p)?;
+    let mut out = node
+        .take_output("points")
+        .context("gaze-projector needs its `points` output")?;
+    let mut proj = Projector::new(ProjectorParams {
+        mapping,
+        display_latency_ns: (p.display_latency_ms.max(0.0) * 1e6) as u64,
+        max_wait_frames: p.max_wait_frames.max(1),
+    });
+    if proj.wants_scenes() && !node.has_input("scene") {
+        bail!("mode register needs the `scene` input (the glasses' scene camera), or use mode fixed with a calibration");
+    }
+    let lineage_of = |f: &FrameGaze| Lineage {
+        capture_ns: f.capture_ns,
+        source_sequence: f.sequence,
+    };
+    let mut fails = FailureLog { shown: 0 };
+    let mut rejected = 0u64;
+    let report_every = (p.report_secs > 0.0).then(|| Duration::from_secs_f64(p.report_secs));
+    let mut last_report = Instant::now();
+    while let Some(event) = node.recv()? {
+        let Event::Input(msg) = event else { continue };
+        match &*msg.input {
+            "frame" => match rgb_view(&msg) {
+                Ok((w, h, stride, px)) => proj.car_frame(
+                    msg.header.source_sequence,
+                    msg.header.capture_ns,
+                    w,
+                    h,
+                    stride,
+                    px,
+                ),
+                Err(e) => {
+                    rejected += 1;
+                    eprintln!(
+                        "gaze-projector: car frame {} rejected: {e}",
+                        msg.header.sequence
+                    );
+                }
+            },
+            "scene" if proj.wants_scenes() => match rgb_view(&msg) {
+                Ok((w, h, stride, px)) => {
+                    if let Err(e) = proj.scene_frame(msg.header.capture_ns, w, h, stride, px) {
+                        fails.note(msg.header.sequence, &e, proj.stats().failed);
+                    }
+                }
+                Err(e) => {
+                    rejected += 1;
+                    eprintln!(
+                        "gaze-projector: scene frame {} rejected: {e}",
+                        msg.header.sequence
+                    );
+                }
+            },
+            "gaze" => match GazePoint::decode_list(msg.payload()) {
+                Ok(points) => {
+                    let samples: Vec<SceneGaze> = points
+                        .iter()
+                        .map(|g| SceneGaze {
+                            stamp_ns: g.stamp_ns,
+                            x: g.x_px,
+                            y: g.y_px,
+                        })
+                        .collect();
+                    proj.gaze(&samples);
+                    if samples.is_empty() {
+                        // A blink: the tracker is alive; its clock is at least the publish time
+                        // of the car frame it was sent against.
+                        proj.gaze_reached(msg.header.capture_ns);
+                    }
+                }
+                Err(e) => {
+                    rejected += 1;
+                    eprintln!(
+                        "gaze-projector: gaze message {} rejected: {e}",
+                        msg.header.sequence
+                    );
+                }
+            },
+            _ => {}
+        }
+        drop(msg);
+        publish(&mut out, proj.ready(), lineage_of)?;
+        if report_every.is_some_and(|d| last_report.elapsed() >= d) {
+            last_report = Instant::now();
+            report(&proj, rejected);
+        }
+    }
+    publish(&mut out, proj.finish(), lineage_of)?;
+    report(&proj, rejected);
+    Ok(())
+}
+
+fn report(proj: &Projector, rejected: u64) {
+    let s = proj.stats();
+    eprintln!(
+        "gaze-projector: {} car frames, {} scene frames ({} registered, {} failed), {} gaze samples: {} inside, {} outside the frame, {} without a registration, {} late; {} malformed messages rejected",
+        s.frames, s.scenes, s.registered, s.failed, s.gaze, s.inside, s.outside, s.unregistered, s.late, rejected
+    );
+}

@@ -1,0 +1,178 @@
+//! Gaze projection on simulated drives, where the truth is known: the projector sees what the
+//! node sees (car frames, scene views, gaze in scene pixels, in stream order) and every point
+//! it hands out is compared with the simulator's exact gaze in car pixels.
+
+use super::percentile;
+use anyhow::Result;
+use gazeflow_projector::project::{Mapping, Projector, ProjectorParams, SceneGaze};
+use gazeflow_projector::track::TrackParams;
+use gazeflow_sim::{Due, Sim, SimConfig};
+use serde::Serialize;
+use std::collections::HashMap;
+use std::time::Instant;
+
+#[derive(Serialize)]
+struct Case {
+    seed: u64,
+    smoothing: f64,
+    frames: u64,
+    scenes: u64,
+    registered_pct: f64,
+    gaze_samples: u64,
+    compared: usize,
+    median_err_px: f64,
+    p95_err_px: f64,
+    max_err_px: f64,
+    outside: u64,
+    unregistered: u64,
+    ms_per_frame: f64,
+    fps: f64,
+}
+
+fn run_case(seed: u64, frames: u64, smoothing: f64) -> Result<Case> {
+    let cfg = SimConfig {
+        seed,
+        ..SimConfig::default()
+    };
+    let mut sim = Sim::new(cfg.clone())?;
+    let mut frame = vec![0u8; sim.frame_len()];
+    let mut scene = vec![0u8; sim.scene_len()];
+    let track = TrackParams {
+        smoothing,
+        ..TrackParams::default()
+    };
+    let mut proj = Projector::new(ProjectorParams {
+        mapping: Mapping::Register(Box::default(), track),
+        ..ProjectorParams::default()
+    });
+    let mut truth: HashMap<u64, (f32, f32)> = HashMap::new();
+    let mut errs = Vec::new();
+    let mut busy = 0.0;
+    let (fw, fh) = (cfg.width, cfg.height);
+    let (sw, sh) = (cfg.scene_width, cfg.scene_height);
+    let mut compare = |out: Vec<gazeflow_projector::project::FrameGaze>,
+                       truth: &HashMap<u64, (f32, f32)>| {
+        for f in out {
+            for p in f.points {
+                if let Some(&(x, y)) = truth.get(&p.stamp_ns) {
+                    errs.push(((p.x - x) as f64).hypot((p.y - y) as f64));
+                }
+            }
+        }
+    };
+    let mut count = 0u64;
+    loop {
+        let due = sim.advance();
+        let t_ns = sim.event_time_ns();
+        match due {
+            Due::Frame => {
+                if count >= frames {
+                    break;
+                }
+                sim.render_frame(&mut frame);
+                let t = Instant::now();
+                proj.car_frame(count, t_ns, fw, fh, fw as usize * 3, &frame);
+                busy += t.elapsed().as_secs_f64();
+                count += 1;
+            }
+            Due::Scene => {
+                sim.render_scene(&mut scene);
+                let t = Instant::now();
+                let _ = proj.scene_frame(t_ns, sw, sh, sw as usize * 3, &scene);
+                busy += t.elapsed().as_secs_f64();
+            }
+            Due::Gaze => {
+                let g = sim.gaze();
+                let t = Instant::now();
+                match (g.scene_px, g.car_px) {
+                    (Some(s), Some(c)) => {
+                        truth.insert(t_ns, (c.x, c.y));
+                        proj.gaze(&[SceneGaze {
+                            stamp_ns: t_ns,
+                            x: s.x,
+                            y: s.y,
+                        }]);
+                    }
+                    _ => proj.gaze_reached(t_ns),
+                }
+                busy += t.elapsed().as_secs_f64();
+            }
+        }
+        let t = Instant::now();
+        let out = proj.ready();
+        busy += t.elapsed().as_secs_f64();
+        compare(out, &truth);
+    }
+    compare(proj.finish(), &truth);
+    errs.sort_by(f64::total_cmp);
+    let st = proj.stats();
+    let ms = busy * 1e3 / count.max(1) as f64;
+    Ok(Case {
+        seed,
+        smoothing,
+        frames: count,
+        scenes: st.scenes,
+        registered_pct: 100.0 * st.registered as f64 / st.scenes.max(1) as f64,
+        gaze_samples: st.gaze,
+        compared: errs.len(),
+        median_err_px: percentile(&errs, 0.5),
+        p95_err_px: percentile(&errs, 0.95),
+        max_err_px: errs.last().copied().unwrap_or(0.0),
+        outside: st.outside,
+        unregistered: st.unregistered,
+        ms_per_frame: ms,
+        fps: 1e3 / ms.max(1e-9),
+    })
+}
+
+/// Entry point of `gazeflow bench projector`.
+pub fn main(json: bool, frames: u64, seeds: &[u64], smoothing: &[f64]) -> Result<i32> {
+    let mut cases = Vec::new();
+    for &seed in seeds {
+        for &s in smoothing {
+            let c = run_case(seed, frames, s)?;
+            if json {
+                println!("{}", serde_json::to_string(&c)?);
+            }
+            cases.push(c);
+        }
+    }
+    if json {
+        return Ok(0);
+    }
+    println!("gaze projector on simulated drives (848x480 car, 960x540 scene view, 60 Hz gaze), one core;");
+    println!("error = projected gaze vs the simulator's exact gaze in car pixels; targets: median <= 2 px, p95 <= 6 px, >= 98% registered, >= 30 fps");
+    println!(
+        "{:>5} {:>6} {:>6} {:>11} {:>8} {:>11} {:>9} {:>8} {:>8} {:>8} {:>13} {:>7}",
+        "seed",
+        "smooth",
+        "frames",
+        "registered",
+        "compared",
+        "median_px",
+        "p95_px",
+        "max_px",
+        "outside",
+        "unreg",
+        "ms_per_frame",
+        "fps"
+    );
+    for c in &cases {
+        println!(
+            "{:>5} {:>6.2} {:>6} {:>10.1}% {:>8} {:>11.3} {:>9.3} {:>8.2} {:>8} {:>8} {:>13.2} {:>7.1}",
+            c.seed,
+            c.smoothing,
+            c.frames,
+            c.registered_pct,
+            c.compared,
+            c.median_err_px,
+            c.p95_err_px,
+            c.max_err_px,
+            c.outside,
+            c.unregistered,
+            c.ms_per_frame,
+            c.fps
+        );
+    }
+    Ok(0)
+}

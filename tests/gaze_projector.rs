@@ -1,0 +1,138 @@
+//! The gaze path as a graph: simulated camera and glasses -> gaze projector -> heatmap
+//! aggregator, recorded by the logger. Projected gaze must sit on the simulator's exact gaze,
+//! there must be one point message per car frame, and every attention map must peak at its
+//! frame's projected gaze.
+
+mod common;
+
+use common::*;
+use gazeflow_msg::{FrameInfo, GazePoint, FRAME_INFO_LEN};
+use gazeflow_record::Recording;
+use std::collections::HashMap;
+use std::path::Path;
+
+const FRAMES: u64 = 90;
+
+fn topic(path: &Path, name: &str) -> Vec<gazeflow_record::Recorded> {
+    Recording::open(path)
+        .expect("open")
+        .samples(|t| t == name)
+        .expect("readable")
+        .collect::<Result<Vec<_>, _>>()
+        .expect("decodes")
+}
+
+#[test]
+fn projected_gaze_lands_on_the_true_gaze_and_maps_peak_there() {
+    let dir = TestDir::new("projector");
+    let rec = dir.path.join("drive.mcap");
+    let graph = format!(
+        "name: e2e_projector
+nodes:
+  - id: camera
+    path: camera-source
+    params: {{backend: sim, seed: 3, frames: {FRAMES}}}
+  - id: projector
+    path: gaze-projector
+    inputs:
+      frame: {{source: camera/frame, queue_size: 4, policy: block}}
+      scene: {{source: camera/scene, queue_size: 4, policy: block}}
+      gaze: {{source: camera/gaze, queue_size: 16, policy: block}}
+  - id: heatmap
+    path: heatmap-aggregator
+    inputs:
+      gaze: {{source: projector/points, queue_size: 16, policy: block}}
+  - id: log
+    path: logger
+    params: {{path: \"{}\"}}
+    inputs:
+      truth: {{source: camera/gaze_truth, queue_size: 64, policy: block}}
+      points: {{source: projector/points, queue_size: 64, policy: block}}
+      attention: {{source: heatmap/attention, queue_size: 64, policy: block}}
+",
+        rec.display()
+    );
+    let out = run_graph(&dir, &graph);
+    assert!(out.status.success(), "{}", text(&out));
+
+    let mut truth: HashMap<u64, (f32, f32)> = HashMap::new();
+    for r in topic(&rec, "camera/gaze_truth") {
+        for g in GazePoint::decode_list(&r.sample.payload).expect("gaze") {
+            truth.insert(g.stamp_ns, (g.x_px, g.y_px));
+        }
+    }
+    let points = topic(&rec, "projector/points");
+    assert_eq!(
+        points.len() as u64,
+        FRAMES,
+        "one point message per car frame"
+    );
+    let mut errs = Vec::new();
+    let mut per_frame = Vec::new();
+    for (i, r) in points.iter().enumerate() {
+        assert_eq!(
+            r.sample.header.source_sequence, i as u64,
+            "lineage is the car frame"
+        );
+        let pts = GazePoint::decode_list(&r.sample.payload).expect("points");
+        for p in &pts {
+            assert!(p.x_px >= 0.0 && p.x_px < 848.0 && p.y_px >= 0.0 && p.y_px < 480.0);
+            let &(x, y) = truth
+                .get(&p.stamp_ns)
+                .expect("every point is a tracker sample");
+            errs.push(((p.x_px - x) as f64).hypot((p.y_px - y) as f64));
+        }
+        per_frame.push(pts);
+    }
+    errs.sort_by(f64::total_cmp);
+    assert!(errs.len() > 60, "only {} points projected", errs.len());
+    let median = errs[errs.len() / 2];
+    let p95 = errs[errs.len() * 95 / 100];
+    assert!(
+        median <= 2.0 && p95 <= 6.0,
+        "median {median:.2} px, p95 {p95:.2} px"
+    );
+
+    let maps = topic(&rec, "heatmap/attention");
+    assert_eq!(maps.len(), points.len(), "one map per point message");
+    let mut checked = 0;
+    for (m, pts) in maps.iter().zip(&per_frame) {
+        if pts.is_empty() {
+            continue;
+        }
+        let info = FrameInfo::parse(&m.sample.payload).expect("map");
+        let px = &m.sample.payload[FRAME_INFO_LEN..];
+        let at = |x: f32, y: f32| px[y as usize * info.stride as usize + x as usize];
+        // Fresh points are full-height peaks; older ones have decayed below them.
+        for p in pts {
+            assert!(
+                at(p.x_px, p.y_px) >= 250,
+                "no peak at ({}, {})",
+                p.x_px,
+                p.y_px
+            );
+        }
+        let (mut best, mut bx, mut by) = (0u8, 0usize, 0usize);
+        for y in 0..info.height as usize {
+            for x in 0..info.width as usize {
+                let v = px[y * info.stride as usize + x];
+                if v > best {
+                    (best, bx, by) = (v, x, y);
+                }
+            }
+        }
+        let near = pts
+            .iter()
+            .map(|p| (p.x_px - bx as f32 - 0.5).hypot(p.y_px - by as f32 - 0.5))
+            .fold(f32::INFINITY, f32::min);
+        assert!(
+            near < 3.0,
+            "map peak ({bx}, {by}) is {near:.1} px from the frame's gaze"
+        );
+        checked += 1;
+    }
+    assert!(checked > 20, "only {checked} maps with gaze");
+    let log = std::fs::read_to_string(dir.path.join(".gazeflow/logs/e2e_projector/projector.log"))
+        .unwrap_or_default();
+    assert!(log.contains("registered"), "{log}");
+}
