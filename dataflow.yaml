@@ -4,9 +4,12 @@
 # boxes and other cars, an expert driver, and a human driver's eyes behind eye-tracking
 # glasses), in real time at the paper's 848x480 / 30 FPS. It ends by itself.
 #
-# Until the gaze projector lands (see README, "Status"), the simulator's exact gaze in
-# car-camera pixels (`gaze_truth`) stands in for the projector's output. The logger records
-# the drive to recordings/<UTC time>.mcap (open it in Foxglove, or `gazeflow mcap info FILE`).
+# The gaze path is the paper's: the glasses' scene view and their gaze (in scene pixels) go to
+# the gaze projector, which registers each scene frame to the car frame on screen and publishes
+# per car frame the gaze in car pixels; the heatmap aggregator turns that into attention maps.
+# The logger records the drive to recordings/<UTC time>.mcap (open it in Foxglove, or
+# `gazeflow mcap info FILE`), with the simulator's exact gaze (`gaze_truth`) beside the
+# projected one for checking.
 name: gazeflow
 nodes:
   - id: camera
@@ -17,10 +20,17 @@ nodes:
       frames: 1800          # one minute at 30 FPS, then the graph ends by itself
     restart: on-failure
 
+  - id: projector
+    path: gaze-projector
+    inputs:
+      frame: {source: camera/frame, queue_size: 4}
+      scene: {source: camera/scene, queue_size: 4}
+      gaze: {source: camera/gaze, queue_size: 16}
+
   - id: heatmap
     path: heatmap-aggregator
     inputs:
-      gaze: {source: camera/gaze_truth, queue_size: 8}
+      gaze: {source: projector/points, queue_size: 8}
 
   - id: check
     path: frame-check
@@ -34,12 +44,12 @@ nodes:
   - id: log
     path: logger
     # With no `inputs` the logger records every output. Here the glasses' scene view is left
-    # out: it is the largest stream, and nobody else reads it, so the simulator does not even
-    # render it.
+    # out: it is the largest stream (1.5 MB a frame), and the maps it gave are recorded.
     inputs:
       frame: camera/frame
       gaze: camera/gaze
       gaze_truth: camera/gaze_truth
+      points: projector/points
       labels: camera/labels
       expert: camera/expert
       attention: heatmap/attention

@@ -126,6 +126,12 @@ pub enum Command {
         #[arg(long)]
         graph: Option<String>,
     },
+    /// Gaze tools: `register` finds where a car frame appears in a scene-camera image.
+    Gaze {
+        /// What to do.
+        #[command(subcommand)]
+        which: GazeCommand,
+    },
     /// The built-in simulator: `record` writes a labelled drive to an MCAP file for training.
     Sim {
         /// What to do.
@@ -201,6 +207,23 @@ pub enum McapCommand {
         input: std::path::PathBuf,
         /// Where to write the repaired one.
         output: std::path::PathBuf,
+    },
+}
+
+/// Gaze tools.
+#[derive(Debug, Subcommand)]
+pub enum GazeCommand {
+    /// Print the homography from a scene-camera image to a car frame and its quality (matches,
+    /// RANSAC inliers, RMS error), for checking a calibration by hand. With --json the output is
+    /// a calibration file the gaze projector's fixed mode reads.
+    Register {
+        /// The eye tracker's scene-camera image (PNG or JPEG) showing the screen.
+        scene: std::path::PathBuf,
+        /// The car frame shown on that screen (PNG or JPEG).
+        car: std::path::PathBuf,
+        /// One JSON object (usable as `calibration` of the gaze-projector node).
+        #[arg(long)]
+        json: bool,
     },
 }
 

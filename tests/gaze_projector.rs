@@ -136,3 +136,113 @@ nodes:
         .unwrap_or_default();
     assert!(log.contains("registered"), "{log}");
 }
+
+/// Renders one car frame and the scene view showing it; returns the true scene-to-car map.
+fn render_pair(dir: &TestDir) -> (std::path::PathBuf, std::path::PathBuf, glam::Mat3) {
+    use gazeflow_sim::{Due, Sim, SimConfig};
+    let mut sim = Sim::new(SimConfig {
+        seed: 5,
+        ..SimConfig::default()
+    })
+    .expect("sim");
+    let cfg = sim.config().clone();
+    let mut car = vec![0u8; sim.frame_len()];
+    let mut scene = vec![0u8; sim.scene_len()];
+    let mut rendered = false;
+    let truth = loop {
+        match sim.advance() {
+            Due::Frame => {
+                sim.render_frame(&mut car);
+                rendered = true;
+            }
+            Due::Scene if rendered && sim.frames_so_far() > 20 => {
+                break sim.render_scene(&mut scene).car_to_scene
+            }
+            Due::Scene => {
+                sim.render_scene(&mut scene);
+            }
+            Due::Gaze => {
+                sim.gaze();
+            }
+        }
+    };
+    let car_png = dir.path.join("car.png");
+    let scene_png = dir.path.join("scene.png");
+    image::RgbImage::from_raw(cfg.width, cfg.height, car)
+        .expect("car image")
+        .save(&car_png)
+        .expect("save car");
+    image::RgbImage::from_raw(cfg.scene_width, cfg.scene_height, scene)
+        .expect("scene image")
+        .save(&scene_png)
+        .expect("save scene");
+    (scene_png, car_png, truth.inverse())
+}
+
+#[test]
+fn gaze_register_prints_the_true_homography_and_fails_clearly_on_unrelated_images() {
+    let dir = TestDir::new("register");
+    let (scene, car, scene_to_car) = render_pair(&dir);
+    let (s, c) = (scene.to_str().expect("utf8"), car.to_str().expect("utf8"));
+    let out = run_with_timeout(
+        gazeflow(&dir.path, &["gaze", "register", s, c, "--json"]),
+        std::time::Duration::from_secs(60),
+    );
+    assert!(out.status.success(), "{}", text(&out));
+    let v: serde_json::Value =
+        serde_json::from_slice(&out.stdout).expect("one JSON object on stdout");
+    let h: Vec<f64> = v["scene_to_car"]
+        .as_array()
+        .expect("scene_to_car")
+        .iter()
+        .map(|x| x.as_f64().expect("number"))
+        .collect();
+    assert_eq!(h.len(), 9);
+    assert!(v["quality"]["inliers"].as_u64().expect("inliers") >= 24);
+    // Compare on a grid of scene points that show the car frame.
+    let car_to_scene = scene_to_car.inverse();
+    let mut worst: f64 = 0.0;
+    for gx in 1..8 {
+        for gy in 1..4 {
+            let p = glam::Vec3::new(gx as f32 * 106.0, gy as f32 * 120.0, 1.0);
+            let sp = car_to_scene * p;
+            let (x, y) = ((sp.x / sp.z) as f64, (sp.y / sp.z) as f64);
+            let w = h[6] * x + h[7] * y + h[8];
+            let (u, v) = (
+                (h[0] * x + h[1] * y + h[2]) / w,
+                (h[3] * x + h[4] * y + h[5]) / w,
+            );
+            worst = worst.max((u - p.x as f64).hypot(v - p.y as f64));
+        }
+    }
+    assert!(
+        worst < 2.0,
+        "registered map is {worst:.2} px off inside the frame"
+    );
+    // The table form says the same in words.
+    let table = run_with_timeout(
+        gazeflow(&dir.path, &["gaze", "register", s, c]),
+        std::time::Duration::from_secs(60),
+    );
+    assert!(text(&table).contains("inliers of"), "{}", text(&table));
+    // A flat gray image holds no screen: exit 1 and a reason.
+    let flat = dir.path.join("flat.png");
+    image::GrayImage::from_pixel(960, 540, image::Luma([90]))
+        .save(&flat)
+        .expect("save");
+    let bad = run_with_timeout(
+        gazeflow(
+            &dir.path,
+            &["gaze", "register", flat.to_str().expect("utf8"), c],
+        ),
+        std::time::Duration::from_secs(60),
+    );
+    assert_eq!(bad.status.code(), Some(1), "{}", text(&bad));
+    assert!(text(&bad).contains("too few keypoints"), "{}", text(&bad));
+    let missing = run_with_timeout(
+        gazeflow(&dir.path, &["gaze", "register", "nope.png", c]),
+        std::time::Duration::from_secs(60),
+    );
+    assert!(!missing.status.success());
+    assert!(text(&missing).contains("nope.png"), "{}", text(&missing));
+}

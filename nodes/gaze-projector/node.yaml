@@ -14,7 +14,8 @@ params:
   calibration: {type: string, default: "", doc: "fixed mode: JSON file with scene_to_car (as printed by `gazeflow gaze register --json`)"}
   display_latency_ms: {type: float, default: 0.0, doc: "time from a car frame's capture to it being on the driver's screen"}
   smoothing: {type: float, default: 0.3, doc: "homography smoothing, 0 (none) to 0.9 (heavy); a constant-velocity filter over the screen corners"}
-  max_wait_frames: {type: int, default: 3, doc: "a car frame's points go out at the latest when this many newer frames have arrived"}
+  max_wait_frames: {type: int, default: 30, doc: "a car frame's points go out at the latest when this many newer frames have arrived (a backlog)"}
+  stall_ms: {type: float, default: 250.0, doc: "when no gaze (or, registering, no scene frame) has arrived for this long while car frames do, frames go out without waiting for it"}
   min_inliers: {type: int, default: 24, doc: "fewer RANSAC inliers than this and the scene frame is not registered"}
   max_rms_px: {type: float, default: 2.0, doc: "inlier RMS error (car pixels) above which the scene frame is not registered"}
   report_secs: {type: float, default: 10.0, doc: "seconds between summary lines in the log (0 = only at the end)"}

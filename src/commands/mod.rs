@@ -1,5 +1,6 @@
 //! One function per subcommand; each returns the process exit code.
 
+mod gaze;
 pub(crate) mod graph_file;
 mod inspect;
 mod mcap;
@@ -7,7 +8,7 @@ mod replay;
 mod run;
 pub(crate) mod sim_record;
 
-use crate::cli::{BenchCommand, Cli, Command, McapCommand, SimCommand};
+use crate::cli::{BenchCommand, Cli, Command, GazeCommand, McapCommand, SimCommand};
 use anyhow::Result;
 
 /// Runs the chosen subcommand.
@@ -39,6 +40,9 @@ pub fn dispatch(cli: Cli) -> Result<i32> {
         Command::Mcap { which } => match which {
             McapCommand::Info { file, json } => mcap::info(&file, json),
             McapCommand::Recover { input, output } => mcap::recover(&input, &output),
+        },
+        Command::Gaze { which } => match which {
+            GazeCommand::Register { scene, car, json } => gaze::register(&scene, &car, json),
         },
         Command::Sim { which } => match which {
             SimCommand::Record(args) => sim_record::record(&args),

@@ -19,6 +19,7 @@ struct Params {
     display_latency_ms: f64,
     smoothing: f64,
     max_wait_frames: usize,
+    stall_ms: f64,
     min_inliers: usize,
     max_rms_px: f64,
     report_secs: f64,
@@ -126,8 +127,16 @@ fn main() -> Result<()> {
     let mut rejected = 0u64;
     let report_every = (p.report_secs > 0.0).then(|| Duration::from_secs_f64(p.report_secs));
     let mut last_report = Instant::now();
+    let stall = Duration::from_secs_f64(p.stall_ms.max(1.0) / 1e3);
+    let (mut last_gaze, mut last_scene) = (Instant::now(), Instant::now());
     while let Some(event) = node.recv()? {
         let Event::Input(msg) = event else { continue };
+        match &*msg.input {
+            "gaze" => last_gaze = Instant::now(),
+            "scene" => last_scene = Instant::now(),
+            _ => {}
+        }
+        let is_frame = &*msg.input == "frame";
         match &*msg.input {
             "frame" => match rgb_view(&msg) {
                 Ok((w, h, stride, px)) => proj.car_frame(
@@ -189,6 +198,11 @@ fn main() -> Result<()> {
         }
         drop(msg);
         publish(&mut out, proj.ready(), lineage_of)?;
+        let quiet =
+            last_gaze.elapsed() > stall || (proj.wants_scenes() && last_scene.elapsed() > stall);
+        if is_frame && quiet {
+            publish(&mut out, proj.flush_stalled(), lineage_of)?;
+        }
         if report_every.is_some_and(|d| last_report.elapsed() >= d) {
             last_report = Instant::now();
             report(&proj, rejected);

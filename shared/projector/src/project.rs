@@ -78,7 +78,9 @@ pub struct ProjectorParams {
     pub mapping: Mapping,
     /// Time from a car frame's capture to it being on the driver's screen (ns).
     pub display_latency_ns: u64,
-    /// A frame is handed out at the latest when this many newer frames have arrived.
+    /// A frame is handed out at the latest when this many newer frames have arrived, however
+    /// far behind gaze or registration are (a backlog, not a stall: see
+    /// [`Projector::flush_stalled`]).
     pub max_wait_frames: usize,
 }
 
@@ -87,7 +89,7 @@ impl Default for ProjectorParams {
         Self {
             mapping: Mapping::Register(Box::default(), TrackParams::default()),
             display_latency_ns: 0,
-            max_wait_frames: 3,
+            max_wait_frames: 30,
         }
     }
 }
@@ -249,6 +251,21 @@ impl Projector {
     /// Every frame still held (at the end of the streams).
     pub fn finish(&mut self) -> Vec<FrameGaze> {
         self.collect(true)
+    }
+
+    /// Every frame but the newest, complete or not: for when the gaze or scene stream has gone
+    /// quiet (tracker unplugged, glasses off) and car frames must not wait for it.
+    pub fn flush_stalled(&mut self) -> Vec<FrameGaze> {
+        let keep = self.params.max_wait_frames;
+        self.params.max_wait_frames = 1;
+        let out = self.collect(false);
+        self.params.max_wait_frames = keep;
+        out
+    }
+
+    /// Car frames held, waiting for their gaze.
+    pub fn waiting(&self) -> usize {
+        self.slots.len()
     }
 
     fn collect(&mut self, all: bool) -> Vec<FrameGaze> {
