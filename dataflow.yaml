@@ -23,9 +23,9 @@ nodes:
   - id: projector
     path: gaze-projector
     inputs:
-      frame: {source: camera/frame, queue_size: 4}
-      scene: {source: camera/scene, queue_size: 4}
-      gaze: {source: camera/gaze, queue_size: 16}
+      frame: {source: camera/frame, queue_size: 8}
+      scene: {source: camera/scene, queue_size: 8}
+      gaze: {source: camera/gaze, queue_size: 64}   # tiny messages: never drop gaze
 
   - id: heatmap
     path: heatmap-aggregator

@@ -246,3 +246,123 @@ fn gaze_register_prints_the_true_homography_and_fails_clearly_on_unrelated_image
     assert!(!missing.status.success());
     assert!(text(&missing).contains("nope.png"), "{}", text(&missing));
 }
+
+/// Writes the simulator's eye tracker as a VPS 19 export: header lines, the documented
+/// columns, blinks as rows with an empty GazeTimeStamp, on a tracker clock that starts at
+/// 1000 s while the scene video starts at 0.
+fn write_vps19(path: &Path, seed: u64, frames: u64) {
+    use gazeflow_sim::{Due, Sim, SimConfig};
+    let mut sim = Sim::new(SimConfig {
+        seed,
+        ..SimConfig::default()
+    })
+    .expect("sim");
+    let mut car = vec![0u8; sim.frame_len()];
+    let mut tsv = String::from(
+        "# Recording start: 2022-04-12T14:03:11.250\n# system: {\"glasses\": \"VPS 19\"}\nFrontTimeStamp\tMediaTimeStamp\tGazeTimeStamp\tMediaFrameIndex\tGaze2dX\tGaze2dY\tPupilDiaLeft\n",
+    );
+    // Scene frame 0 is taken half a car frame after car frame 0.
+    let scene_start_s = 0.5 / 30.0;
+    let tracker = 1000.0;
+    loop {
+        match sim.advance() {
+            Due::Frame => {
+                if sim.frames_so_far() > frames {
+                    break;
+                }
+                sim.render_frame(&mut car);
+            }
+            Due::Scene => {}
+            Due::Gaze => {
+                let g = sim.gaze();
+                let video = g.time_ns as f64 * 1e-9 - scene_start_s;
+                if video < 0.0 {
+                    continue;
+                }
+                let frame = (video * 30.0) as u64;
+                match g.scene_px {
+                    Some(p) => tsv.push_str(&format!(
+                        "{:.6}\t{video:.6}\t{:.6}\t{frame}\t{:.3}\t{:.3}\t3.1\n",
+                        tracker + video,
+                        tracker + video,
+                        p.x,
+                        p.y
+                    )),
+                    None => tsv.push_str(&format!(
+                        "{:.6}\t{video:.6}\t\t{frame}\t\t\t\n",
+                        tracker + video
+                    )),
+                }
+            }
+        }
+    }
+    std::fs::write(path, tsv).expect("write tsv");
+}
+
+#[test]
+fn a_vps19_export_replays_through_the_projector_with_a_run_yaml_sync_pair() {
+    let dir = TestDir::new("projector-tsv");
+    let frames = 60;
+    write_vps19(&dir.path.join("drive.tsv"), 4, frames);
+    // The paper's run.yaml layout; the sync pair says car frame 0 = scene frame 0, and the
+    // half-frame the scene camera lags by is the fine offset.
+    dir.write(
+        "run.yaml",
+        "sync:\n- video: 0\n  vps_video: 0\nvideo: car.mp4\nvps:\n  data: drive.tsv\n  video: scene.mp4\n",
+    );
+    let rec = dir.path.join("drive.mcap");
+    let graph = format!(
+        "name: e2e_projector_tsv
+nodes:
+  - id: camera
+    path: camera-source
+    params: {{backend: sim, seed: 4, frames: {frames}}}
+  - id: projector
+    path: gaze-projector
+    params: {{run_file: \"{}\", sync_offset_ms: 16.6666667}}
+    inputs:
+      frame: {{source: camera/frame, queue_size: 4, policy: block}}
+      scene: {{source: camera/scene, queue_size: 4, policy: block}}
+  - id: log
+    path: logger
+    params: {{path: \"{}\"}}
+    inputs:
+      truth: {{source: camera/gaze_truth, queue_size: 64, policy: block}}
+      points: {{source: projector/points, queue_size: 64, policy: block}}
+",
+        dir.path.join("run.yaml").display(),
+        rec.display()
+    );
+    let out = run_graph(&dir, &graph);
+    assert!(out.status.success(), "{}", text(&out));
+    let mut truth: Vec<(u64, (f32, f32))> = Vec::new();
+    for r in topic(&rec, "camera/gaze_truth") {
+        for g in GazePoint::decode_list(&r.sample.payload).expect("gaze") {
+            truth.push((g.stamp_ns, (g.x_px, g.y_px)));
+        }
+    }
+    let points = topic(&rec, "projector/points");
+    assert_eq!(points.len() as u64, frames);
+    let mut errs = Vec::new();
+    for r in &points {
+        for p in GazePoint::decode_list(&r.sample.payload).expect("points") {
+            // The file's times went through text with microseconds: match within 0.1 ms.
+            let (_, (x, y)) = truth
+                .iter()
+                .find(|(t, _)| t.abs_diff(p.stamp_ns) < 100_000)
+                .unwrap_or_else(|| panic!("no tracker sample at {}", p.stamp_ns));
+            errs.push(((p.x_px - x) as f64).hypot((p.y_px - y) as f64));
+        }
+    }
+    errs.sort_by(f64::total_cmp);
+    assert!(errs.len() > 40, "only {} points", errs.len());
+    let median = errs[errs.len() / 2];
+    assert!(median <= 2.0, "median {median:.2} px");
+    let log = std::fs::read_to_string(
+        dir.path
+            .join(".gazeflow/logs/e2e_projector_tsv/projector.log"),
+    )
+    .unwrap_or_default();
+    assert!(log.contains("gaze from"), "{log}");
+    assert!(log.contains("rows without gaze"), "{log}");
+}

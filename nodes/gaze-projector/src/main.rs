@@ -12,6 +12,8 @@ use gazeflow_projector::track::TrackParams;
 use serde::Deserialize;
 use std::time::{Duration, Instant};
 
+mod file_gaze;
+
 #[derive(Deserialize)]
 struct Params {
     mode: String,
@@ -23,6 +25,13 @@ struct Params {
     min_inliers: usize,
     max_rms_px: f64,
     report_secs: f64,
+    gaze_file: String,
+    run_file: String,
+    sync_car_frame: i64,
+    sync_scene_frame: i64,
+    sync_offset_ms: f64,
+    car_fps: f64,
+    scene_fps: f64,
 }
 
 fn mapping(p: &Params) -> Result<Mapping> {
@@ -116,6 +125,19 @@ fn main() -> Result<()> {
         display_latency_ns: (p.display_latency_ms.max(0.0) * 1e6) as u64,
         max_wait_frames: p.max_wait_frames.max(1),
     });
+    let mut recorded = file_gaze::open(&file_gaze::RunParams {
+        gaze_file: &p.gaze_file,
+        run_file: &p.run_file,
+        sync_car_frame: p.sync_car_frame,
+        sync_scene_frame: p.sync_scene_frame,
+        sync_offset_ms: p.sync_offset_ms,
+        car_fps: p.car_fps,
+        scene_fps: p.scene_fps,
+    })?;
+    if recorded.is_none() && !node.has_input("gaze") {
+        bail!("no gaze: connect the `gaze` input or set gaze_file / run_file");
+    }
+    let frame_ns = (1e9 / p.car_fps.max(1e-3)) as u64;
     if proj.wants_scenes() && !node.has_input("scene") {
         bail!("mode register needs the `scene` input (the glasses' scene camera), or use mode fixed with a calibration");
     }
@@ -139,14 +161,14 @@ fn main() -> Result<()> {
         let is_frame = &*msg.input == "frame";
         match &*msg.input {
             "frame" => match rgb_view(&msg) {
-                Ok((w, h, stride, px)) => proj.car_frame(
-                    msg.header.source_sequence,
-                    msg.header.capture_ns,
-                    w,
-                    h,
-                    stride,
-                    px,
-                ),
+                Ok((w, h, stride, px)) => {
+                    let (seq, t) = (msg.header.source_sequence, msg.header.capture_ns);
+                    proj.car_frame(seq, t, w, h, stride, px);
+                    if let Some((file, clock)) = &mut recorded {
+                        clock.car_frame(seq, t);
+                        file.feed_until(clock, t + frame_ns, &mut proj);
+                    }
+                }
                 Err(e) => {
                     rejected += 1;
                     eprintln!(
@@ -157,7 +179,17 @@ fn main() -> Result<()> {
             },
             "scene" if proj.wants_scenes() => match rgb_view(&msg) {
                 Ok((w, h, stride, px)) => {
-                    if let Err(e) = proj.scene_frame(msg.header.capture_ns, w, h, stride, px) {
+                    let t = match &mut recorded {
+                        Some((_, clock)) => {
+                            clock.scene_frame(msg.header.source_sequence, msg.header.capture_ns)
+                        }
+                        None => Some(msg.header.capture_ns),
+                    };
+                    let res = match t {
+                        Some(t) => proj.scene_frame(t, w, h, stride, px),
+                        None => Err(SceneError::NoCarFrame),
+                    };
+                    if let Err(e) = res {
                         fails.note(msg.header.sequence, &e, proj.stats().failed);
                     }
                 }
@@ -169,7 +201,7 @@ fn main() -> Result<()> {
                     );
                 }
             },
-            "gaze" => match GazePoint::decode_list(msg.payload()) {
+            "gaze" if recorded.is_none() => match GazePoint::decode_list(msg.payload()) {
                 Ok(points) => {
                     let samples: Vec<SceneGaze> = points
                         .iter()
@@ -198,8 +230,8 @@ fn main() -> Result<()> {
         }
         drop(msg);
         publish(&mut out, proj.ready(), lineage_of)?;
-        let quiet =
-            last_gaze.elapsed() > stall || (proj.wants_scenes() && last_scene.elapsed() > stall);
+        let quiet = (recorded.is_none() && last_gaze.elapsed() > stall)
+            || (proj.wants_scenes() && last_scene.elapsed() > stall);
         if is_frame && quiet {
             publish(&mut out, proj.flush_stalled(), lineage_of)?;
         }
@@ -210,6 +242,9 @@ fn main() -> Result<()> {
     }
     publish(&mut out, proj.finish(), lineage_of)?;
     report(&proj, rejected);
+    if let Some((file, _)) = &recorded {
+        eprintln!("gaze-projector: {}", file.summary());
+    }
     Ok(())
 }
 

@@ -6,6 +6,7 @@
 //! Pupil Labs' network API) can all feed the same projector. Depends on nothing in the
 //! workspace: the data-set importer reads the paper's recordings with it too.
 
+pub mod run_file;
 pub mod sync;
 pub mod vps19;
 

@@ -100,3 +100,83 @@ mod tests {
         assert_eq!(frame_at(&[], 5), None);
     }
 }
+
+/// Puts a recorded run onto the car frames' capture clock, the one clock the gaze projector
+/// works on: car frames keep their capture times, scene frames and gaze samples (scene-video
+/// time) are shifted by the sync pair. Each video's start is learned from its first frame
+/// (capture time minus frame number over the nominal rate).
+#[derive(Debug, Clone, Copy)]
+pub struct RunClock {
+    /// Car-video time minus scene-video time (ns).
+    pub offset_ns: i64,
+    car_fps: f64,
+    scene_fps: f64,
+    car_start: Option<i64>,
+    scene_start: Option<i64>,
+}
+
+impl RunClock {
+    /// A clock from a sync pair at nominal rates, plus a fine `extra_ns` (sync pairs are
+    /// only as exact as a frame).
+    pub fn new(pair: SyncPair, car_fps: f64, scene_fps: f64, extra_ns: i64) -> Self {
+        Self {
+            offset_ns: ClockSync::from_rates(pair, car_fps, scene_fps).offset_ns + extra_ns,
+            car_fps,
+            scene_fps,
+            car_start: None,
+            scene_start: None,
+        }
+    }
+
+    fn start(capture_ns: u64, sequence: u64, fps: f64) -> i64 {
+        capture_ns as i64 - (sequence as f64 * 1e9 / fps).round() as i64
+    }
+
+    /// A car frame arrived; the first one fixes where car-video time 0 is.
+    pub fn car_frame(&mut self, sequence: u64, capture_ns: u64) {
+        if self.car_start.is_none() {
+            self.car_start = Some(Self::start(capture_ns, sequence, self.car_fps));
+        }
+    }
+
+    /// A scene-video time on the car clock; `None` before the first car frame or before 0.
+    pub fn scene_time(&self, video_time_ns: i64) -> Option<u64> {
+        let t = self.car_start? + video_time_ns + self.offset_ns;
+        u64::try_from(t).ok()
+    }
+
+    /// A scene frame's capture time on the car clock.
+    pub fn scene_frame(&mut self, sequence: u64, capture_ns: u64) -> Option<u64> {
+        let start = *self
+            .scene_start
+            .get_or_insert_with(|| Self::start(capture_ns, sequence, self.scene_fps));
+        self.scene_time(capture_ns as i64 - start)
+    }
+}
+
+#[cfg(test)]
+mod run_clock_tests {
+    use super::*;
+
+    #[test]
+    fn scene_frames_and_gaze_land_on_the_car_clock() {
+        // Car frame 30 and scene frame 5 show the same instant; car 30 FPS, scene 25 FPS.
+        let pair = SyncPair {
+            car_frame: 30,
+            scene_frame: 5,
+        };
+        let mut c = RunClock::new(pair, 30.0, 25.0, 0);
+        assert_eq!(c.scene_time(0), None, "no car frame yet");
+        // The first car frame seen is number 3, captured at 1 s + 100 ms on the car's clock.
+        c.car_frame(3, 1_100_000_000);
+        // Car video time 0 is then at 1 s; scene frame 5 (200 ms) is car frame 30 (1 s).
+        assert_eq!(c.scene_time(200_000_000), Some(2_000_000_000));
+        // Scene frames come with their own epoch; frame 5 must land on car frame 30.
+        let scene_epoch = 7_000_000_000u64;
+        assert_eq!(c.scene_frame(0, scene_epoch), Some(1_800_000_000));
+        assert_eq!(
+            c.scene_frame(5, scene_epoch + 200_000_000),
+            Some(2_000_000_000)
+        );
+    }
+}

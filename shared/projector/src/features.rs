@@ -247,11 +247,26 @@ pub fn warp_into_roi(src: &GrayImage, roi: Rect, map: &crate::Homography) -> Gra
             h[3] * x0 + h[4] * y + h[5],
             h[6] * x0 + h[7] * y + h[8],
         );
-        for d in row.iter_mut() {
-            let (u, v) = (a / c - 0.5, b / c - 0.5);
-            a += h[0];
-            b += h[3];
-            c += h[6];
+        // Exact projections every SPAN pixels, linear in between: the screen's perspective
+        // bends a 16-pixel span by far less than a hundredth of a pixel.
+        const SPAN: usize = 16;
+        let (mut u0, mut v0) = (a / c - 0.5, b / c - 0.5);
+        let (mut du, mut dv) = (0.0, 0.0);
+        for (i, d) in row.iter_mut().enumerate() {
+            if i % SPAN == 0 {
+                let (a1, b1, c1) = (
+                    a + h[0] * SPAN as f64,
+                    b + h[3] * SPAN as f64,
+                    c + h[6] * SPAN as f64,
+                );
+                let (u1, v1) = (a1 / c1 - 0.5, b1 / c1 - 0.5);
+                du = (u1 - u0) / SPAN as f64;
+                dv = (v1 - v0) / SPAN as f64;
+                (a, b, c) = (a1, b1, c1);
+            }
+            let (u, v) = (u0, v0);
+            u0 += du;
+            v0 += dv;
             if !(u >= 0.0 && v >= 0.0 && u < (sw - 1) as f64 && v < (sh - 1) as f64) {
                 continue;
             }

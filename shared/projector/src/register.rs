@@ -17,6 +17,8 @@ use image::GrayImage;
 pub struct RegisterParams {
     /// Keypoints per image when tracking from a prior.
     pub max_features: usize,
+    /// Keypoints of the resized car frame in the first (robust) tracking pass.
+    pub coarse_features: usize,
     /// Keypoints in the scene view when searching without a prior.
     pub search_features: usize,
     /// Car-frame scales tried without a prior (scene size of the screen / car size).
@@ -39,6 +41,7 @@ impl Default for RegisterParams {
     fn default() -> Self {
         Self {
             max_features: 400,
+            coarse_features: 250,
             search_features: 1500,
             search_scales: vec![0.35, 0.45, 0.55, 0.68, 0.82, 1.0],
             match_radius_px: 20.0,
@@ -275,7 +278,7 @@ impl Registrar {
         };
         let fc = self
             .detector
-            .detect(&small, Rect::full(w, h), p.max_features, &inside_car);
+            .detect(&small, Rect::full(w, h), p.coarse_features, &inside_car);
         let car_pts: Vec<(f64, f64)> = fc.points.iter().map(|&(x, y)| (x * sx, y * sy)).collect();
         let placed = Features {
             points: car_pts
