@@ -126,6 +126,23 @@ pub enum Command {
         #[arg(long)]
         graph: Option<String>,
     },
+    /// Saliency metrics of a predicted attention map against a recorded one (image files):
+    /// KLD, CC, SIM, and NSS at fixations; the prediction is resized to the recording first.
+    Metrics {
+        /// The predicted map (PNG/JPEG, gray or color: luma is used).
+        #[arg(long)]
+        pred: std::path::PathBuf,
+        /// The recorded (ground-truth) map.
+        #[arg(long)]
+        gt: std::path::PathBuf,
+        /// Fixations for NSS: an image whose nonzero pixels are fixations, or a CSV of `x,y`
+        /// pixel lines (gt's pixels).
+        #[arg(long)]
+        fixations: Option<std::path::PathBuf>,
+        /// One JSON object.
+        #[arg(long)]
+        json: bool,
+    },
     /// Gaze tools: `register` finds where a car frame appears in a scene-camera image.
     Gaze {
         /// What to do.

@@ -86,3 +86,31 @@ fn recordings_and_the_simulator_need_only_the_message_types() {
         assert!(!d.contains("iceoryx2"), "{krate}: {d}");
     }
 }
+
+#[test]
+fn only_the_attention_crate_pulls_in_burn() {
+    for krate in [
+        "shared/node",
+        "shared/projector",
+        "shared/saliency",
+        "shared/heatmap",
+        "shared/record",
+        "shared/sim",
+        "nodes/gaze-projector",
+        ".",
+    ] {
+        assert!(!deps(krate).contains("burn"), "{krate}: {}", deps(krate));
+    }
+    assert!(deps("shared/attention").contains("burn"));
+}
+
+#[test]
+fn projection_and_metrics_depend_on_no_workspace_crate() {
+    for krate in ["shared/projector", "shared/saliency"] {
+        assert!(
+            !deps(krate).contains("gazeflow-"),
+            "{krate}: {}",
+            deps(krate)
+        );
+    }
+}

@@ -13,7 +13,7 @@ params:
   mode: {type: string, default: register, doc: "register (per scene frame) or fixed (one homography from `calibration`)"}
   calibration: {type: string, default: "", doc: "fixed mode: JSON file with scene_to_car (as printed by `gazeflow gaze register --json`)"}
   display_latency_ms: {type: float, default: 0.0, doc: "time from a car frame's capture to it being on the driver's screen"}
-  smoothing: {type: float, default: 0.3, doc: "homography smoothing, 0 (none) to 0.9 (heavy); a constant-velocity filter over the screen corners"}
+  smoothing: {type: float, default: 0.3, doc: "homography smoothing, 0 (none) to 0.95 (heavy); a constant-velocity filter over the screen corners"}
   max_wait_frames: {type: int, default: 30, doc: "a car frame's points go out at the latest when this many newer frames have arrived (a backlog)"}
   stall_ms: {type: float, default: 250.0, doc: "when no gaze (or, registering, no scene frame) has arrived for this long while car frames do, frames go out without waiting for it"}
   min_inliers: {type: int, default: 24, doc: "fewer RANSAC inliers than this and the scene frame is not registered"}

@@ -4,6 +4,7 @@ mod gaze;
 pub(crate) mod graph_file;
 mod inspect;
 mod mcap;
+mod metrics;
 mod replay;
 mod run;
 pub(crate) mod sim_record;
@@ -41,6 +42,12 @@ pub fn dispatch(cli: Cli) -> Result<i32> {
             McapCommand::Info { file, json } => mcap::info(&file, json),
             McapCommand::Recover { input, output } => mcap::recover(&input, &output),
         },
+        Command::Metrics {
+            pred,
+            gt,
+            fixations,
+            json,
+        } => metrics::metrics(&pred, &gt, fixations.as_deref(), json),
         Command::Gaze { which } => match which {
             GazeCommand::Register { scene, car, json } => gaze::register(&scene, &car, json),
         },

@@ -1,0 +1,171 @@
+//! Camera frames to model input and model output back to attention maps, per
+//! [`crate::config::InputGeometry`]: crop the upper part away, scale (area average when
+//! shrinking, bilinear when growing), normalise with the ImageNet statistics smp's ResNet
+//! encoders expect, zero-pad right and bottom; and the reverse for the output, whose cropped-away
+//! rows are 0 (no attention predicted there).
+
+use crate::config::Plan;
+
+/// Per-channel mean of ImageNet RGB (0..1), as smp's `resnet` preprocessing.
+pub const MEAN: [f32; 3] = [0.485, 0.456, 0.406];
+/// Per-channel standard deviation.
+pub const STD: [f32; 3] = [0.229, 0.224, 0.225];
+
+/// Resamples a `sw` x `sh` single-channel plane to `dw` x `dh`.
+pub fn resize_plane(src: &[f32], sw: usize, sh: usize, dw: usize, dh: usize) -> Vec<f32> {
+    if (sw, sh) == (dw, dh) {
+        return src.to_vec();
+    }
+    let axis = |s: usize, d: usize| -> Vec<Vec<(usize, f32)>> {
+        let ratio = s as f32 / d as f32;
+        (0..d)
+            .map(|o| {
+                if ratio > 1.0 {
+                    // Area: the source interval [o*r, (o+1)*r) with fractional ends.
+                    let (a, b) = (o as f32 * ratio, (o + 1) as f32 * ratio);
+                    let mut taps = Vec::new();
+                    let mut i = a.floor() as usize;
+                    while (i as f32) < b && i < s {
+                        let w = (b.min(i as f32 + 1.0) - a.max(i as f32)).max(0.0);
+                        taps.push((i, w / ratio));
+                        i += 1;
+                    }
+                    taps
+                } else {
+                    // Bilinear on pixel centres.
+                    let c = ((o as f32 + 0.5) * ratio - 0.5).clamp(0.0, (s - 1) as f32);
+                    let i = c.floor() as usize;
+                    let f = c - i as f32;
+                    if i + 1 < s {
+                        vec![(i, 1.0 - f), (i + 1, f)]
+                    } else {
+                        vec![(i, 1.0)]
+                    }
+                }
+            })
+            .collect()
+    };
+    let (xs, ys) = (axis(sw, dw), axis(sh, dh));
+    // Rows first into a dw x sh buffer, then columns.
+    let mut tmp = vec![0.0f32; dw * sh];
+    for y in 0..sh {
+        let row = &src[y * sw..(y + 1) * sw];
+        for (x, taps) in xs.iter().enumerate() {
+            tmp[y * dw + x] = taps.iter().map(|&(i, w)| row[i] * w).sum();
+        }
+    }
+    let mut out = vec![0.0f32; dw * dh];
+    for (y, taps) in ys.iter().enumerate() {
+        for x in 0..dw {
+            out[y * dw + x] = taps.iter().map(|&(i, w)| tmp[i * dw + x] * w).sum();
+        }
+    }
+    out
+}
+
+/// An RGB8 frame (`stride` bytes per row) as the model's CHW input of size `plan.padded`.
+pub fn frame_to_input(
+    rgb: &[u8],
+    w: usize,
+    h: usize,
+    stride: usize,
+    plan: &Plan,
+) -> Option<Vec<f32>> {
+    if stride < w * 3 || rgb.len() < stride * h.saturating_sub(1) + w * 3 || plan.crop.0 != w {
+        return None;
+    }
+    let (cw, ch) = plan.crop;
+    let (sw, sh) = plan.scaled;
+    let (pw, ph) = plan.padded;
+    let mut out = vec![0.0f32; 3 * pw * ph];
+    for c in 0..3 {
+        let mut plane = vec![0.0f32; cw * ch];
+        for y in 0..ch {
+            let row = &rgb[(plan.top + y) * stride..];
+            for x in 0..cw {
+                plane[y * cw + x] = row[x * 3 + c] as f32 / 255.0;
+            }
+        }
+        let scaled = resize_plane(&plane, cw, ch, sw, sh);
+        let dst = &mut out[c * pw * ph..(c + 1) * pw * ph];
+        for y in 0..sh {
+            for x in 0..sw {
+                dst[y * pw + x] = (scaled[y * sw + x] - MEAN[c]) / STD[c];
+            }
+        }
+    }
+    Some(out)
+}
+
+/// A target or predicted map of the full frame (`w` x `h`, values 0..1) cut to the model's
+/// padded output size, for training targets.
+pub fn map_to_target(map: &[f32], w: usize, h: usize, plan: &Plan) -> Vec<f32> {
+    let (cw, ch) = plan.crop;
+    let (sw, sh) = plan.scaled;
+    let (pw, ph) = plan.padded;
+    let crop = &map[plan.top * w..(plan.top + ch).min(h) * w];
+    let scaled = resize_plane(crop, cw, ch, sw, sh);
+    let mut out = vec![0.0f32; pw * ph];
+    for y in 0..sh {
+        out[y * pw..y * pw + sw].copy_from_slice(&scaled[y * sw..(y + 1) * sw]);
+    }
+    out
+}
+
+/// The model's output plane (`plan.padded`, logits) as a mono8 map of the full `w` x `h` frame.
+pub fn output_to_mono8(out: &[f32], w: usize, h: usize, plan: &Plan, dst: &mut [u8]) {
+    let (pw, _) = plan.padded;
+    let (sw, sh) = plan.scaled;
+    let mut valid = vec![0.0f32; sw * sh];
+    for y in 0..sh {
+        valid[y * sw..(y + 1) * sw].copy_from_slice(&out[y * pw..y * pw + sw]);
+    }
+    let (cw, ch) = plan.crop;
+    let full = resize_plane(&valid, sw, sh, cw, ch);
+    dst[..w * h].fill(0);
+    for y in 0..ch.min(h - plan.top) {
+        for x in 0..cw.min(w) {
+            let v = full[y * cw + x].clamp(0.0, 1.0);
+            dst[(plan.top + y) * w + x] = (v * 255.0).round() as u8;
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::config::InputGeometry;
+
+    #[test]
+    fn area_downscale_keeps_the_mean_and_bilinear_upscale_keeps_constants() {
+        let src: Vec<f32> = (0..16 * 8).map(|i| (i % 7) as f32).collect();
+        let down = resize_plane(&src, 16, 8, 8, 4);
+        let mean = |v: &[f32]| v.iter().sum::<f32>() / v.len() as f32;
+        assert!((mean(&src) - mean(&down)).abs() < 1e-4);
+        let flat = vec![0.25f32; 6 * 4];
+        assert!(resize_plane(&flat, 6, 4, 13, 9)
+            .iter()
+            .all(|&v| (v - 0.25).abs() < 1e-6));
+    }
+
+    #[test]
+    fn a_frame_goes_in_and_a_map_comes_back_in_the_right_rows() {
+        let plan = InputGeometry::PAPER.plan(848, 480);
+        let mut rgb = vec![0u8; 848 * 480 * 3];
+        // Mark one pixel below the crop line.
+        let (x, y) = (100usize, 300usize);
+        rgb[(y * 848 + x) * 3] = 255;
+        let input = frame_to_input(&rgb, 848, 480, 848 * 3, &plan).expect("input");
+        assert_eq!(input.len(), 3 * 864 * 320);
+        let at = |c: usize, x: usize, y: usize| input[c * 864 * 320 + y * 864 + x];
+        assert!((at(0, x, y - 160) - (1.0 - MEAN[0]) / STD[0]).abs() < 1e-5);
+        assert_eq!(at(0, 860, 10), 0.0, "padding is zero");
+        // An output of 1 everywhere: the cropped-away rows stay 0.
+        let out = vec![1.0f32; 864 * 320];
+        let mut map = vec![7u8; 848 * 480];
+        output_to_mono8(&out, 848, 480, &plan, &mut map);
+        assert!(map[..160 * 848].iter().all(|&v| v == 0));
+        assert!(map[160 * 848..].iter().all(|&v| v == 255));
+        assert!(frame_to_input(&rgb[..100], 848, 480, 848 * 3, &plan).is_none());
+    }
+}

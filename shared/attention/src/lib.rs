@@ -1,0 +1,16 @@
+//! The paper's attention model: a U-Net++ (segmentation_models_pytorch's layout) with scSE
+//! attention in the decoder over a ResNet18 or ResNet34 encoder, predicting the human attention
+//! map from a camera frame. One crate for training and inference so both build the same network
+//! from the same [`config::ModelConfig`]; it runs on any burn device (Flex on the CPU, wgpu on a
+//! GPU with the `wgpu` feature), and the same weights load on each.
+
+pub mod config;
+pub mod import;
+pub mod input;
+pub mod model;
+pub mod resnet;
+pub mod scse;
+pub mod unetpp;
+
+pub use config::ModelConfig;
+pub use model::AttentionModel;

@@ -1,0 +1,152 @@
+//! The ResNet encoder (He et al. 2016; torchvision's layout, so smp checkpoints map onto it):
+//! a 7x7 stride-2 stem, a 3x3 max-pool and four stages of basic blocks, giving features at
+//! 1/2, 1/4, 1/8, 1/16 and 1/32 of the input size.
+
+use crate::config::Depth;
+use burn::module::Module;
+use burn::nn::conv::{Conv2d, Conv2dConfig};
+use burn::nn::pool::{MaxPool2d, MaxPool2dConfig};
+use burn::nn::{BatchNorm, BatchNormConfig, Initializer, PaddingConfig2d};
+use burn::tensor::activation::relu;
+use burn::tensor::{Device, Tensor};
+
+/// torchvision initialises ResNet convolutions with Kaiming-normal, fan-out, ReLU gain.
+fn kaiming_out() -> Initializer {
+    Initializer::KaimingNormal {
+        gain: std::f64::consts::SQRT_2,
+        fan_out_only: true,
+    }
+}
+
+fn conv(i: usize, o: usize, k: usize, stride: usize, device: &Device) -> Conv2d {
+    let p = k / 2;
+    Conv2dConfig::new([i, o], [k, k])
+        .with_stride([stride, stride])
+        .with_padding(PaddingConfig2d::Explicit(p, p, p, p))
+        .with_bias(false)
+        .with_initializer(kaiming_out())
+        .init(device)
+}
+
+/// The 1x1 projection of a block that changes size or width.
+#[derive(Module, Debug)]
+pub struct Downsample {
+    /// 1x1 convolution with the block's stride.
+    pub conv: Conv2d,
+    /// Its batch norm.
+    pub bn: BatchNorm,
+}
+
+/// Two 3x3 convolutions with a residual connection.
+#[derive(Module, Debug)]
+pub struct BasicBlock {
+    /// First 3x3 convolution (carries the stride).
+    pub conv1: Conv2d,
+    /// Its batch norm.
+    pub bn1: BatchNorm,
+    /// Second 3x3 convolution.
+    pub conv2: Conv2d,
+    /// Its batch norm.
+    pub bn2: BatchNorm,
+    /// Projection of the shortcut, when needed.
+    pub downsample: Option<Downsample>,
+}
+
+impl BasicBlock {
+    fn new(i: usize, o: usize, stride: usize, device: &Device) -> Self {
+        let downsample = (stride != 1 || i != o).then(|| Downsample {
+            conv: conv(i, o, 1, stride, device),
+            bn: BatchNormConfig::new(o).init(device),
+        });
+        Self {
+            conv1: conv(i, o, 3, stride, device),
+            bn1: BatchNormConfig::new(o).init(device),
+            conv2: conv(o, o, 3, 1, device),
+            bn2: BatchNormConfig::new(o).init(device),
+            downsample,
+        }
+    }
+
+    fn forward(&self, x: Tensor<4>) -> Tensor<4> {
+        let y = relu(self.bn1.forward(self.conv1.forward(x.clone())));
+        let y = self.bn2.forward(self.conv2.forward(y));
+        let shortcut = match &self.downsample {
+            Some(d) => d.bn.forward(d.conv.forward(x)),
+            None => x,
+        };
+        relu(y + shortcut)
+    }
+}
+
+/// The encoder; field names follow torchvision (`conv1`, `bn1`, `layer1`..`layer4`).
+#[derive(Module, Debug)]
+pub struct ResNet {
+    /// 7x7 stride-2 stem.
+    pub conv1: Conv2d,
+    /// Its batch norm.
+    pub bn1: BatchNorm,
+    maxpool: MaxPool2d,
+    /// Stage 1 (width w, 1/4).
+    pub layer1: Vec<BasicBlock>,
+    /// Stage 2 (2w, 1/8).
+    pub layer2: Vec<BasicBlock>,
+    /// Stage 3 (4w, 1/16).
+    pub layer3: Vec<BasicBlock>,
+    /// Stage 4 (8w, 1/32).
+    pub layer4: Vec<BasicBlock>,
+}
+
+impl ResNet {
+    /// An encoder of the given depth whose stem and first stage have `width` channels.
+    pub fn new(depth: Depth, width: usize, device: &Device) -> Self {
+        let blocks = depth.blocks();
+        let stage = |n: usize, i: usize, o: usize, stride: usize| -> Vec<BasicBlock> {
+            (0..n)
+                .map(|k| {
+                    if k == 0 {
+                        BasicBlock::new(i, o, stride, device)
+                    } else {
+                        BasicBlock::new(o, o, 1, device)
+                    }
+                })
+                .collect()
+        };
+        let w = width;
+        Self {
+            conv1: conv(3, w, 7, 2, device),
+            bn1: BatchNormConfig::new(w).init(device),
+            maxpool: MaxPool2dConfig::new([3, 3])
+                .with_strides([2, 2])
+                .with_padding(PaddingConfig2d::Explicit(1, 1, 1, 1))
+                .init(),
+            layer1: stage(blocks[0], w, w, 1),
+            layer2: stage(blocks[1], w, 2 * w, 2),
+            layer3: stage(blocks[2], 2 * w, 4 * w, 2),
+            layer4: stage(blocks[3], 4 * w, 8 * w, 2),
+        }
+    }
+
+    /// Values of the batch norms' running mean and variance, which burn's `num_params` counts
+    /// and PyTorch's `parameters()` does not.
+    pub fn running_stats(&self) -> usize {
+        let bn = |b: &BatchNorm| b.num_params() / 2;
+        let blocks = [&self.layer1, &self.layer2, &self.layer3, &self.layer4];
+        bn(&self.bn1)
+            + blocks
+                .iter()
+                .flat_map(|l| l.iter())
+                .map(|b| bn(&b.bn1) + bn(&b.bn2) + b.downsample.as_ref().map_or(0, |d| bn(&d.bn)))
+                .sum::<usize>()
+    }
+
+    /// Features f1..f5 (the input itself is f0 and not repeated here).
+    pub fn forward(&self, x: Tensor<4>) -> [Tensor<4>; 5] {
+        let run = |layer: &[BasicBlock], x: Tensor<4>| layer.iter().fold(x, |x, b| b.forward(x));
+        let f1 = relu(self.bn1.forward(self.conv1.forward(x)));
+        let f2 = run(&self.layer1, self.maxpool.forward(f1.clone()));
+        let f3 = run(&self.layer2, f2.clone());
+        let f4 = run(&self.layer3, f3.clone());
+        let f5 = run(&self.layer4, f4.clone());
+        [f1, f2, f3, f4, f5]
+    }
+}
