@@ -4,12 +4,16 @@
 //! from the same [`config::ModelConfig`]; it runs on any burn device (Flex on the CPU, wgpu on a
 //! GPU with the `wgpu` feature), and the same weights load on each.
 
+pub mod augment;
+pub mod checkpoint;
 pub mod config;
 pub mod import;
 pub mod input;
 pub mod model;
+pub mod predict;
 pub mod resnet;
 pub mod scse;
+pub mod train;
 pub mod unetpp;
 
 pub use config::ModelConfig;

@@ -1,0 +1,150 @@
+//! Attention inference: camera frames in, predicted attention maps out, newest frame first.
+
+use anyhow::{bail, Context, Result};
+use burn::tensor::Device;
+use gazeflow_attention::checkpoint;
+use gazeflow_attention::predict::Predictor;
+use gazeflow_attention::ModelConfig;
+use gazeflow_node::msg::{FrameInfo, PixelEncoding};
+use gazeflow_node::{Event, InputMessage, Node};
+use serde::Deserialize;
+use std::path::Path;
+use std::time::{Duration, Instant};
+
+#[derive(Deserialize)]
+struct Params {
+    model: String,
+    preset: String,
+    backend: String,
+    report_secs: f64,
+}
+
+fn device(name: &str) -> Result<Device> {
+    match name {
+        "flex" | "cpu" => Ok(Device::flex()),
+        #[cfg(feature = "wgpu")]
+        "wgpu" | "gpu" => Ok(Device::wgpu(burn::tensor::DeviceKind::DefaultDevice)),
+        #[cfg(not(feature = "wgpu"))]
+        "wgpu" | "gpu" => bail!(
+            "backend wgpu needs the node built with it: cargo build --release -p attention-inference --features wgpu, then run with --no-build"
+        ),
+        other => bail!("unknown backend `{other}` (flex or wgpu)"),
+    }
+}
+
+/// Rate and latency so far.
+#[derive(Default)]
+struct Stats {
+    received: u64,
+    processed: u64,
+    skipped: u64,
+    rejected: u64,
+    infer_ms: Vec<f64>,
+}
+
+impl Stats {
+    fn line(&mut self, since: Instant) -> String {
+        self.infer_ms.sort_by(f64::total_cmp);
+        let q = |f: f64| {
+            self.infer_ms
+                .get(((self.infer_ms.len() as f64 - 1.0) * f).round().max(0.0) as usize)
+                .copied()
+                .unwrap_or(0.0)
+        };
+        format!(
+            "attention-inference: {} frames received, {} processed ({:.2} per s), {} skipped for newer ones, {} rejected; inference p50 {:.1} ms, p99 {:.1} ms",
+            self.received,
+            self.processed,
+            self.processed as f64 / since.elapsed().as_secs_f64().max(1e-9),
+            self.skipped,
+            self.rejected,
+            q(0.5),
+            q(0.99)
+        )
+    }
+}
+
+/// The newest frame: after one arrives, everything already waiting replaces it.
+fn newest(node: &mut Node, first: InputMessage, stats: &mut Stats) -> Result<InputMessage> {
+    let mut msg = first;
+    while let Some(ev) = node.recv_timeout(Duration::ZERO)? {
+        if let Event::Input(next) = ev {
+            stats.received += 1;
+            stats.skipped += 1;
+            msg = next;
+        }
+    }
+    Ok(msg)
+}
+
+fn main() -> Result<()> {
+    let mut node = Node::from_env(include_str!("../node.yaml"))?;
+    let p: Params = node.params()?;
+    let dev = device(&p.backend)?;
+    let preset = if p.preset.is_empty() {
+        None
+    } else {
+        Some(
+            ModelConfig::preset(&p.preset)
+                .with_context(|| format!("unknown preset `{}` (resnet34, resnet18, small)", p.preset))?,
+        )
+    };
+    let (model, cfg) = checkpoint::load(Path::new(&p.model), preset.as_ref(), &dev)?;
+    eprintln!(
+        "attention-inference: {} ({:?}, width {}, {} parameters) on {}",
+        p.model,
+        cfg.depth,
+        cfg.width,
+        model.trainable_params(),
+        p.backend
+    );
+    let predictor = Predictor::new(model, cfg, dev);
+    let mut out = node
+        .take_output("attention")
+        .context("attention-inference needs its `attention` output")?;
+    let mut stats = Stats::default();
+    let start = Instant::now();
+    let mut last = Instant::now();
+    let every = (p.report_secs > 0.0).then(|| Duration::from_secs_f64(p.report_secs));
+    while let Some(event) = node.recv()? {
+        let Event::Input(first) = event else { continue };
+        stats.received += 1;
+        let msg = newest(&mut node, first, &mut stats)?;
+        let (info, px) = match msg.image() {
+            Ok(v) => v,
+            Err(e) => {
+                stats.rejected += 1;
+                eprintln!("attention-inference: frame {} rejected: {e}", msg.header.sequence);
+                continue;
+            }
+        };
+        if info.encoding != PixelEncoding::Rgb8 {
+            stats.rejected += 1;
+            eprintln!(
+                "attention-inference: frame {} is {}, not rgb8",
+                msg.header.sequence,
+                info.encoding.name()
+            );
+            continue;
+        }
+        let (w, h) = (info.width as usize, info.height as usize);
+        let map_info = FrameInfo::packed(info.width, info.height, PixelEncoding::Mono8);
+        let t = Instant::now();
+        let mut map = vec![0u8; w * h];
+        if let Err(e) = predictor.predict(px, w, h, info.stride as usize, &mut map) {
+            stats.rejected += 1;
+            eprintln!("attention-inference: frame {} rejected: {e}", msg.header.sequence);
+            continue;
+        }
+        out.send_image(map_info, msg.lineage(), |dst| dst.copy_from_slice(&map))?;
+        stats.infer_ms.push(t.elapsed().as_secs_f64() * 1e3);
+        stats.processed += 1;
+        drop(msg);
+        if every.is_some_and(|d| last.elapsed() >= d) {
+            last = Instant::now();
+            eprintln!("{}", stats.line(start));
+        }
+    }
+    eprintln!("{}", stats.line(start));
+    Ok(())
+}

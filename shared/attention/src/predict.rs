@@ -1,0 +1,75 @@
+//! One camera frame in, one attention map out: the inference path the node and the benchmarks
+//! share (preprocess, forward, postprocess on one device).
+
+use crate::config::ModelConfig;
+use crate::input::{frame_to_input, output_to_mono8};
+use crate::model::AttentionModel;
+use burn::tensor::{Device, Tensor, TensorData};
+
+/// Why a frame gave no map.
+#[derive(Debug, thiserror::Error)]
+pub enum PredictError {
+    /// The frame is not the size the model was set up for, or its buffer is short.
+    #[error("frame {w}x{h} (stride {stride}) does not fit")]
+    BadFrame {
+        /// Width.
+        w: usize,
+        /// Height.
+        h: usize,
+        /// Bytes per row.
+        stride: usize,
+    },
+    /// The backend failed.
+    #[error("model output unreadable: {0}")]
+    Backend(String),
+}
+
+/// A model ready to predict on a device.
+pub struct Predictor {
+    model: AttentionModel,
+    cfg: ModelConfig,
+    device: Device,
+}
+
+impl Predictor {
+    /// Wraps a loaded model (switched to inference mode).
+    pub fn new(model: AttentionModel, cfg: ModelConfig, device: Device) -> Self {
+        Self {
+            model: burn::module::Module::valid(&model),
+            cfg,
+            device,
+        }
+    }
+
+    /// The configuration.
+    pub fn config(&self) -> &ModelConfig {
+        &self.cfg
+    }
+
+    /// Predicts the map of an RGB8 frame into `out` (mono8, `w * h` bytes).
+    pub fn predict(
+        &self,
+        rgb: &[u8],
+        w: usize,
+        h: usize,
+        stride: usize,
+        out: &mut [u8],
+    ) -> Result<(), PredictError> {
+        let plan = self.cfg.input.plan(w, h);
+        let bad = || PredictError::BadFrame { w, h, stride };
+        if out.len() < w * h {
+            return Err(bad());
+        }
+        let input = frame_to_input(rgb, w, h, stride, &plan).ok_or_else(bad)?;
+        let (pw, ph) = plan.padded;
+        let x = Tensor::<4>::from_data(TensorData::new(input, [1, 3, ph, pw]), &self.device);
+        let y: Vec<f32> = self
+            .model
+            .forward(x)
+            .into_data()
+            .try_to_vec()
+            .map_err(|e| PredictError::Backend(format!("{e:?}")))?;
+        output_to_mono8(&y, w, h, &plan, out);
+        Ok(())
+    }
+}

@@ -1,0 +1,261 @@
+//! Training the attention model with the paper's recipe: Smooth L1 loss against the
+//! aggregator's maps, AdamW (lr 3e-4, weight decay 5e-5, epsilon 1e-8 as PyTorch), a cosine
+//! learning-rate schedule with a short warm-up, batch 16, horizontal flip and YOLOv7's HSV
+//! jitter; validation per epoch with KLD, CC, NSS and SIM; a checkpoint per epoch.
+
+use crate::augment::{flip_h, hsv_jitter, Hsv, Rng};
+use crate::config::Plan;
+use crate::input::{MEAN, STD};
+use crate::model::AttentionModel;
+use burn::module::Module;
+use burn::nn::loss::{Reduction, SmoothL1LossConfig};
+use burn::optim::{AdamWConfig, GradientsParams};
+use burn::tensor::{Device, Tensor, TensorData};
+
+/// One training example, already cropped and scaled to the model's input (`plan.scaled`).
+#[derive(Debug, Clone)]
+pub struct Example {
+    /// Packed RGB8 at the scaled size.
+    pub rgb: Vec<u8>,
+    /// Target map at the scaled size, mono8.
+    pub target: Vec<u8>,
+    /// Fixations at the scaled size (for NSS).
+    pub fixations: Vec<(usize, usize)>,
+}
+
+/// How to train.
+#[derive(Debug, Clone)]
+pub struct TrainParams {
+    /// Passes over the training examples.
+    pub epochs: usize,
+    /// Examples per step.
+    pub batch: usize,
+    /// Peak learning rate.
+    pub lr: f64,
+    /// AdamW weight decay.
+    pub weight_decay: f32,
+    /// Steps of linear warm-up before the cosine decay.
+    pub warmup_steps: usize,
+    /// Seed of shuffling and augmentation.
+    pub seed: u64,
+    /// Colour jitter.
+    pub hsv: Hsv,
+    /// Flip probability.
+    pub flip: f32,
+}
+
+impl Default for TrainParams {
+    fn default() -> Self {
+        Self {
+            epochs: 60,
+            batch: 16,
+            lr: 3e-4,
+            weight_decay: 5e-5,
+            warmup_steps: 50,
+            seed: 0,
+            hsv: Hsv::default(),
+            flip: 0.5,
+        }
+    }
+}
+
+/// The learning rate at `step` of `total`: linear warm-up, then cosine down to 1% of the peak.
+pub fn learning_rate(p: &TrainParams, step: usize, total: usize) -> f64 {
+    if step < p.warmup_steps {
+        return p.lr * (step + 1) as f64 / p.warmup_steps as f64;
+    }
+    let t = (step - p.warmup_steps) as f64 / (total.saturating_sub(p.warmup_steps)).max(1) as f64;
+    let floor = 0.01 * p.lr;
+    floor + (p.lr - floor) * 0.5 * (1.0 + (std::f64::consts::PI * t.min(1.0)).cos())
+}
+
+/// Examples `idx` as an input batch `[n, 3, ph, pw]` and target batch `[n, 1, ph, pw]`, with
+/// augmentation when `rng` is given.
+pub fn batch(
+    examples: &[Example],
+    idx: &[usize],
+    plan: &Plan,
+    params: &TrainParams,
+    rng: Option<&mut Rng>,
+    device: &Device,
+) -> (Tensor<4>, Tensor<4>) {
+    let (sw, sh) = plan.scaled;
+    let (pw, ph) = plan.padded;
+    let n = idx.len();
+    let mut x = vec![0.0f32; n * 3 * pw * ph];
+    let mut t = vec![0.0f32; n * pw * ph];
+    let mut rng = rng;
+    for (b, &i) in idx.iter().enumerate() {
+        let ex = &examples[i];
+        let mut rgb = ex.rgb.clone();
+        let mut target = ex.target.clone();
+        if let Some(r) = rng.as_deref_mut() {
+            if r.unit() < params.flip {
+                flip_h(&mut rgb, sw, 3);
+                flip_h(&mut target, sw, 1);
+            }
+            hsv_jitter(&mut rgb, params.hsv, r);
+        }
+        for c in 0..3 {
+            let plane = &mut x[(b * 3 + c) * pw * ph..(b * 3 + c + 1) * pw * ph];
+            for y in 0..sh {
+                for xx in 0..sw {
+                    let v = rgb[(y * sw + xx) * 3 + c] as f32 / 255.0;
+                    plane[y * pw + xx] = (v - MEAN[c]) / STD[c];
+                }
+            }
+        }
+        let plane = &mut t[b * pw * ph..(b + 1) * pw * ph];
+        for y in 0..sh {
+            for xx in 0..sw {
+                plane[y * pw + xx] = target[y * sw + xx] as f32 / 255.0;
+            }
+        }
+    }
+    (
+        Tensor::from_data(TensorData::new(x, [n, 3, ph, pw]), device),
+        Tensor::from_data(TensorData::new(t, [n, 1, ph, pw]), device),
+    )
+}
+
+/// Mean validation scores.
+#[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize)]
+pub struct Validation {
+    /// Mean Smooth L1 loss.
+    pub loss: f64,
+    /// Mean KLD.
+    pub kld: f64,
+    /// Mean CC.
+    pub cc: f64,
+    /// Mean NSS over examples with fixations.
+    pub nss: f64,
+    /// Mean SIM.
+    pub sim: f64,
+}
+
+/// Scores `model` on `examples` (no augmentation, inference mode).
+pub fn validate(
+    model: &AttentionModel,
+    examples: &[Example],
+    plan: &Plan,
+    params: &TrainParams,
+    device: &Device,
+) -> Validation {
+    let (sw, sh) = plan.scaled;
+    let (pw, _) = plan.padded;
+    let loss_fn = SmoothL1LossConfig::new().init();
+    let mut v = Validation::default();
+    let (mut n, mut n_nss) = (0usize, 0usize);
+    for chunk in (0..examples.len()).collect::<Vec<_>>().chunks(params.batch.max(1)) {
+        let (x, t) = batch(examples, chunk, plan, params, None, device);
+        let y = model.forward(x);
+        let loss: f32 = loss_fn
+            .forward_with_reduction(y.clone(), t, Reduction::Mean)
+            .into_scalar();
+        v.loss += loss as f64 * chunk.len() as f64;
+        let Ok(out) = y.into_data().try_to_vec::<f32>() else { continue };
+        let per = out.len() / chunk.len();
+        for (b, &i) in chunk.iter().enumerate() {
+            let plane = &out[b * per..(b + 1) * per];
+            let pred: Vec<f32> = (0..sh)
+                .flat_map(|yy| plane[yy * pw..yy * pw + sw].iter().map(|p| p.clamp(0.0, 1.0)))
+                .collect();
+            let gt: Vec<f32> = examples[i].target.iter().map(|&g| g as f32 / 255.0).collect();
+            let map = |vals: &[f32]| gazeflow_saliency::Map {
+                width: sw,
+                height: sh,
+                values: vals,
+            };
+            // Same sizes by construction.
+            let Ok(s) = gazeflow_saliency::scores(&map(&pred), &map(&gt), &examples[i].fixations)
+            else {
+                continue;
+            };
+            v.kld += s.kld;
+            v.cc += s.cc;
+            v.sim += s.sim;
+            if let Some(x) = s.nss {
+                v.nss += x;
+                n_nss += 1;
+            }
+            n += 1;
+        }
+    }
+    let k = n.max(1) as f64;
+    Validation {
+        loss: v.loss / examples.len().max(1) as f64,
+        kld: v.kld / k,
+        cc: v.cc / k,
+        nss: v.nss / n_nss.max(1) as f64,
+        sim: v.sim / k,
+    }
+}
+
+/// One epoch's outcome.
+#[derive(Debug, Clone, Copy, serde::Serialize)]
+pub struct EpochReport {
+    /// Epoch number (1-based).
+    pub epoch: usize,
+    /// Mean training loss.
+    pub train_loss: f64,
+    /// Validation scores.
+    pub val: Validation,
+    /// Training examples per second.
+    pub examples_per_s: f64,
+}
+
+/// Trains `model` for `params.epochs`, calling `each_epoch` after every epoch (to print, save
+/// a checkpoint, or stop by returning false) and `each_step(step, total, loss)` per step.
+pub fn train(
+    mut model: AttentionModel,
+    plan: &Plan,
+    train: &[Example],
+    val: &[Example],
+    params: &TrainParams,
+    device: &Device,
+    mut each_step: impl FnMut(usize, usize, f64),
+    mut each_epoch: impl FnMut(&AttentionModel, &EpochReport) -> bool,
+) -> AttentionModel {
+    let plan = *plan;
+    let ad = device.clone().autodiff();
+    model = model.fork(&ad);
+    let loss_fn = SmoothL1LossConfig::new().init();
+    let mut optim = AdamWConfig::new()
+        .with_weight_decay(params.weight_decay)
+        .with_epsilon(1e-8)
+        .init();
+    let mut rng = Rng::new(params.seed);
+    let steps_per_epoch = train.len().div_ceil(params.batch.max(1));
+    let total = steps_per_epoch * params.epochs;
+    let mut step = 0;
+    for epoch in 1..=params.epochs {
+        let started = std::time::Instant::now();
+        let mut order: Vec<usize> = (0..train.len()).collect();
+        for i in (1..order.len()).rev() {
+            order.swap(i, rng.below(i + 1));
+        }
+        let mut sum = 0.0;
+        for chunk in order.chunks(params.batch.max(1)) {
+            let (x, t) = batch(train, chunk, &plan, params, Some(&mut rng), &ad);
+            let loss = loss_fn.forward_with_reduction(model.forward(x), t, Reduction::Mean);
+            let l: f32 = loss.clone().into_scalar();
+            sum += l as f64 * chunk.len() as f64;
+            let grads = GradientsParams::from_grads(loss.backward(), &model);
+            model = optim.step(learning_rate(params, step, total), model, grads);
+            step += 1;
+            each_step(step, total, l as f64);
+        }
+        let secs = started.elapsed().as_secs_f64();
+        let valid = model.valid();
+        let report = EpochReport {
+            epoch,
+            train_loss: sum / train.len().max(1) as f64,
+            val: validate(&valid, val, &plan, params, device),
+            examples_per_s: train.len() as f64 / secs.max(1e-9),
+        };
+        if !each_epoch(&valid, &report) {
+            break;
+        }
+    }
+    model.valid()
+}

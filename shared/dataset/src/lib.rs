@@ -1,0 +1,196 @@
+//! Training samples from recordings: every car frame of an MCAP file with the gaze that belongs
+//! to it, the attention target made by `gazeflow-heatmap` (the aggregator node's own code, so
+//! training and inference targets cannot drift apart), the obstacle labels and the driver's
+//! command. One reader for the attention model, the detector and the policy; no model crates.
+//!
+//! Topics are found by name and kind: frames on `*/frame`, gaze per frame on `*/points` (the
+//! gaze projector's output) or, failing that, per sample on `*/gaze_truth` (the simulator's
+//! exact gaze), grouped by the frame in their lineage; `*/labels` and `*/expert` when present.
+
+use gazeflow_heatmap::{Aggregator, HeatmapParams};
+use gazeflow_msg::{Detection, DriveCommand, FrameInfo, GazePoint, MessageKind, PixelEncoding};
+use gazeflow_record::{ReadError, Recording};
+use std::collections::BTreeMap;
+use std::path::Path;
+
+/// One car frame and what belongs to it.
+#[derive(Debug, Clone)]
+pub struct FrameSample {
+    /// The frame's sequence number (its lineage).
+    pub sequence: u64,
+    /// Its capture time (ns).
+    pub capture_ns: u64,
+    /// Width in pixels.
+    pub width: usize,
+    /// Height in pixels.
+    pub height: usize,
+    /// Packed RGB8 pixels.
+    pub rgb: Vec<u8>,
+    /// Gaze inside this frame, car pixels (the fixations of the metrics).
+    pub gaze: Vec<(f32, f32)>,
+    /// The attention target after this frame: mono8, `width * height`.
+    pub attention: Vec<u8>,
+    /// Obstacle boxes, if recorded.
+    pub labels: Vec<Detection>,
+    /// The driver's command, if recorded.
+    pub command: Option<DriveCommand>,
+}
+
+/// Why a recording gives no samples.
+#[derive(Debug, thiserror::Error)]
+pub enum DatasetError {
+    /// The file cannot be read.
+    #[error(transparent)]
+    Read(#[from] ReadError),
+    /// A needed topic is missing.
+    #[error("{path}: no {what} topic (found: {found})")]
+    Missing {
+        /// The recording.
+        path: String,
+        /// What was looked for.
+        what: &'static str,
+        /// The topics there are.
+        found: String,
+    },
+}
+
+/// Which topics of a recording feed the samples.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Topics {
+    /// Car frames.
+    pub frame: String,
+    /// Gaze, and whether it is per frame (`points`) or per sample (`gaze_truth`).
+    pub gaze: Option<(String, bool)>,
+    /// Labels.
+    pub labels: Option<String>,
+    /// Commands.
+    pub expert: Option<String>,
+}
+
+/// Finds the topics of `rec` by name and kind.
+pub fn topics(rec: &Recording) -> Result<Topics, DatasetError> {
+    let all = rec.topics()?;
+    let find = |suffix: &str, kind: MessageKind| {
+        let mut c: Vec<&str> = all
+            .iter()
+            .filter(|t| t.kind == Some(kind) && t.name.ends_with(suffix))
+            .map(|t| t.name.as_str())
+            .collect();
+        c.sort_by_key(|n| (!n.starts_with("camera/"), n.len()));
+        c.first().map(|s| s.to_string())
+    };
+    let frame = find("/frame", MessageKind::Frame).ok_or_else(|| DatasetError::Missing {
+        path: rec.path().display().to_string(),
+        what: "car frame (*/frame)",
+        found: all.iter().map(|t| t.name.as_str()).collect::<Vec<_>>().join(", "),
+    })?;
+    let gaze = find("/points", MessageKind::GazePoints)
+        .map(|t| (t, true))
+        .or_else(|| find("/gaze_truth", MessageKind::GazePoints).map(|t| (t, false)));
+    Ok(Topics {
+        frame,
+        gaze,
+        labels: find("/labels", MessageKind::Detections),
+        expert: find("/expert", MessageKind::DriveCommand),
+    })
+}
+
+/// Reads every frame of a recording with its gaze, target, labels and command, in frame order;
+/// `each` gets them one at a time (a minute of drive is 2 GB of frames: nothing is held).
+pub fn for_each_frame(
+    path: &Path,
+    heatmap: HeatmapParams,
+    mut each: impl FnMut(FrameSample),
+) -> Result<usize, DatasetError> {
+    let rec = Recording::open(path)?;
+    let t = topics(&rec)?;
+    let wanted = |name: &str| {
+        name == t.frame
+            || t.gaze.as_ref().is_some_and(|(g, _)| g == name)
+            || t.labels.as_deref() == Some(name)
+            || t.expert.as_deref() == Some(name)
+    };
+    // Frames wait until the streams that follow them (gaze comes up to a few frames late) have
+    // moved past their sequence number.
+    let mut pending: BTreeMap<u64, FrameSample> = BTreeMap::new();
+    let mut extra_gaze: BTreeMap<u64, Vec<(f32, f32)>> = BTreeMap::new();
+    let mut agg: Option<Aggregator> = None;
+    let mut count = 0;
+    let mut flush = |pending: &mut BTreeMap<u64, FrameSample>, upto: u64, agg: &mut Option<Aggregator>| {
+        while let Some((&seq, _)) = pending.first_key_value() {
+            if seq >= upto {
+                break;
+            }
+            let Some((_, mut p)) = pending.pop_first() else { break };
+            let a = agg.get_or_insert_with(|| {
+                Aggregator::new(p.width, p.height, heatmap)
+            });
+            if a.width() != p.width || a.height() != p.height {
+                *a = Aggregator::new(p.width, p.height, heatmap);
+            }
+            // Only gaze inside the frame counts (the projector drops the rest the same way).
+            let (w, h) = (p.width as f32, p.height as f32);
+            p.gaze.retain(|&(x, y)| x >= 0.0 && y >= 0.0 && x < w && y < h);
+            a.update(&p.gaze);
+            let mut map = vec![0u8; p.width * p.height];
+            a.write_mono8(&mut map);
+            p.attention = map;
+            count += 1;
+            each(p.sample);
+        }
+    };
+    const LAG: u64 = 8;
+    let mut newest = 0u64;
+    for r in rec.samples(wanted)? {
+        let r = r?;
+        let seq = r.sample.header.source_sequence;
+        let payload = &r.sample.payload;
+        if r.topic == t.frame {
+            let Ok(info) = FrameInfo::parse(payload) else { continue };
+            if info.encoding != PixelEncoding::Rgb8 {
+                continue;
+            }
+            let (w, h) = (info.width as usize, info.height as usize);
+            let px = &payload[gazeflow_msg::FRAME_INFO_LEN..];
+            let mut rgb = Vec::with_capacity(w * h * 3);
+            for y in 0..h {
+                let start = y * info.stride as usize;
+                rgb.extend_from_slice(&px[start..start + w * 3]);
+            }
+            let gaze = extra_gaze.remove(&seq).unwrap_or_default();
+            pending.insert(
+                seq,
+                FrameSample {
+                    sequence: seq,
+                    capture_ns: r.sample.header.capture_ns,
+                    width: w,
+                    height: h,
+                    rgb,
+                    gaze,
+                    attention: Vec::new(),
+                    labels: Vec::new(),
+                    command: None,
+                },
+            );
+            newest = newest.max(seq);
+        } else if t.gaze.as_ref().is_some_and(|(g, _)| *g == r.topic) {
+            let Ok(points) = GazePoint::decode_list(payload) else { continue };
+            let pts = points.iter().map(|p| (p.x_px, p.y_px));
+            match pending.get_mut(&seq) {
+                Some(p) => p.gaze.extend(pts),
+                None => extra_gaze.entry(seq).or_default().extend(pts),
+            }
+        } else if t.labels.as_deref() == Some(&r.topic) {
+            if let (Ok(d), Some(p)) = (Detection::decode_list(payload), pending.get_mut(&seq)) {
+                p.labels = d;
+            }
+        } else if t.expert.as_deref() == Some(&r.topic) {
+            if let (Ok(c), Some(p)) = (DriveCommand::decode(payload), pending.get_mut(&seq)) {
+                p.command = Some(c);
+            }
+        }
+        flush(&mut pending, newest.saturating_sub(LAG), &mut agg);
+    }
+    flush(&mut pending, u64::MAX, &mut agg);
+    Ok(count)
+}
