@@ -161,14 +161,20 @@ pub fn validate(
                 .flat_map(|yy| plane[yy * pw..yy * pw + sw].iter().map(|p| p.clamp(0.0, 1.0)))
                 .collect();
             let gt: Vec<f32> = examples[i].target.iter().map(|&g| g as f32 / 255.0).collect();
-            let map = |vals: &[f32]| gazeflow_saliency::Map {
-                width: sw,
-                height: sh,
-                values: vals,
-            };
+            let (p_map, g_map) = (
+                gazeflow_saliency::Map {
+                    width: sw,
+                    height: sh,
+                    values: &pred,
+                },
+                gazeflow_saliency::Map {
+                    width: sw,
+                    height: sh,
+                    values: &gt,
+                },
+            );
             // Same sizes by construction.
-            let Ok(s) = gazeflow_saliency::scores(&map(&pred), &map(&gt), &examples[i].fixations)
-            else {
+            let Ok(s) = gazeflow_saliency::scores(&p_map, &g_map, &examples[i].fixations) else {
                 continue;
             };
             v.kld += s.kld;
@@ -218,7 +224,7 @@ pub fn train(
 ) -> AttentionModel {
     let plan = *plan;
     let ad = device.clone().autodiff();
-    model = model.fork(&ad);
+    model = model.fork(&ad).train();
     let loss_fn = SmoothL1LossConfig::new().init();
     let mut optim = AdamWConfig::new()
         .with_weight_decay(params.weight_decay)

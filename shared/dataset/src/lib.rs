@@ -136,7 +136,7 @@ pub fn for_each_frame(
             a.write_mono8(&mut map);
             p.attention = map;
             count += 1;
-            each(p.sample);
+            each(p);
         }
     };
     const LAG: u64 = 8;
