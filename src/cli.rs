@@ -126,6 +126,12 @@ pub enum Command {
         #[arg(long)]
         graph: Option<String>,
     },
+    /// Train a model on recordings (the attention model; the detector and policy follow).
+    Train {
+        /// What to train.
+        #[command(subcommand)]
+        which: TrainCommand,
+    },
     /// Saliency metrics of a predicted attention map against a recorded one (image files):
     /// KLD, CC, SIM, and NSS at fixations; the prediction is resized to the recording first.
     Metrics {
@@ -242,6 +248,68 @@ pub enum GazeCommand {
         #[arg(long)]
         json: bool,
     },
+}
+
+/// Models `gazeflow train` trains.
+#[derive(Debug, Subcommand)]
+pub enum TrainCommand {
+    /// The attention model (U-Net++ with scSE) on MCAP recordings with frames and gaze, with
+    /// the paper's recipe: Smooth L1, AdamW 3e-4 / 5e-5, warm-up + cosine, batch 16, flip and
+    /// HSV jitter. Writes RUN/last.bpk, RUN/best.bpk (best validation CC), RUN/report.json and
+    /// RUN/curves.png; `--resume` continues RUN where it stopped.
+    Attention(TrainAttentionArgs),
+}
+
+/// Options of `gazeflow train attention`.
+#[derive(Debug, clap::Args)]
+pub struct TrainAttentionArgs {
+    /// Recordings to train on (`gazeflow sim record`, or a logger's recording with
+    /// `camera/frame` and gaze).
+    #[arg(required = true)]
+    pub recordings: Vec<std::path::PathBuf>,
+    /// Held-out recordings for validation and the report; without them the last `--val-split`
+    /// of each recording's time is held out (with a 1 s gap), never random frames.
+    #[arg(long, num_args = 1..)]
+    pub val: Vec<std::path::PathBuf>,
+    /// Fraction of each recording's time held out when no `--val` is given.
+    #[arg(long, default_value_t = 0.2)]
+    pub val_split: f64,
+    /// Use one frame in N (neighbouring frames are near copies).
+    #[arg(long, default_value_t = 3)]
+    pub every: usize,
+    /// Model: small (CPU real time), resnet18, resnet34 (the paper's).
+    #[arg(long, default_value = "small")]
+    pub preset: String,
+    /// Start from these weights (a .bpk checkpoint, or an smp .safetensors for `--preset`).
+    #[arg(long)]
+    pub init: Option<std::path::PathBuf>,
+    /// Passes over the training examples.
+    #[arg(long, default_value_t = 60)]
+    pub epochs: usize,
+    /// Examples per optimiser step.
+    #[arg(long, default_value_t = 16)]
+    pub batch: usize,
+    /// Peak learning rate (AdamW).
+    #[arg(long, default_value_t = 3e-4)]
+    pub lr: f64,
+    /// AdamW weight decay.
+    #[arg(long, default_value_t = 5e-5)]
+    pub weight_decay: f32,
+    /// Steps of linear warm-up before the cosine decay.
+    #[arg(long, default_value_t = 50)]
+    pub warmup_steps: usize,
+    /// Seed of shuffling and augmentation (same seed and data: same run).
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Device: flex (CPU) or wgpu (GPU, needs the `wgpu` feature).
+    #[arg(long, default_value = "flex")]
+    pub backend: String,
+    /// The run folder.
+    #[arg(long, default_value = "runs/attention")]
+    pub out: std::path::PathBuf,
+    /// Continue the run in `--out` from its last epoch (same data and options).
+    #[arg(long)]
+    pub resume: bool,
 }
 
 /// Simulator tools.

@@ -4,9 +4,8 @@
 
 mod common;
 
-use burn::tensor::Device;
 use common::*;
-use gazeflow_attention::{checkpoint, AttentionModel, ModelConfig};
+use gazeflow_attention::{checkpoint, AttentionModel, Device, ModelConfig};
 use gazeflow_msg::{FrameInfo, FRAME_INFO_LEN};
 use gazeflow_record::Recording;
 
@@ -15,8 +14,12 @@ fn one_map_per_processed_frame_with_its_lineage() {
     let dir = TestDir::new("attention-node");
     let cfg = ModelConfig::small();
     let model_path = dir.path.join("models/small.bpk");
-    checkpoint::save(&AttentionModel::new(&cfg, &Device::flex()), &cfg, &model_path)
-        .expect("checkpoint");
+    checkpoint::save(
+        &AttentionModel::new(&cfg, &Device::flex()),
+        &cfg,
+        &model_path,
+    )
+    .expect("checkpoint");
     let rec = dir.path.join("maps.mcap");
     let graph = format!(
         "name: e2e_attention
@@ -56,7 +59,10 @@ nodes:
         // The upper third is cropped away: no attention predicted there.
         assert!(px[..160 * 848].iter().all(|&v| v == 0));
         let seq = m.sample.header.source_sequence;
-        assert!(seq < 8 && last.is_none_or(|l| seq > l), "lineage {seq} after {last:?}");
+        assert!(
+            seq < 8 && last.is_none_or(|l| seq > l),
+            "lineage {seq} after {last:?}"
+        );
         last = Some(seq);
     }
     let log = std::fs::read_to_string(dir.path.join(".gazeflow/logs/e2e_attention/attention.log"))

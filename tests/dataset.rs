@@ -16,7 +16,16 @@ fn frames_come_with_their_gaze_labels_commands_and_targets() {
     let out = run_with_timeout(
         gazeflow(
             &dir.path,
-            &["sim", "record", file.to_str().expect("utf8"), "--frames", "45", "--no-scene", "--seed", "6"],
+            &[
+                "sim",
+                "record",
+                file.to_str().expect("utf8"),
+                "--frames",
+                "45",
+                "--no-scene",
+                "--seed",
+                "6",
+            ],
         ),
         std::time::Duration::from_secs(120),
     );

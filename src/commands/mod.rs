@@ -8,8 +8,9 @@ mod metrics;
 mod replay;
 mod run;
 pub(crate) mod sim_record;
+mod train;
 
-use crate::cli::{BenchCommand, Cli, Command, GazeCommand, McapCommand, SimCommand};
+use crate::cli::{BenchCommand, Cli, Command, GazeCommand, McapCommand, SimCommand, TrainCommand};
 use anyhow::Result;
 
 /// Runs the chosen subcommand.
@@ -41,6 +42,9 @@ pub fn dispatch(cli: Cli) -> Result<i32> {
         Command::Mcap { which } => match which {
             McapCommand::Info { file, json } => mcap::info(&file, json),
             McapCommand::Recover { input, output } => mcap::recover(&input, &output),
+        },
+        Command::Train { which } => match which {
+            TrainCommand::Attention(args) => train::attention(&args),
         },
         Command::Metrics {
             pred,

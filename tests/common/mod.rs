@@ -38,8 +38,31 @@ impl Drop for TestDir {
     }
 }
 
+/// Builds every node binary once per test process, without a watchdog, the way the launcher
+/// does: a cold build of burn takes longer than any graph test's time limit.
+fn nodes_built() {
+    static BUILT: std::sync::Once = std::sync::Once::new();
+    BUILT.call_once(|| {
+        let cargo = std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into());
+        let status = Command::new(cargo)
+            .current_dir(workspace())
+            .args([
+                "build",
+                "--workspace",
+                "--exclude",
+                "gazeflow",
+                "--bins",
+                "--quiet",
+            ])
+            .status()
+            .expect("run cargo");
+        assert!(status.success(), "building the node binaries failed");
+    });
+}
+
 /// `gazeflow ARGS` in `dir`, with a scrubbed environment pointing at this workspace.
 pub fn gazeflow(dir: &Path, args: &[&str]) -> Command {
+    nodes_built();
     let mut cmd = Command::new(env!("CARGO_BIN_EXE_gazeflow"));
     cmd.current_dir(dir)
         .args(args)

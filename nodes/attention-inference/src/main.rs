@@ -1,7 +1,6 @@
 //! Attention inference: camera frames in, predicted attention maps out, newest frame first.
 
-use anyhow::{bail, Context, Result};
-use burn::tensor::Device;
+use anyhow::{Context, Result};
 use gazeflow_attention::checkpoint;
 use gazeflow_attention::predict::Predictor;
 use gazeflow_attention::ModelConfig;
@@ -17,19 +16,6 @@ struct Params {
     preset: String,
     backend: String,
     report_secs: f64,
-}
-
-fn device(name: &str) -> Result<Device> {
-    match name {
-        "flex" | "cpu" => Ok(Device::flex()),
-        #[cfg(feature = "wgpu")]
-        "wgpu" | "gpu" => Ok(Device::wgpu(burn::tensor::DeviceKind::DefaultDevice)),
-        #[cfg(not(feature = "wgpu"))]
-        "wgpu" | "gpu" => bail!(
-            "backend wgpu needs the node built with it: cargo build --release -p attention-inference --features wgpu, then run with --no-build"
-        ),
-        other => bail!("unknown backend `{other}` (flex or wgpu)"),
-    }
 }
 
 /// Rate and latency so far.
@@ -80,14 +66,13 @@ fn newest(node: &mut Node, first: InputMessage, stats: &mut Stats) -> Result<Inp
 fn main() -> Result<()> {
     let mut node = Node::from_env(include_str!("../node.yaml"))?;
     let p: Params = node.params()?;
-    let dev = device(&p.backend)?;
+    let dev = gazeflow_attention::backend::device(&p.backend).map_err(anyhow::Error::msg)?;
     let preset = if p.preset.is_empty() {
         None
     } else {
-        Some(
-            ModelConfig::preset(&p.preset)
-                .with_context(|| format!("unknown preset `{}` (resnet34, resnet18, small)", p.preset))?,
-        )
+        Some(ModelConfig::preset(&p.preset).with_context(|| {
+            format!("unknown preset `{}` (resnet34, resnet18, small)", p.preset)
+        })?)
     };
     let (model, cfg) = checkpoint::load(Path::new(&p.model), preset.as_ref(), &dev)?;
     eprintln!(
@@ -114,7 +99,10 @@ fn main() -> Result<()> {
             Ok(v) => v,
             Err(e) => {
                 stats.rejected += 1;
-                eprintln!("attention-inference: frame {} rejected: {e}", msg.header.sequence);
+                eprintln!(
+                    "attention-inference: frame {} rejected: {e}",
+                    msg.header.sequence
+                );
                 continue;
             }
         };
@@ -133,7 +121,10 @@ fn main() -> Result<()> {
         let mut map = vec![0u8; w * h];
         if let Err(e) = predictor.predict(px, w, h, info.stride as usize, &mut map) {
             stats.rejected += 1;
-            eprintln!("attention-inference: frame {} rejected: {e}", msg.header.sequence);
+            eprintln!(
+                "attention-inference: frame {} rejected: {e}",
+                msg.header.sequence
+            );
             continue;
         }
         out.send_image(map_info, msg.lineage(), |dst| dst.copy_from_slice(&map))?;

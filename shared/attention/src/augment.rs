@@ -64,7 +64,11 @@ pub fn hsv_jitter(rgb: &mut [u8], m: Hsv, rng: &mut Rng) {
     let gain = |mag: f32, rng: &mut Rng| 1.0 + mag * (2.0 * rng.unit() - 1.0);
     let (gh, gs, gv) = (gain(m.h, rng), gain(m.s, rng), gain(m.v, rng));
     for p in rgb.chunks_exact_mut(3) {
-        let (r, g, b) = (p[0] as f32 / 255.0, p[1] as f32 / 255.0, p[2] as f32 / 255.0);
+        let (r, g, b) = (
+            p[0] as f32 / 255.0,
+            p[1] as f32 / 255.0,
+            p[2] as f32 / 255.0,
+        );
         let max = r.max(g).max(b);
         let min = r.min(g).min(b);
         let d = max - min;
@@ -112,7 +116,15 @@ mod tests {
         flip_h(&mut px, 4, 3);
         assert_eq!(px, orig);
         let mut rgb = orig.clone();
-        hsv_jitter(&mut rgb, Hsv { h: 0.0, s: 0.0, v: 0.0 }, &mut Rng::new(1));
+        hsv_jitter(
+            &mut rgb,
+            Hsv {
+                h: 0.0,
+                s: 0.0,
+                v: 0.0,
+            },
+            &mut Rng::new(1),
+        );
         for (a, b) in rgb.iter().zip(&orig) {
             assert!((*a as i32 - *b as i32).abs() <= 1, "{a} vs {b}");
         }

@@ -112,6 +112,52 @@ pub fn map_to_target(map: &[f32], w: usize, h: usize, plan: &Plan) -> Vec<f32> {
     out
 }
 
+/// An 8-bit image of the full frame (`channels` interleaved, tightly packed) cropped and scaled
+/// to `plan.scaled`, still 8-bit: how training examples are kept in memory (a quarter of the
+/// bytes of the f32 input at the small model's scale).
+pub fn crop_scale_u8(
+    px: &[u8],
+    w: usize,
+    h: usize,
+    channels: usize,
+    plan: &Plan,
+) -> Option<Vec<u8>> {
+    if px.len() < w * h * channels || plan.crop.0 != w || plan.top + plan.crop.1 > h {
+        return None;
+    }
+    let (cw, ch) = plan.crop;
+    let (sw, sh) = plan.scaled;
+    let mut out = vec![0u8; sw * sh * channels];
+    for c in 0..channels {
+        let mut plane = vec![0.0f32; cw * ch];
+        for y in 0..ch {
+            let row = &px[(plan.top + y) * w * channels..];
+            for x in 0..cw {
+                plane[y * cw + x] = row[x * channels + c] as f32;
+            }
+        }
+        let scaled = resize_plane(&plane, cw, ch, sw, sh);
+        for (i, v) in scaled.iter().enumerate() {
+            out[i * channels + c] = v.round().clamp(0.0, 255.0) as u8;
+        }
+    }
+    Some(out)
+}
+
+/// A point of the full frame in the scaled crop's pixels, or `None` when it lies in the rows
+/// cropped away or outside.
+pub fn point_to_scaled(x: f32, y: f32, plan: &Plan) -> Option<(usize, usize)> {
+    let (cw, ch) = plan.crop;
+    let (sw, sh) = plan.scaled;
+    let yc = y - plan.top as f32;
+    if x < 0.0 || yc < 0.0 || x >= cw as f32 || yc >= ch as f32 {
+        return None;
+    }
+    let sx = ((x * sw as f32 / cw as f32) as usize).min(sw - 1);
+    let sy = ((yc * sh as f32 / ch as f32) as usize).min(sh - 1);
+    Some((sx, sy))
+}
+
 /// The model's output plane (`plan.padded`, logits) as a mono8 map of the full `w` x `h` frame.
 pub fn output_to_mono8(out: &[f32], w: usize, h: usize, plan: &Plan, dst: &mut [u8]) {
     let (pw, _) = plan.padded;
@@ -167,5 +213,23 @@ mod tests {
         assert!(map[..160 * 848].iter().all(|&v| v == 0));
         assert!(map[160 * 848..].iter().all(|&v| v == 255));
         assert!(frame_to_input(&rgb[..100], 848, 480, 848 * 3, &plan).is_none());
+    }
+
+    #[test]
+    fn examples_are_cropped_and_scaled_in_eight_bits() {
+        let plan = crate::ModelConfig::small().input.plan(848, 480);
+        let mut mono = vec![0u8; 848 * 480];
+        mono[..160 * 848].fill(200); // cropped away
+        mono[(300 * 848)..(302 * 848)].fill(100); // rows 140..142 of the crop: row 70 scaled
+        let s = crop_scale_u8(&mono, 848, 480, 1, &plan).expect("scaled");
+        assert_eq!(s.len(), 424 * 160);
+        assert!(
+            s.iter().all(|&v| v == 0 || v == 100),
+            "no crop rows leak in"
+        );
+        assert!(s[70 * 424..71 * 424].iter().all(|&v| v == 100));
+        assert_eq!(point_to_scaled(100.0, 300.0, &plan), Some((50, 70)));
+        assert_eq!(point_to_scaled(100.0, 100.0, &plan), None);
+        assert!(crop_scale_u8(&mono[..10], 848, 480, 1, &plan).is_none());
     }
 }

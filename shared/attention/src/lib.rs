@@ -5,6 +5,7 @@
 //! GPU with the `wgpu` feature), and the same weights load on each.
 
 pub mod augment;
+pub mod backend;
 pub mod checkpoint;
 pub mod config;
 pub mod import;
@@ -16,5 +17,6 @@ pub mod scse;
 pub mod train;
 pub mod unetpp;
 
+pub use burn::tensor::Device;
 pub use config::ModelConfig;
 pub use model::AttentionModel;

@@ -11,6 +11,7 @@ use burn::module::Module;
 use burn::nn::loss::{Reduction, SmoothL1LossConfig};
 use burn::optim::{AdamWConfig, GradientsParams};
 use burn::tensor::{Device, Tensor, TensorData};
+use std::path::Path;
 
 /// One training example, already cropped and scaled to the model's input (`plan.scaled`).
 #[derive(Debug, Clone)]
@@ -119,7 +120,7 @@ pub fn batch(
 }
 
 /// Mean validation scores.
-#[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Validation {
     /// Mean Smooth L1 loss.
     pub loss: f64,
@@ -146,21 +147,34 @@ pub fn validate(
     let loss_fn = SmoothL1LossConfig::new().init();
     let mut v = Validation::default();
     let (mut n, mut n_nss) = (0usize, 0usize);
-    for chunk in (0..examples.len()).collect::<Vec<_>>().chunks(params.batch.max(1)) {
+    for chunk in (0..examples.len())
+        .collect::<Vec<_>>()
+        .chunks(params.batch.max(1))
+    {
         let (x, t) = batch(examples, chunk, plan, params, None, device);
         let y = model.forward(x);
         let loss: f32 = loss_fn
             .forward_with_reduction(y.clone(), t, Reduction::Mean)
             .into_scalar();
         v.loss += loss as f64 * chunk.len() as f64;
-        let Ok(out) = y.into_data().try_to_vec::<f32>() else { continue };
+        let Ok(out) = y.into_data().try_to_vec::<f32>() else {
+            continue;
+        };
         let per = out.len() / chunk.len();
         for (b, &i) in chunk.iter().enumerate() {
             let plane = &out[b * per..(b + 1) * per];
             let pred: Vec<f32> = (0..sh)
-                .flat_map(|yy| plane[yy * pw..yy * pw + sw].iter().map(|p| p.clamp(0.0, 1.0)))
+                .flat_map(|yy| {
+                    plane[yy * pw..yy * pw + sw]
+                        .iter()
+                        .map(|p| p.clamp(0.0, 1.0))
+                })
                 .collect();
-            let gt: Vec<f32> = examples[i].target.iter().map(|&g| g as f32 / 255.0).collect();
+            let gt: Vec<f32> = examples[i]
+                .target
+                .iter()
+                .map(|&g| g as f32 / 255.0)
+                .collect();
             let (p_map, g_map) = (
                 gazeflow_saliency::Map {
                     width: sw,
@@ -198,7 +212,7 @@ pub fn validate(
 }
 
 /// One epoch's outcome.
-#[derive(Debug, Clone, Copy, serde::Serialize)]
+#[derive(Debug, Clone, Copy, serde::Serialize, serde::Deserialize)]
 pub struct EpochReport {
     /// Epoch number (1-based).
     pub epoch: usize,
@@ -208,12 +222,145 @@ pub struct EpochReport {
     pub val: Validation,
     /// Training examples per second.
     pub examples_per_s: f64,
+    /// Learning rate at the epoch's end.
+    pub lr: f64,
+}
+
+/// Where a run stands, saved beside its checkpoint so `resume` continues the same schedule.
+#[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Progress {
+    /// Epochs finished.
+    pub epochs_done: usize,
+    /// Optimiser steps taken.
+    pub step: usize,
+}
+
+type Optim = burn::optim::ModuleOptimizer;
+
+/// A training run in progress: the model on the autodiff device, AdamW's moments and the
+/// schedule position, so it can stop after any epoch and resume bit for bit (every epoch draws
+/// its order and augmentation from a generator seeded by the run's seed and the epoch).
+pub struct Trainer {
+    model: AttentionModel,
+    optim: Optim,
+    params: TrainParams,
+    plan: Plan,
+    progress: Progress,
+    device: Device,
+    ad: Device,
+}
+
+impl Trainer {
+    /// Starts training `model` from its current weights.
+    pub fn new(model: AttentionModel, plan: &Plan, params: &TrainParams, device: &Device) -> Self {
+        let ad = device.clone().autodiff();
+        let optim = AdamWConfig::new()
+            .with_weight_decay(params.weight_decay)
+            .with_epsilon(1e-8)
+            .init();
+        Self {
+            model: model.fork(&ad).train(),
+            optim,
+            params: params.clone(),
+            plan: *plan,
+            progress: Progress::default(),
+            device: device.clone(),
+            ad,
+        }
+    }
+
+    /// Continues a run: the optimiser state saved by [`Trainer::save_optimizer`] and where it stood.
+    pub fn resume(mut self, optimizer: &Path, progress: Progress) -> Result<Self, String> {
+        self.optim = self
+            .optim
+            .load(optimizer)
+            .map_err(|e| format!("{}: {e:?}", optimizer.display()))?;
+        self.progress = progress;
+        Ok(self)
+    }
+
+    /// Where the run stands.
+    pub fn progress(&self) -> Progress {
+        self.progress
+    }
+
+    /// Total steps of the whole run over `n` examples.
+    pub fn total_steps(&self, n: usize) -> usize {
+        n.div_ceil(self.params.batch.max(1)) * self.params.epochs
+    }
+
+    /// The model as it is now, in inference mode on the plain device.
+    pub fn model(&self) -> AttentionModel {
+        self.model.valid()
+    }
+
+    /// Writes AdamW's state (moments and step counts) for [`Trainer::resume`].
+    pub fn save_optimizer(&self, path: &Path) -> Result<(), String> {
+        self.optim
+            .save(path)
+            .map_err(|e| format!("{}: {e:?}", path.display()))
+    }
+
+    /// One pass over `train` (shuffled, augmented), then validation on `val`; `each_step(step,
+    /// total, loss)` after every optimiser step.
+    pub fn epoch(
+        &mut self,
+        train: &[Example],
+        val: &[Example],
+        mut each_step: impl FnMut(usize, usize, f64),
+    ) -> EpochReport {
+        let started = std::time::Instant::now();
+        let epoch = self.progress.epochs_done + 1;
+        let total = self.total_steps(train.len());
+        let mut rng = Rng::new(
+            self.params
+                .seed
+                .wrapping_mul(0x9E37_79B9_7F4A_7C15)
+                .wrapping_add(epoch as u64),
+        );
+        let mut order: Vec<usize> = (0..train.len()).collect();
+        for i in (1..order.len()).rev() {
+            order.swap(i, rng.below(i + 1));
+        }
+        let loss_fn = SmoothL1LossConfig::new().init();
+        let mut sum = 0.0;
+        let mut lr = self.params.lr;
+        for chunk in order.chunks(self.params.batch.max(1)) {
+            let (x, t) = batch(
+                train,
+                chunk,
+                &self.plan,
+                &self.params,
+                Some(&mut rng),
+                &self.ad,
+            );
+            let loss = loss_fn.forward_with_reduction(self.model.forward(x), t, Reduction::Mean);
+            let l: f32 = loss.clone().into_scalar();
+            sum += l as f64 * chunk.len() as f64;
+            let grads = GradientsParams::from_grads(loss.backward(), &self.model);
+            lr = learning_rate(&self.params, self.progress.step, total);
+            self.model = self.optim.step(lr, self.model.clone(), grads);
+            self.progress.step += 1;
+            each_step(self.progress.step, total, l as f64);
+        }
+        let secs = started.elapsed().as_secs_f64();
+        self.progress.epochs_done = epoch;
+        let valid = self.model.valid();
+        EpochReport {
+            epoch,
+            train_loss: sum / train.len().max(1) as f64,
+            val: validate(&valid, val, &self.plan, &self.params, &self.device),
+            examples_per_s: train.len() as f64 / secs.max(1e-9),
+            lr,
+        }
+    }
 }
 
 /// Trains `model` for `params.epochs`, calling `each_epoch` after every epoch (to print, save
 /// a checkpoint, or stop by returning false) and `each_step(step, total, loss)` per step.
+#[allow(clippy::too_many_arguments)]
 pub fn train(
-    mut model: AttentionModel,
+    model: AttentionModel,
     plan: &Plan,
     train: &[Example],
     val: &[Example],
@@ -222,46 +369,12 @@ pub fn train(
     mut each_step: impl FnMut(usize, usize, f64),
     mut each_epoch: impl FnMut(&AttentionModel, &EpochReport) -> bool,
 ) -> AttentionModel {
-    let plan = *plan;
-    let ad = device.clone().autodiff();
-    model = model.fork(&ad).train();
-    let loss_fn = SmoothL1LossConfig::new().init();
-    let mut optim = AdamWConfig::new()
-        .with_weight_decay(params.weight_decay)
-        .with_epsilon(1e-8)
-        .init();
-    let mut rng = Rng::new(params.seed);
-    let steps_per_epoch = train.len().div_ceil(params.batch.max(1));
-    let total = steps_per_epoch * params.epochs;
-    let mut step = 0;
-    for epoch in 1..=params.epochs {
-        let started = std::time::Instant::now();
-        let mut order: Vec<usize> = (0..train.len()).collect();
-        for i in (1..order.len()).rev() {
-            order.swap(i, rng.below(i + 1));
-        }
-        let mut sum = 0.0;
-        for chunk in order.chunks(params.batch.max(1)) {
-            let (x, t) = batch(train, chunk, &plan, params, Some(&mut rng), &ad);
-            let loss = loss_fn.forward_with_reduction(model.forward(x), t, Reduction::Mean);
-            let l: f32 = loss.clone().into_scalar();
-            sum += l as f64 * chunk.len() as f64;
-            let grads = GradientsParams::from_grads(loss.backward(), &model);
-            model = optim.step(learning_rate(params, step, total), model, grads);
-            step += 1;
-            each_step(step, total, l as f64);
-        }
-        let secs = started.elapsed().as_secs_f64();
-        let valid = model.valid();
-        let report = EpochReport {
-            epoch,
-            train_loss: sum / train.len().max(1) as f64,
-            val: validate(&valid, val, &plan, params, device),
-            examples_per_s: train.len() as f64 / secs.max(1e-9),
-        };
-        if !each_epoch(&valid, &report) {
+    let mut t = Trainer::new(model, plan, params, device);
+    while t.progress().epochs_done < params.epochs {
+        let report = t.epoch(train, val, &mut each_step);
+        if !each_epoch(&t.model(), &report) {
             break;
         }
     }
-    model.valid()
+    t.model()
 }

@@ -82,7 +82,11 @@ pub fn topics(rec: &Recording) -> Result<Topics, DatasetError> {
     let frame = find("/frame", MessageKind::Frame).ok_or_else(|| DatasetError::Missing {
         path: rec.path().display().to_string(),
         what: "car frame (*/frame)",
-        found: all.iter().map(|t| t.name.as_str()).collect::<Vec<_>>().join(", "),
+        found: all
+            .iter()
+            .map(|t| t.name.as_str())
+            .collect::<Vec<_>>()
+            .join(", "),
     })?;
     let gaze = find("/points", MessageKind::GazePoints)
         .map(|t| (t, true))
@@ -116,29 +120,31 @@ pub fn for_each_frame(
     let mut extra_gaze: BTreeMap<u64, Vec<(f32, f32)>> = BTreeMap::new();
     let mut agg: Option<Aggregator> = None;
     let mut count = 0;
-    let mut flush = |pending: &mut BTreeMap<u64, FrameSample>, upto: u64, agg: &mut Option<Aggregator>| {
-        while let Some((&seq, _)) = pending.first_key_value() {
-            if seq >= upto {
-                break;
+    let mut flush =
+        |pending: &mut BTreeMap<u64, FrameSample>, upto: u64, agg: &mut Option<Aggregator>| {
+            while let Some((&seq, _)) = pending.first_key_value() {
+                if seq >= upto {
+                    break;
+                }
+                let Some((_, mut p)) = pending.pop_first() else {
+                    break;
+                };
+                let a = agg.get_or_insert_with(|| Aggregator::new(p.width, p.height, heatmap));
+                if a.width() != p.width || a.height() != p.height {
+                    *a = Aggregator::new(p.width, p.height, heatmap);
+                }
+                // Only gaze inside the frame counts (the projector drops the rest the same way).
+                let (w, h) = (p.width as f32, p.height as f32);
+                p.gaze
+                    .retain(|&(x, y)| x >= 0.0 && y >= 0.0 && x < w && y < h);
+                a.update(&p.gaze);
+                let mut map = vec![0u8; p.width * p.height];
+                a.write_mono8(&mut map);
+                p.attention = map;
+                count += 1;
+                each(p);
             }
-            let Some((_, mut p)) = pending.pop_first() else { break };
-            let a = agg.get_or_insert_with(|| {
-                Aggregator::new(p.width, p.height, heatmap)
-            });
-            if a.width() != p.width || a.height() != p.height {
-                *a = Aggregator::new(p.width, p.height, heatmap);
-            }
-            // Only gaze inside the frame counts (the projector drops the rest the same way).
-            let (w, h) = (p.width as f32, p.height as f32);
-            p.gaze.retain(|&(x, y)| x >= 0.0 && y >= 0.0 && x < w && y < h);
-            a.update(&p.gaze);
-            let mut map = vec![0u8; p.width * p.height];
-            a.write_mono8(&mut map);
-            p.attention = map;
-            count += 1;
-            each(p);
-        }
-    };
+        };
     const LAG: u64 = 8;
     let mut newest = 0u64;
     for r in rec.samples(wanted)? {
@@ -146,7 +152,9 @@ pub fn for_each_frame(
         let seq = r.sample.header.source_sequence;
         let payload = &r.sample.payload;
         if r.topic == t.frame {
-            let Ok(info) = FrameInfo::parse(payload) else { continue };
+            let Ok(info) = FrameInfo::parse(payload) else {
+                continue;
+            };
             if info.encoding != PixelEncoding::Rgb8 {
                 continue;
             }
@@ -174,7 +182,9 @@ pub fn for_each_frame(
             );
             newest = newest.max(seq);
         } else if t.gaze.as_ref().is_some_and(|(g, _)| *g == r.topic) {
-            let Ok(points) = GazePoint::decode_list(payload) else { continue };
+            let Ok(points) = GazePoint::decode_list(payload) else {
+                continue;
+            };
             let pts = points.iter().map(|p| (p.x_px, p.y_px));
             match pending.get_mut(&seq) {
                 Some(p) => p.gaze.extend(pts),

@@ -1,0 +1,238 @@
+//! `gazeflow train attention`: the attention model trained on recordings with the paper's
+//! recipe (`gazeflow_attention::train`), with a progress bar, per-epoch validation, checkpoints
+//! that resume, and a report (JSON + PNG curves) judged against two baselines.
+
+mod baseline;
+mod data;
+mod report;
+
+use crate::cli::TrainAttentionArgs;
+use anyhow::{bail, Context, Result};
+use gazeflow_attention::train::{validate, EpochReport, Progress, TrainParams, Trainer};
+use gazeflow_attention::{backend, checkpoint, AttentionModel, ModelConfig};
+use indicatif::{ProgressBar, ProgressStyle};
+use report::{HeldOut, Report};
+use std::path::Path;
+
+/// Files of a run folder.
+struct RunFiles<'a>(&'a Path);
+
+impl RunFiles<'_> {
+    fn last(&self) -> std::path::PathBuf {
+        self.0.join("last.bpk")
+    }
+    fn best(&self) -> std::path::PathBuf {
+        self.0.join("best.bpk")
+    }
+    fn optimizer(&self) -> std::path::PathBuf {
+        self.0.join("optimizer.bpk")
+    }
+    fn progress(&self) -> std::path::PathBuf {
+        self.0.join("progress.json")
+    }
+}
+
+/// Runs the command; exit code 0 when the run finished.
+pub fn attention(args: &TrainAttentionArgs) -> Result<i32> {
+    let device = backend::device(&args.backend).map_err(anyhow::Error::msg)?;
+    let files = RunFiles(&args.out);
+    let resuming = args.resume;
+    let (model, cfg, progress, mut report) = if resuming {
+        let (model, cfg) = checkpoint::load(&files.last(), None, &device)
+            .with_context(|| format!("--resume: no run to continue in {}", args.out.display()))?;
+        let text = std::fs::read_to_string(files.progress())
+            .with_context(|| format!("--resume: {} is missing", files.progress().display()))?;
+        let progress: Progress = serde_json::from_str(&text)
+            .with_context(|| format!("--resume: {} is malformed", files.progress().display()))?;
+        let report = Report::load(&args.out).unwrap_or_default();
+        (model, cfg, progress, report)
+    } else {
+        let cfg = ModelConfig::preset(&args.preset).with_context(|| {
+            format!(
+                "unknown preset `{}` (small, resnet18, resnet34)",
+                args.preset
+            )
+        })?;
+        let model = match &args.init {
+            Some(p) => {
+                checkpoint::load(p, Some(&cfg), &device)
+                    .with_context(|| format!("--init {}", p.display()))?
+                    .0
+            }
+            None => AttentionModel::new(&cfg, &device),
+        };
+        (model, cfg, Progress::default(), Report::default())
+    };
+    let params = TrainParams {
+        epochs: args.epochs,
+        batch: args.batch,
+        lr: args.lr,
+        weight_decay: args.weight_decay,
+        warmup_steps: args.warmup_steps,
+        seed: args.seed,
+        ..TrainParams::default()
+    };
+    if params.batch == 0 || params.epochs == 0 || args.every == 0 {
+        bail!("--batch, --epochs and --every must be at least 1");
+    }
+    if !(0.0..1.0).contains(&args.val_split) {
+        bail!("--val-split must be in 0..1 (got {})", args.val_split);
+    }
+
+    // Data.
+    let input = cfg.input;
+    let plan_for = move |w: usize, h: usize| input.plan(w, h);
+    let reading = ProgressBar::new_spinner().with_style(
+        ProgressStyle::with_template("{spinner} reading recordings: {pos} frames ({per_sec})")
+            .unwrap_or_else(|_| ProgressStyle::default_spinner()),
+    );
+    let split = data::Split {
+        train: &args.recordings,
+        val: &args.val,
+        val_fraction: args.val_split,
+        every: args.every,
+    };
+    let set = data::load(&split, &plan_for, &mut || reading.inc(1))?;
+    reading.finish_and_clear();
+    if set.train.is_empty() || set.val.is_empty() {
+        bail!(
+            "{} training and {} validation examples: give more recordings, a smaller --every, or --val FILE",
+            set.train.len(),
+            set.val.len()
+        );
+    }
+    let Some(plan) = frame_plan(&args.recordings, &cfg) else {
+        bail!("no frames in the recordings");
+    };
+    let val: Vec<_> = set.val.iter().map(|h| h.example.clone()).collect();
+    eprintln!(
+        "{} training examples, {} held out ({} frames read; one in {}); model {} ({} parameters) at {}x{} on {}",
+        set.train.len(),
+        val.len(),
+        set.sources.iter().map(|s| s.frames).sum::<usize>(),
+        args.every,
+        args.preset,
+        AttentionModel::new(&cfg, &device).trainable_params(),
+        plan.padded.0,
+        plan.padded.1,
+        args.backend
+    );
+    let centre = baseline::centre_bias(&set.train, plan.scaled.0 * plan.scaled.1);
+    report.set_up(args, &set.sources, &cfg);
+    report.baselines = Some(HeldOut {
+        centre_bias: baseline::score(&set.val, plan.scaled, |_| Some(centre.clone())),
+        previous_map: baseline::score(&set.val, plan.scaled, baseline::previous),
+    });
+
+    // Training.
+    let mut trainer = Trainer::new(model, &plan, &params, &device);
+    if resuming {
+        trainer = trainer
+            .resume(&files.optimizer(), progress)
+            .map_err(|e| anyhow::anyhow!("--resume: {e}"))?;
+        eprintln!(
+            "resuming after epoch {} (step {})",
+            progress.epochs_done, progress.step
+        );
+    }
+    let total = trainer.total_steps(set.train.len()) as u64;
+    let bar = ProgressBar::new(total).with_style(
+        ProgressStyle::with_template(
+            "epoch {prefix} [{bar:30}] {pos}/{len} steps  loss {msg}  {per_sec}  ETA {eta}",
+        )
+        .unwrap_or_else(|_| ProgressStyle::default_bar())
+        .progress_chars("=> "),
+    );
+    bar.set_position(trainer.progress().step as u64);
+    let started = std::time::Instant::now();
+    while trainer.progress().epochs_done < params.epochs {
+        bar.set_prefix(format!(
+            "{}/{}",
+            trainer.progress().epochs_done + 1,
+            params.epochs
+        ));
+        let mut smooth = None::<f64>;
+        let epoch = trainer.epoch(&set.train, &val, |step, _, loss| {
+            let s = smooth.map_or(loss, |s| 0.9 * s + 0.1 * loss);
+            smooth = Some(s);
+            bar.set_position(step as u64);
+            bar.set_message(format!("{s:.5}"));
+        });
+        bar.suspend(|| print_epoch(&epoch));
+        save_epoch(&trainer, &cfg, &files, &epoch, &mut report)?;
+    }
+    bar.finish_and_clear();
+
+    // Held-out report with the best epoch's model.
+    let (best, _) = checkpoint::load(&files.best(), None, &device)?;
+    let model_scores = validate(&best, &val, &plan, &params, &device);
+    let baselines = report.baselines.clone().unwrap_or_default();
+    report.held_out_model = Some(model_scores);
+    report.train_secs += started.elapsed().as_secs_f64();
+    report.save(&args.out)?;
+    println!("{}", report::table(&model_scores, &baselines));
+    println!(
+        "checkpoint {} (best), {} (last); report {}, curves {}",
+        files.best().display(),
+        files.last().display(),
+        args.out.join("report.json").display(),
+        args.out.join("curves.png").display()
+    );
+    Ok(0)
+}
+
+/// The input plan of the first frame's size.
+fn frame_plan(
+    recordings: &[std::path::PathBuf],
+    cfg: &ModelConfig,
+) -> Option<gazeflow_attention::config::Plan> {
+    let mut size = None;
+    for r in recordings {
+        let rec = gazeflow_record::Recording::open(r).ok()?;
+        let t = gazeflow_dataset::topics(&rec).ok()?;
+        let first = rec.samples(|n| n == t.frame).ok()?.next()?.ok()?;
+        let info = gazeflow_msg::FrameInfo::parse(&first.sample.payload).ok()?;
+        size = Some((info.width as usize, info.height as usize));
+        break;
+    }
+    size.map(|(w, h)| cfg.input.plan(w, h))
+}
+
+fn print_epoch(e: &EpochReport) {
+    println!(
+        "epoch {:>3}  train loss {:.5}  val loss {:.5}  CC {:.3}  NSS {:.3}  KLD {:.3}  SIM {:.3}  {:.1} examples/s  lr {:.2e}",
+        e.epoch, e.train_loss, e.val.loss, e.val.cc, e.val.nss, e.val.kld, e.val.sim, e.examples_per_s, e.lr
+    );
+}
+
+/// After each epoch: the last checkpoint, the optimiser and progress for `--resume`, the best
+/// checkpoint by validation CC, and the report with its curves.
+fn save_epoch(
+    trainer: &Trainer,
+    cfg: &ModelConfig,
+    files: &RunFiles,
+    epoch: &EpochReport,
+    report: &mut Report,
+) -> Result<()> {
+    let model = trainer.model();
+    checkpoint::save(&model, cfg, &files.last())?;
+    trainer
+        .save_optimizer(&files.optimizer())
+        .map_err(anyhow::Error::msg)?;
+    let text = serde_json::to_string_pretty(&trainer.progress())?;
+    std::fs::write(files.progress(), text)
+        .with_context(|| format!("cannot write {}", files.progress().display()))?;
+    report.epochs.retain(|e| e.epoch < epoch.epoch);
+    report.epochs.push(*epoch);
+    if report.best_epoch.is_none_or(|b| {
+        report
+            .epochs
+            .iter()
+            .find(|e| e.epoch == b)
+            .is_none_or(|b| epoch.val.cc > b.val.cc)
+    }) {
+        report.best_epoch = Some(epoch.epoch);
+        checkpoint::save(&model, cfg, &files.best())?;
+    }
+    report.save(files.0)
+}

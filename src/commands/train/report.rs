@@ -1,0 +1,144 @@
+//! The training report: what was trained on what, every epoch's losses and validation scores,
+//! the held-out comparison with the baselines (`report.json`), and the curves (`curves.png`).
+
+use super::data::Source;
+use crate::cli::TrainAttentionArgs;
+use anyhow::{Context, Result};
+use gazeflow_attention::train::{EpochReport, Validation};
+use gazeflow_attention::ModelConfig;
+use gazeflow_plot::{Chart, Series};
+use std::path::Path;
+
+/// The baselines on the held-out examples.
+#[derive(Debug, Clone, Default, serde::Serialize, serde::Deserialize)]
+pub struct HeldOut {
+    /// The mean training map.
+    pub centre_bias: Validation,
+    /// The map recorded one frame before.
+    pub previous_map: Validation,
+}
+
+/// `report.json`.
+#[derive(Debug, Clone, Default, serde::Serialize, serde::Deserialize)]
+pub struct Report {
+    /// The command line that made the run.
+    pub command: String,
+    /// The model trained.
+    pub config: Option<ModelConfig>,
+    /// Recordings and their shares.
+    pub sources: Vec<Source>,
+    /// One entry per finished epoch.
+    pub epochs: Vec<EpochReport>,
+    /// The epoch with the best validation CC (the `best.bpk` checkpoint).
+    pub best_epoch: Option<usize>,
+    /// Baselines on the held-out examples.
+    pub baselines: Option<HeldOut>,
+    /// The best checkpoint on the held-out examples.
+    pub held_out_model: Option<Validation>,
+    /// Seconds spent training, over all resumed parts.
+    pub train_secs: f64,
+}
+
+impl Report {
+    /// Reads `DIR/report.json`.
+    pub fn load(dir: &Path) -> Option<Self> {
+        serde_json::from_str(&std::fs::read_to_string(dir.join("report.json")).ok()?).ok()
+    }
+
+    /// Records the run's inputs.
+    pub fn set_up(&mut self, args: &TrainAttentionArgs, sources: &[Source], cfg: &ModelConfig) {
+        if self.command.is_empty() || !args.resume {
+            self.command = std::env::args().collect::<Vec<_>>().join(" ");
+        }
+        let _ = args;
+        self.sources = sources.to_vec();
+        self.config = Some(cfg.clone());
+    }
+
+    /// Writes `DIR/report.json` and `DIR/curves.png`.
+    pub fn save(&self, dir: &Path) -> Result<()> {
+        let path = dir.join("report.json");
+        std::fs::write(&path, serde_json::to_string_pretty(self)?)
+            .with_context(|| format!("cannot write {}", path.display()))?;
+        gazeflow_plot::save_png(&self.charts(), 2, (560, 360), &dir.join("curves.png"))?;
+        Ok(())
+    }
+
+    fn charts(&self) -> Vec<Chart> {
+        let series = |name: &str, f: &dyn Fn(&EpochReport) -> f64| Series {
+            name: name.into(),
+            points: self.epochs.iter().map(|e| (e.epoch as f64, f(e))).collect(),
+        };
+        let flat = |name: &str, v: Option<f64>| Series {
+            name: name.into(),
+            points: match (v, self.epochs.first(), self.epochs.last()) {
+                (Some(v), Some(a), Some(b)) => vec![(a.epoch as f64, v), (b.epoch as f64, v)],
+                _ => Vec::new(),
+            },
+        };
+        let b = self.baselines.as_ref();
+        let chart = |title: &str, y: &str, s: Vec<Series>| Chart {
+            title: title.into(),
+            x_label: "epoch".into(),
+            y_label: y.into(),
+            series: s,
+        };
+        vec![
+            chart(
+                "Smooth L1 loss",
+                "loss",
+                vec![
+                    series("train", &|e| e.train_loss),
+                    series("validation", &|e| e.val.loss),
+                ],
+            ),
+            chart(
+                "CC (held out, higher is better)",
+                "CC",
+                vec![
+                    series("model", &|e| e.val.cc),
+                    flat("centre bias", b.map(|b| b.centre_bias.cc)),
+                    flat("previous map", b.map(|b| b.previous_map.cc)),
+                ],
+            ),
+            chart(
+                "NSS (held out, higher is better)",
+                "NSS",
+                vec![
+                    series("model", &|e| e.val.nss),
+                    flat("centre bias", b.map(|b| b.centre_bias.nss)),
+                    flat("previous map", b.map(|b| b.previous_map.nss)),
+                ],
+            ),
+            chart(
+                "KLD (held out, lower is better)",
+                "KLD",
+                vec![
+                    series("model", &|e| e.val.kld),
+                    flat("centre bias", b.map(|b| b.centre_bias.kld)),
+                    flat("previous map", b.map(|b| b.previous_map.kld)),
+                ],
+            ),
+        ]
+    }
+}
+
+/// The held-out comparison as a table.
+pub fn table(model: &Validation, b: &HeldOut) -> String {
+    let row = |name: &str, v: &Validation| {
+        format!(
+            "{name:<14} {:>7.3} {:>7.3} {:>7.3} {:>7.3}\n",
+            v.cc, v.nss, v.kld, v.sim
+        )
+    };
+    format!(
+        "held out        {:>7} {:>7} {:>7} {:>7}\n{}{}{}",
+        "CC",
+        "NSS",
+        "KLD",
+        "SIM",
+        row("model", model),
+        row("centre bias", &b.centre_bias),
+        row("previous map", &b.previous_map)
+    )
+}
