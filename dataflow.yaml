@@ -7,6 +7,9 @@
 # The gaze path is the paper's: the glasses' scene view and their gaze (in scene pixels) go to
 # the gaze projector, which registers each scene frame to the car frame on screen and publishes
 # per car frame the gaze in car pixels; the heatmap aggregator turns that into attention maps.
+# Beside it, attention-inference predicts the map from the car frame alone with the shipped
+# small model (models/attention-small.bpk, trained on simulator drives: models/README.md); on a
+# CPU it runs slower than the camera and skips to the newest frame.
 # The logger records the drive to recordings/<UTC time>.mcap (open it in Foxglove, or
 # `gazeflow mcap info FILE`), with the simulator's exact gaze (`gaze_truth`) beside the
 # projected one for checking.
@@ -32,6 +35,13 @@ nodes:
     inputs:
       gaze: {source: projector/points, queue_size: 8}
 
+  - id: attention
+    path: attention-inference       # attention without a human: the trained small model
+    params:
+      model: models/attention-small.bpk   # relative to where `gazeflow run` starts (the repo root)
+    inputs:
+      frame: {source: camera/frame, queue_size: 2, policy: drop_oldest}   # newest frame wins
+
   - id: check
     path: frame-check
     inputs:
@@ -53,3 +63,4 @@ nodes:
       labels: camera/labels
       expert: camera/expert
       attention: heatmap/attention
+      predicted: attention/attention

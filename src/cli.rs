@@ -280,6 +280,10 @@ pub struct TrainAttentionArgs {
     /// Model: small (CPU real time), resnet18, resnet34 (the paper's).
     #[arg(long, default_value = "small")]
     pub preset: String,
+    /// Input size: the scale of the cropped frame fed to the model (default: the preset's;
+    /// 1.0 = the paper's 848x320 crop, small uses 0.5).
+    #[arg(long)]
+    pub scale: Option<f32>,
     /// Start from these weights (a .bpk checkpoint, or an smp .safetensors for `--preset`).
     #[arg(long)]
     pub init: Option<std::path::PathBuf>,
@@ -356,6 +360,31 @@ pub struct SimRecordArgs {
 /// Benchmarks.
 #[derive(Debug, Subcommand)]
 pub enum BenchCommand {
+    /// Attention model: inference time per 848x480 frame for each configuration and one
+    /// training step at batch 16, on the CPU (flex) or a GPU (wgpu).
+    Attention {
+        /// One JSON object per case.
+        #[arg(long)]
+        json: bool,
+        /// Configurations to time for inference.
+        #[arg(long, value_delimiter = ',', default_value = "small,resnet18,resnet34")]
+        presets: Vec<String>,
+        /// Configurations to time one training step of (batch 16).
+        #[arg(long, value_delimiter = ',', default_value = "small")]
+        train: Vec<String>,
+        /// Device: flex (CPU) or wgpu (GPU, needs the `wgpu` feature).
+        #[arg(long, default_value = "flex")]
+        backend: String,
+        /// Timed frames per configuration (after one warm-up frame).
+        #[arg(long, default_value_t = 10)]
+        frames: usize,
+        /// Timed training steps (after one warm-up step).
+        #[arg(long, default_value_t = 3)]
+        steps: usize,
+        /// Examples per training step (the paper's 16).
+        #[arg(long, default_value_t = 16)]
+        batch: usize,
+    },
     /// Time per 848x480 attention-map frame with 16 focus points: this crate vs a naive version.
     Heatmap {
         /// One JSON object per case.

@@ -1,5 +1,6 @@
 //! `gazeflow bench NAME`: measurements that print a table, or one JSON object per case.
 
+pub mod attention;
 pub mod heatmap;
 pub mod logger;
 pub mod projector;

@@ -59,6 +59,21 @@ pub fn dispatch(cli: Cli) -> Result<i32> {
             SimCommand::Record(args) => sim_record::record(&args),
         },
         Command::Bench { which } => match which {
+            BenchCommand::Attention {
+                json,
+                presets,
+                train,
+                backend,
+                frames,
+                steps,
+                batch,
+            } => crate::bench::attention::main(
+                json,
+                &presets,
+                &backend,
+                (frames, steps, batch),
+                &train,
+            ),
             BenchCommand::Heatmap { json, frames } => crate::bench::heatmap::main(json, frames),
             BenchCommand::Sim { json, frames, seed } => crate::bench::sim::main(json, frames, seed),
             BenchCommand::Projector {

@@ -110,8 +110,10 @@ impl ModelConfig {
     }
 
     /// For CPU-only cars and laptops: ResNet18 at a quarter of the width, a narrow decoder and
-    /// the input at half resolution (424x160, padded to 448x160): 1,025,780 parameters, and
-    /// a quarter of the pixels.
+    /// the crop at a quarter of the resolution (212x80, padded to 224x96): 1,025,780
+    /// parameters on 1/13 of the paper's pixels. Attention maps are smooth (the aggregator's
+    /// Gaussians are tens of pixels wide), so the map loses little; on flex the cost of a
+    /// step follows the pixels (half resolution trained 3.5x slower).
     pub fn small() -> Self {
         Self {
             depth: Depth::ResNet18,
@@ -119,7 +121,7 @@ impl ModelConfig {
             decoder: [64, 32, 16, 16, 8],
             scse: true,
             input: InputGeometry {
-                scale: 0.5,
+                scale: 0.25,
                 ..InputGeometry::PAPER
             },
         }
@@ -153,7 +155,7 @@ mod tests {
         assert_eq!(p.crop, (848, 320));
         assert_eq!(p.padded, (864, 320));
         let s = ModelConfig::small().input.plan(848, 480);
-        assert_eq!(s.scaled, (424, 160));
-        assert_eq!(s.padded, (448, 160));
+        assert_eq!(s.scaled, (212, 80));
+        assert_eq!(s.padded, (224, 96));
     }
 }

@@ -217,7 +217,11 @@ mod tests {
 
     #[test]
     fn examples_are_cropped_and_scaled_in_eight_bits() {
-        let plan = crate::ModelConfig::small().input.plan(848, 480);
+        let half = InputGeometry {
+            scale: 0.5,
+            ..InputGeometry::PAPER
+        };
+        let plan = half.plan(848, 480);
         let mut mono = vec![0u8; 848 * 480];
         mono[..160 * 848].fill(200); // cropped away
         mono[(300 * 848)..(302 * 848)].fill(100); // rows 140..142 of the crop: row 70 scaled

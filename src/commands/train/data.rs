@@ -77,7 +77,7 @@ fn read(
         on_frame();
         let plan = plan_for(s.width, s.height);
         let this = crop_scale_u8(&s.attention, s.width, s.height, 1, &plan);
-        if index % every.max(1) == 0 {
+        if index.is_multiple_of(every.max(1)) {
             if let (Some(rgb), Some(target)) = (
                 crop_scale_u8(&s.rgb, s.width, s.height, 3, &plan),
                 this.clone(),

@@ -47,12 +47,18 @@ pub fn attention(args: &TrainAttentionArgs) -> Result<i32> {
         let report = Report::load(&args.out).unwrap_or_default();
         (model, cfg, progress, report)
     } else {
-        let cfg = ModelConfig::preset(&args.preset).with_context(|| {
+        let mut cfg = ModelConfig::preset(&args.preset).with_context(|| {
             format!(
                 "unknown preset `{}` (small, resnet18, resnet34)",
                 args.preset
             )
         })?;
+        if let Some(scale) = args.scale {
+            if !(0.05..=2.0).contains(&scale) {
+                bail!("--scale must be in 0.05..2 (got {scale})");
+            }
+            cfg.input.scale = scale;
+        }
         let model = match &args.init {
             Some(p) => {
                 checkpoint::load(p, Some(&cfg), &device)
@@ -145,6 +151,8 @@ pub fn attention(args: &TrainAttentionArgs) -> Result<i32> {
     );
     bar.set_position(trainer.progress().step as u64);
     let started = std::time::Instant::now();
+    let mut plain = started;
+    let first_step = trainer.progress().step;
     while trainer.progress().epochs_done < params.epochs {
         bar.set_prefix(format!(
             "{}/{}",
@@ -152,11 +160,22 @@ pub fn attention(args: &TrainAttentionArgs) -> Result<i32> {
             params.epochs
         ));
         let mut smooth = None::<f64>;
-        let epoch = trainer.epoch(&set.train, &val, |step, _, loss| {
+        let epoch = trainer.epoch(&set.train, &val, |step, total, loss| {
             let s = smooth.map_or(loss, |s| 0.9 * s + 0.1 * loss);
             smooth = Some(s);
             bar.set_position(step as u64);
             bar.set_message(format!("{s:.5}"));
+            // Not a terminal (a log file, CI): a plain line now and then instead of the bar.
+            if bar.is_hidden() && plain.elapsed().as_secs() >= 30 {
+                plain = std::time::Instant::now();
+                let done = step.saturating_sub(first_step).max(1) as f64;
+                let per_step = started.elapsed().as_secs_f64() / done;
+                eprintln!(
+                    "step {step}/{total}  loss {s:.5}  {:.2} examples/s  ETA {:.0} min",
+                    params.batch as f64 / per_step,
+                    per_step * total.saturating_sub(step) as f64 / 60.0
+                );
+            }
         });
         bar.suspend(|| print_epoch(&epoch));
         save_epoch(&trainer, &cfg, &files, &epoch, &mut report)?;
@@ -181,21 +200,16 @@ pub fn attention(args: &TrainAttentionArgs) -> Result<i32> {
     Ok(0)
 }
 
-/// The input plan of the first frame's size.
+/// The input plan of the first recording's frame size.
 fn frame_plan(
     recordings: &[std::path::PathBuf],
     cfg: &ModelConfig,
 ) -> Option<gazeflow_attention::config::Plan> {
-    let mut size = None;
-    for r in recordings {
-        let rec = gazeflow_record::Recording::open(r).ok()?;
-        let t = gazeflow_dataset::topics(&rec).ok()?;
-        let first = rec.samples(|n| n == t.frame).ok()?.next()?.ok()?;
-        let info = gazeflow_msg::FrameInfo::parse(&first.sample.payload).ok()?;
-        size = Some((info.width as usize, info.height as usize));
-        break;
-    }
-    size.map(|(w, h)| cfg.input.plan(w, h))
+    let rec = gazeflow_record::Recording::open(recordings.first()?).ok()?;
+    let t = gazeflow_dataset::topics(&rec).ok()?;
+    let first = rec.samples(|n| n == t.frame).ok()?.next()?.ok()?;
+    let info = gazeflow_msg::FrameInfo::parse(&first.sample.payload).ok()?;
+    Some(cfg.input.plan(info.width as usize, info.height as usize))
 }
 
 fn print_epoch(e: &EpochReport) {

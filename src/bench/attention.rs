@@ -1,0 +1,170 @@
+//! Attention model speed: inference per 848x480 frame (preprocess, forward, map back to the
+//! frame) for each configuration, and one training step at batch 16, on the chosen backend.
+
+use super::percentile;
+use anyhow::{Context, Result};
+use gazeflow_attention::predict::Predictor;
+use gazeflow_attention::train::{Example, TrainParams, Trainer};
+use gazeflow_attention::{backend, AttentionModel, ModelConfig};
+use serde::Serialize;
+use std::time::Instant;
+
+const WIDTH: usize = 848;
+const HEIGHT: usize = 480;
+
+#[derive(Serialize)]
+struct Case {
+    case: &'static str,
+    preset: String,
+    backend: String,
+    params: usize,
+    input: String,
+    batch: usize,
+    runs: usize,
+    ms_per_frame: f64,
+    p50_ms: f64,
+    p99_ms: f64,
+    fps: f64,
+}
+
+/// A frame with structure in it (content does not change the cost).
+fn frame() -> Vec<u8> {
+    (0..WIDTH * HEIGHT * 3)
+        .map(|i| ((i * 31 + (i / (WIDTH * 3)) * 7) % 251) as u8)
+        .collect()
+}
+
+fn case(
+    case: &'static str,
+    preset: &str,
+    backend: &str,
+    cfg: &ModelConfig,
+    batch: usize,
+    mut ms: Vec<f64>,
+) -> Case {
+    let runs = ms.len();
+    let mean = ms.iter().sum::<f64>() / runs.max(1) as f64;
+    ms.sort_by(f64::total_cmp);
+    let plan = cfg.input.plan(WIDTH, HEIGHT);
+    let per_frame = mean / batch as f64;
+    Case {
+        case,
+        preset: preset.into(),
+        backend: backend.into(),
+        params: AttentionModel::new(cfg, &gazeflow_attention::Device::flex()).trainable_params(),
+        input: format!("{}x{}", plan.padded.0, plan.padded.1),
+        batch,
+        runs,
+        ms_per_frame: per_frame,
+        p50_ms: percentile(&ms, 0.5),
+        p99_ms: percentile(&ms, 0.99),
+        fps: 1e3 / per_frame.max(1e-9),
+    }
+}
+
+/// Entry point of `gazeflow bench attention`.
+pub fn main(
+    json: bool,
+    presets: &[String],
+    backend_name: &str,
+    (frames, steps, batch): (usize, usize, usize),
+    train_presets: &[String],
+) -> Result<i32> {
+    anyhow::ensure!(
+        batch > 0 && steps > 0,
+        "--batch and --steps must be at least 1"
+    );
+    let device = backend::device(backend_name).map_err(anyhow::Error::msg)?;
+    let rgb = frame();
+    let mut cases = Vec::new();
+    for preset in presets {
+        let cfg =
+            ModelConfig::preset(preset).with_context(|| format!("unknown preset `{preset}`"))?;
+        let predictor = Predictor::new(
+            AttentionModel::new(&cfg, &device),
+            cfg.clone(),
+            device.clone(),
+        );
+        let mut map = vec![0u8; WIDTH * HEIGHT];
+        // One warm-up pass (allocations, kernel selection).
+        predictor.predict(&rgb, WIDTH, HEIGHT, WIDTH * 3, &mut map)?;
+        let mut ms = Vec::with_capacity(frames);
+        for _ in 0..frames {
+            let t = Instant::now();
+            predictor.predict(&rgb, WIDTH, HEIGHT, WIDTH * 3, &mut map)?;
+            ms.push(t.elapsed().as_secs_f64() * 1e3);
+        }
+        cases.push(case("inference", preset, backend_name, &cfg, 1, ms));
+    }
+    for preset in train_presets {
+        let cfg =
+            ModelConfig::preset(preset).with_context(|| format!("unknown preset `{preset}`"))?;
+        let plan = cfg.input.plan(WIDTH, HEIGHT);
+        let (sw, sh) = plan.scaled;
+        let params = TrainParams {
+            batch,
+            ..TrainParams::default()
+        };
+        let example = Example {
+            rgb: (0..sw * sh * 3).map(|i| (i % 251) as u8).collect(),
+            target: (0..sw * sh).map(|i| (i % 97) as u8).collect(),
+            fixations: vec![(sw / 2, sh / 2)],
+        };
+        // Warm-up step plus the measured ones, in one epoch.
+        let examples = vec![example; params.batch * (steps + 1)];
+        let mut trainer = Trainer::new(AttentionModel::new(&cfg, &device), &plan, &params, &device);
+        let mut ms = Vec::with_capacity(steps);
+        let mut last = Instant::now();
+        trainer.epoch(&examples, &[], |step, _, _| {
+            if step > 1 {
+                ms.push(last.elapsed().as_secs_f64() * 1e3);
+            }
+            last = Instant::now();
+        });
+        cases.push(case(
+            "train_step",
+            preset,
+            backend_name,
+            &cfg,
+            params.batch,
+            ms,
+        ));
+    }
+    if json {
+        for c in &cases {
+            println!("{}", serde_json::to_string(c)?);
+        }
+    } else {
+        println!("attention model on {backend_name}: inference per {WIDTH}x{HEIGHT} frame (crop, scale, forward, map back), training step = forward + backward + AdamW");
+        println!(
+            "{:<11} {:<9} {:>11} {:>8} {:>6} {:>5} {:>13} {:>9} {:>9} {:>8}",
+            "case",
+            "preset",
+            "params",
+            "input",
+            "batch",
+            "runs",
+            "ms_per_frame",
+            "p50_ms",
+            "p99_ms",
+            "fps"
+        );
+        for c in &cases {
+            println!(
+                "{:<11} {:<9} {:>11} {:>8} {:>6} {:>5} {:>13.1} {:>9.1} {:>9.1} {:>8.2}",
+                c.case,
+                c.preset,
+                c.params,
+                c.input,
+                c.batch,
+                c.runs,
+                c.ms_per_frame,
+                c.p50_ms,
+                c.p99_ms,
+                c.fps
+            );
+        }
+        println!("(train_step: p50_ms/p99_ms per step of the whole batch; ms_per_frame and fps per example)");
+    }
+    Ok(0)
+}
