@@ -126,6 +126,12 @@ pub enum Command {
         #[arg(long)]
         graph: Option<String>,
     },
+    /// Train a model on recordings (the attention model; the detector and policy follow).
+    Train {
+        /// What to train.
+        #[command(subcommand)]
+        which: TrainCommand,
+    },
     /// Saliency metrics of a predicted attention map against a recorded one (image files):
     /// KLD, CC, SIM, and NSS at fixations; the prediction is resized to the recording first.
     Metrics {
@@ -244,6 +250,72 @@ pub enum GazeCommand {
     },
 }
 
+/// Models `gazeflow train` trains.
+#[derive(Debug, Subcommand)]
+pub enum TrainCommand {
+    /// The attention model (U-Net++ with scSE) on MCAP recordings with frames and gaze, with
+    /// the paper's recipe: Smooth L1, AdamW 3e-4 / 5e-5, warm-up + cosine, batch 16, flip and
+    /// HSV jitter. Writes RUN/last.bpk, RUN/best.bpk (best validation CC), RUN/report.json and
+    /// RUN/curves.png; `--resume` continues RUN where it stopped.
+    Attention(TrainAttentionArgs),
+}
+
+/// Options of `gazeflow train attention`.
+#[derive(Debug, clap::Args)]
+pub struct TrainAttentionArgs {
+    /// Recordings to train on (`gazeflow sim record`, or a logger's recording with
+    /// `camera/frame` and gaze).
+    #[arg(required = true)]
+    pub recordings: Vec<std::path::PathBuf>,
+    /// Held-out recordings for validation and the report; without them the last `--val-split`
+    /// of each recording's time is held out (with a 1 s gap), never random frames.
+    #[arg(long, num_args = 1..)]
+    pub val: Vec<std::path::PathBuf>,
+    /// Fraction of each recording's time held out when no `--val` is given.
+    #[arg(long, default_value_t = 0.2)]
+    pub val_split: f64,
+    /// Use one frame in N (neighbouring frames are near copies).
+    #[arg(long, default_value_t = 3)]
+    pub every: usize,
+    /// Model: small (CPU real time), resnet18, resnet34 (the paper's).
+    #[arg(long, default_value = "small")]
+    pub preset: String,
+    /// Input size: the scale of the cropped frame fed to the model (default: the preset's;
+    /// 1.0 = the paper's 848x320 crop, small uses 0.5).
+    #[arg(long)]
+    pub scale: Option<f32>,
+    /// Start from these weights (a .bpk checkpoint, or an smp .safetensors for `--preset`).
+    #[arg(long)]
+    pub init: Option<std::path::PathBuf>,
+    /// Passes over the training examples.
+    #[arg(long, default_value_t = 60)]
+    pub epochs: usize,
+    /// Examples per optimiser step.
+    #[arg(long, default_value_t = 16)]
+    pub batch: usize,
+    /// Peak learning rate (AdamW).
+    #[arg(long, default_value_t = 3e-4)]
+    pub lr: f64,
+    /// AdamW weight decay.
+    #[arg(long, default_value_t = 5e-5)]
+    pub weight_decay: f32,
+    /// Steps of linear warm-up before the cosine decay.
+    #[arg(long, default_value_t = 50)]
+    pub warmup_steps: usize,
+    /// Seed of shuffling and augmentation (same seed and data: same run).
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Device: flex (CPU) or wgpu (GPU, needs the `wgpu` feature).
+    #[arg(long, default_value = "flex")]
+    pub backend: String,
+    /// The run folder.
+    #[arg(long, default_value = "runs/attention")]
+    pub out: std::path::PathBuf,
+    /// Continue the run in `--out` from its last epoch (same data and options).
+    #[arg(long)]
+    pub resume: bool,
+}
+
 /// Simulator tools.
 #[derive(Debug, Subcommand)]
 pub enum SimCommand {
@@ -288,6 +360,31 @@ pub struct SimRecordArgs {
 /// Benchmarks.
 #[derive(Debug, Subcommand)]
 pub enum BenchCommand {
+    /// Attention model: inference time per 848x480 frame for each configuration and one
+    /// training step at batch 16, on the CPU (flex) or a GPU (wgpu).
+    Attention {
+        /// One JSON object per case.
+        #[arg(long)]
+        json: bool,
+        /// Configurations to time for inference.
+        #[arg(long, value_delimiter = ',', default_value = "small,resnet18,resnet34")]
+        presets: Vec<String>,
+        /// Configurations to time one training step of (batch 16).
+        #[arg(long, value_delimiter = ',', default_value = "small")]
+        train: Vec<String>,
+        /// Device: flex (CPU) or wgpu (GPU, needs the `wgpu` feature).
+        #[arg(long, default_value = "flex")]
+        backend: String,
+        /// Timed frames per configuration (after one warm-up frame).
+        #[arg(long, default_value_t = 10)]
+        frames: usize,
+        /// Timed training steps (after one warm-up step).
+        #[arg(long, default_value_t = 3)]
+        steps: usize,
+        /// Examples per training step (the paper's 16).
+        #[arg(long, default_value_t = 16)]
+        batch: usize,
+    },
     /// Time per 848x480 attention-map frame with 16 focus points: this crate vs a naive version.
     Heatmap {
         /// One JSON object per case.

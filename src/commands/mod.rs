@@ -8,8 +8,9 @@ mod metrics;
 mod replay;
 mod run;
 pub(crate) mod sim_record;
+mod train;
 
-use crate::cli::{BenchCommand, Cli, Command, GazeCommand, McapCommand, SimCommand};
+use crate::cli::{BenchCommand, Cli, Command, GazeCommand, McapCommand, SimCommand, TrainCommand};
 use anyhow::Result;
 
 /// Runs the chosen subcommand.
@@ -42,6 +43,9 @@ pub fn dispatch(cli: Cli) -> Result<i32> {
             McapCommand::Info { file, json } => mcap::info(&file, json),
             McapCommand::Recover { input, output } => mcap::recover(&input, &output),
         },
+        Command::Train { which } => match which {
+            TrainCommand::Attention(args) => train::attention(&args),
+        },
         Command::Metrics {
             pred,
             gt,
@@ -55,6 +59,21 @@ pub fn dispatch(cli: Cli) -> Result<i32> {
             SimCommand::Record(args) => sim_record::record(&args),
         },
         Command::Bench { which } => match which {
+            BenchCommand::Attention {
+                json,
+                presets,
+                train,
+                backend,
+                frames,
+                steps,
+                batch,
+            } => crate::bench::attention::main(
+                json,
+                &presets,
+                &backend,
+                (frames, steps, batch),
+                &train,
+            ),
             BenchCommand::Heatmap { json, frames } => crate::bench::heatmap::main(json, frames),
             BenchCommand::Sim { json, frames, seed } => crate::bench::sim::main(json, frames, seed),
             BenchCommand::Projector {
