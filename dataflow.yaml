@@ -39,6 +39,8 @@ nodes:
     path: attention-inference       # attention without a human: the trained small model
     params:
       model: models/attention-small.bpk   # relative to where `gazeflow run` starts (the repo root)
+    env:
+      RAYON_NUM_THREADS: "1"    # leave the other core of a 2-core machine to camera and projector
     inputs:
       frame: {source: camera/frame, queue_size: 2, policy: drop_oldest}   # newest frame wins
 
