@@ -281,9 +281,13 @@ pub struct TrainAttentionArgs {
     #[arg(long, default_value = "small")]
     pub preset: String,
     /// Input size: the scale of the cropped frame fed to the model (default: the preset's;
-    /// 1.0 = the paper's 848x320 crop, small uses 0.5).
+    /// 1.0 = the paper's 848x320 crop, small uses 0.25).
     #[arg(long)]
     pub scale: Option<f32>,
+    /// Leave out the learned centre prior (the small preset adds one, set to the training
+    /// data's mean map before the first step; the paper's presets have none).
+    #[arg(long)]
+    pub no_prior: bool,
     /// Start from these weights (a .bpk checkpoint, or an smp .safetensors for `--preset`).
     #[arg(long)]
     pub init: Option<std::path::PathBuf>,

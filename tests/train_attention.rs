@@ -112,13 +112,26 @@ fn a_run_reports_resumes_and_its_checkpoint_loads() {
         (progress["epochs_done"].as_u64(), progress["step"].as_u64()),
         (Some(2), Some(6))
     );
-    let (_, cfg) = gazeflow_attention::checkpoint::load(
+    let (best, cfg) = gazeflow_attention::checkpoint::load(
         &run.join("best.bpk"),
         None,
         &gazeflow_attention::Device::flex(),
     )
     .expect("best checkpoint loads");
     assert_eq!(cfg.input.scale, 0.125, "--scale is the model's input size");
+    // 106x40 padded to 128x64; the prior starts as the training data's mean map.
+    assert_eq!(
+        cfg.prior,
+        Some([64, 128]),
+        "the prior follows the input size"
+    );
+    let peak: f32 = best
+        .centre_prior
+        .expect("the small preset has a centre prior")
+        .val()
+        .max()
+        .into_scalar();
+    assert!(peak > 0.05, "prior peak {peak}: not set from the data");
 
     // Resume to a third epoch: the first two stay as they were, the schedule goes on.
     let mut args = vec![
@@ -157,12 +170,17 @@ fn a_split_by_time_keeps_a_gap_and_bad_input_is_named() {
         "0.5",
         "--epochs",
         "1",
+        "--no-prior",
         "--out",
         run.to_str().expect("utf8"),
     ];
     args.extend_from_slice(SMALL);
     let out = train(&dir, &args);
     assert!(out.status.success(), "{}", text(&out));
+    assert!(
+        json(&run.join("last.json"))["prior"].is_null(),
+        "--no-prior leaves the prior out"
+    );
     let src = &json(&run.join("report.json"))["sources"][0];
     let (tr, va) = (
         src["train"].as_u64().unwrap_or(0),
@@ -227,7 +245,7 @@ fn bench_attention_prints_one_json_object_per_case() {
         (Some("inference"), Some("train_step"))
     );
     for l in &lines {
-        assert_eq!(l["params"], 1_025_780);
+        assert_eq!(l["params"], 1_047_284);
         assert!(l["ms_per_frame"].as_f64().is_some_and(|v| v > 0.0), "{l}");
         assert!(l["fps"].as_f64().is_some_and(|v| v > 0.0), "{l}");
     }

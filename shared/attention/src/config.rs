@@ -87,6 +87,12 @@ pub struct ModelConfig {
     pub scse: bool,
     /// Input handling.
     pub input: InputGeometry,
+    /// `[height, width]` of a learned centre prior added to the output (as DeepGaze adds a
+    /// centre bias): where drivers look whatever the image shows, so a small network spends
+    /// its capacity on what the image adds. `None` in the paper's configurations (smp has no
+    /// such layer, so their checkpoints stay importable).
+    #[serde(default)]
+    pub prior: Option<[usize; 2]>,
 }
 
 impl ModelConfig {
@@ -98,6 +104,7 @@ impl ModelConfig {
             decoder: [256, 128, 64, 32, 16],
             scse: true,
             input: InputGeometry::PAPER,
+            prior: None,
         }
     }
 
@@ -109,11 +116,12 @@ impl ModelConfig {
         }
     }
 
-    /// For CPU-only cars and laptops: ResNet18 at a quarter of the width, a narrow decoder and
-    /// the crop at a quarter of the resolution (212x80, padded to 224x96): 1,025,780
-    /// parameters on 1/13 of the paper's pixels. Attention maps are smooth (the aggregator's
-    /// Gaussians are tens of pixels wide), so the map loses little; on flex the cost of a
-    /// step follows the pixels (half resolution trained 3.5x slower).
+    /// For CPU-only cars and laptops: ResNet18 at a quarter of the width, a narrow decoder, a
+    /// learned centre prior, and the crop at a quarter of the resolution (212x80, padded to
+    /// 224x96): 1,047,284 parameters (21,504 of them the prior) on 1/13 of the paper's pixels.
+    /// Attention maps are smooth (the aggregator's Gaussians are tens of pixels wide), so the
+    /// map loses little; on flex the cost of a step follows the pixels (half resolution
+    /// trained 3.5x slower).
     pub fn small() -> Self {
         Self {
             depth: Depth::ResNet18,
@@ -124,6 +132,7 @@ impl ModelConfig {
                 scale: 0.25,
                 ..InputGeometry::PAPER
             },
+            prior: Some([96, 224]),
         }
     }
 

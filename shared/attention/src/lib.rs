@@ -16,6 +16,7 @@ pub mod resnet;
 pub mod scse;
 pub mod train;
 pub mod unetpp;
+pub mod validation;
 
 pub use burn::tensor::Device;
 pub use config::ModelConfig;

@@ -7,6 +7,7 @@ use crate::augment::{flip_h, hsv_jitter, Hsv, Rng};
 use crate::config::Plan;
 use crate::input::{MEAN, STD};
 use crate::model::AttentionModel;
+pub use crate::validation::{validate, ScoreSum, Validation};
 use burn::module::Module;
 use burn::nn::loss::{Reduction, SmoothL1LossConfig};
 use burn::optim::{AdamWConfig, GradientsParams};
@@ -117,98 +118,6 @@ pub fn batch(
         Tensor::from_data(TensorData::new(x, [n, 3, ph, pw]), device),
         Tensor::from_data(TensorData::new(t, [n, 1, ph, pw]), device),
     )
-}
-
-/// Mean validation scores.
-#[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize, serde::Deserialize)]
-pub struct Validation {
-    /// Mean Smooth L1 loss.
-    pub loss: f64,
-    /// Mean KLD.
-    pub kld: f64,
-    /// Mean CC.
-    pub cc: f64,
-    /// Mean NSS over examples with fixations.
-    pub nss: f64,
-    /// Mean SIM.
-    pub sim: f64,
-}
-
-/// Scores `model` on `examples` (no augmentation, inference mode).
-pub fn validate(
-    model: &AttentionModel,
-    examples: &[Example],
-    plan: &Plan,
-    params: &TrainParams,
-    device: &Device,
-) -> Validation {
-    let (sw, sh) = plan.scaled;
-    let (pw, _) = plan.padded;
-    let loss_fn = SmoothL1LossConfig::new().init();
-    let mut v = Validation::default();
-    let (mut n, mut n_nss) = (0usize, 0usize);
-    for chunk in (0..examples.len())
-        .collect::<Vec<_>>()
-        .chunks(params.batch.max(1))
-    {
-        let (x, t) = batch(examples, chunk, plan, params, None, device);
-        let y = model.forward(x);
-        let loss: f32 = loss_fn
-            .forward_with_reduction(y.clone(), t, Reduction::Mean)
-            .into_scalar();
-        v.loss += loss as f64 * chunk.len() as f64;
-        let Ok(out) = y.into_data().try_to_vec::<f32>() else {
-            continue;
-        };
-        let per = out.len() / chunk.len();
-        for (b, &i) in chunk.iter().enumerate() {
-            let plane = &out[b * per..(b + 1) * per];
-            let pred: Vec<f32> = (0..sh)
-                .flat_map(|yy| {
-                    plane[yy * pw..yy * pw + sw]
-                        .iter()
-                        .map(|p| p.clamp(0.0, 1.0))
-                })
-                .collect();
-            let gt: Vec<f32> = examples[i]
-                .target
-                .iter()
-                .map(|&g| g as f32 / 255.0)
-                .collect();
-            let (p_map, g_map) = (
-                gazeflow_saliency::Map {
-                    width: sw,
-                    height: sh,
-                    values: &pred,
-                },
-                gazeflow_saliency::Map {
-                    width: sw,
-                    height: sh,
-                    values: &gt,
-                },
-            );
-            // Same sizes by construction.
-            let Ok(s) = gazeflow_saliency::scores(&p_map, &g_map, &examples[i].fixations) else {
-                continue;
-            };
-            v.kld += s.kld;
-            v.cc += s.cc;
-            v.sim += s.sim;
-            if let Some(x) = s.nss {
-                v.nss += x;
-                n_nss += 1;
-            }
-            n += 1;
-        }
-    }
-    let k = n.max(1) as f64;
-    Validation {
-        loss: v.loss / examples.len().max(1) as f64,
-        kld: v.kld / k,
-        cc: v.cc / k,
-        nss: v.nss / n_nss.max(1) as f64,
-        sim: v.sim / k,
-    }
 }
 
 /// One epoch's outcome.

@@ -55,7 +55,12 @@ fn the_small_model_keeps_the_input_size_and_is_small() {
     let model = AttentionModel::new(&cfg, &d);
     let n = model.trainable_params();
     // 25x fewer than the paper's ResNet34 model (documented in ModelConfig::small).
-    assert_eq!(n, 1_025_780, "small model parameters");
+    assert_eq!(n, 1_047_284, "small model parameters");
+    assert_eq!(
+        model.centre_prior.as_ref().map(|p| p.num_params()),
+        Some(96 * 224),
+        "the prior covers the padded input of an 848x480 frame"
+    );
     let x = Tensor::<4>::zeros([1, 3, 64, 96], &d);
     assert_eq!(model.forward(x).dims(), [1, 1, 64, 96]);
 }
@@ -67,6 +72,58 @@ fn set(conv: &mut burn::nn::conv::Conv2d, w: Vec<f32>, b: Vec<f32>, d: &Device) 
         TensorData::new(b, [o]),
         d,
     )));
+}
+
+#[test]
+fn the_centre_prior_is_added_and_follows_the_input_size() {
+    let d = cpu();
+    let mut cfg = ModelConfig::small();
+    cfg.prior = Some([32, 64]);
+    let mut model = AttentionModel::new(&cfg, &d);
+    // Silence the network, so the output is the prior alone.
+    let [o, i, kh, kw] = model.segmentation_head.weight.val().dims();
+    set(
+        &mut model.segmentation_head,
+        vec![0.0; o * i * kh * kw],
+        vec![0.0],
+        &d,
+    );
+    let (w, h) = (60usize, 30usize);
+    let map: Vec<f32> = (0..w * h).map(|k| (k % 7) as f32 / 10.0).collect();
+    let model = model.with_centre_prior(&map, (w, h), (64, 32));
+    let out: Vec<f32> = model
+        .forward(Tensor::<4>::zeros([2, 3, 32, 64], &d))
+        .into_data()
+        .try_to_vec()
+        .expect("f32");
+    assert_eq!(out.len(), 2 * 32 * 64);
+    for b in 0..2 {
+        for y in 0..32 {
+            for x in 0..64 {
+                let want = if x < w && y < h { map[y * w + x] } else { 0.0 };
+                let got = out[b * 32 * 64 + y * 64 + x];
+                assert!(
+                    (got - want).abs() < 1e-6,
+                    "b {b} ({x},{y}): {got} vs {want}"
+                );
+            }
+        }
+    }
+    // Another input size gets the prior resized, not cut or repeated.
+    let big: Vec<f32> = model
+        .forward(Tensor::<4>::zeros([1, 3, 64, 128], &d))
+        .into_data()
+        .try_to_vec()
+        .expect("f32");
+    assert_eq!(big.len(), 64 * 128);
+    let mean = |v: &[f32]| v.iter().sum::<f32>() / v.len() as f32;
+    assert!(
+        (mean(&big) - mean(&out)).abs() < 0.02,
+        "{} vs {}",
+        mean(&big),
+        mean(&out)
+    );
+    assert!(big.iter().all(|&v| (-1e-5..=0.6 + 1e-5).contains(&v)));
 }
 
 #[test]

@@ -17,6 +17,7 @@ fn tiny() -> ModelConfig {
             scale: 1.0,
             multiple: 32,
         },
+        prior: None,
     }
 }
 

@@ -4,8 +4,7 @@
 //! model, one frame late). Scored at the model's scaled size, as the model is.
 
 use super::data::Held;
-use gazeflow_attention::train::{Example, Validation};
-use gazeflow_saliency::{scores, Map};
+use gazeflow_attention::train::{Example, ScoreSum, Validation};
 
 /// The mean training target (0..1), `len` pixels.
 pub fn centre_bias(train: &[Example], len: usize) -> Vec<f32> {
@@ -20,14 +19,13 @@ pub fn centre_bias(train: &[Example], len: usize) -> Vec<f32> {
 }
 
 /// Mean scores of the map `map_for` gives each held-out example (examples it gives none are
-/// left out), with the Smooth L1 loss (beta 1) as the training loss measures it.
+/// left out), through the same sums as the model's validation.
 pub fn score(
     val: &[Held],
-    (w, h): (usize, usize),
+    size: (usize, usize),
     map_for: impl Fn(&Held) -> Option<Vec<f32>>,
 ) -> Validation {
-    let mut v = Validation::default();
-    let (mut n, mut n_nss) = (0usize, 0usize);
+    let mut sums = ScoreSum::default();
     for held in val {
         let Some(pred) = map_for(held) else { continue };
         let gt: Vec<f32> = held
@@ -36,52 +34,9 @@ pub fn score(
             .iter()
             .map(|&g| g as f32 / 255.0)
             .collect();
-        let (p, g) = (
-            Map {
-                width: w,
-                height: h,
-                values: &pred,
-            },
-            Map {
-                width: w,
-                height: h,
-                values: &gt,
-            },
-        );
-        let Ok(s) = scores(&p, &g, &held.example.fixations) else {
-            continue;
-        };
-        let loss: f64 = pred
-            .iter()
-            .zip(&gt)
-            .map(|(a, b)| {
-                let d = (a - b).abs() as f64;
-                if d < 1.0 {
-                    0.5 * d * d
-                } else {
-                    d - 0.5
-                }
-            })
-            .sum::<f64>()
-            / gt.len().max(1) as f64;
-        v.loss += loss;
-        v.kld += s.kld;
-        v.cc += s.cc;
-        v.sim += s.sim;
-        if let Some(x) = s.nss {
-            v.nss += x;
-            n_nss += 1;
-        }
-        n += 1;
+        sums.add(&pred, &gt, size, &held.example.fixations);
     }
-    let k = n.max(1) as f64;
-    Validation {
-        loss: v.loss / k,
-        kld: v.kld / k,
-        cc: v.cc / k,
-        nss: v.nss / n_nss.max(1) as f64,
-        sim: v.sim / k,
-    }
+    sums.mean()
 }
 
 /// The previous frame's recorded map as a prediction.

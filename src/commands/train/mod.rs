@@ -37,7 +37,8 @@ pub fn attention(args: &TrainAttentionArgs) -> Result<i32> {
     let device = backend::device(&args.backend).map_err(anyhow::Error::msg)?;
     let files = RunFiles(&args.out);
     let resuming = args.resume;
-    let (model, cfg, progress, mut report) = if resuming {
+    let mut new_prior = false;
+    let (mut model, mut cfg, progress, mut report) = if resuming {
         let (model, cfg) = checkpoint::load(&files.last(), None, &device)
             .with_context(|| format!("--resume: no run to continue in {}", args.out.display()))?;
         let text = std::fs::read_to_string(files.progress())
@@ -59,13 +60,25 @@ pub fn attention(args: &TrainAttentionArgs) -> Result<i32> {
             }
             cfg.input.scale = scale;
         }
+        if args.no_prior {
+            cfg.prior = None;
+        }
         let model = match &args.init {
             Some(p) => {
-                checkpoint::load(p, Some(&cfg), &device)
+                let mut model = checkpoint::load(p, Some(&cfg), &device)
                     .with_context(|| format!("--init {}", p.display()))?
-                    .0
+                    .0;
+                // A checkpoint from before the prior: the network's weights, a new prior.
+                if model.centre_prior.is_none() {
+                    model.centre_prior = AttentionModel::new(&cfg, &device).centre_prior;
+                    new_prior = true;
+                }
+                model
             }
-            None => AttentionModel::new(&cfg, &device),
+            None => {
+                new_prior = true;
+                AttentionModel::new(&cfg, &device)
+            }
         };
         (model, cfg, Progress::default(), Report::default())
     };
@@ -124,6 +137,11 @@ pub fn attention(args: &TrainAttentionArgs) -> Result<i32> {
         args.backend
     );
     let centre = baseline::centre_bias(&set.train, plan.scaled.0 * plan.scaled.1);
+    if new_prior && cfg.prior.is_some() {
+        // The network starts as good as the centre bias and learns what the image adds.
+        cfg.prior = Some([plan.padded.1, plan.padded.0]);
+        model = model.with_centre_prior(&centre, plan.scaled, plan.padded);
+    }
     report.set_up(args, &set.sources, &cfg);
     report.baselines = Some(HeldOut {
         centre_bias: baseline::score(&set.val, plan.scaled, |_| Some(centre.clone())),
