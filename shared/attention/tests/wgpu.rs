@@ -57,6 +57,7 @@ fn flex_and_wgpu_agree_on_the_shipped_model() {
         cpu.iter().any(|&v| v > 0),
         "the model predicts something on this frame"
     );
+    eprintln!("flex vs wgpu: largest difference {worst}/255, mean {mean:.4}");
     // mono8 rounding plus float order differences: at most a step or two anywhere.
     assert!(
         worst <= 2,
