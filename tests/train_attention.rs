@@ -157,6 +157,46 @@ fn a_run_reports_resumes_and_its_checkpoint_loads() {
     assert_eq!(again.len(), 3);
     assert_eq!(again[..2], epochs[..]);
     assert_eq!(json(&run.join("progress.json"))["step"], 9);
+
+    // From that checkpoint without its prior: the saved model and its config agree.
+    let plain = dir.path.join("plain");
+    let best = run.join("best.bpk");
+    let mut args = vec![
+        a.as_str(),
+        "--val",
+        b.as_str(),
+        "--epochs",
+        "1",
+        "--init",
+        best.to_str().expect("utf8"),
+        "--no-prior",
+        "--out",
+        plain.to_str().expect("utf8"),
+    ];
+    args.extend_from_slice(SMALL);
+    let out = train(&dir, &args);
+    assert!(out.status.success(), "{}", text(&out));
+    let (model, cfg) = gazeflow_attention::checkpoint::load(
+        &plain.join("last.bpk"),
+        None,
+        &gazeflow_attention::Device::flex(),
+    )
+    .expect("checkpoint without a prior loads");
+    assert_eq!(cfg.prior, None);
+    assert!(model.centre_prior.is_none());
+    // The saved model is the one that was trained and scored (the report scores the reloaded
+    // best checkpoint, the epoch line the model in memory).
+    let report = json(&plain.join("report.json"));
+    let (reloaded, trained) = (
+        report["held_out_model"]["cc"].as_f64().unwrap_or(f64::NAN),
+        report["epochs"][0]["val"]["cc"]
+            .as_f64()
+            .unwrap_or(f64::NAN),
+    );
+    assert!(
+        (reloaded - trained).abs() < 1e-6,
+        "reloaded CC {reloaded} vs trained {trained}"
+    );
 }
 
 #[test]

@@ -68,10 +68,19 @@ pub fn attention(args: &TrainAttentionArgs) -> Result<i32> {
                 let mut model = checkpoint::load(p, Some(&cfg), &device)
                     .with_context(|| format!("--init {}", p.display()))?
                     .0;
-                // A checkpoint from before the prior: the network's weights, a new prior.
-                if model.centre_prior.is_none() {
-                    model.centre_prior = AttentionModel::new(&cfg, &device).centre_prior;
-                    new_prior = true;
+                match (cfg.prior, &model.centre_prior) {
+                    // --no-prior: the network's weights only.
+                    (None, _) => model.centre_prior = None,
+                    // A checkpoint from before the prior: its weights, a new prior.
+                    (Some(_), None) => {
+                        model.centre_prior = AttentionModel::new(&cfg, &device).centre_prior;
+                        new_prior = true;
+                    }
+                    // Its own prior goes on training, at its own size.
+                    (Some(_), Some(p)) => {
+                        let [_, _, h, w] = p.val().dims();
+                        cfg.prior = Some([h, w]);
+                    }
                 }
                 model
             }
