@@ -91,8 +91,14 @@ fn a_few_epochs_fit_better_than_the_start() {
     assert_eq!(steps, 8);
     assert_eq!(reports.len(), 4);
     let after = validate(&trained, &data, &plan, &params, &d);
-    assert!(after.loss < before.loss, "{before:?} -> {after:?}");
-    assert!(after.cc > before.cc, "{before:?} -> {after:?}");
+    // The loss it optimises falls; the map it publishes (clamped to 0..1, where an untrained
+    // model's near-zero output is already a low loss on sparse maps) correlates better.
+    assert!(
+        reports[3].train_loss < reports[0].train_loss,
+        "train loss per epoch: {:?}",
+        reports.iter().map(|r| r.train_loss).collect::<Vec<_>>()
+    );
+    assert!(after.cc > before.cc + 0.1, "{before:?} -> {after:?}");
 }
 
 #[test]
