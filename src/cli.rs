@@ -51,6 +51,14 @@ pub struct RunArgs {
     /// settings from `gazeflow env FILE --node NODE`.
     #[arg(long, value_name = "NODE")]
     pub skip: Vec<String>,
+    /// Run only the nodes placed on this machine (see `machines:`), linked to the other
+    /// machines over zenoh. Without it every node runs here.
+    #[arg(long, value_name = "NAME")]
+    pub machine: Option<String>,
+    /// With --machine: seconds the start waits for the other machines before starting anyway
+    /// (their edges start when they connect).
+    #[arg(long, value_name = "SECONDS", default_value_t = 30.0)]
+    pub remote_wait: f64,
 }
 
 /// Output format of `gazeflow graph`.
@@ -74,11 +82,15 @@ pub enum Command {
         #[command(flatten)]
         run: RunArgs,
     },
-    /// Check a graph without running it; exit 1 on any error.
+    /// Check a graph without running it; exit 1 on any error. With --machine, also try that
+    /// machine's zenoh endpoints (listen here, reach the others).
     Check {
         /// The graph.
         #[command(flatten)]
         graph: GraphArgs,
+        /// Also check that this machine can listen on its endpoints and reach its peers.
+        #[arg(long, value_name = "NAME")]
+        machine: Option<String>,
     },
     /// Print the graph as Mermaid or DOT (machines as clusters).
     Graph {

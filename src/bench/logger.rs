@@ -223,6 +223,8 @@ fn graph_case(
         echo: false,
         workdir: dir.to_owned(),
         skip: Vec::new(),
+        machine: None,
+        remote_wait: 0.0,
     };
     launcher::run(&graph, &manifests, &opts)?;
     let rec = Recording::open(&file)?;

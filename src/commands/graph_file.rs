@@ -33,19 +33,97 @@ pub fn load_checked(args: &GraphArgs) -> Option<(Graph, Manifests)> {
 }
 
 /// `gazeflow check`.
-pub fn check_command(args: &GraphArgs) -> Result<i32> {
-    match load_checked(args) {
-        Some((graph, _)) => {
-            let edges: usize = graph.nodes.iter().map(|n| n.inputs.len()).sum();
-            println!(
-                "{}: ok ({} nodes, {edges} inputs)",
-                args.file.display(),
-                graph.nodes.len()
-            );
-            Ok(0)
-        }
-        None => Ok(1),
+pub fn check_command(args: &GraphArgs, machine: Option<&str>) -> Result<i32> {
+    let Some((graph, _)) = load_checked(args) else {
+        return Ok(1);
+    };
+    let edges: usize = graph.nodes.iter().map(|n| n.inputs.len()).sum();
+    println!(
+        "{}: ok ({} nodes, {edges} inputs)",
+        args.file.display(),
+        graph.nodes.len()
+    );
+    match machine {
+        Some(m) => check_machine(&graph, m),
+        None => Ok(0),
     }
+}
+
+/// `gazeflow check --machine NAME`: this machine's part, and whether its endpoints work.
+fn check_machine(graph: &Graph, machine: &str) -> Result<i32> {
+    use gazeflow_graph::placement::plan_machine;
+    use gazeflow_graph::probe::{can_listen, dial};
+    let plan = match plan_machine(graph, machine, 0.0) {
+        Ok(p) => p,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return Ok(1);
+        }
+    };
+    let here: Vec<&str> = plan
+        .local
+        .nodes
+        .iter()
+        .map(|n| n.id.as_str())
+        .filter(|id| !gazeflow_graph::placement::is_bridge(id))
+        .collect();
+    println!("machine {machine}: runs {}", here.join(", "));
+    if let Some(b) = &plan.bridge {
+        for e in &b.egress {
+            println!(
+                "  sends    {} to {} ({}, {:?})",
+                e.key,
+                e.to.join(", "),
+                e.codec.name(),
+                e.reliability
+            );
+        }
+        for e in &b.ingress {
+            println!(
+                "  receives {} from {} ({}, {:?})",
+                e.key,
+                e.from,
+                e.codec.name(),
+                e.reliability
+            );
+        }
+    }
+    let Some(m) = graph.machines.get(machine) else {
+        return Ok(1);
+    };
+    let mut failed = 0;
+    for e in &m.listen {
+        match can_listen(e) {
+            Ok(()) => println!("machine {machine}: listen {e} ... ok"),
+            Err(why) => {
+                failed += 1;
+                println!("machine {machine}: listen {e} ... {why}");
+            }
+        }
+    }
+    for e in &m.connect {
+        match dial(e, std::time::Duration::from_secs(2)) {
+            Ok(what) => println!("machine {machine}: connect {e} ... {what}"),
+            Err(why) => {
+                failed += 1;
+                println!("machine {machine}: connect {e} ... {why}");
+            }
+        }
+    }
+    if let Some(tls) = &m.tls {
+        for (what, p) in [("ca", &tls.ca), ("cert", &tls.cert), ("key", &tls.key)] {
+            let path = if p.is_absolute() {
+                p.clone()
+            } else {
+                graph.base_dir.join(p)
+            };
+            if !path.is_file() {
+                failed += 1;
+                println!("machine {machine}: tls.{what} {} ... not found (relative to the graph file's folder)", path.display());
+            }
+        }
+    }
+    Ok(if failed > 0 { 1 } else { 0 })
 }
 
 /// `gazeflow graph`.

@@ -60,6 +60,9 @@ pub fn list(json: bool) -> Result<i32> {
                 n.restarts,
                 ports.join("; ")
             );
+            if let Some(note) = &n.note {
+                println!("  {:<16} {}", "", note);
+            }
         }
     }
     Ok(0)

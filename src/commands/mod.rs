@@ -17,7 +17,7 @@ use anyhow::Result;
 pub fn dispatch(cli: Cli) -> Result<i32> {
     match cli.command {
         Command::Run { graph, run } => run::run(&graph, &run),
-        Command::Check { graph } => graph_file::check_command(&graph),
+        Command::Check { graph, machine } => graph_file::check_command(&graph, machine.as_deref()),
         Command::Graph { graph, format } => graph_file::graph_command(&graph, format),
         Command::Env { graph, node } => graph_file::env_command(&graph, &node),
         Command::List { json } => inspect::list(json),

@@ -41,7 +41,22 @@ pub fn run_checked(
         echo: !run.quiet,
         workdir: std::env::current_dir()?,
         skip: run.skip.clone(),
+        machine: run.machine.clone(),
+        remote_wait: run.remote_wait,
     };
+    match &run.machine {
+        Some(m) => eprintln!("[gazeflow] running the nodes placed on machine {m}"),
+        None if !graph.machines.is_empty() => eprintln!(
+            "[gazeflow] running every node here (no --machine); the graph places nodes on {}",
+            graph
+                .machines
+                .keys()
+                .cloned()
+                .collect::<Vec<_>>()
+                .join(", ")
+        ),
+        None => {}
+    }
     let outcome = launcher::run(graph, manifests, &opts)?;
     eprintln!(
         "\n{:<16} {:<9} {:>8} {:<22} {:>10} {:>10} {:>8}",

@@ -35,6 +35,10 @@ pub struct RunOptions {
     pub workdir: PathBuf,
     /// Nodes the launcher does not start (started by hand).
     pub skip: Vec<String>,
+    /// Run only this machine's part of the graph (`None`: every node here).
+    pub machine: Option<String>,
+    /// Seconds a machine's bridge waits for its peers at start.
+    pub remote_wait: f64,
 }
 
 /// Everything needed to (re)start one node.
@@ -55,8 +59,17 @@ pub(crate) fn node_command(
     (prog, all_args, crate_name)
 }
 
-/// Runs a checked graph until it ends; returns how it went.
-pub fn run(graph: &Graph, manifests: &Manifests, opts: &RunOptions) -> Result<Outcome> {
+/// Runs a checked graph until it ends; returns how it went. With a machine, only the nodes
+/// placed there run, plus the bridge that links them to the other machines.
+pub fn run(full: &Graph, manifests: &Manifests, opts: &RunOptions) -> Result<Outcome> {
+    let plan = match &opts.machine {
+        Some(m) => Some(
+            gazeflow_graph::placement::plan_machine(full, m, opts.remote_wait)
+                .map_err(anyhow::Error::msg)?,
+        ),
+        None => None,
+    };
+    let graph = plan.as_ref().map(|p| &p.local).unwrap_or(full);
     let workspace = find_workspace(&graph.base_dir);
     let crates: Vec<String> = graph
         .nodes
@@ -85,5 +98,6 @@ pub fn run(graph: &Graph, manifests: &Manifests, opts: &RunOptions) -> Result<Ou
     if cleaned > 0 {
         eprintln!("[gazeflow] removed shared memory of {cleaned} dead process(es) from an earlier run of `{}`", graph.name);
     }
-    supervisor::Supervisor::start(graph, manifests, workspace, opts)?.run()
+    let remote = plan.as_ref().map(|p| (p, full));
+    supervisor::Supervisor::start(graph, manifests, workspace, opts, remote)?.run()
 }

@@ -33,6 +33,11 @@ pub enum ServerEvent {
         /// Per output, messages sent.
         outputs: std::collections::BTreeMap<String, u64>,
     },
+    /// A bridge's remote writer finished output `output` (`node.output`).
+    OutputClosed {
+        /// The bridge output.
+        output: String,
+    },
     /// A tool asks to replace a node's process.
     Restart {
         /// Node id.
@@ -122,15 +127,22 @@ fn node_reports(
         }
         match serde_json::from_str(&line) {
             Ok(NodeToLauncher::Stats {
-                outputs, inputs, ..
+                outputs,
+                inputs,
+                note,
+                ..
             }) => {
                 let dt = last.elapsed().as_secs_f64();
                 last = Instant::now();
                 if let Ok(mut v) = view.lock() {
                     if let Some(n) = v.nodes.iter_mut().find(|n| n.id == node) {
                         apply_stats(n, &outputs, &inputs, dt);
+                        n.note = note;
                     }
                 }
+            }
+            Ok(NodeToLauncher::OutputClosed { output, .. }) => {
+                let _ = events.send(ServerEvent::OutputClosed { output });
             }
             Ok(NodeToLauncher::Connected { node }) => {
                 let _ = events.send(ServerEvent::Connected { node });

@@ -86,6 +86,9 @@ pub struct NodeView {
     pub inputs: BTreeMap<String, PortView>,
     /// Log file.
     pub log: String,
+    /// The node's own state line (a bridge: its links to the other machines).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub note: Option<String>,
 }
 
 /// A running graph as `gazeflow list` shows it.

@@ -12,6 +12,7 @@ struct Params {
     height: u32,
     report: String,
     digests: bool,
+    pattern_sequence: String,
 }
 
 #[derive(Serialize, Default)]
@@ -42,6 +43,11 @@ struct Digest {
 fn main() -> Result<()> {
     let mut node = Node::from_env(include_str!("../node.yaml"))?;
     let p: Params = node.params()?;
+    let by_source = match p.pattern_sequence.as_str() {
+        "own" => false,
+        "source" => true,
+        other => bail!("pattern_sequence must be own or source, not `{other}`"),
+    };
     let mut r = Report::default();
     let mut latencies_us = Vec::new();
     while let Some(event) = node.recv()? {
@@ -75,7 +81,12 @@ fn main() -> Result<()> {
             r.wrong_size += 1;
         }
         if p.check_content {
-            if let Some(at) = pattern::first_mismatch(pixels, info.stride as usize, seq) {
+            let n = if by_source {
+                msg.header.source_sequence
+            } else {
+                seq
+            };
+            if let Some(at) = pattern::first_mismatch(pixels, info.stride as usize, n) {
                 eprintln!("frame-check: frame {seq} differs from the pattern at byte {at}");
                 r.corrupt += 1;
             }

@@ -58,6 +58,7 @@ pub fn check(graph: &Graph, workspace: Option<&Path>) -> (Manifests, Vec<Diagnos
         }
         check_inputs(graph, node, &manifests, &mut diags);
     }
+    crate::check_remote::check(graph, &manifests, &mut diags);
     (manifests, diags)
 }
 
@@ -307,6 +308,7 @@ pub fn wire_recorders(graph: &mut Graph, manifests: &Manifests) {
                     },
                     queue_size: RECORDER_QUEUE,
                     policy: crate::spec::QueuePolicy::DropOldest,
+                    remote: Default::default(),
                 },
             );
         }

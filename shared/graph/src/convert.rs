@@ -2,11 +2,14 @@
 //! location (unknown keys, wrong value types, malformed sources) instead of stopping at the first.
 
 use crate::diag::{did_you_mean, Diagnostic, Loc};
+use crate::remote::RemoteOpts;
 use crate::spec::*;
 use marked_yaml::types::{MarkedMappingNode, MarkedScalarNode};
 use marked_yaml::Node;
 use std::collections::BTreeMap;
 use std::path::Path;
+
+mod remote_keys;
 
 const TOP_KEYS: &[&str] = &["name", "description", "machines", "nodes"];
 const NODE_KEYS: &[&str] = &[
@@ -22,9 +25,16 @@ const NODE_KEYS: &[&str] = &[
     "machine",
     "cpus",
 ];
-const INPUT_KEYS: &[&str] = &["source", "queue_size", "policy"];
+const INPUT_KEYS: &[&str] = &[
+    "source",
+    "queue_size",
+    "policy",
+    "codec",
+    "quality",
+    "reliability",
+];
 const RESTART_KEYS: &[&str] = &["policy", "max_restarts", "backoff_ms", "max_backoff_ms"];
-const MACHINE_KEYS: &[&str] = &["description", "listen", "connect"];
+const MACHINE_KEYS: &[&str] = &["description", "listen", "connect", "tls"];
 
 /// Collects diagnostics while converting.
 pub struct Converter {
@@ -184,27 +194,27 @@ impl Converter {
         let Some(map) = self.mapping(n, "`machines`") else {
             return out;
         };
-        for (k, v) in map.iter() {
+        for (order, (k, v)) in map.iter().enumerate() {
+            let name = k.as_str();
             let mut m = Machine {
                 loc: key_loc(k),
+                order,
                 ..Machine::default()
             };
-            if let Some(mm) = self.mapping(v, &format!("machine `{}`", k.as_str())) {
-                self.check_keys(mm, MACHINE_KEYS, &format!("machine `{}`", k.as_str()));
-                for (field, target) in [("listen", &mut m.listen), ("connect", &mut m.connect)] {
-                    if let Some(v) = mm.get_node(field) {
-                        *target = match v {
-                            Node::Scalar(s) => vec![s.as_str().to_string()],
-                            _ => self
-                                .string_list(v, &format!("`{field}`"))
-                                .into_iter()
-                                .map(|x| x.0)
-                                .collect(),
-                        };
-                    }
+            if let Some(mm) = self.mapping(v, &format!("machine `{name}`")) {
+                self.check_keys(mm, MACHINE_KEYS, &format!("machine `{name}`"));
+                if let Some(v) = mm.get_node("listen") {
+                    m.listen = self.endpoints(v, "listen", name);
                 }
+                if let Some(v) = mm.get_node("connect") {
+                    m.connect = self.endpoints(v, "connect", name);
+                }
+                if let Some(v) = mm.get_node("tls") {
+                    m.tls = self.tls(v, name);
+                }
+                self.check_machine_tls(&m, name);
             }
-            out.insert(k.as_str().to_string(), m);
+            out.insert(name.to_string(), m);
         }
         out
     }
@@ -371,10 +381,12 @@ impl Converter {
             source: Source::Timer { period_ns: 0 },
             queue_size: DEFAULT_QUEUE_SIZE,
             policy: QueuePolicy::DropOldest,
+            remote: RemoteOpts::default(),
         };
         let src_node = match v {
             Node::Mapping(m) => {
                 self.check_keys(m, INPUT_KEYS, &format!("input `{name}`"));
+                spec.remote = self.remote_opts(m);
                 if let Some(q) = m.get_node("queue_size") {
                     match self.uint(q, "`queue_size`") {
                         Some(0) => {

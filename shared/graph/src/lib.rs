@@ -6,9 +6,13 @@
 //! turns a checked graph into the settings each node process receives.
 
 pub mod check;
+mod check_remote;
 pub mod convert;
 pub mod diag;
 pub mod manifest;
+pub mod placement;
+pub mod probe;
+pub mod remote;
 pub mod render;
 pub mod resolve;
 pub mod runtime;

@@ -1,6 +1,7 @@
 //! The typed graph: what a `dataflow.yaml` means once it is parsed and merged.
 
 use crate::diag::Loc;
+use crate::remote::{RemoteOpts, TlsFiles};
 use gazeflow_msg::MessageKind;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
@@ -26,6 +27,12 @@ pub struct Machine {
     pub listen: Vec<String>,
     /// zenoh endpoints this machine connects to.
     pub connect: Vec<String>,
+    /// Certificates for `tls/` endpoints.
+    #[serde(default)]
+    pub tls: Option<TlsFiles>,
+    /// Position under `machines:` (the first one is home to nodes without `machine:`).
+    #[serde(default)]
+    pub order: usize,
     /// Where the machine was declared.
     #[serde(skip)]
     pub loc: Loc,
@@ -132,6 +139,9 @@ pub struct InputSpec {
     pub queue_size: usize,
     /// Overflow policy.
     pub policy: QueuePolicy,
+    /// Codec and reliability when the writer runs on another machine.
+    #[serde(default)]
+    pub remote: RemoteOpts,
 }
 
 /// Default queue size of an input.

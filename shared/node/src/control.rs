@@ -45,6 +45,17 @@ pub mod proto {
             outputs: BTreeMap<String, OutputStats>,
             /// Per input.
             inputs: BTreeMap<String, InputStats>,
+            /// A line of state for `gazeflow list` (a bridge: which machines are linked).
+            #[serde(default, skip_serializing_if = "Option::is_none")]
+            note: Option<String>,
+        },
+        /// The stream of output `output` ended although the node goes on (a bridge's remote
+        /// writer finished): its readers should end their inputs.
+        OutputClosed {
+            /// Node id.
+            node: String,
+            /// Output name.
+            output: String,
         },
         /// The node is about to exit: it keeps its outputs alive until the launcher says
         /// `drained`, because iceoryx2 discards a writer's queued samples when it goes away.
@@ -152,6 +163,7 @@ pub fn join(
         outputs,
         inputs,
         drained: drained.clone(),
+        note: Mutex::new(None),
     });
     let periodic = reporter.clone();
     std::thread::Builder::new()
@@ -187,22 +199,24 @@ pub struct Reporter {
     outputs: BTreeMap<String, Arc<OutputCounters>>,
     inputs: BTreeMap<String, Arc<InputCounters>>,
     drained: Arc<AtomicBool>,
+    note: Mutex<Option<String>>,
 }
 
 impl Reporter {
     /// Before output `name` goes away: final counters, then wait (bounded) until its readers
     /// have consumed what it sent, so the last messages of a finishing source are not lost.
-    pub fn drain(&self, name: &str) {
+    /// `next_sequence` is one past the last message's sequence.
+    pub fn drain(&self, name: &str, next_sequence: u64) {
         self.report();
         if signals::stop_requested() {
             return;
         }
-        let sent = self
+        let sent = next_sequence;
+        let any = self
             .outputs
             .get(name)
-            .map(|c| c.snapshot().sent)
-            .unwrap_or(0);
-        if sent == 0 {
+            .is_some_and(|c| c.snapshot().sent > 0);
+        if !any {
             return;
         }
         self.drained.store(false, Ordering::SeqCst);
@@ -221,6 +235,25 @@ impl Reporter {
         }
     }
 
+    /// Sets the state line shown by `gazeflow list`.
+    pub fn set_note(&self, note: Option<String>) {
+        if let Ok(mut n) = self.note.lock() {
+            *n = note;
+        }
+    }
+
+    /// Tells the launcher that output `name`'s stream ended.
+    pub fn output_closed(&self, name: &str) {
+        self.report();
+        let msg = NodeToLauncher::OutputClosed {
+            node: self.node.clone(),
+            output: name.to_string(),
+        };
+        if let Ok(mut w) = self.writer.lock() {
+            let _ = send(&mut w, &msg);
+        }
+    }
+
     /// Sends one report; false once the launcher is gone.
     pub fn report(&self) -> bool {
         let msg = NodeToLauncher::Stats {
@@ -235,6 +268,7 @@ impl Reporter {
                 .iter()
                 .map(|(k, c)| (k.clone(), c.snapshot()))
                 .collect(),
+            note: self.note.lock().ok().and_then(|n| n.clone()),
         };
         match self.writer.lock() {
             Ok(mut w) => send(&mut w, &msg).is_ok(),

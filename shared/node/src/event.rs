@@ -49,6 +49,11 @@ impl InputMessage {
         &bytes[HEADER_LEN..HEADER_LEN + self.header.payload_len as usize]
     }
 
+    /// The whole message as sent, header included (a bridge forwards it as it is).
+    pub fn bytes(&self) -> &[u8] {
+        &self.sample.bytes()[..HEADER_LEN + self.header.payload_len as usize]
+    }
+
     /// The payload as an image: geometry and pixel bytes.
     pub fn image(&self) -> Result<(FrameInfo, &[u8]), PayloadError> {
         let p = self.payload();

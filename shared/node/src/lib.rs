@@ -26,6 +26,6 @@ pub use error::NodeError;
 pub use event::{Event, InputMessage};
 pub use gazeflow_graph::runtime::NodeConfig;
 pub use gazeflow_msg as msg;
-pub use node::{request_stop, Node};
+pub use node::{config_from_env, request_stop, LinkCounter, Node, Waker};
 pub use output::{Lineage, Output};
 pub use stats::{InputStats, OutputStats};

@@ -33,6 +33,53 @@ pub struct Node {
     round_robin: usize,
     wake_fd: i32,
     reporter: Option<Arc<control::Reporter>>,
+    link_counters: BTreeMap<String, Arc<InputCounters>>,
+}
+
+/// Wakes a node's event loop from another thread (see [`Node::waker`]).
+#[derive(Debug, Clone, Default)]
+pub struct Waker(());
+
+impl Waker {
+    /// Makes the node's current or next `recv_timeout` return early.
+    pub fn wake(&self) {
+        signals::wake_external();
+    }
+}
+
+/// Counts the messages of one network stream by the sender's own counter: a jump is a loss on
+/// the link, a step back a restarted sender.
+#[derive(Debug)]
+pub struct LinkCounter {
+    counters: Arc<InputCounters>,
+    last: Option<u64>,
+}
+
+impl LinkCounter {
+    /// Message number `seq` arrived; returns how many were lost before it.
+    pub fn received(&mut self, seq: u64) -> u64 {
+        let lost = match self.last {
+            Some(last) if seq > last + 1 => seq - last - 1,
+            _ => 0,
+        };
+        self.last = Some(seq);
+        self.counters.received.fetch_add(1, Ordering::Relaxed);
+        self.counters.dropped.fetch_add(lost, Ordering::Relaxed);
+        self.counters
+            .next_sequence
+            .store(seq + 1, Ordering::Relaxed);
+        lost
+    }
+
+    /// A message was rejected (bad attachment, header or payload).
+    pub fn malformed(&self) {
+        self.counters.malformed.fetch_add(1, Ordering::Relaxed);
+    }
+
+    /// Counts so far.
+    pub fn stats(&self) -> crate::InputStats {
+        self.counters.snapshot()
+    }
 }
 
 impl Drop for Node {
@@ -119,8 +166,9 @@ fn help_text(manifest: &Manifest) -> String {
     t
 }
 
-/// The settings the launcher passed in `GAZEFLOW_NODE_CONFIG` (JSON, or `@file`).
-fn config_from_env() -> Result<NodeConfig, NodeError> {
+/// The settings the launcher passed in `GAZEFLOW_NODE_CONFIG` (JSON, or `@file`), for nodes
+/// that must read their params before joining (a bridge dials its peers first).
+pub fn config_from_env() -> Result<NodeConfig, NodeError> {
     let raw = std::env::var(CONFIG_ENV).map_err(|_| {
             NodeError::Config(format!(
                 "{CONFIG_ENV} is not set: start this node with `gazeflow run GRAPH`, or by hand with {CONFIG_ENV}=@settings.json (print them with `gazeflow env GRAPH --node NODE`)"
@@ -160,6 +208,17 @@ impl Node {
 
     /// Joins the graph with explicit settings (tests, benchmarks, embedding).
     pub fn with_config(config: NodeConfig, manifest: Option<Manifest>) -> Result<Self, NodeError> {
+        Self::with_links(config, manifest, &[])
+    }
+
+    /// Like [`Node::with_config`], plus one counter per name in `links` for messages that
+    /// arrive from outside shared memory (a bridge's network streams); they show in
+    /// `gazeflow list` like inputs. Take them with [`Node::link_counter`].
+    pub fn with_links(
+        config: NodeConfig,
+        manifest: Option<Manifest>,
+        links: &[String],
+    ) -> Result<Self, NodeError> {
         let wake_fd = signals::install();
         let session = Session::open(&config.graph, &config.node_id)?;
         let mut outputs = BTreeMap::new();
@@ -219,6 +278,12 @@ impl Node {
             };
             inputs.push(Input::new(name, kind_of(&input.kind)?, feed, counters));
         }
+        let mut link_counters = BTreeMap::new();
+        for name in links {
+            let counters = Arc::new(InputCounters::default());
+            in_counters.insert(name.clone(), counters.clone());
+            link_counters.insert(name.clone(), counters);
+        }
         let reporter = match &config.control {
             Some(socket) => {
                 let attach = || {
@@ -260,7 +325,28 @@ impl Node {
             round_robin: 0,
             wake_fd,
             reporter,
+            link_counters,
         })
+    }
+
+    /// The counter of link `name` given to [`Node::with_links`].
+    pub fn link_counter(&self, name: &str) -> Option<LinkCounter> {
+        self.link_counters.get(name).map(|c| LinkCounter {
+            counters: c.clone(),
+            last: None,
+        })
+    }
+
+    /// A handle other threads use to wake [`Node::recv_timeout`] (it returns `None` early).
+    pub fn waker(&self) -> Waker {
+        Waker(())
+    }
+
+    /// Sets the line `gazeflow list` shows for this node (a bridge: its links).
+    pub fn set_note(&self, note: Option<String>) {
+        if let Some(r) = &self.reporter {
+            r.set_note(note);
+        }
     }
 
     /// This node's id in the graph.
@@ -361,7 +447,7 @@ impl Node {
     pub fn recv_timeout(&mut self, timeout: Duration) -> Result<Option<Event>, NodeError> {
         let deadline = Instant::now() + timeout;
         loop {
-            if signals::stop_requested() {
+            if signals::stop_requested() || signals::take_external() {
                 return Ok(None);
             }
             let now = Instant::now();
@@ -380,7 +466,7 @@ impl Node {
             if let Some(ev) = self.closed_input()? {
                 return Ok(Some(ev));
             }
-            if self.is_finished() || now >= deadline {
+            if self.is_finished() || now >= deadline || signals::take_external() {
                 return Ok(None);
             }
             self.wait(now, deadline);

@@ -33,7 +33,7 @@ impl Drop for Output {
     fn drop(&mut self) {
         // iceoryx2 discards queued samples of a writer that goes away: let readers drain first.
         if let Some(r) = &self.reporter {
-            r.drain(&self.name);
+            r.drain(&self.name, self.sequence);
         }
     }
 }
@@ -143,6 +143,40 @@ impl Output {
             .bytes
             .fetch_add((HEADER_LEN + payload_len) as u64, Ordering::Relaxed);
         Ok(Ok(()))
+    }
+
+    /// Sends a message another machine's writer made, keeping its header (sequence, times,
+    /// lineage, producer) so readers count gaps and latency end to end; only `payload_len`
+    /// is the given one. `fill` writes the payload in place, as in [`Output::try_send_with`].
+    pub fn try_forward_with<E>(
+        &mut self,
+        header: &Header,
+        payload_len: usize,
+        fill: impl FnOnce(&mut [u8]) -> Result<(), E>,
+    ) -> Result<Result<(), E>, NodeError> {
+        let mut sample = self.publisher.loan(HEADER_LEN + payload_len)?;
+        let bytes = sample.bytes_mut();
+        if let Err(e) = fill(&mut bytes[HEADER_LEN..]) {
+            return Ok(Err(e));
+        }
+        let mut h = *header;
+        h.payload_len = payload_len as u32;
+        h.write_to(bytes);
+        sample.send()?;
+        self.sequence = header.sequence + 1;
+        self.counters.sent.fetch_add(1, Ordering::Relaxed);
+        self.counters
+            .bytes
+            .fetch_add((HEADER_LEN + payload_len) as u64, Ordering::Relaxed);
+        Ok(Ok(()))
+    }
+
+    /// Tells the launcher this output's stream ended (its remote writer finished), so the
+    /// readers here end their inputs once drained, as they would for a local writer.
+    pub fn close(&mut self) {
+        if let Some(r) = &self.reporter {
+            r.output_closed(&self.name);
+        }
     }
 
     /// [`Output::try_send_with`] for images: geometry first, then `fill` writes the pixels.

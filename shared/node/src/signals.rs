@@ -5,6 +5,7 @@ use std::sync::atomic::{AtomicBool, AtomicI32, Ordering};
 
 static STOP: AtomicBool = AtomicBool::new(false);
 static WAKE_FD: AtomicI32 = AtomicI32::new(-1);
+static EXTERNAL: AtomicBool = AtomicBool::new(false);
 
 extern "C" fn on_signal(_: libc::c_int) {
     STOP.store(true, Ordering::SeqCst);
@@ -56,6 +57,18 @@ pub fn clear() {
         // SAFETY: reads 8 bytes into a live local from a non-blocking eventfd we own.
         unsafe { libc::read(fd, &mut v as *mut u64 as *mut libc::c_void, 8) };
     }
+}
+
+/// Wakes the event loop on behalf of another thread that has work for the node (a network
+/// callback): `recv_timeout` returns early once.
+pub fn wake_external() {
+    EXTERNAL.store(true, Ordering::SeqCst);
+    wake();
+}
+
+/// Whether [`wake_external`] was called since the last check.
+pub fn take_external() -> bool {
+    EXTERNAL.swap(false, Ordering::SeqCst)
 }
 
 /// Whether SIGINT or SIGTERM arrived (or [`request_stop`] was called).

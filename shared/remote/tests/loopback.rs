@@ -1,7 +1,7 @@
 //! Two sessions on loopback, one listening and one dialling: a 1.2 MB frame crosses whole, in
 //! order, with its attachment.
 
-use gazeflow_remote::session::{open, Endpoints};
+use gazeflow_remote::session::open;
 use std::sync::mpsc;
 use std::time::Duration;
 use zenoh::bytes::ZBytes;
@@ -18,16 +18,19 @@ fn free_port() -> u16 {
 #[test]
 fn frames_cross_whole_and_in_order() {
     let port = free_port();
-    let car = open(&Endpoints {
-        listen: vec![format!("tcp/127.0.0.1:{port}")],
-        connect: vec![],
-    })
-    .expect("listening session");
-    let station = open(&Endpoints {
-        listen: vec![],
-        connect: vec![format!("tcp/127.0.0.1:{port}")],
-    })
-    .expect("dialling session");
+    let config = |listen: Vec<String>, connect: Vec<String>| {
+        serde_json::json!({
+            "mode": "peer",
+            "listen": {"endpoints": listen},
+            "connect": {"endpoints": connect, "retry": {"period_init_ms": 200, "period_max_ms": 1000, "period_increase_factor": 2}},
+            "scouting": {"multicast": {"enabled": false}, "gossip": {"enabled": false}},
+            "transport": {"link": {"tx": {"lease": 3000}}}
+        })
+    };
+    let car =
+        open(&config(vec![format!("tcp/127.0.0.1:{port}")], vec![])).expect("listening session");
+    let station =
+        open(&config(vec![], vec![format!("tcp/127.0.0.1:{port}")])).expect("dialling session");
     let (tx, rx) = mpsc::channel();
     let _sub = station
         .declare_subscriber("gazeflow/test/camera/frame")

@@ -9,6 +9,7 @@ use super::state::{GraphView, NodeStatus, NodeView, ToolReply};
 use super::{node_command, rundir, RunOptions};
 use anyhow::{Context, Result};
 use gazeflow_graph::check::Manifests;
+use gazeflow_graph::placement::{finish_bridge_config, is_bridge};
 use gazeflow_graph::runtime::{plan, CONFIG_ENV};
 use gazeflow_graph::{Graph, RestartMode, Source};
 use std::collections::{BTreeMap, BTreeSet};
@@ -60,6 +61,8 @@ struct Proc {
     replace_requested: bool,
     policy: gazeflow_graph::RestartPolicy,
     args: Vec<String>,
+    /// A machine bridge: started first, stopped last, never counted as the graph's work.
+    bridge: bool,
 }
 
 pub(crate) struct Supervisor<'a> {
@@ -86,6 +89,7 @@ impl<'a> Supervisor<'a> {
         manifests: &Manifests,
         workspace: Option<PathBuf>,
         opts: &'a RunOptions,
+        remote: Option<(&gazeflow_graph::placement::MachinePlan, &Graph)>,
     ) -> Result<Self> {
         install_signals();
         let control_dir = rundir::control_dir(&graph.name);
@@ -102,7 +106,11 @@ impl<'a> Supervisor<'a> {
         let log_dir = rundir::log_dir(&opts.workdir, &graph.name);
         spawn::ensure_dir(&log_dir)
             .with_context(|| format!("cannot create log folder {}", log_dir.display()))?;
-        let configs = plan(graph, manifests, Some(socket));
+        let mut configs = plan(graph, manifests, Some(socket));
+        if let Some((machine_plan, full)) = remote {
+            finish_bridge_config(machine_plan, full, manifests, &mut configs)
+                .map_err(anyhow::Error::msg)?;
+        }
         let mut procs = BTreeMap::new();
         let mut views = Vec::new();
         for node in &graph.nodes {
@@ -130,6 +138,7 @@ impl<'a> Supervisor<'a> {
                 outputs: BTreeMap::new(),
                 inputs: BTreeMap::new(),
                 log: log.display().to_string(),
+                note: None,
             });
             let cmd = NodeCommand {
                 cpus: node.cpus.clone(),
@@ -138,7 +147,8 @@ impl<'a> Supervisor<'a> {
                 args,
                 env,
                 log,
-                echo: opts.echo,
+                // A bridge's few lines (waiting for, lost, back) are the launcher's news.
+                echo: opts.echo || is_bridge(&node.id),
             };
             procs.insert(
                 node.id.clone(),
@@ -154,6 +164,7 @@ impl<'a> Supervisor<'a> {
                     replace_requested: false,
                     policy: node.restart,
                     args: node.args.clone(),
+                    bridge: is_bridge(&node.id),
                 },
             );
         }
@@ -210,11 +221,9 @@ impl<'a> Supervisor<'a> {
                 eprintln!("[gazeflow] --for elapsed; stopping nodes");
                 break;
             }
-            if self
-                .procs
-                .values()
-                .all(|p| p.child.is_none() && p.restart_at.is_none())
-            {
+            // Bridges serve the rest: the run is over when the nodes here are.
+            let mut work = self.procs.values().filter(|p| !p.bridge).peekable();
+            if work.peek().is_some() && work.all(|p| p.child.is_none() && p.restart_at.is_none()) {
                 break;
             }
             std::thread::sleep(TICK);
@@ -234,6 +243,10 @@ impl<'a> Supervisor<'a> {
             Ok(child) => {
                 p.child = Some(child);
                 p.status = NodeStatus::Starting;
+                if p.bridge {
+                    // Only the first start waits for the other machines.
+                    p.cmd.env.insert("GAZEFLOW_START_WAIT_S".into(), "0".into());
+                }
             }
             Err(e) => {
                 eprintln!("[gazeflow] node `{id}`: {e}");
@@ -249,6 +262,7 @@ impl<'a> Supervisor<'a> {
                 ServerEvent::Hello { node, pid, writer } => self.on_hello(&node, pid, writer),
                 ServerEvent::Connected { node } => self.on_connected(&node),
                 ServerEvent::Finishing { node, outputs } => self.drains.push((node, outputs)),
+                ServerEvent::OutputClosed { output } => self.close_remote_output(&output),
                 ServerEvent::Restart { node, path, reply } => {
                     let answer = self.on_restart(&node, path);
                     let _ = reply.send(answer);
@@ -375,7 +389,11 @@ impl<'a> Supervisor<'a> {
             .filter(|(_, p)| p.child.is_some() && p.writer.is_none())
             .map(|(id, _)| id)
             .collect();
-        let timed_out = self.started.elapsed() > BARRIER_TIMEOUT;
+        // A bridge says hello once its peers are linked, or after `--remote-wait`.
+        let limit = BARRIER_TIMEOUT.max(Duration::from_secs_f64(
+            self.opts.remote_wait.max(0.0) + 15.0,
+        ));
+        let timed_out = self.started.elapsed() > limit;
         if !waiting.is_empty() && !timed_out {
             return;
         }
@@ -387,7 +405,7 @@ impl<'a> Supervisor<'a> {
                     .map(|s| s.as_str())
                     .collect::<Vec<_>>()
                     .join(", "),
-                BARRIER_TIMEOUT.as_secs()
+                limit.as_secs()
             );
         }
         self.connect_sent = Some(Instant::now());
@@ -470,6 +488,27 @@ impl<'a> Supervisor<'a> {
             );
         }
         self.close_downstream(id);
+    }
+
+    /// A bridge says a remote writer's stream ended (`node.output`): its readers here end.
+    fn close_remote_output(&mut self, port: &str) {
+        let Some((node, output)) = port.split_once('.') else {
+            return;
+        };
+        let readers: Vec<(String, String)> = self
+            .graph
+            .readers_of(node, output)
+            .map(|(r, input, _)| (r.id.clone(), input.to_string()))
+            .collect();
+        for (reader, input) in readers {
+            self.closed_inputs
+                .entry(reader.clone())
+                .or_default()
+                .insert(input.clone());
+            if let Some(p) = self.procs.get_mut(&reader) {
+                send(p, &format!(r#"{{"t":"closed","input":"{input}"}}"#));
+            }
+        }
     }
 
     /// Tells every reader of `id`'s outputs that no more data will come.

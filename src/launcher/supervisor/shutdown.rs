@@ -11,16 +11,27 @@ use std::time::Instant;
 impl Supervisor<'_> {
     pub(super) fn stop_all(&mut self) {
         let signals_before = SIGNALS.load(Ordering::SeqCst);
+        // Nodes first, bridges once the nodes are gone: a bridge still carries what the
+        // nodes sent last, and then tells the other machines these streams ended.
         for p in self.procs.values_mut() {
             p.restart_at = None;
-            if let Some(child) = &p.child {
+            if let (Some(child), false) = (&p.child, p.bridge) {
                 spawn::signal(child, libc::SIGTERM);
             }
         }
+        let mut bridges_signalled = false;
         let deadline = Instant::now() + self.opts.grace;
         loop {
             self.handle_events();
             self.release_drains(true);
+            if !bridges_signalled && self.procs.values().all(|p| p.bridge || p.child.is_none()) {
+                bridges_signalled = true;
+                for p in self.procs.values().filter(|p| p.bridge) {
+                    if let Some(child) = &p.child {
+                        spawn::signal(child, libc::SIGTERM);
+                    }
+                }
+            }
             let mut running = 0;
             for p in self.procs.values_mut() {
                 if let Some(child) = p.child.as_mut() {

@@ -1,0 +1,160 @@
+//! Streams arriving from other machines. zenoh's callback only queues the sample and wakes
+//! the main thread, which owns the shared-memory ports: it checks the attachment and header,
+//! then unpacks straight into a loan (one copy for raw, one decode otherwise) and publishes it
+//! with the writer's own header, under the writer's own service name.
+
+use anyhow::{anyhow, Result};
+use gazeflow_graph::remote::{IngressEdge, Reliability};
+use gazeflow_msg::HEADER_LEN;
+use gazeflow_node::{LinkCounter, Output, Waker};
+use gazeflow_remote::codec;
+use gazeflow_remote::wire::Attachment;
+use gazeflow_remote::zenoh::pubsub::Subscriber;
+use gazeflow_remote::zenoh::sample::Sample;
+use gazeflow_remote::zenoh::{Session, Wait};
+use std::collections::VecDeque;
+use std::sync::{Arc, Condvar, Mutex};
+use std::time::Duration;
+
+/// Samples a latest-wins stream keeps while the main thread is busy (older ones are replaced,
+/// and counted as lost by the link sequence).
+const LATEST_QUEUE: usize = 2;
+/// Samples a reliable stream queues before zenoh's receive thread waits (back-pressure).
+const RELIABLE_QUEUE: usize = 64;
+
+/// Samples waiting for the main thread, per stream.
+pub type Queue = Arc<(Mutex<Vec<VecDeque<Sample>>>, Condvar)>;
+
+/// One incoming stream.
+pub struct Ingress {
+    /// Its plan.
+    pub edge: IngressEdge,
+    /// Where it is published here.
+    pub output: Option<Output>,
+    /// Link loss and malformed counts for `gazeflow list`.
+    pub counter: Option<LinkCounter>,
+    /// The writer finished.
+    pub ended: bool,
+    _subscriber: Subscriber<()>,
+}
+
+/// Declares the subscriber of stream `index`; its samples go to `queue`.
+pub fn declare(
+    session: &Session,
+    edge: IngressEdge,
+    index: usize,
+    queue: &Queue,
+) -> Result<Ingress> {
+    let q = queue.clone();
+    let cap = match edge.reliability {
+        Reliability::Latest => LATEST_QUEUE,
+        Reliability::Reliable => RELIABLE_QUEUE,
+    };
+    let reliable = edge.reliability == Reliability::Reliable;
+    let waker = Waker::default();
+    let subscriber = session
+        .declare_subscriber(edge.key.clone())
+        .callback(move |sample| {
+            let (lock, cv) = &*q;
+            let Ok(mut queues) = lock.lock() else { return };
+            if reliable {
+                while queues[index].len() >= cap {
+                    match cv.wait_timeout(queues, Duration::from_millis(100)) {
+                        Ok((g, _)) => queues = g,
+                        Err(_) => return,
+                    }
+                }
+            } else if queues[index].len() >= cap {
+                queues[index].pop_front();
+            }
+            queues[index].push_back(sample);
+            cv.notify_all();
+            waker.wake();
+        })
+        .wait()
+        .map_err(|e| anyhow!("cannot subscribe to {}: {e}", edge.key))?;
+    Ok(Ingress {
+        edge,
+        output: None,
+        counter: None,
+        ended: false,
+        _subscriber: subscriber,
+    })
+}
+
+/// Takes every queued sample, oldest first, with its stream index.
+pub fn take_all(queue: &Queue) -> Vec<(usize, Sample)> {
+    let (lock, cv) = &**queue;
+    let Ok(mut queues) = lock.lock() else {
+        return Vec::new();
+    };
+    let mut out = Vec::new();
+    for (i, q) in queues.iter_mut().enumerate() {
+        out.extend(q.drain(..).map(|s| (i, s)));
+    }
+    cv.notify_all();
+    out
+}
+
+/// Waits until a sample is queued or `timeout` passes.
+pub fn wait(queue: &Queue, timeout: Duration) {
+    let (lock, cv) = &**queue;
+    if let Ok(g) = lock.lock() {
+        if g.iter().all(VecDeque::is_empty) {
+            let _ = cv.wait_timeout(g, timeout);
+        }
+    }
+}
+
+impl Ingress {
+    /// Publishes one sample here; a malformed one is counted and dropped whole.
+    pub fn handle(&mut self, sample: &Sample) -> Result<()> {
+        let Some(att) = sample
+            .attachment()
+            .and_then(|a| Attachment::parse(&a.to_bytes()))
+        else {
+            self.malformed();
+            return Err(anyhow!(
+                "{}: sample without a gazeflow attachment",
+                self.edge.key
+            ));
+        };
+        if let Some(c) = &mut self.counter {
+            c.received(att.link_seq);
+        }
+        let Some(out) = self.output.as_mut() else {
+            return Ok(());
+        };
+        if att.end {
+            self.ended = true;
+            out.close();
+            return Ok(());
+        }
+        let payload = sample.payload();
+        // Contiguous unless zenoh reassembled fragments; then this is the one copy.
+        let wire = payload.to_bytes();
+        let header = match codec::wire_header(&wire, Some(out.kind())) {
+            Ok(h) => h,
+            Err(e) => {
+                self.malformed();
+                return Err(anyhow!("{}: {e}", self.edge.key));
+            }
+        };
+        let body = &wire[HEADER_LEN..];
+        match out.try_forward_with(&header, header.payload_len as usize, |buf| {
+            codec::decode_into(att.codec, body, buf)
+        })? {
+            Ok(()) => Ok(()),
+            Err(e) => {
+                self.malformed();
+                Err(anyhow!("{}: {e}", self.edge.key))
+            }
+        }
+    }
+
+    fn malformed(&self) {
+        if let Some(c) = &self.counter {
+            c.malformed();
+        }
+    }
+}

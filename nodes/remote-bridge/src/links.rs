@@ -1,0 +1,149 @@
+//! Which peer machines are there: each bridge holds a zenoh liveliness token, so a peer's
+//! token appearing or vanishing is its link coming up or going down. Changes are printed (the
+//! launcher echoes them) and summed up in the line `gazeflow list` shows.
+
+use gazeflow_graph::remote::presence_key;
+use gazeflow_remote::zenoh::sample::SampleKind;
+use gazeflow_remote::zenoh::{Session, Wait};
+use std::collections::BTreeMap;
+use std::sync::{Arc, Mutex};
+use std::time::{Duration, Instant};
+
+/// One peer's link.
+#[derive(Debug, Clone)]
+pub struct Peer {
+    /// Endpoints this machine dials to reach it (empty: it dials us).
+    pub dials: Vec<String>,
+    /// Linked since, or lost since (`None` = never seen).
+    pub since: Option<Instant>,
+    /// Whether it is linked now.
+    pub up: bool,
+    /// Times the link went down after being up.
+    pub losses: u32,
+}
+
+/// Peers by machine name, updated by zenoh's liveliness callbacks.
+pub type Peers = Arc<Mutex<BTreeMap<String, Peer>>>;
+
+/// Watches the peers' presence tokens; the returned subscriber must be kept alive.
+pub fn watch(
+    session: &Session,
+    graph: &str,
+    machine: &str,
+    peers: BTreeMap<String, Vec<String>>,
+) -> anyhow::Result<(Peers, impl Sized)> {
+    let state: Peers = Arc::new(Mutex::new(
+        peers
+            .into_iter()
+            .map(|(name, dials)| {
+                (
+                    name,
+                    Peer {
+                        dials,
+                        since: None,
+                        up: false,
+                        losses: 0,
+                    },
+                )
+            })
+            .collect(),
+    ));
+    let prefix = presence_key(graph, "");
+    let cb_state = state.clone();
+    let sub = session
+        .liveliness()
+        .declare_subscriber(format!("{prefix}*"))
+        .history(true)
+        .callback(move |s| {
+            let key = s.key_expr().as_str().to_string();
+            let Some(name) = key.strip_prefix(&prefix) else {
+                return;
+            };
+            let Ok(mut peers) = cb_state.lock() else {
+                return;
+            };
+            let Some(p) = peers.get_mut(name) else {
+                return;
+            };
+            let now = Instant::now();
+            match s.kind() {
+                SampleKind::Put if !p.up => {
+                    match p.since {
+                        Some(t) if p.losses > 0 => eprintln!(
+                            "link to machine {name} back after {:.1} s",
+                            now.duration_since(t).as_secs_f64()
+                        ),
+                        _ => eprintln!("linked to machine {name}"),
+                    }
+                    p.up = true;
+                    p.since = Some(now);
+                }
+                SampleKind::Delete if p.up => {
+                    eprintln!(
+                        "link to machine {name} lost; redialling, losses are counted per edge"
+                    );
+                    p.up = false;
+                    p.losses += 1;
+                    p.since = Some(now);
+                }
+                _ => {}
+            }
+        })
+        .wait()
+        .map_err(|e| anyhow::anyhow!("cannot watch peers: {e}"))?;
+    let token = session
+        .liveliness()
+        .declare_token(presence_key(graph, machine))
+        .wait()
+        .map_err(|e| anyhow::anyhow!("cannot announce this machine: {e}"))?;
+    Ok((state, (sub, token)))
+}
+
+/// Why `peer` is not linked, for a human: the dial probe's answer, or that it must dial us.
+pub fn why_missing(peer: &str, p: &Peer) -> String {
+    if p.dials.is_empty() {
+        return format!("waiting for machine {peer} to connect to this machine");
+    }
+    let reasons: Vec<String> = p
+        .dials
+        .iter()
+        .map(
+            |e| match gazeflow_graph::probe::dial(e, Duration::from_millis(500)) {
+                Ok(what) => format!("{e}: {what}, no gazeflow bridge answered yet"),
+                Err(why) => format!("{e}: {why}"),
+            },
+        )
+        .collect();
+    format!("waiting for machine {peer} at {}", reasons.join("; "))
+}
+
+/// The line for `gazeflow list`.
+pub fn summary(peers: &Peers) -> String {
+    let Ok(peers) = peers.lock() else {
+        return String::new();
+    };
+    let now = Instant::now();
+    peers
+        .iter()
+        .map(|(name, p)| {
+            let secs = p
+                .since
+                .map(|t| now.duration_since(t).as_secs())
+                .unwrap_or(0);
+            match (p.up, p.since) {
+                (true, _) => format!("{name}: linked {secs} s ({} losses)", p.losses),
+                (false, Some(_)) => format!("{name}: lost {secs} s ago"),
+                (false, None) => format!("{name}: not linked yet"),
+            }
+        })
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+/// Whether every peer is linked.
+pub fn all_up(peers: &Peers) -> bool {
+    peers
+        .lock()
+        .map(|p| p.values().all(|p| p.up))
+        .unwrap_or(false)
+}

@@ -1,0 +1,162 @@
+//! A machine's bridge: the one process that links this machine's part of a graph with the
+//! others over zenoh. `gazeflow run --machine NAME` adds it (id `remote.NAME`), supervised with
+//! `restart: always`; it is never written in a graph file.
+//!
+//! Start-up: open the zenoh session, declare every stream, then wait (up to the launcher's
+//! `--remote-wait`) until every peer machine is linked and every outgoing stream has its
+//! subscriber, printing what is missing and why; only then join the start-up barrier, so no
+//! first frame is lost to a peer that is still starting. After that a link that drops is
+//! redialled by zenoh while the graph runs on; what the gap lost is counted per stream.
+
+mod egress;
+mod ingress;
+mod links;
+
+use anyhow::{Context, Result};
+use gazeflow_graph::remote::BridgeParams;
+use gazeflow_node::{Event, Node};
+use std::time::{Duration, Instant};
+
+fn main() -> Result<()> {
+    if std::env::args().any(|a| a == "--help" || a == "-h" || a == "--describe") {
+        println!("{}", include_str!("../node.yaml"));
+        return Ok(());
+    }
+    let config = gazeflow_node::config_from_env()?;
+    let params: BridgeParams =
+        serde_json::from_value(serde_json::Value::Object(config.params.clone()))
+            .context("bridge params")?;
+    let wait_s = std::env::var("GAZEFLOW_START_WAIT_S")
+        .ok()
+        .and_then(|v| v.parse::<f64>().ok())
+        .unwrap_or(params.start_wait_s);
+    let session = gazeflow_remote::session::open(&params.zenoh)?;
+    let (peers, _presence) = links::watch(
+        &session,
+        &params.graph,
+        &params.machine,
+        params.peers.clone(),
+    )?;
+    let queue: ingress::Queue = Default::default();
+    if let Ok(mut q) = queue.0.lock() {
+        q.resize_with(params.ingress.len(), Default::default);
+    }
+    let mut incoming = Vec::new();
+    for (i, edge) in params.ingress.iter().enumerate() {
+        incoming.push(ingress::declare(&session, edge.clone(), i, &queue)?);
+    }
+    let mut outgoing = Vec::new();
+    for edge in &params.egress {
+        outgoing.push(egress::Egress::declare(&session, edge.clone())?);
+    }
+    wait_for_peers(&peers, &outgoing, wait_s);
+
+    let link_names: Vec<String> = params.ingress.iter().map(|e| e.output.clone()).collect();
+    let mut node = Node::with_links(config, None, &link_names)?;
+    for inc in &mut incoming {
+        inc.output = Some(node.take_output(&inc.edge.output)?);
+        inc.counter = node.link_counter(&inc.edge.output);
+    }
+    let mut last_note = Instant::now() - Duration::from_secs(1);
+    let mut last_error = Instant::now() - Duration::from_secs(2);
+    let mut report = |e: anyhow::Error| {
+        if last_error.elapsed() > Duration::from_secs(1) {
+            eprintln!("{e:#}");
+            last_error = Instant::now();
+        }
+    };
+    while !node.should_stop() {
+        let inputs_done = node.is_finished();
+        let event = if inputs_done {
+            ingress::wait(&queue, Duration::from_millis(100));
+            None
+        } else {
+            node.recv_timeout(Duration::from_millis(100))?
+        };
+        match event {
+            Some(Event::Input(msg)) => {
+                if let Some(out) = outgoing.iter_mut().find(|o| *o.edge.input == *msg.input) {
+                    if let Err(e) = out.send(msg.bytes()) {
+                        report(e);
+                    }
+                }
+            }
+            Some(Event::InputClosed { input }) => {
+                if let Some(out) = outgoing.iter_mut().find(|o| *o.edge.input == *input) {
+                    if let Err(e) = out.end() {
+                        report(e);
+                    }
+                }
+            }
+            _ => {}
+        }
+        for (i, sample) in ingress::take_all(&queue) {
+            if let Err(e) = incoming[i].handle(&sample) {
+                report(e);
+            }
+        }
+        if last_note.elapsed() > Duration::from_millis(500) {
+            node.set_note(Some(links::summary(&peers)));
+            last_note = Instant::now();
+        }
+    }
+    // The graph here is stopping: its streams end for the readers elsewhere too.
+    for out in &mut outgoing {
+        let _ = out.end();
+    }
+    drop(incoming);
+    drop(node);
+    let _ = gazeflow_remote::zenoh::Wait::wait(session.close());
+    Ok(())
+}
+
+/// Holds the start until every peer is linked and every outgoing stream has a subscriber, or
+/// `wait_s` passed; says every few seconds what is missing.
+fn wait_for_peers(peers: &links::Peers, outgoing: &[egress::Egress], wait_s: f64) {
+    let start = Instant::now();
+    let deadline = start + Duration::from_secs_f64(wait_s.max(0.0));
+    let mut next_say = start + Duration::from_secs(2);
+    loop {
+        let ready = links::all_up(peers) && outgoing.iter().all(|o| o.matched());
+        if ready {
+            return;
+        }
+        let now = Instant::now();
+        if now >= deadline {
+            let missing = missing(peers);
+            if !missing.is_empty() {
+                eprintln!(
+                    "starting without machine {}: its edges start when it connects",
+                    missing.join(", ")
+                );
+            }
+            return;
+        }
+        if now >= next_say {
+            if let Ok(p) = peers.lock() {
+                for (name, peer) in p.iter().filter(|(_, p)| !p.up) {
+                    eprintln!(
+                        "{} ({:.0} of {:.0} s)",
+                        links::why_missing(name, peer),
+                        now.duration_since(start).as_secs_f64(),
+                        wait_s
+                    );
+                }
+            }
+            next_say = now + Duration::from_secs(5);
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+}
+
+fn missing(peers: &links::Peers) -> Vec<String> {
+    peers
+        .lock()
+        .map(|p| {
+            p.iter()
+                .filter(|(_, p)| !p.up)
+                .map(|(n, _)| n.clone())
+                .collect()
+        })
+        .unwrap_or_default()
+}
