@@ -2,5 +2,5 @@ description: "Frame relay. Forwards every camera frame unchanged (one copy, the 
 inputs:
   frame: {type: frame, doc: frames to forward}
 outputs:
-  frame: {type: frame, doc: the same frames, with this node's own sequence}
+  frame: {type: frame, doc: "the same frames, with this node's own sequence"}
 params: {}

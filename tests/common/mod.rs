@@ -72,6 +72,31 @@ pub fn gazeflow(dir: &Path, args: &[&str]) -> Command {
     cmd
 }
 
+/// Like [`gazeflow`], inside network namespace `ns` when given (`ip netns exec NS gazeflow`).
+pub fn gazeflow_in(ns: Option<&str>, dir: &Path, args: &[&str]) -> Command {
+    let Some(ns) = ns else {
+        return gazeflow(dir, args);
+    };
+    nodes_built();
+    let mut cmd = Command::new("ip");
+    cmd.args(["netns", "exec", ns])
+        .arg(env!("CARGO_BIN_EXE_gazeflow"))
+        .current_dir(dir)
+        .args(args)
+        .env("GAZEFLOW_WORKSPACE", workspace())
+        .env_remove("GAZEFLOW_NODE_CONFIG")
+        .stdin(Stdio::null());
+    cmd
+}
+
+/// A free TCP port on loopback (for zenoh endpoints in tests).
+pub fn free_port() -> u16 {
+    std::net::TcpListener::bind("127.0.0.1:0")
+        .and_then(|l| l.local_addr())
+        .map(|a| a.port())
+        .expect("a free port")
+}
+
 /// Runs to completion with a watchdog; panics with the output if it takes longer.
 pub fn run_with_timeout(mut cmd: Command, limit: Duration) -> Output {
     cmd.stdout(Stdio::piped()).stderr(Stdio::piped());

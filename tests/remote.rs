@@ -1,0 +1,349 @@
+//! A graph split across machines: two launchers (`--machine car`, `--machine ws`) linked over
+//! zenoh, on loopback, over a veth pair between two network namespaces (root only; skipped
+//! with a message elsewhere), through a link that drops and returns, and over mutual TLS.
+
+mod common;
+#[path = "common/netns.rs"]
+mod netns;
+
+use common::*;
+use std::path::Path;
+use std::process::{Child, Output, Stdio};
+use std::time::Duration;
+
+/// Starts `gazeflow run FILE --machine M` (in namespace `ns`), output captured.
+fn start(dir: &Path, file: &Path, machine: &str, ns: Option<&str>, extra: &[&str]) -> Child {
+    let mut args = vec![
+        "run",
+        file.to_str().expect("utf8"),
+        "--machine",
+        machine,
+        "--no-build",
+    ];
+    args.extend_from_slice(extra);
+    gazeflow_in(ns, dir, &args)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("start gazeflow run --machine")
+}
+
+fn finish(child: Child, what: &str) -> Output {
+    let out = wait_output(child, Duration::from_secs(180));
+    eprintln!("--- {what}:\n{}", text(&out));
+    out
+}
+
+/// The relay graph: frames from the car, relayed on the workstation, checked on the car.
+fn relay_graph(name: &str, car: &str, ws: &str, tls: &str, frames: u32, report: &Path) -> String {
+    format!(
+        r#"name: {name}
+machines:
+  car:
+    listen: {car}
+    {tls_car}
+  ws:
+    connect: {ws}
+    {tls_ws}
+nodes:
+  - id: cam
+    path: test-pattern
+    params: {{width: 320, height: 240, fps: 60, frames: {frames}}}
+  - id: relay
+    path: frame-relay
+    machine: ws
+    inputs:
+      frame: {{source: cam/frame, policy: block}}
+  - id: check
+    path: frame-check
+    inputs:
+      frame: {{source: relay/frame, policy: block, codec: lz4}}
+    params: {{expect_frames: {frames}, pattern_sequence: source, report: "{report}"}}
+"#,
+        tls_car = if tls.is_empty() {
+            String::new()
+        } else {
+            format!("tls: {{ca: ca.pem, cert: car.pem, key: car.key}}")
+        },
+        tls_ws = if tls.is_empty() {
+            String::new()
+        } else {
+            format!("tls: {{ca: {tls}, cert: ws.pem, key: ws.key}}")
+        },
+        report = report.display(),
+    )
+}
+
+fn assert_relayed(report: &Path, frames: u64, car: &Output, ws: &Output) {
+    assert!(car.status.success(), "car launcher failed:\n{}", text(car));
+    assert!(ws.status.success(), "ws launcher failed:\n{}", text(ws));
+    let r = read_report(report);
+    assert_eq!(r["frames"], frames, "{r}");
+    assert_eq!(r["corrupt"], 0, "{r}");
+    assert_eq!(r["gaps"], 0, "{r}");
+    assert_eq!(r["restarts_seen"], 0, "{r}");
+}
+
+#[test]
+fn split_graph_over_loopback_keeps_every_frame_in_order() {
+    let dir = TestDir::new("remote-split");
+    let port = free_port();
+    let report = dir.path.join("report.json");
+    let file = dir.write(
+        "g.yaml",
+        &relay_graph(
+            "rm_split",
+            &format!("tcp/127.0.0.1:{port}"),
+            &format!("tcp/127.0.0.1:{port}"),
+            "",
+            120,
+            &report,
+        ),
+    );
+    let car = start(&dir.path, &file, "car", None, &[]);
+    std::thread::sleep(Duration::from_millis(300));
+    let ws = start(&dir.path, &file, "ws", None, &[]);
+    let (car, ws) = (finish(car, "car"), finish(ws, "ws"));
+    assert_relayed(&report, 120, &car, &ws);
+    assert!(text(&ws).contains("linked to machine car"), "{}", text(&ws));
+    for name in ["rm_split_car", "rm_split_ws"] {
+        assert!(
+            shm_files(name).is_empty(),
+            "{name} left {:?}",
+            shm_files(name)
+        );
+    }
+}
+
+#[test]
+fn check_names_an_unreachable_peer() {
+    let dir = TestDir::new("remote-check");
+    let port = free_port();
+    let report = dir.path.join("r.json");
+    let file = dir.write(
+        "g.yaml",
+        &relay_graph(
+            "rm_check",
+            &format!("tcp/127.0.0.1:{port}"),
+            &format!("tcp/127.0.0.1:{port}"),
+            "",
+            1,
+            &report,
+        ),
+    );
+    let out = gazeflow(
+        &dir.path,
+        &["check", file.to_str().expect("utf8"), "--machine", "ws"],
+    )
+    .output()
+    .expect("check");
+    let t = text(&out);
+    assert_eq!(out.status.code(), Some(1), "{t}");
+    assert!(
+        t.contains(&format!(
+            "connect tcp/127.0.0.1:{port} ... connection refused"
+        )),
+        "{t}"
+    );
+    assert!(t.contains("runs relay"), "{t}");
+    let out = gazeflow(
+        &dir.path,
+        &["check", file.to_str().expect("utf8"), "--machine", "car"],
+    )
+    .output()
+    .expect("check");
+    assert!(out.status.success(), "{}", text(&out));
+    let out = gazeflow(
+        &dir.path,
+        &["check", file.to_str().expect("utf8"), "--machine", "wks"],
+    )
+    .output()
+    .expect("check");
+    assert!(text(&out).contains("no machine `wks`"), "{}", text(&out));
+}
+
+fn openssl(dir: &Path, args: &[&str]) {
+    let out = std::process::Command::new("openssl")
+        .current_dir(dir)
+        .args(args)
+        .output()
+        .expect("openssl is installed");
+    assert!(
+        out.status.success(),
+        "openssl {args:?}: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
+
+/// A CA and two certificates for 127.0.0.1, signed by it (`prefix` names the CA files).
+fn make_certs(dir: &Path, ca: &str, leaves: &[&str]) {
+    let ec = [
+        "-newkey",
+        "ec",
+        "-pkeyopt",
+        "ec_paramgen_curve:prime256v1",
+        "-nodes",
+    ];
+    let mut a = vec!["req", "-x509"];
+    a.extend_from_slice(&ec);
+    let (ca_key, ca_pem) = (format!("{ca}.key"), format!("{ca}.pem"));
+    a.extend_from_slice(&[
+        "-keyout",
+        &ca_key,
+        "-out",
+        &ca_pem,
+        "-days",
+        "2",
+        "-subj",
+        "/CN=gazeflow test CA",
+        "-addext",
+        "basicConstraints=critical,CA:TRUE",
+        "-addext",
+        "keyUsage=critical,keyCertSign,cRLSign",
+    ]);
+    openssl(dir, &a);
+    std::fs::write(dir.join("ext.cnf"), "subjectAltName=IP:127.0.0.1,DNS:localhost\nbasicConstraints=CA:FALSE\nextendedKeyUsage=serverAuth,clientAuth\nkeyUsage=digitalSignature\n").expect("ext");
+    for leaf in leaves {
+        let (key, csr, pem) = (
+            format!("{leaf}.key"),
+            format!("{leaf}.csr"),
+            format!("{leaf}.pem"),
+        );
+        let mut r = vec!["req"];
+        r.extend_from_slice(&ec);
+        let subj = format!("/CN={leaf}");
+        r.extend_from_slice(&["-keyout", &key, "-out", &csr, "-subj", &subj]);
+        openssl(dir, &r);
+        openssl(
+            dir,
+            &[
+                "x509",
+                "-req",
+                "-in",
+                &csr,
+                "-CA",
+                &ca_pem,
+                "-CAkey",
+                &ca_key,
+                "-CAcreateserial",
+                "-out",
+                &pem,
+                "-days",
+                "2",
+                "-extfile",
+                "ext.cnf",
+            ],
+        );
+    }
+}
+
+#[test]
+fn split_graph_over_mutual_tls_and_strangers_are_refused() {
+    let dir = TestDir::new("remote-tls");
+    make_certs(&dir.path, "ca", &["car", "ws"]);
+    let port = free_port();
+    let report = dir.path.join("report.json");
+    let ep = format!("tls/127.0.0.1:{port}");
+    let file = dir.write(
+        "g.yaml",
+        &relay_graph("rm_tls", &ep, &ep, "ca.pem", 60, &report),
+    );
+    let car = start(&dir.path, &file, "car", None, &[]);
+    let ws = start(&dir.path, &file, "ws", None, &[]);
+    let (car, ws) = (finish(car, "car"), finish(ws, "ws"));
+    assert_relayed(&report, 60, &car, &ws);
+
+    // A workstation whose certificate another CA signed is not let in.
+    make_certs(&dir.path, "other", &["ws"]);
+    let _ = std::fs::remove_file(&report);
+    let file = dir.write(
+        "g2.yaml",
+        &relay_graph("rm_tls2", &ep, &ep, "other.pem", 60, &report),
+    );
+    let car = start(
+        &dir.path,
+        &file,
+        "car",
+        None,
+        &["--remote-wait", "3", "--for", "7"],
+    );
+    let ws = start(
+        &dir.path,
+        &file,
+        "ws",
+        None,
+        &["--remote-wait", "3", "--for", "7"],
+    );
+    let (_car, ws) = (finish(car, "car"), finish(ws, "ws"));
+    let t = text(&ws);
+    assert!(t.contains("waiting for machine car"), "{t}");
+    assert!(t.contains("starting without machine car"), "{t}");
+    assert!(!t.contains("linked to machine car"), "{t}");
+    let r = read_report(&report);
+    assert_eq!(r["frames"], 0, "{r}");
+}
+
+#[test]
+fn link_that_drops_resumes_and_counts_the_loss() {
+    let pair = match netns::NetPair::create(1) {
+        Ok(p) => p,
+        Err(why) if std::env::var_os("GAZEFLOW_REQUIRE_NETNS").is_none() => {
+            eprintln!("skipped: {why}");
+            return;
+        }
+        Err(why) => panic!("GAZEFLOW_REQUIRE_NETNS is set but: {why}"),
+    };
+    let dir = TestDir::new("remote-flap");
+    let report = dir.path.join("report.json");
+    let graph = format!(
+        r#"name: rm_flap
+machines:
+  car: {{listen: tcp/{a}:7447}}
+  ws: {{connect: tcp/{a}:7447}}
+nodes:
+  - id: cam
+    path: test-pattern
+    params: {{width: 848, height: 480, fps: 30, frames: 450}}
+  - id: check
+    path: frame-check
+    machine: ws
+    inputs:
+      frame: {{source: cam/frame, reliability: latest}}
+    params: {{report: "{report}"}}
+"#,
+        a = netns::ADDR_A,
+        report = report.display()
+    );
+    let file = dir.write("g.yaml", &graph);
+    let car = start(&dir.path, &file, "car", Some(&pair.a), &[]);
+    let ws = start(&dir.path, &file, "ws", Some(&pair.b), &[]);
+    let view = wait_for_input(&dir.path, "rm_flap_ws", "check", "frame", 60);
+    let note = node(&view, "remote.ws")["note"]
+        .as_str()
+        .unwrap_or_default()
+        .to_string();
+    assert!(note.contains("car: linked"), "{view}");
+    pair.link_down();
+    std::thread::sleep(Duration::from_secs(5));
+    pair.link_up();
+    let (car, ws) = (finish(car, "car"), finish(ws, "ws"));
+    assert!(car.status.success() && ws.status.success());
+    let t = text(&ws);
+    assert!(t.contains("link to machine car lost"), "{t}");
+    assert!(t.contains("link to machine car back after"), "{t}");
+    let r = read_report(&report);
+    assert_eq!(r["corrupt"], 0, "{r}");
+    assert_eq!(r["restarts_seen"], 0, "{r}");
+    assert_eq!(
+        r["last_sequence"], 449,
+        "the stream resumed to its end: {r}"
+    );
+    let gaps = r["gaps"].as_u64().unwrap_or(0);
+    assert!(gaps >= 30, "5 s without a link lose frames: {r}");
+    assert_eq!(r["frames"].as_u64().unwrap_or(0) + gaps, 450, "{r}");
+    // Both launchers said how the run went, and no node was restarted.
+    for out in [&car, &ws] {
+        let summary = text(out);
+        assert!(!summary.contains("restart 1/"), "{summary}");
+    }
+}
