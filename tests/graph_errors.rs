@@ -30,6 +30,15 @@ const CASES: &[(&str, &str, usize)] = &[
     ("nodes:\n  - id: cam\n    path: test-pattern\n    outputs: [frame, depth]\n", "has no output `depth`", 4),
     ("nodes:\n  - id: cam\n    path: test-pattern\n    cpus: [zero]\n", "`cpus` takes CPU numbers", 4),
     ("name: my-graph\nnodes:\n  - id: cam\n    path: test-pattern\n", "graph name `my-graph` must be", 1),
+    ("machines:\n  car: {listen: tcp/0.0.0.0:7447}\n  ws: {connect: tcp/10.0.0.1:7447}\nnodes:\n  - id: cam\n    path: test-pattern\n  - id: chk\n    path: frame-check\n    machine: ws\n    inputs:\n      frame: {source: cam/frame, codec: h264}\n", "unknown codec `h264`", 11),
+    ("machines:\n  car: {listen: tcp/0.0.0.0:7447}\n  ws: {connect: tcp/10.0.0.1:7447}\nnodes:\n  - id: cam\n    path: test-pattern\n  - id: chk\n    path: frame-check\n    machine: ws\n    inputs:\n      frame: {source: cam/frame, codec: jpeg, quality: 0}\n", "`quality` must be 1-100 for jpeg, found 0", 11),
+    ("machines:\n  car: {listen: tcp/0.0.0.0:7447}\n  ws: {connect: tcp/10.0.0.1:7447}\nnodes:\n  - id: cam\n    path: test-pattern\n  - id: chk\n    path: frame-check\n    machine: ws\n    inputs:\n      frame: {source: cam/frame, codec: lz4, quality: 3}\n", "`quality` only applies to jpeg and zstd", 11),
+    ("machines:\n  car: {listen: tcp/0.0.0.0:7447}\n  ws: {connect: tcp/10.0.0.1:7447}\nnodes:\n  - id: cam\n    path: test-pattern\n  - id: chk\n    path: frame-check\n    machine: ws\n    inputs:\n      frame: {source: cam/frame, reliability: sometimes}\n", "unknown reliability `sometimes`", 11),
+    ("machines:\n  car: {listen: udp/0.0.0.0:7447}\nnodes:\n  - id: cam\n    path: test-pattern\n", "tcp and tls only", 2),
+    ("machines:\n  car: {listen: tls/0.0.0.0:7447}\nnodes:\n  - id: cam\n    path: test-pattern\n", "has no `tls: {ca, cert, key}`", 2),
+    ("machines:\n  car: {listen: tcp/0.0.0.0:7447}\n  ws: {listen: tcp/0.0.0.0:7448}\nnodes:\n  - id: cam\n    path: test-pattern\n  - id: chk\n    path: frame-check\n    machine: ws\n    inputs: {frame: cam/frame}\n", "neither connects to the other", 2),
+    ("name: a_very_long_graph_nam\nmachines:\n  car: {listen: tcp/0.0.0.0:7447}\nnodes:\n  - id: cam\n    path: test-pattern\n", "in shared memory", 3),
+    ("machines:\n  car: {listen: tcp/0.0.0.0:7447}\n  ws: {connect: tcp/10.0.0.1:7447}\nnodes:\n  - id: cam\n    path: test-pattern\n  - id: chk\n    path: frame-check\n    machine: ws\n    inputs: {frame: {source: cam/frame, codec: jpeg}}\n  - id: chk2\n    path: frame-check\n    machine: ws\n    inputs: {frame: {source: cam/frame, codec: png}}\n", "with different codecs", 10),
 ];
 
 fn diagnostics(text: &str) -> Vec<gazeflow_graph::Diagnostic> {

@@ -63,7 +63,7 @@ nodes:
         tls_car = if tls.is_empty() {
             String::new()
         } else {
-            format!("tls: {{ca: ca.pem, cert: car.pem, key: car.key}}")
+            "tls: {ca: ca.pem, cert: car.pem, key: car.key}".to_string()
         },
         tls_ws = if tls.is_empty() {
             String::new()
