@@ -457,6 +457,23 @@ pub enum BenchCommand {
         #[arg(long)]
         dir: Option<std::path::PathBuf>,
     },
+    /// A graph split across two machines (two network namespaces on a veth pair when run as
+    /// root, loopback otherwise): one-way latency and throughput of 1.2 MB raw frames and of
+    /// JPEG frames, plain and over a link shaped like car Wi-Fi.
+    Remote {
+        /// One JSON object per case.
+        #[arg(long)]
+        json: bool,
+        /// Frames per case (the flood case sends three times as many).
+        #[arg(long, default_value_t = 300)]
+        frames: u64,
+        /// JPEG quality.
+        #[arg(long, default_value_t = 80)]
+        quality: u8,
+        /// Rate of the shaped link, Mbit/s.
+        #[arg(long, default_value_t = 100)]
+        rate_mbit: u32,
+    },
     /// One-way latency between two processes over the SDK, per payload size.
     Transport {
         /// One JSON object per case.

@@ -114,3 +114,20 @@ fn projection_and_metrics_depend_on_no_workspace_crate() {
         );
     }
 }
+
+#[test]
+fn only_the_remote_crate_and_the_bridge_link_zenoh() {
+    let mut crates: Vec<String> = Vec::new();
+    for dir in ["shared", "nodes"] {
+        let root = Path::new(env!("CARGO_MANIFEST_DIR")).join(dir);
+        for entry in std::fs::read_dir(&root).expect("crate folder").flatten() {
+            crates.push(format!("{dir}/{}", entry.file_name().to_string_lossy()));
+        }
+    }
+    crates.push(".".into());
+    for krate in &crates {
+        let linked = deps(krate).contains("zenoh") || deps(krate).contains("gazeflow-remote");
+        let allowed = krate == "shared/remote" || krate == "nodes/remote-bridge";
+        assert_eq!(linked, allowed, "{krate}: zenoh linked = {linked}");
+    }
+}

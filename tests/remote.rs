@@ -347,3 +347,54 @@ nodes:
         assert!(!summary.contains("restart 1/"), "{summary}");
     }
 }
+
+#[test]
+fn python_program_subscribes_to_a_remote_edge_with_eclipse_zenoh() {
+    let has_zenoh = std::process::Command::new("python3")
+        .args(["-c", "import zenoh"])
+        .status()
+        .is_ok_and(|s| s.success());
+    if !has_zenoh {
+        eprintln!("skipped: the Python package eclipse-zenoh is not installed (pip install eclipse-zenoh==1.10.2)");
+        return;
+    }
+    let dir = TestDir::new("remote-python");
+    let port = free_port();
+    let file = dir.write(
+        "g.yaml",
+        &format!(
+            "name: rm_py\nmachines:\n  car: {{listen: tcp/127.0.0.1:{port}}}\n  ws: {{connect: tcp/127.0.0.1:{port}}}\nnodes:\n  - id: cam\n    path: test-pattern\n    params: {{width: 64, height: 48, fps: 30, frames: 40}}\n  - id: check\n    path: frame-check\n    machine: ws\n    inputs: {{frame: {{source: cam/frame, policy: block}}}}\n"
+        ),
+    );
+    // No workstation comes: the car starts without it, and the Python program is the reader.
+    let car = start(&dir.path, &file, "car", None, &["--remote-wait", "6"]);
+    let until = std::time::Instant::now() + Duration::from_secs(60);
+    while std::net::TcpStream::connect(("127.0.0.1", port)).is_err() {
+        assert!(std::time::Instant::now() < until, "the car never listened");
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    let script = workspace().join("examples/python/zenoh_subscribe.py");
+    let py = std::process::Command::new("python3")
+        .arg(&script)
+        .args([&format!("tcp/127.0.0.1:{port}"), "gazeflow/rm_py/cam/frame/raw", "--count", "40"])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("python3");
+    let py = wait_output(py, Duration::from_secs(60));
+    let car = finish(car, "car");
+    let out = String::from_utf8_lossy(&py.stdout);
+    assert!(py.status.success(), "{out}{}", String::from_utf8_lossy(&py.stderr));
+    let seqs: Vec<u64> = out
+        .lines()
+        .filter_map(|l| serde_json::from_str::<serde_json::Value>(l).ok())
+        .map(|v| {
+            assert_eq!(v["magic"], "GZFL", "{v}");
+            assert_eq!(v["width"], 64, "{v}");
+            assert_eq!(v["producer"], "cam", "{v}");
+            v["sequence"].as_u64().unwrap_or(u64::MAX)
+        })
+        .collect();
+    assert_eq!(seqs, (0..40).collect::<Vec<u64>>(), "{out}");
+    assert!(car.status.success(), "{}", text(&car));
+}

@@ -4,6 +4,7 @@ pub mod attention;
 pub mod heatmap;
 pub mod logger;
 pub mod projector;
+pub mod remote;
 pub mod sim;
 pub mod transport;
 

@@ -88,6 +88,12 @@ pub fn dispatch(cli: Cli) -> Result<i32> {
                 drive_frames,
                 dir,
             } => crate::bench::logger::main(json, rounds, drive_frames, dir.as_deref()),
+            BenchCommand::Remote {
+                json,
+                frames,
+                quality,
+                rate_mbit,
+            } => crate::bench::remote::main(json, frames, quality, rate_mbit),
             BenchCommand::Transport {
                 json,
                 count,

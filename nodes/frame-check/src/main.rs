@@ -27,6 +27,11 @@ struct Report {
     p50_us: f64,
     p99_us: f64,
     max_us: f64,
+    /// Arrival of the first and last frame (ns, Unix epoch), for throughput.
+    first_arrival_ns: u64,
+    last_arrival_ns: u64,
+    /// Payload bytes received.
+    bytes: u64,
     /// Per frame, when asked: which source frame it was and an xxh3-64 digest of its payload
     /// (geometry and pixels), for comparing two runs byte for byte.
     #[serde(skip_serializing_if = "Vec::is_empty")]
@@ -61,6 +66,12 @@ fn main() -> Result<()> {
         r.first_sequence.get_or_insert(seq);
         r.last_sequence = Some(seq);
         r.frames += 1;
+        let now = gazeflow_node::msg::time::now_ns();
+        if r.first_arrival_ns == 0 {
+            r.first_arrival_ns = now;
+        }
+        r.last_arrival_ns = now;
+        r.bytes += msg.payload().len() as u64;
         latencies_us.push(msg.transport_latency_ns() as f64 / 1e3);
         if p.digests {
             r.digests.push(Digest {
