@@ -376,7 +376,12 @@ fn python_program_subscribes_to_a_remote_edge_with_eclipse_zenoh() {
     let script = workspace().join("examples/python/zenoh_subscribe.py");
     let py = std::process::Command::new("python3")
         .arg(&script)
-        .args([&format!("tcp/127.0.0.1:{port}"), "gazeflow/rm_py/cam/frame/raw", "--count", "40"])
+        .args([
+            &format!("tcp/127.0.0.1:{port}"),
+            "gazeflow/rm_py/cam/frame/raw",
+            "--count",
+            "40",
+        ])
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
         .spawn()
@@ -384,7 +389,11 @@ fn python_program_subscribes_to_a_remote_edge_with_eclipse_zenoh() {
     let py = wait_output(py, Duration::from_secs(60));
     let car = finish(car, "car");
     let out = String::from_utf8_lossy(&py.stdout);
-    assert!(py.status.success(), "{out}{}", String::from_utf8_lossy(&py.stderr));
+    assert!(
+        py.status.success(),
+        "{out}{}",
+        String::from_utf8_lossy(&py.stderr)
+    );
     let seqs: Vec<u64> = out
         .lines()
         .filter_map(|l| serde_json::from_str::<serde_json::Value>(l).ok())

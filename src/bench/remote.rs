@@ -45,16 +45,63 @@ struct Spec {
 
 fn specs(frames: u64, quality: u8, mbit: u32) -> Vec<Spec> {
     let pattern = |fps: f64, n: u64| {
-        format!("path: test-pattern\n    params: {{width: 848, height: 480, fps: {fps}, frames: {n}}}")
+        format!(
+            "path: test-pattern\n    params: {{width: 848, height: 480, fps: {fps}, frames: {n}}}"
+        )
     };
     let sim = |n: u64| format!("path: camera-source\n    params: {{frames: {n}}}");
     let jpeg = format!("jpeg, quality: {quality}");
     vec![
-        Spec { name: "raw 1.2 MB frames at 30 fps", source: pattern(30.0, frames), frames, codec: "raw".into(), reliability: "reliable", check_content: true, shaped_mbit: None, target: "p50 <= 2 ms" },
-        Spec { name: "raw 1.2 MB frames, flood", source: pattern(0.0, frames * 3), frames: frames * 3, codec: "raw".into(), reliability: "reliable", check_content: false, shaped_mbit: None, target: ">= 1000 MB/s" },
-        Spec { name: "jpeg sim frames at 30 fps", source: sim(frames), frames, codec: jpeg.clone(), reliability: "latest", check_content: false, shaped_mbit: None, target: "" },
-        Spec { name: "raw 1.2 MB frames at 30 fps, shaped", source: pattern(30.0, frames), frames, codec: "raw".into(), reliability: "latest", check_content: true, shaped_mbit: Some(mbit), target: "" },
-        Spec { name: "jpeg sim frames at 30 fps, shaped", source: sim(frames), frames, codec: jpeg.clone(), reliability: "latest", check_content: false, shaped_mbit: Some(mbit), target: ">= 29.5 fps" },
+        Spec {
+            name: "raw 1.2 MB frames at 30 fps",
+            source: pattern(30.0, frames),
+            frames,
+            codec: "raw".into(),
+            reliability: "reliable",
+            check_content: true,
+            shaped_mbit: None,
+            target: "p50 <= 2 ms",
+        },
+        Spec {
+            name: "raw 1.2 MB frames, flood",
+            source: pattern(0.0, frames * 3),
+            frames: frames * 3,
+            codec: "raw".into(),
+            reliability: "reliable",
+            check_content: false,
+            shaped_mbit: None,
+            target: ">= 1000 MB/s",
+        },
+        Spec {
+            name: "jpeg sim frames at 30 fps",
+            source: sim(frames),
+            frames,
+            codec: jpeg.clone(),
+            reliability: "latest",
+            check_content: false,
+            shaped_mbit: None,
+            target: "",
+        },
+        Spec {
+            name: "raw 1.2 MB frames at 30 fps, shaped",
+            source: pattern(30.0, frames),
+            frames,
+            codec: "raw".into(),
+            reliability: "latest",
+            check_content: true,
+            shaped_mbit: Some(mbit),
+            target: "",
+        },
+        Spec {
+            name: "jpeg sim frames at 30 fps, shaped",
+            source: sim(frames),
+            frames,
+            codec: jpeg.clone(),
+            reliability: "latest",
+            check_content: false,
+            shaped_mbit: Some(mbit),
+            target: ">= 29.5 fps",
+        },
     ]
 }
 
@@ -81,7 +128,15 @@ fn launcher(ns: Option<&str>, file: &Path, machine: &str) -> Result<std::process
     };
     cmd.arg("run")
         .arg(file)
-        .args(["--machine", machine, "--release", "--no-build", "-q", "--remote-wait", "20"])
+        .args([
+            "--machine",
+            machine,
+            "--release",
+            "--no-build",
+            "-q",
+            "--remote-wait",
+            "20",
+        ])
         .stdin(Stdio::null())
         .stdout(Stdio::null())
         .stderr(Stdio::piped());
@@ -91,13 +146,24 @@ fn launcher(ns: Option<&str>, file: &Path, machine: &str) -> Result<std::process
 fn run_case(spec: &Spec, pair: Option<&netns::NetPair>, dir: &Path, port: u16) -> Result<Case> {
     let report = dir.join("report.json");
     let _ = std::fs::remove_file(&report);
-    let addr = if pair.is_some() { netns::ADDR_A } else { "127.0.0.1" };
+    let addr = if pair.is_some() {
+        netns::ADDR_A
+    } else {
+        "127.0.0.1"
+    };
     let file = dir.join("bench-remote.yaml");
     std::fs::write(&file, graph_text(spec, addr, port, &report))?;
     let link = match (pair, spec.shaped_mbit) {
         (Some(p), Some(mbit)) => {
             let delayed = p.shape(mbit, 3).map_err(anyhow::Error::msg)?;
-            format!("veth, tbf {mbit} Mbit/s{}", if delayed { " + 3 ms netem" } else { " (no netem here)" })
+            format!(
+                "veth, tbf {mbit} Mbit/s{}",
+                if delayed {
+                    " + 3 ms netem"
+                } else {
+                    " (no netem here)"
+                }
+            )
         }
         (Some(_), None) => "veth".into(),
         (None, _) => "loopback".into(),
@@ -115,14 +181,23 @@ fn run_case(spec: &Spec, pair: Option<&netns::NetPair>, dir: &Path, port: u16) -
         );
     }
     let r: serde_json::Value = serde_json::from_str(
-        &std::fs::read_to_string(&report).with_context(|| format!("no report from `{}`", spec.name))?,
+        &std::fs::read_to_string(&report)
+            .with_context(|| format!("no report from `{}`", spec.name))?,
     )?;
     let get = |k: &str| r[k].as_f64().unwrap_or(0.0);
     let received = get("frames") as u64;
     let seconds = (get("last_arrival_ns") - get("first_arrival_ns")) / 1e9;
     let bytes = get("bytes");
-    let fps = if seconds > 0.0 { (received.saturating_sub(1)) as f64 / seconds } else { 0.0 };
-    let mb_per_s = if seconds > 0.0 { bytes * (received.saturating_sub(1)) as f64 / received.max(1) as f64 / seconds / 1e6 } else { 0.0 };
+    let fps = if seconds > 0.0 {
+        (received.saturating_sub(1)) as f64 / seconds
+    } else {
+        0.0
+    };
+    let mb_per_s = if seconds > 0.0 {
+        bytes * (received.saturating_sub(1)) as f64 / received.max(1) as f64 / seconds / 1e6
+    } else {
+        0.0
+    };
     let (p50, p99) = (get("p50_us"), get("p99_us"));
     let met = match spec.target {
         "p50 <= 2 ms" => Some(p50 <= 2000.0),
@@ -155,7 +230,19 @@ pub fn main(json: bool, frames: u64, quality: u8, mbit: u32) -> Result<i32> {
     eprintln!("[bench] building release node binaries");
     let status = Command::new(std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into()))
         .current_dir(&ws)
-        .args(["build", "--release", "--quiet", "-p", "test-pattern", "-p", "frame-check", "-p", "camera-source", "-p", "remote-bridge"])
+        .args([
+            "build",
+            "--release",
+            "--quiet",
+            "-p",
+            "test-pattern",
+            "-p",
+            "frame-check",
+            "-p",
+            "camera-source",
+            "-p",
+            "remote-bridge",
+        ])
         .status()?;
     if !status.success() {
         bail!("building the node binaries failed");
@@ -195,7 +282,15 @@ pub fn main(json: bool, frames: u64, quality: u8, mbit: u32) -> Result<i32> {
             };
             println!(
                 "{:<38} {:<30} {:>9} {:>6} {:>6} {:>8.1} {:>9.1} {:>9.2} {:>9.2}  {verdict}",
-                c.case, c.link, c.size_bytes, c.received, c.lost, c.fps, c.mb_per_s, c.p50_us / 1e3, c.p99_us / 1e3
+                c.case,
+                c.link,
+                c.size_bytes,
+                c.received,
+                c.lost,
+                c.fps,
+                c.mb_per_s,
+                c.p50_us / 1e3,
+                c.p99_us / 1e3
             );
         }
     }

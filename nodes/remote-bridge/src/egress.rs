@@ -1,6 +1,12 @@
 //! Streams leaving this machine: each bridge input is a local output some node elsewhere
-//! reads. One pass over shared memory packs the message into the wire buffer (a copy for raw,
-//! the codec's output otherwise); zenoh sends that buffer without copying it again.
+//! reads. The main thread packs a message straight out of shared memory into its wire buffer
+//! (a copy for raw, the codec's output otherwise) and hands it to the stream's sender thread,
+//! which puts it on zenoh without copying it again.
+//!
+//! Latest-wins streams keep one message waiting: a newer one replaces it (the receiver counts
+//! the replaced one as lost, by the link sequence), so a slow link carries whole, fresh frames
+//! instead of zenoh dropping fragments of many. Reliable streams queue up to the input's queue
+//! size and then hold the main thread, so back-pressure reaches the producer.
 
 use anyhow::{anyhow, Result};
 use gazeflow_graph::remote::{EgressEdge, Reliability};
@@ -10,50 +16,64 @@ use gazeflow_remote::zenoh::bytes::ZBytes;
 use gazeflow_remote::zenoh::pubsub::Publisher;
 use gazeflow_remote::zenoh::qos::{CongestionControl, Priority};
 use gazeflow_remote::zenoh::{Session, Wait};
+use std::collections::VecDeque;
+use std::sync::{Arc, Condvar, Mutex};
+use std::thread::JoinHandle;
+use std::time::{Duration, Instant};
+
+/// Messages a reliable stream queues for its sender thread.
+const RELIABLE_QUEUE: usize = 8;
+
+#[derive(Default)]
+struct Mailbox {
+    queue: VecDeque<(Vec<u8>, Attachment)>,
+    closed: bool,
+}
+
+type Shared = Arc<(Mutex<Mailbox>, Condvar)>;
 
 /// One outgoing stream.
 pub struct Egress {
     /// Its plan.
     pub edge: EgressEdge,
-    publisher: Publisher<'static>,
-    session: Session,
-    priority: Priority,
+    publisher: Arc<Publisher<'static>>,
+    mailbox: Shared,
+    sender: Option<JoinHandle<()>>,
     /// Messages accepted so far (the next one's link sequence).
     link_seq: u64,
     /// The end was sent.
     pub ended: bool,
-    /// Messages that could not be packed (counted, never sent half).
-    pub failed: u64,
 }
 
 impl Egress {
-    /// Declares the stream's publisher: latest-wins edges drop under congestion, reliable
-    /// ones block; images are batched, small messages go out at once.
+    /// Declares the stream's publisher (images are batched, small messages go out at once)
+    /// and starts its sender thread.
     pub fn declare(session: &Session, edge: EgressEdge) -> Result<Self> {
         let image = matches!(edge.kind.as_str(), "frame" | "attention_map");
-        let priority = if image {
-            Priority::Data
-        } else {
-            Priority::InteractiveHigh
-        };
         let publisher = session
             .declare_publisher(edge.key.clone())
-            .congestion_control(match edge.reliability {
-                Reliability::Latest => CongestionControl::Drop,
-                Reliability::Reliable => CongestionControl::Block,
+            .congestion_control(CongestionControl::Block)
+            .priority(if image {
+                Priority::Data
+            } else {
+                Priority::InteractiveHigh
             })
-            .priority(priority)
             .express(!image)
             .wait()
             .map_err(|e| anyhow!("cannot publish {}: {e}", edge.key))?;
+        let publisher = Arc::new(publisher);
+        let mailbox: Shared = Default::default();
+        let (p, m, key) = (publisher.clone(), mailbox.clone(), edge.key.clone());
+        let sender = std::thread::Builder::new()
+            .name(format!("send {}", edge.input))
+            .spawn(move || send_loop(&p, &m, &key))?;
         Ok(Self {
             edge,
             publisher,
-            session: session.clone(),
-            priority,
+            mailbox,
+            sender: Some(sender),
             link_seq: 0,
             ended: false,
-            failed: 0,
         })
     }
 
@@ -66,33 +86,48 @@ impl Egress {
             .unwrap_or(false)
     }
 
-    /// Packs and sends one message (header + payload as in shared memory).
+    /// Packs one message (header + payload as in shared memory) and queues it.
     pub fn send(&mut self, message: &[u8]) -> Result<()> {
         let seq = self.link_seq;
         self.link_seq += 1;
-        let (used, wire) = match codec::encode(self.edge.codec, message) {
-            Ok(x) => x,
-            Err(e) => {
-                self.failed += 1;
-                return Err(anyhow!("{}: {e}", self.edge.input));
-            }
-        };
+        let (used, wire) = codec::encode(self.edge.codec, message)
+            .map_err(|e| anyhow!("{}: {e}", self.edge.input))?;
         let att = Attachment {
             codec: used.id(),
             end: false,
             link_seq: seq,
         };
-        self.publisher
-            .put(ZBytes::from(wire))
-            .attachment(ZBytes::from(att.to_bytes().to_vec()))
-            .wait()
-            .map_err(|e| anyhow!("{}: {e}", self.edge.key))
+        self.push(wire, att);
+        Ok(())
     }
 
-    /// Tells the readers elsewhere that the writer finished (always sent reliably).
-    pub fn end(&mut self) -> Result<()> {
+    fn push(&self, wire: Vec<u8>, att: Attachment) {
+        let (lock, cv) = &*self.mailbox;
+        let Ok(mut mb) = lock.lock() else { return };
+        match self.edge.reliability {
+            Reliability::Latest if !att.end => {
+                // Replace what waits; an end is never replaced.
+                if mb.queue.back().is_some_and(|(_, a)| !a.end) {
+                    mb.queue.pop_back();
+                }
+            }
+            _ => {
+                while mb.queue.len() >= RELIABLE_QUEUE && !mb.closed {
+                    match cv.wait_timeout(mb, Duration::from_millis(100)) {
+                        Ok((g, _)) => mb = g,
+                        Err(_) => return,
+                    }
+                }
+            }
+        }
+        mb.queue.push_back((wire, att));
+        cv.notify_all();
+    }
+
+    /// Tells the readers elsewhere that the writer finished, behind its last message.
+    pub fn end(&mut self) {
         if self.ended {
-            return Ok(());
+            return;
         }
         self.ended = true;
         let att = Attachment {
@@ -100,14 +135,60 @@ impl Egress {
             end: true,
             link_seq: self.link_seq,
         };
-        // Through the session, so it blocks even on a latest-wins stream; same key and priority,
-        // so it stays behind the stream's last message.
-        self.session
-            .put(self.edge.key.clone(), ZBytes::from(Vec::new()))
+        self.push(Vec::new(), att);
+    }
+
+    /// Sends what is queued (for at most `limit`), then stops the sender thread.
+    pub fn flush(&mut self, limit: Duration) {
+        let deadline = Instant::now() + limit;
+        let (lock, cv) = &*self.mailbox;
+        while Instant::now() < deadline {
+            match lock.lock() {
+                Ok(mb) if !mb.queue.is_empty() => drop(mb),
+                _ => break,
+            }
+            std::thread::sleep(Duration::from_millis(5));
+        }
+        if let Ok(mut mb) = lock.lock() {
+            mb.closed = true;
+            cv.notify_all();
+        }
+        if let Some(t) = self.sender.take() {
+            let _ = t.join();
+        }
+    }
+}
+
+fn send_loop(publisher: &Publisher<'static>, mailbox: &Shared, key: &str) {
+    let (lock, cv) = &**mailbox;
+    let mut last_error = Instant::now() - Duration::from_secs(2);
+    loop {
+        let item = {
+            let Ok(mut mb) = lock.lock() else { return };
+            loop {
+                if let Some(item) = mb.queue.pop_front() {
+                    cv.notify_all();
+                    break item;
+                }
+                if mb.closed {
+                    return;
+                }
+                mb = match cv.wait_timeout(mb, Duration::from_millis(200)) {
+                    Ok((g, _)) => g,
+                    Err(_) => return,
+                };
+            }
+        };
+        let (wire, att) = item;
+        let r = publisher
+            .put(ZBytes::from(wire))
             .attachment(ZBytes::from(att.to_bytes().to_vec()))
-            .congestion_control(CongestionControl::Block)
-            .priority(self.priority)
-            .wait()
-            .map_err(|e| anyhow!("{}: {e}", self.edge.key))
+            .wait();
+        if let Err(e) = r {
+            if last_error.elapsed() > Duration::from_secs(1) {
+                eprintln!("{key}: {e}");
+                last_error = Instant::now();
+            }
+        }
     }
 }

@@ -9,6 +9,7 @@ use gazeflow_msg::HEADER_LEN;
 use gazeflow_node::{LinkCounter, Output, Waker};
 use gazeflow_remote::codec;
 use gazeflow_remote::wire::Attachment;
+use gazeflow_remote::zenoh::bytes::ZBytes;
 use gazeflow_remote::zenoh::pubsub::Subscriber;
 use gazeflow_remote::zenoh::sample::Sample;
 use gazeflow_remote::zenoh::{Session, Wait};
@@ -131,7 +132,10 @@ impl Ingress {
             return Ok(());
         }
         let payload = sample.payload();
-        // Contiguous unless zenoh reassembled fragments; then this is the one copy.
+        if att.codec == 0 && payload.slices().nth(1).is_some() {
+            return self.forward_fragments(payload);
+        }
+        // Contiguous (fragmented raw frames take the path above, compressed ones are small).
         let wire = payload.to_bytes();
         let header = match codec::wire_header(&wire, Some(out.kind())) {
             Ok(h) => h,
@@ -149,6 +153,61 @@ impl Ingress {
                 self.malformed();
                 Err(anyhow!("{}: {e}", self.edge.key))
             }
+        }
+    }
+
+    /// A raw message zenoh reassembled from fragments: copied piece by piece straight into
+    /// the loan, so it is still the one copy.
+    fn forward_fragments(&mut self, payload: &ZBytes) -> Result<()> {
+        let Some(out) = self.output.as_mut() else {
+            return Ok(());
+        };
+        let mut head = [0u8; HEADER_LEN];
+        let mut filled = 0;
+        for s in payload.slices() {
+            let n = (HEADER_LEN - filled).min(s.len());
+            head[filled..filled + n].copy_from_slice(&s[..n]);
+            filled += n;
+            if filled == HEADER_LEN {
+                break;
+            }
+        }
+        let header = match codec::wire_header(&head[..filled], Some(out.kind())) {
+            Ok(h) if payload.len() == HEADER_LEN + h.payload_len as usize => h,
+            Ok(h) => {
+                self.malformed();
+                return Err(anyhow!(
+                    "{}: {} bytes where the header says {}",
+                    self.edge.key,
+                    payload.len(),
+                    HEADER_LEN + h.payload_len as usize
+                ));
+            }
+            Err(e) => {
+                self.malformed();
+                return Err(anyhow!("{}: {e}", self.edge.key));
+            }
+        };
+        let copied = out.try_forward_with(&header, header.payload_len as usize, |buf| {
+            let mut skip = HEADER_LEN;
+            let mut at = 0;
+            for s in payload.slices() {
+                let s = if skip >= s.len() {
+                    skip -= s.len();
+                    continue;
+                } else {
+                    let rest = &s[skip..];
+                    skip = 0;
+                    rest
+                };
+                buf[at..at + s.len()].copy_from_slice(s);
+                at += s.len();
+            }
+            Ok::<(), std::convert::Infallible>(())
+        })?;
+        match copied {
+            Ok(()) => Ok(()),
+            Err(never) => match never {},
         }
     }
 

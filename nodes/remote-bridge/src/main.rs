@@ -83,9 +83,7 @@ fn main() -> Result<()> {
             }
             Some(Event::InputClosed { input }) => {
                 if let Some(out) = outgoing.iter_mut().find(|o| *o.edge.input == *input) {
-                    if let Err(e) = out.end() {
-                        report(e);
-                    }
+                    out.end();
                 }
             }
             _ => {}
@@ -102,7 +100,10 @@ fn main() -> Result<()> {
     }
     // The graph here is stopping: its streams end for the readers elsewhere too.
     for out in &mut outgoing {
-        let _ = out.end();
+        out.end();
+    }
+    for out in &mut outgoing {
+        out.flush(Duration::from_secs(2));
     }
     drop(incoming);
     drop(node);
