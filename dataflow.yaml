@@ -13,7 +13,18 @@
 # The logger records the drive to recordings/<UTC time>.mcap (open it in Foxglove, or
 # `gazeflow mcap info FILE`), with the simulator's exact gaze (`gaze_truth`) beside the
 # projected one for checking.
+#
+# Machines: `gazeflow run dataflow.yaml` runs every node here. To run the attention model on a
+# workstation, give the attention node `machine: workstation` (one line), set the car's address
+# below, and start `gazeflow run dataflow.yaml --machine car` on the car and
+# `gazeflow run dataflow.yaml --machine workstation` on the workstation (docs/remote.md). The
+# codecs below apply only to edges that cross machines.
 name: gazeflow
+machines:
+  car:                               # the first machine is home to nodes without `machine:`
+    listen: tcp/0.0.0.0:7447
+  workstation:
+    connect: tcp/192.168.1.10:7447   # the car's address
 nodes:
   - id: camera
     path: camera-source
@@ -42,7 +53,8 @@ nodes:
     env:
       RAYON_NUM_THREADS: "1"    # leave the other core of a 2-core machine to camera and projector
     inputs:
-      frame: {source: camera/frame, queue_size: 2, policy: drop_oldest}   # newest frame wins
+      # newest frame wins; JPEG when the model runs on the workstation (Wi-Fi)
+      frame: {source: camera/frame, queue_size: 2, policy: drop_oldest, codec: jpeg, quality: 90}
 
   - id: check
     path: frame-check
@@ -65,4 +77,4 @@ nodes:
       labels: camera/labels
       expert: camera/expert
       attention: heatmap/attention
-      predicted: attention/attention
+      predicted: {source: attention/attention, codec: png}   # lossless mono8 map, when remote

@@ -67,7 +67,11 @@ fn check_machine(graph: &Graph, machine: &str) -> Result<i32> {
         .map(|n| n.id.as_str())
         .filter(|id| !gazeflow_graph::placement::is_bridge(id))
         .collect();
-    println!("machine {machine}: runs {}", here.join(", "));
+    if here.is_empty() {
+        println!("machine {machine}: runs no node of this graph");
+    } else {
+        println!("machine {machine}: runs {}", here.join(", "));
+    }
     if let Some(b) = &plan.bridge {
         for e in &b.egress {
             println!(

@@ -40,12 +40,9 @@ pub fn check(graph: &Graph, manifests: &Manifests, diags: &mut Vec<Diagnostic>) 
                 .copied()
                 .unwrap_or(reader.locs.id);
             let from = machine_of(graph, writer);
+            // A codec on a local edge is allowed and unused: it applies once a `machine:` line
+            // moves one end, so moving a node stays a one-line change.
             if from == to {
-                if spec.remote != Default::default() {
-                    diags.push(Diagnostic::warning(at, format!(
-                        "input `{input}` of node `{}` sets a codec or reliability, but `{node}` runs on the same machine ({}): local edges are never encoded",
-                        reader.id, from.unwrap_or("-"))));
-                }
                 continue;
             }
             let kind = manifests
