@@ -36,6 +36,18 @@ fn finish(child: Child, what: &str) -> Output {
 
 /// The relay graph: frames from the car, relayed on the workstation, checked on the car.
 fn relay_graph(name: &str, car: &str, ws: &str, tls: &str, frames: u32, report: &Path) -> String {
+    relay_graph_sized(name, car, ws, tls, frames, (320, 240), report)
+}
+
+fn relay_graph_sized(
+    name: &str,
+    car: &str,
+    ws: &str,
+    tls: &str,
+    frames: u32,
+    (width, height): (u32, u32),
+    report: &Path,
+) -> String {
     format!(
         r#"name: {name}
 machines:
@@ -48,7 +60,7 @@ machines:
 nodes:
   - id: cam
     path: test-pattern
-    params: {{width: 320, height: 240, fps: 60, frames: {frames}}}
+    params: {{width: {width}, height: {height}, fps: 60, frames: {frames}}}
   - id: relay
     path: frame-relay
     machine: ws
@@ -283,16 +295,36 @@ fn split_graph_over_mutual_tls_and_strangers_are_refused() {
     assert_eq!(r["frames"], 0, "{r}");
 }
 
-#[test]
-fn link_that_drops_resumes_and_counts_the_loss() {
-    let pair = match netns::NetPair::create(1) {
-        Ok(p) => p,
+fn net_pair(tag: u32) -> Option<netns::NetPair> {
+    match netns::NetPair::create(tag) {
+        Ok(p) => Some(p),
         Err(why) if std::env::var_os("GAZEFLOW_REQUIRE_NETNS").is_none() => {
             eprintln!("skipped: {why}");
-            return;
+            None
         }
         Err(why) => panic!("GAZEFLOW_REQUIRE_NETNS is set but: {why}"),
-    };
+    }
+}
+
+#[test]
+fn split_graph_between_two_namespaces_round_trips_full_frames() {
+    let Some(pair) = net_pair(2) else { return };
+    let dir = TestDir::new("remote-veth");
+    let report = dir.path.join("report.json");
+    let ep = format!("tcp/{}:7447", netns::ADDR_A);
+    let file = dir.write(
+        "g.yaml",
+        &relay_graph_sized("rm_veth", &ep, &ep, "", 150, (848, 480), &report),
+    );
+    let car = start(&dir.path, &file, "car", Some(&pair.a), &[]);
+    let ws = start(&dir.path, &file, "ws", Some(&pair.b), &[]);
+    let (car, ws) = (finish(car, "car"), finish(ws, "ws"));
+    assert_relayed(&report, 150, &car, &ws);
+}
+
+#[test]
+fn link_that_drops_resumes_and_counts_the_loss() {
+    let Some(pair) = net_pair(1) else { return };
     let dir = TestDir::new("remote-flap");
     let report = dir.path.join("report.json");
     let graph = format!(
