@@ -109,6 +109,10 @@ pub enum Command {
         /// Node id.
         #[arg(long)]
         node: String,
+        /// The machine's part of a split graph (as `run --machine`), for a node started by
+        /// hand beside `gazeflow run FILE --machine NAME --skip NODE`.
+        #[arg(long, value_name = "NAME")]
+        machine: Option<String>,
     },
     /// List running graphs: nodes, PIDs, restarts, message rates and drops.
     List {

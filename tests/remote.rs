@@ -172,6 +172,26 @@ fn check_names_an_unreachable_peer() {
     .output()
     .expect("check");
     assert!(text(&out).contains("no machine `wks`"), "{}", text(&out));
+    // The settings of a node of one machine's part, for starting it by hand.
+    let out = gazeflow(
+        &dir.path,
+        &[
+            "env",
+            file.to_str().expect("utf8"),
+            "--node",
+            "relay",
+            "--machine",
+            "ws",
+        ],
+    )
+    .output()
+    .expect("env");
+    let cfg: serde_json::Value = serde_json::from_slice(&out.stdout).expect("env prints JSON");
+    assert_eq!(cfg["graph"], "rm_check_ws", "{cfg}");
+    assert_eq!(
+        cfg["inputs"]["frame"]["service"], "gazeflow/cam/frame",
+        "{cfg}"
+    );
 }
 
 fn openssl(dir: &Path, args: &[&str]) {

@@ -146,11 +146,21 @@ pub fn graph_command(args: &GraphArgs, format: GraphFormat) -> Result<i32> {
 }
 
 /// `gazeflow env`: the settings a node gets, for starting it by hand.
-pub fn env_command(args: &GraphArgs, node: &str) -> Result<i32> {
+pub fn env_command(args: &GraphArgs, node: &str, machine: Option<&str>) -> Result<i32> {
     let Some((graph, manifests)) = load_checked(args) else {
         return Ok(1);
     };
-    let configs = plan(&graph, &manifests, None);
+    let configs = match machine {
+        None => plan(&graph, &manifests, None),
+        Some(m) => {
+            let mp = gazeflow_graph::placement::plan_machine(&graph, m, 0.0)
+                .map_err(anyhow::Error::msg)?;
+            let mut configs = plan(&mp.local, &manifests, None);
+            gazeflow_graph::placement::finish_bridge_config(&mp, &graph, &manifests, &mut configs)
+                .map_err(anyhow::Error::msg)?;
+            configs
+        }
+    };
     let Some(cfg) = configs.get(node) else {
         bail!("no node `{node}` in {}", args.file.display());
     };

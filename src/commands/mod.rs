@@ -19,7 +19,11 @@ pub fn dispatch(cli: Cli) -> Result<i32> {
         Command::Run { graph, run } => run::run(&graph, &run),
         Command::Check { graph, machine } => graph_file::check_command(&graph, machine.as_deref()),
         Command::Graph { graph, format } => graph_file::graph_command(&graph, format),
-        Command::Env { graph, node } => graph_file::env_command(&graph, &node),
+        Command::Env {
+            graph,
+            node,
+            machine,
+        } => graph_file::env_command(&graph, &node, machine.as_deref()),
         Command::List { json } => inspect::list(json),
         Command::Logs {
             node,

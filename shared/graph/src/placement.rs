@@ -145,7 +145,7 @@ pub fn plan_machine(
     machine: &str,
     start_wait_s: f64,
 ) -> Result<MachinePlan, String> {
-    let Some(this) = graph.machines.get(machine) else {
+    if !graph.machines.contains_key(machine) {
         let names: Vec<&str> = graph.machines.keys().map(String::as_str).collect();
         return Err(if names.is_empty() {
             format!("`--machine {machine}`: the graph declares no `machines:`")
@@ -155,7 +155,7 @@ pub fn plan_machine(
                 names.join(", ")
             )
         });
-    };
+    }
     let mut local = graph.clone();
     local.name = instance_name(&graph.name, machine);
     local
@@ -235,7 +235,6 @@ pub fn plan_machine(
     for (peer, dials) in peers.iter_mut() {
         *dials = dial_endpoints(graph, machine, peer);
     }
-    let _ = this;
     if egress.is_empty() && ingress.is_empty() {
         return Ok(MachinePlan {
             local,
