@@ -11,8 +11,21 @@ use std::path::Path;
 use std::process::{Child, Output, Stdio};
 use std::time::Duration;
 
+/// A running launcher; killed (with its nodes) if a test fails before waiting for it, so a
+/// failed test leaves no launcher behind to block the next run of the same graph.
+struct Launcher(Option<Child>);
+
+impl Drop for Launcher {
+    fn drop(&mut self) {
+        if let Some(mut c) = self.0.take() {
+            let _ = c.kill();
+            let _ = c.wait();
+        }
+    }
+}
+
 /// Starts `gazeflow run FILE --machine M` (in namespace `ns`), output captured.
-fn start(dir: &Path, file: &Path, machine: &str, ns: Option<&str>, extra: &[&str]) -> Child {
+fn start(dir: &Path, file: &Path, machine: &str, ns: Option<&str>, extra: &[&str]) -> Launcher {
     let mut args = vec![
         "run",
         file.to_str().expect("utf8"),
@@ -21,14 +34,17 @@ fn start(dir: &Path, file: &Path, machine: &str, ns: Option<&str>, extra: &[&str
         "--no-build",
     ];
     args.extend_from_slice(extra);
-    gazeflow_in(ns, dir, &args)
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("start gazeflow run --machine")
+    Launcher(Some(
+        gazeflow_in(ns, dir, &args)
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .expect("start gazeflow run --machine"),
+    ))
 }
 
-fn finish(child: Child, what: &str) -> Output {
+fn finish(mut launcher: Launcher, what: &str) -> Output {
+    let child = launcher.0.take().expect("a started launcher");
     let out = wait_output(child, Duration::from_secs(180));
     eprintln!("--- {what}:\n{}", text(&out));
     out

@@ -138,7 +138,10 @@ impl Egress {
         self.push(Vec::new(), att);
     }
 
-    /// Sends what is queued (for at most `limit`), then stops the sender thread.
+    /// Sends what is queued (for at most `limit`), then stops the sender thread. An end sent
+    /// is repeated until every receiving bridge took it (it then drops its subscriber, so the
+    /// publisher stops matching), so a last message lost while the session closes cannot
+    /// leave the readers elsewhere waiting forever.
     pub fn flush(&mut self, limit: Duration) {
         let deadline = Instant::now() + limit;
         let (lock, cv) = &*self.mailbox;
@@ -155,6 +158,25 @@ impl Egress {
         }
         if let Some(t) = self.sender.take() {
             let _ = t.join();
+        }
+        if !self.ended {
+            return;
+        }
+        let end = Attachment {
+            codec: 0,
+            end: true,
+            link_seq: self.link_seq,
+        };
+        while Instant::now() < deadline && self.matched() {
+            std::thread::sleep(Duration::from_millis(100));
+            if !self.matched() {
+                break;
+            }
+            let _ = self
+                .publisher
+                .put(ZBytes::from(Vec::new()))
+                .attachment(ZBytes::from(end.to_bytes().to_vec()))
+                .wait();
         }
     }
 }

@@ -36,7 +36,8 @@ pub struct Ingress {
     pub counter: Option<LinkCounter>,
     /// The writer finished.
     pub ended: bool,
-    _subscriber: Subscriber<()>,
+    /// Dropped at the end: the sending bridge sees it unmatched and knows the end arrived.
+    subscriber: Option<Subscriber<()>>,
 }
 
 /// Declares the subscriber of stream `index`; its samples go to `queue`.
@@ -79,7 +80,7 @@ pub fn declare(
         output: None,
         counter: None,
         ended: false,
-        _subscriber: subscriber,
+        subscriber: Some(subscriber),
     })
 }
 
@@ -110,6 +111,9 @@ pub fn wait(queue: &Queue, timeout: Duration) {
 impl Ingress {
     /// Publishes one sample here; a malformed one is counted and dropped whole.
     pub fn handle(&mut self, sample: &Sample) -> Result<()> {
+        if self.ended {
+            return Ok(());
+        }
         let Some(att) = sample
             .attachment()
             .and_then(|a| Attachment::parse(&a.to_bytes()))
@@ -129,6 +133,7 @@ impl Ingress {
         if att.end {
             self.ended = true;
             out.close();
+            self.subscriber = None;
             return Ok(());
         }
         let payload = sample.payload();

@@ -118,31 +118,18 @@ impl Output {
         lineage: Lineage,
         fill: impl FnOnce(&mut [u8]) -> Result<(), E>,
     ) -> Result<Result<(), E>, NodeError> {
-        let mut sample = self.publisher.loan(HEADER_LEN + payload_len)?;
-        let bytes = sample.bytes_mut();
-        if let Err(e) = fill(&mut bytes[HEADER_LEN..]) {
-            return Ok(Err(e));
-        }
-        let now = gazeflow_msg::time::now_ns();
         let mut header = Header::new(self.kind, &self.producer);
         header.sequence = self.sequence;
-        header.publish_ns = now;
-        if lineage.capture_ns == 0 {
-            header.capture_ns = now;
-            header.source_sequence = self.sequence;
-        } else {
-            header.capture_ns = lineage.capture_ns;
-            header.source_sequence = lineage.source_sequence;
-        }
-        header.payload_len = payload_len as u32;
-        header.write_to(bytes);
-        sample.send()?;
-        self.sequence += 1;
-        self.counters.sent.fetch_add(1, Ordering::Relaxed);
-        self.counters
-            .bytes
-            .fetch_add((HEADER_LEN + payload_len) as u64, Ordering::Relaxed);
-        Ok(Ok(()))
+        header.capture_ns = lineage.capture_ns;
+        header.source_sequence = lineage.source_sequence;
+        // Stamped once the payload is written, so latency counts from the send.
+        self.fill_and_send(header, payload_len, fill, |h| {
+            h.publish_ns = gazeflow_msg::time::now_ns();
+            if lineage.capture_ns == 0 {
+                h.capture_ns = h.publish_ns;
+                h.source_sequence = h.sequence;
+            }
+        })
     }
 
     /// Sends a message another machine's writer made, keeping its header (sequence, times,
@@ -154,14 +141,26 @@ impl Output {
         payload_len: usize,
         fill: impl FnOnce(&mut [u8]) -> Result<(), E>,
     ) -> Result<Result<(), E>, NodeError> {
+        self.fill_and_send(*header, payload_len, fill, |_| {})
+    }
+
+    /// Loans, lets `fill` write the payload, lets `stamp` finish the header, then writes it
+    /// (with `payload_len`) and sends; the next sequence follows the header's.
+    fn fill_and_send<E>(
+        &mut self,
+        mut header: Header,
+        payload_len: usize,
+        fill: impl FnOnce(&mut [u8]) -> Result<(), E>,
+        stamp: impl FnOnce(&mut Header),
+    ) -> Result<Result<(), E>, NodeError> {
         let mut sample = self.publisher.loan(HEADER_LEN + payload_len)?;
         let bytes = sample.bytes_mut();
         if let Err(e) = fill(&mut bytes[HEADER_LEN..]) {
             return Ok(Err(e));
         }
-        let mut h = *header;
-        h.payload_len = payload_len as u32;
-        h.write_to(bytes);
+        stamp(&mut header);
+        header.payload_len = payload_len as u32;
+        header.write_to(bytes);
         sample.send()?;
         self.sequence = header.sequence + 1;
         self.counters.sent.fetch_add(1, Ordering::Relaxed);
