@@ -39,12 +39,12 @@ nodes:
     inputs:
       frame: {source: camera/frame, queue_size: 8}
       scene: {source: camera/scene, queue_size: 8}
-      gaze: {source: camera/gaze, queue_size: 64}   # tiny messages: never drop gaze
+      gaze: camera/gaze     # tiny messages: an unset queue holds 256 of them (sized by bytes)
 
   - id: heatmap
     path: heatmap-aggregator
     inputs:
-      gaze: {source: projector/points, queue_size: 8}
+      gaze: projector/points   # bursts when the projector flushes a backlog: 256 deep
 
   - id: attention
     path: attention-inference       # attention without a human: the trained small model

@@ -26,7 +26,7 @@ fn one_map_per_processed_frame_with_its_lineage() {
 nodes:
   - id: camera
     path: camera-source
-    params: {{backend: sim, seed: 2, frames: 8, pace: fast}}
+    params: {{backend: sim, seed: 2, frames: 30, pace: fast}}
   - id: attention
     path: attention-inference
     params: {{model: \"{}\"}}
@@ -36,8 +36,8 @@ nodes:
     path: logger
     params: {{path: \"{}\"}}
     inputs:
-      frame: {{source: camera/frame, queue_size: 16, policy: block}}
-      attention: {{source: attention/attention, queue_size: 16, policy: block}}
+      frame: {{source: camera/frame, queue_size: 64}}
+      attention: {{source: attention/attention, queue_size: 64}}
 ",
         model_path.display(),
         rec.display()
@@ -60,7 +60,7 @@ nodes:
         assert!(px[..160 * 848].iter().all(|&v| v == 0));
         let seq = m.sample.header.source_sequence;
         assert!(
-            seq < 8 && last.is_none_or(|l| seq > l),
+            seq < 30 && last.is_none_or(|l| seq > l),
             "lineage {seq} after {last:?}"
         );
         last = Some(seq);
@@ -72,4 +72,28 @@ nodes:
         "maps {} vs log: {log}",
         maps.len()
     );
+    // The camera was not held back by the slow model: the logger has every frame, and the
+    // model skipped to newer frames (in its own queue, or dropped by the drop-oldest one).
+    let frames = r.samples(|t| t == "camera/frame").expect("read").count();
+    assert_eq!(frames, 30, "the logger recorded every frame");
+    assert!(
+        maps.len() < 30,
+        "the model kept up with a full-speed camera? {log}"
+    );
+    let skipped = number_before(&log, " skipped for newer ones");
+    let received = number_before(&log, " frames received");
+    assert_eq!(received, maps.len() as u64 + skipped, "{log}");
+    assert!(
+        skipped > 0 || received < 30,
+        "neither skipped nor dropped a frame: {log}"
+    );
+}
+
+/// The number just before `text` in the node's summary line.
+fn number_before(log: &str, text: &str) -> u64 {
+    log.split(text)
+        .next()
+        .and_then(|head| head.rsplit(' ').next())
+        .and_then(|n| n.parse().ok())
+        .unwrap_or_else(|| panic!("no number before {text:?} in the log: {log}"))
 }

@@ -32,7 +32,14 @@ fn the_simulator_publishes_frames_scene_and_gaze_at_their_rates() {
         log.contains("sent 60 frames and 120 gaze samples"),
         "{log}\n{t}"
     );
-    assert!(t.contains("heat") && t.contains("finished"), "{t}");
+    // The run's summary row of the aggregator: `heat  finished  0  exit 0 ...`.
+    let heat: Vec<&str> = t
+        .lines()
+        .find(|l| l.starts_with("heat "))
+        .map(|l| l.split_whitespace().collect())
+        .unwrap_or_default();
+    assert_eq!(heat.get(1), Some(&"finished"), "{t}");
+    assert_eq!(heat.get(2), Some(&"0"), "no restarts: {t}");
 }
 
 #[test]

@@ -16,16 +16,12 @@ fn python_has_iceoryx2() -> bool {
 }
 
 #[test]
+#[ignore = "needs python3 with iceoryx2==0.10.0; run with --include-ignored (CI does)"]
 fn python_relay_between_rust_nodes_keeps_every_byte() {
-    if !python_has_iceoryx2() {
-        // CI installs the package (.ci/run); there, a missing package is a failure.
-        assert!(
-            std::env::var_os("CI").is_none(),
-            "python3 cannot import iceoryx2 (pip install iceoryx2==0.10.0)"
-        );
-        eprintln!("skipped: python3 cannot import iceoryx2 (pip install iceoryx2==0.10.0)");
-        return;
-    }
+    require(
+        python_has_iceoryx2(),
+        "python3 that can import iceoryx2 (pip install iceoryx2==0.10.0)",
+    );
     let dir = TestDir::new("python");
     let relay = workspace().join("examples/python/pattern_relay.py");
     let report = dir.path.join("report.json");

@@ -149,16 +149,12 @@ fn python_has_mcap() -> bool {
 }
 
 #[test]
+#[ignore = "needs python3 with mcap and mcap-protobuf-support; run with --include-ignored (CI does)"]
 fn the_official_python_mcap_reader_decodes_every_stream() {
-    if !python_has_mcap() {
-        // CI installs the packages (.ci/run); there, a missing package is a failure.
-        assert!(
-            std::env::var_os("CI").is_none(),
-            "python3 cannot import mcap (pip install mcap mcap-protobuf-support)"
-        );
-        eprintln!("skipped: python3 cannot import mcap (pip install mcap mcap-protobuf-support)");
-        return;
-    }
+    require(
+        python_has_mcap(),
+        "python3 that can import mcap (pip install mcap mcap-protobuf-support)",
+    );
     let dir = TestDir::new("python-mcap");
     let file = record(&dir, "drive.mcap", &["--frames", "8", "--seed", "6"]);
     let export = dir.path.join("frames");
@@ -193,6 +189,60 @@ fn the_official_python_mcap_reader_decodes_every_stream() {
             pixels == &r.sample.payload[16..],
             "frame {} differs",
             r.sample.header.sequence
+        );
+    }
+}
+
+/// Foxglove's Image panel draws an annotation on the image with the same timestamp (the
+/// message's `timestamp`, which the recorder takes from the header's capture time): gaze in
+/// scene pixels must carry scene frames' times, gaze in car pixels car frames' times.
+#[test]
+fn every_annotation_carries_the_timestamp_of_the_image_it_belongs_to() {
+    let dir = TestDir::new("sim-stamps");
+    let a = record(
+        &dir,
+        "a.mcap",
+        &["--frames", "30", "--seed", "5", "--epoch-ns", EPOCH],
+    );
+    let stamps = |topic: &str| -> std::collections::BTreeSet<u64> {
+        frames_of(&a, topic)
+            .iter()
+            .map(|m| m.sample.header.capture_ns)
+            .collect()
+    };
+    let (car, scene) = (stamps("camera/frame"), stamps("camera/scene"));
+    assert!(
+        car.len() >= 30 && scene.len() >= 29,
+        "{} car, {} scene",
+        car.len(),
+        scene.len()
+    );
+    assert!(
+        car.is_disjoint(&scene),
+        "scene frames are taken between car frames"
+    );
+    let gaze = frames_of(&a, "camera/gaze");
+    assert!(gaze.len() >= 55, "{} gaze messages", gaze.len());
+    let paired = gaze
+        .iter()
+        .filter(|m| scene.contains(&m.sample.header.capture_ns))
+        .count();
+    // Only samples taken before the first scene frame may lack one.
+    assert!(
+        paired + 2 >= gaze.len(),
+        "{paired} of {} scene gaze paired",
+        gaze.len()
+    );
+    for m in frames_of(&a, "camera/gaze_truth") {
+        assert!(
+            car.contains(&m.sample.header.capture_ns),
+            "car gaze on a car frame"
+        );
+    }
+    for m in frames_of(&a, "camera/labels") {
+        assert!(
+            car.contains(&m.sample.header.capture_ns),
+            "boxes on a car frame"
         );
     }
 }

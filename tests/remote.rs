@@ -1,5 +1,5 @@
 //! A graph split across machines: two launchers (`--machine car`, `--machine ws`) linked over
-//! zenoh, on loopback, over a veth pair between two network namespaces (root only; skipped
+//! zenoh, on loopback, over a veth pair between two network namespaces (root only; `#[ignore]`d
 //! with a message elsewhere), through a link that drops and returns, and over mutual TLS.
 
 mod common;
@@ -22,6 +22,15 @@ impl Drop for Launcher {
             let _ = c.wait();
         }
     }
+}
+
+/// The tests of this file run one at a time: each drives two launchers and a bridge per machine
+/// at camera rate, and on a 2-core machine two of them at once starve each other's links (a
+/// workstation then redials for seconds and the link-drop test's timing no longer holds).
+fn serial() -> std::sync::MutexGuard<'static, ()> {
+    static ONE: std::sync::Mutex<()> = std::sync::Mutex::new(());
+    ONE.lock()
+        .unwrap_or_else(std::sync::PoisonError::into_inner)
 }
 
 /// Starts `gazeflow run FILE --machine M` (in namespace `ns`), output captured.
@@ -114,6 +123,7 @@ fn assert_relayed(report: &Path, frames: u64, car: &Output, ws: &Output) {
 
 #[test]
 fn split_graph_over_loopback_keeps_every_frame_in_order() {
+    let _one = serial();
     let dir = TestDir::new("remote-split");
     let port = free_port();
     let report = dir.path.join("report.json");
@@ -134,7 +144,7 @@ fn split_graph_over_loopback_keeps_every_frame_in_order() {
     let (car, ws) = (finish(car, "car"), finish(ws, "ws"));
     assert_relayed(&report, 120, &car, &ws);
     assert!(text(&ws).contains("linked to machine car"), "{}", text(&ws));
-    for name in ["rm_split_car", "rm_split_ws"] {
+    for name in ["rm_split-car", "rm_split-ws"] {
         assert!(
             shm_files(name).is_empty(),
             "{name} left {:?}",
@@ -145,6 +155,7 @@ fn split_graph_over_loopback_keeps_every_frame_in_order() {
 
 #[test]
 fn check_names_an_unreachable_peer() {
+    let _one = serial();
     let dir = TestDir::new("remote-check");
     let port = free_port();
     let report = dir.path.join("r.json");
@@ -203,7 +214,7 @@ fn check_names_an_unreachable_peer() {
     .output()
     .expect("env");
     let cfg: serde_json::Value = serde_json::from_slice(&out.stdout).expect("env prints JSON");
-    assert_eq!(cfg["graph"], "rm_check_ws", "{cfg}");
+    assert_eq!(cfg["graph"], "rm_check-ws", "{cfg}");
     assert_eq!(
         cfg["inputs"]["frame"]["service"], "gazeflow/cam/frame",
         "{cfg}"
@@ -287,6 +298,7 @@ fn make_certs(dir: &Path, ca: &str, leaves: &[&str]) {
 
 #[test]
 fn split_graph_over_mutual_tls_and_strangers_are_refused() {
+    let _one = serial();
     let dir = TestDir::new("remote-tls");
     make_certs(&dir.path, "ca", &["car", "ws"]);
     let port = free_port();
@@ -331,20 +343,18 @@ fn split_graph_over_mutual_tls_and_strangers_are_refused() {
     assert_eq!(r["frames"], 0, "{r}");
 }
 
-fn net_pair(tag: u32) -> Option<netns::NetPair> {
+fn net_pair(tag: u32) -> netns::NetPair {
     match netns::NetPair::create(tag) {
-        Ok(p) => Some(p),
-        Err(why) if std::env::var_os("GAZEFLOW_REQUIRE_NETNS").is_none() => {
-            eprintln!("skipped: {why}");
-            None
-        }
-        Err(why) => panic!("GAZEFLOW_REQUIRE_NETNS is set but: {why}"),
+        Ok(p) => p,
+        Err(why) => panic!("this test needs two network namespaces (root, iproute2): {why}"),
     }
 }
 
 #[test]
+#[ignore = "needs root for network namespaces; run with --include-ignored (CI does)"]
 fn split_graph_between_two_namespaces_round_trips_full_frames() {
-    let Some(pair) = net_pair(2) else { return };
+    let _one = serial();
+    let pair = net_pair(2);
     let dir = TestDir::new("remote-veth");
     let report = dir.path.join("report.json");
     let ep = format!("tcp/{}:7447", netns::ADDR_A);
@@ -359,8 +369,10 @@ fn split_graph_between_two_namespaces_round_trips_full_frames() {
 }
 
 #[test]
+#[ignore = "needs root for network namespaces; run with --include-ignored (CI does)"]
 fn link_that_drops_resumes_and_counts_the_loss() {
-    let Some(pair) = net_pair(1) else { return };
+    let _one = serial();
+    let pair = net_pair(1);
     let dir = TestDir::new("remote-flap");
     let report = dir.path.join("report.json");
     let graph = format!(
@@ -385,7 +397,7 @@ nodes:
     let file = dir.write("g.yaml", &graph);
     let car = start(&dir.path, &file, "car", Some(&pair.a), &[]);
     let ws = start(&dir.path, &file, "ws", Some(&pair.b), &[]);
-    let view = wait_for_input(&dir.path, "rm_flap_ws", "check", "frame", 60);
+    let view = wait_for_input(&dir.path, "rm_flap-ws", "check", "frame", 60);
     let note = node(&view, "remote.ws")["note"]
         .as_str()
         .unwrap_or_default()
@@ -417,15 +429,17 @@ nodes:
 }
 
 #[test]
+#[ignore = "needs python3 with eclipse-zenoh==1.10.2; run with --include-ignored (CI does)"]
 fn python_program_subscribes_to_a_remote_edge_with_eclipse_zenoh() {
+    let _one = serial();
     let has_zenoh = std::process::Command::new("python3")
         .args(["-c", "import zenoh"])
         .status()
         .is_ok_and(|s| s.success());
-    if !has_zenoh {
-        eprintln!("skipped: the Python package eclipse-zenoh is not installed (pip install eclipse-zenoh==1.10.2)");
-        return;
-    }
+    require(
+        has_zenoh,
+        "python3 that can import zenoh (pip install eclipse-zenoh==1.10.2)",
+    );
     let dir = TestDir::new("remote-python");
     let port = free_port();
     let file = dir.write(

@@ -118,14 +118,14 @@ fn kill_9_of_the_launcher_takes_nodes_down_and_the_next_start_cleans_up() {
     for pid in &pids {
         assert!(!alive(*pid), "node {pid} outlived its launcher");
     }
-    // The next run of the same graph starts, cleans up and leaves nothing behind.
-    let out = run_with_timeout(
-        gazeflow(
-            &dir.path,
-            &["run", file.to_str().expect("utf8"), "--for", "2"],
-        ),
-        Duration::from_secs(120),
+    // The last node out removed what iceoryx2 keeps (its node counter), with no launcher left.
+    assert!(
+        shm_files("e2e_lkill").is_empty(),
+        "after kill -9 of the launcher: {:?}",
+        shm_files("e2e_lkill")
     );
+    // The next run of the same graph starts, cleans up and leaves nothing behind.
+    let out = run_for(&dir.path, &file, 2);
     assert!(out.status.success(), "{}", text(&out));
     assert!(
         shm_files("e2e_lkill").is_empty(),
@@ -345,4 +345,99 @@ fn a_skipped_node_started_by_hand_joins_the_running_graph() {
     assert_eq!(r["corrupt"], 0, "{r}");
     let out = wait_output(launcher, Duration::from_secs(30));
     assert!(out.status.success(), "{}", text(&out));
+}
+
+#[test]
+fn a_check_that_fails_while_the_graph_stops_fails_the_run() {
+    let dir = TestDir::new("stop-fail");
+    let file = dir.write("g.yaml", "name: e2e_stopfail\nnodes:\n  - id: cam\n    path: test-pattern\n    params: {fps: 30, width: 64, height: 48}\n  - id: check\n    path: frame-check\n    inputs: {frame: cam/frame}\n    params: {expect_frames: 1}\n");
+    let out = run_for(&dir.path, &file, 2);
+    let t = text(&out);
+    assert_eq!(out.status.code(), Some(1), "{t}");
+    assert!(
+        t.contains("node `check` failed while stopping (exit 1)"),
+        "{t}"
+    );
+    let row: Vec<&str> = t
+        .lines()
+        .find(|l| l.starts_with("check "))
+        .map(|l| l.split_whitespace().collect())
+        .unwrap_or_default();
+    assert_eq!(row.get(1), Some(&"failed"), "{t}");
+}
+
+/// Two graphs whose names are prefixes of each other run side by side; stopping and cleaning
+/// one leaves the other's shared memory and frames alone. Every file is the user's alone.
+#[test]
+fn graphs_whose_names_are_prefixes_of_each_other_do_not_touch_each_other() {
+    use std::os::unix::fs::PermissionsExt;
+    let dir = TestDir::new("prefixes");
+    let report = dir.path.join("long.json");
+    let long = dir.write("long.yaml", &format!("name: e2e_pfx_b\nnodes:\n  - id: cam\n    path: test-pattern\n    params: {{fps: 30, frames: 600, width: 64, height: 48}}\n  - id: check\n    path: frame-check\n    inputs: {{frame: {{source: cam/frame, queue_size: 8, policy: block}}}}\n    params: {{expect_frames: 600, report: \"{}\"}}\n", report.display()));
+    let short = dir.write("short.yaml", "name: e2e_pfx\nnodes:\n  - id: cam\n    path: test-pattern\n    params: {fps: 30, width: 64, height: 48}\n  - id: check\n    path: frame-check\n    inputs: {frame: cam/frame}\n");
+    let long_run = spawn_graph(&dir.path, &long, &[]);
+    wait_for_input(&dir.path, "e2e_pfx_b", "check", "frame", 5);
+    let files = shm_files("e2e_pfx_b");
+    assert!(!files.is_empty());
+    for f in &files {
+        let mode = std::fs::metadata(f).expect("stat").permissions().mode();
+        assert_eq!(mode & 0o077, 0, "{f} is open to others: {mode:o}");
+    }
+    let out = run_for(&dir.path, &short, 2);
+    assert!(out.status.success(), "{}", text(&out));
+    assert!(
+        shm_files("e2e_pfx").is_empty(),
+        "{:?}",
+        shm_files("e2e_pfx")
+    );
+    for f in &files {
+        assert!(
+            std::path::Path::new(f).exists(),
+            "stopping e2e_pfx removed {f}"
+        );
+    }
+    let out = wait_output(long_run, Duration::from_secs(60));
+    assert!(out.status.success(), "{}", text(&out));
+    let r = read_report(&report);
+    assert_eq!(r["frames"], 600, "{r}");
+    assert!(
+        shm_files("e2e_pfx_b").is_empty(),
+        "{:?}",
+        shm_files("e2e_pfx_b")
+    );
+}
+
+/// A clean benchmark run leaves nothing of its own in /dev/shm (its graph is `bench_<pid>`).
+#[test]
+fn bench_transport_leaves_no_shared_memory() {
+    let dir = TestDir::new("bench-clean");
+    let mut cmd = gazeflow(
+        &dir.path,
+        &[
+            "bench",
+            "transport",
+            "--json",
+            "--count",
+            "200",
+            "--sizes",
+            "1024",
+            "--placement",
+            "any-core",
+        ],
+    );
+    cmd.stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped());
+    let child = cmd.spawn().expect("start the bench");
+    let pid = child.id();
+    let out = wait_output(child, Duration::from_secs(120));
+    assert!(out.status.success(), "{}", text(&out));
+    let line = String::from_utf8_lossy(&out.stdout)
+        .lines()
+        .last()
+        .unwrap_or_default()
+        .to_string();
+    let case: serde_json::Value = serde_json::from_str(&line).expect("one JSON object per case");
+    assert!(case["p50_us"].as_f64() > Some(0.0), "{case}");
+    let left = shm_files(&format!("bench_{pid}"));
+    assert!(left.is_empty(), "{left:?}");
 }

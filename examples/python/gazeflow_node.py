@@ -2,7 +2,7 @@
 
 It keeps the wire contract of the Rust SDK (shared/node, shared/transport, shared/msg): each
 output is a publish-subscribe service of `[u8]` slices `gazeflow/<node>/<output>` plus an event
-service of the same name that wakes readers; all share the file prefix `gzf_<graph>_` and the
+service of the same name that wakes readers; all share the file prefix `gzf_<graph>.` and the
 launcher's service settings; every sample starts with the 64-byte header; the control socket
 carries JSON lines (hello -> connect -> connected -> go, stats, closed). Only shared-memory inputs (no timers).
 
@@ -89,7 +89,8 @@ def unpack_frame_info(payload):
 
 def shm_prefix(graph):
     """The graph's iceoryx2 file prefix, as `shm_prefix` in shared/transport/src/session.rs."""
-    return "gzf_" + "".join(c if c.isascii() and c.isalnum() else "_" for c in graph)[:24] + "_"
+    return "gzf_" + "".join(c if c.isascii() and (c.isalnum() or c == "-") else "_"
+                            for c in graph)[:24] + "."
 
 
 def load_config(manifest):

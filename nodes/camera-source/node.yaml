@@ -10,11 +10,11 @@ outputs:
   labels: {type: detections, optional: true, doc: "sim: exact boxes of the visible obstacles (class 0 box, 1 car; score 1); lineage = the frame"}
   expert: {type: drive_command, optional: true, doc: "sim: the expert driver's steering and speed at this frame; lineage = the frame"}
 params:
-  backend: {type: string, default: sim, doc: "sim, images (a directory of PNG/JPEG files, sorted by name), video (H.264 in .mp4/.mkv), mcap (replay a gazeflow recording) or v4l2 (a live camera; build with --features v4l2)"}
+  backend: {type: string, values: [sim, images, video, mcap, v4l2], default: sim, doc: "sim, images (a directory of PNG/JPEG files, sorted by name), video (H.264 in .mp4/.mkv), mcap (replay a gazeflow recording) or v4l2 (a live camera; build with --features v4l2)"}
   path: {type: string, default: "", doc: "images: the directory; video: the file; mcap: the recording; v4l2: the device (default /dev/video0)"}
   topic_prefix: {type: string, default: "", doc: "mcap: the recorded node whose topics to replay (NODE/frame, NODE/gaze, ...); default: the only node with a frame topic"}
   frames: {type: int, default: 0, doc: "car frames to publish before finishing; 0 = all (images, video) or forever (sim)"}
-  pace: {type: string, default: realtime, doc: "realtime (the source's own rate) or fast (as fast as readers accept, for building data sets; sim and video capture times stay simulated or presentation time from the start)"}
+  pace: {type: string, values: [realtime, fast], default: realtime, doc: "realtime (the source's own rate) or fast (as fast as readers accept, for building data sets; sim and video capture times stay simulated or presentation time from the start)"}
   fps: {type: float, default: 30, doc: "sim, images and v4l2: frames per second"}
   seed: {type: int, default: 1, doc: "sim: seed of track, obstacles, lighting, head motion and eyes; the same seed gives byte-identical output"}
   width: {type: int, default: 848, doc: "sim and v4l2: car camera width"}
@@ -28,4 +28,4 @@ params:
   brightness: {type: float, default: 1.0, doc: "sim: exposure gain"}
   tint: {type: list, default: [1.0, 1.0, 1.0], doc: "sim: red, green, blue gains on top of brightness"}
   lighting_jitter: {type: float, default: 0.15, doc: "sim: random lighting variation per drive (fraction)"}
-  fourcc: {type: string, default: YUYV, doc: "v4l2: the pixel format to capture, YUYV or MJPG (both converted to rgb8 in the loaned frame)"}
+  fourcc: {type: string, values: [YUYV, MJPG], default: YUYV, doc: "v4l2: the pixel format to capture, YUYV or MJPG (both converted to rgb8 in the loaned frame)"}

@@ -8,5 +8,5 @@ params:
   width: {type: int, default: 0, doc: "expected width; 0 = any"}
   height: {type: int, default: 0, doc: "expected height; 0 = any"}
   report: {type: string, default: "", doc: "write a JSON summary to this file at the end"}
-  pattern_sequence: {type: string, default: own, doc: "which number the pattern is checked against: own (the frame's sequence) or source (its source frame's, after a relay)"}
+  pattern_sequence: {type: string, values: [own, source], default: own, doc: "which number the pattern is checked against: own (the frame's sequence) or source (its source frame's, after a relay)"}
   digests: {type: bool, default: false, doc: "add each frame's source sequence, capture time and xxh3-64 payload digest to the report (compare runs byte for byte)"}

@@ -10,7 +10,7 @@ inputs:
 outputs:
   points: {type: gaze_points, doc: "per car frame, the gaze inside it in car pixels (empty = no fixation on screen); lineage = that car frame"}
 params:
-  mode: {type: string, default: register, doc: "register (per scene frame) or fixed (one homography from `calibration`)"}
+  mode: {type: string, values: [register, fixed], default: register, doc: "register (per scene frame) or fixed (one homography from `calibration`)"}
   calibration: {type: string, default: "", doc: "fixed mode: JSON file with scene_to_car (as printed by `gazeflow gaze register --json`)"}
   display_latency_ms: {type: float, default: 0.0, doc: "time from a car frame's capture to it being on the driver's screen"}
   smoothing: {type: float, default: 0.3, doc: "homography smoothing, 0 (none) to 0.95 (heavy); a constant-velocity filter over the screen corners"}

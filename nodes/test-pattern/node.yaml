@@ -6,6 +6,6 @@ outputs:
 params:
   width: {type: int, default: 848, doc: frame width in pixels}
   height: {type: int, default: 480, doc: frame height in pixels}
-  encoding: {type: string, default: rgb8, doc: "rgb8, bgr8, mono8 or mono16"}
+  encoding: {type: string, values: [rgb8, bgr8, mono8, mono16], default: rgb8, doc: "rgb8, bgr8, mono8 or mono16"}
   fps: {type: float, default: 30, doc: "frames per second without a tick input; 0 = as fast as readers accept"}
   frames: {type: int, default: 0, doc: "frames to send before finishing; 0 = run until stopped"}

@@ -206,6 +206,10 @@ fn run_case(size: usize, count: u64, rate: f64) -> Result<Case> {
     }
     let line = lines.next().context("reader ended without a result")??;
     let _ = child.wait();
+    // Both processes are gone once the ports are: remove what iceoryx2 keeps per prefix.
+    drop(out);
+    drop(writer);
+    let _ = gazeflow_transport::remove_idle_namespace(&job.namespace);
     let mut case: Case = serde_json::from_str(&line)?;
     case.size_bytes = size;
     Ok(case)

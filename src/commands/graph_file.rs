@@ -3,7 +3,7 @@
 
 use crate::cli::{GraphArgs, GraphFormat};
 use anyhow::{bail, Result};
-use gazeflow_graph::check::{check, wire_recorders, Manifests};
+use gazeflow_graph::check::{check, size_queues, wire_recorders, Manifests};
 use gazeflow_graph::resolve::find_workspace;
 use gazeflow_graph::runtime::plan;
 use gazeflow_graph::Graph;
@@ -13,8 +13,7 @@ pub fn load_checked(args: &GraphArgs) -> Option<(Graph, Manifests)> {
     let loaded = gazeflow_graph::load(&args.file, &args.overlays, &args.sets);
     let Some(graph) = loaded.graph.clone().filter(|_| !loaded.has_errors()) else {
         eprint!("{}", loaded.render());
-        let n = loaded.diagnostics.iter().filter(|d| d.is_error()).count();
-        eprintln!("{}: {n} error(s)", args.file.display());
+        eprintln!("{}", loaded.error_totals(&loaded.diagnostics));
         return None;
     };
     let workspace = find_workspace(&graph.base_dir);
@@ -24,11 +23,12 @@ pub fn load_checked(args: &GraphArgs) -> Option<(Graph, Manifests)> {
         eprint!("{}", loaded.sources.render(d));
     }
     if errors > 0 {
-        eprintln!("{}: {errors} error(s)", args.file.display());
+        eprintln!("{}", loaded.error_totals(&diags));
         return None;
     }
     let mut graph = graph;
     wire_recorders(&mut graph, &manifests);
+    size_queues(&mut graph, &manifests);
     Some((graph, manifests))
 }
 

@@ -48,8 +48,16 @@ pub fn list(json: bool) -> Result<i32> {
                 .collect();
             ports.extend(n.inputs.iter().map(|(k, p)| {
                 format!(
-                    "→{k} {:.1} Hz ({}, {} dropped, {} malformed)",
-                    p.rate_hz, p.count, p.dropped, p.malformed
+                    "→{k} {:.1} Hz ({}, {} dropped, {} malformed{})",
+                    p.rate_hz,
+                    p.count,
+                    p.dropped,
+                    p.malformed,
+                    if p.foreign > 0 {
+                        format!(", {} foreign", p.foreign)
+                    } else {
+                        String::new()
+                    }
                 )
             }));
             println!(

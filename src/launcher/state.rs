@@ -34,26 +34,30 @@ pub struct PortView {
     pub dropped: u64,
     /// Rejected malformed messages (inputs), across restarts.
     pub malformed: u64,
+    /// Rejected messages written by another process than the input's source, across restarts.
+    #[serde(default)]
+    pub foreign: u64,
     /// One past the newest sequence received (inputs), current process.
     #[serde(default)]
     pub next_sequence: u64,
-    /// (count, dropped, malformed) of the node's earlier processes.
+    /// (count, dropped, malformed, foreign) of the node's earlier processes.
     #[serde(skip)]
-    earlier: [u64; 3],
+    earlier: [u64; 4],
     /// The last report of the current process.
     #[serde(skip)]
-    last: [u64; 3],
+    last: [u64; 4],
 }
 
 impl PortView {
-    /// Takes one report `[count, dropped, malformed]` of the current process; a count lower than
-    /// the last one means the node restarted, so the old process's totals are carried over.
-    fn update(&mut self, raw: [u64; 3], dt_s: f64) {
+    /// Takes one report `[count, dropped, malformed, foreign]` of the current process; a count
+    /// lower than the last one means the node restarted, so the old process's totals are
+    /// carried over. Totals saturate rather than wrap.
+    fn update(&mut self, raw: [u64; 4], dt_s: f64) {
         if raw[0] < self.last[0] {
             for (e, l) in self.earlier.iter_mut().zip(self.last) {
-                *e += l;
+                *e = e.saturating_add(l);
             }
-            self.last = [0; 3];
+            self.last = [0; 4];
         }
         self.rate_hz = if dt_s > 0.0 {
             (raw[0] - self.last[0]) as f64 / dt_s
@@ -61,9 +65,10 @@ impl PortView {
             0.0
         };
         self.last = raw;
-        self.count = self.earlier[0] + raw[0];
-        self.dropped = self.earlier[1] + raw[1];
-        self.malformed = self.earlier[2] + raw[2];
+        self.count = self.earlier[0].saturating_add(raw[0]);
+        self.dropped = self.earlier[1].saturating_add(raw[1]);
+        self.malformed = self.earlier[2].saturating_add(raw[2]);
+        self.foreign = self.earlier[3].saturating_add(raw[3]);
     }
 }
 
@@ -148,11 +153,11 @@ pub fn apply_stats(
         view.outputs
             .entry(name.clone())
             .or_default()
-            .update([s.sent, 0, 0], dt_s);
+            .update([s.sent, 0, 0, 0], dt_s);
     }
     for (name, s) in inputs {
         let v = view.inputs.entry(name.clone()).or_default();
-        v.update([s.received, s.dropped, s.malformed], dt_s);
+        v.update([s.received, s.dropped, s.malformed, s.foreign], dt_s);
         v.next_sequence = s.next_sequence;
     }
 }
@@ -164,15 +169,17 @@ mod tests {
     #[test]
     fn totals_survive_a_restart_and_rates_do_not_go_negative() {
         let mut v = PortView::default();
-        v.update([10, 1, 0], 1.0);
-        v.update([30, 2, 0], 1.0);
+        v.update([10, 1, 0, 0], 1.0);
+        v.update([30, 2, 0, 0], 1.0);
         assert_eq!((v.count, v.dropped, v.rate_hz), (30, 2, 20.0));
-        v.update([5, 0, 1], 1.0); // the process restarted
+        v.update([5, 0, 1, 2], 1.0); // the process restarted
         assert_eq!(
-            (v.count, v.dropped, v.malformed, v.rate_hz),
-            (35, 2, 1, 5.0)
+            (v.count, v.dropped, v.malformed, v.foreign, v.rate_hz),
+            (35, 2, 1, 2, 5.0)
         );
-        v.update([15, 0, 1], 0.5);
+        v.update([15, 0, 1, 2], 0.5);
         assert_eq!((v.count, v.rate_hz), (45, 20.0));
+        v.update([u64::MAX, u64::MAX, 0, 0], 0.5);
+        assert_eq!(v.count, u64::MAX, "totals saturate");
     }
 }

@@ -220,3 +220,22 @@ pub fn wait_for_input(dir: &Path, name: &str, id: &str, input: &str, n: u64) -> 
         node(v, id)["inputs"][input]["count"].as_u64().unwrap_or(0) > n
     })
 }
+
+/// Fails the test, naming what is missing, when a prerequisite is absent. Tests that need one
+/// are `#[ignore = "needs ..."]`, so a plain `cargo test` reports them as ignored instead of
+/// passing them unrun; `--include-ignored` (CI) runs them, and there a missing one fails.
+pub fn require(ok: bool, what: &str) {
+    assert!(ok, "this test needs {what}");
+}
+
+/// `gazeflow run FILE --for SECS` to completion (2-minute watchdog).
+pub fn run_for(dir: &Path, file: &Path, secs: u32) -> Output {
+    let secs = secs.to_string();
+    run_with_timeout(
+        gazeflow(
+            dir,
+            &["run", file.to_str().expect("utf8 path"), "--for", &secs],
+        ),
+        Duration::from_secs(120),
+    )
+}

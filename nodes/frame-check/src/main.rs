@@ -59,7 +59,9 @@ fn main() -> Result<()> {
         let Event::Input(msg) = event else { continue };
         let seq = msg.header.sequence;
         match r.last_sequence {
-            Some(last) if seq > last + 1 => r.gaps += seq - last - 1,
+            Some(last) if seq > last.saturating_add(1) => {
+                r.gaps = r.gaps.saturating_add(seq - last - 1)
+            }
             Some(last) if seq <= last => r.restarts_seen += 1,
             _ => {}
         }

@@ -5,7 +5,9 @@
 
 use anyhow::{anyhow, Result};
 use gazeflow_graph::remote::{IngressEdge, Reliability};
-use gazeflow_msg::HEADER_LEN;
+use gazeflow_msg::time::now_ns;
+use gazeflow_msg::validate::{check_payload, check_times};
+use gazeflow_msg::{MessageKind, HEADER_LEN};
 use gazeflow_node::{LinkCounter, Output, Waker};
 use gazeflow_remote::codec;
 use gazeflow_remote::wire::Attachment;
@@ -150,8 +152,14 @@ impl Ingress {
             }
         };
         let body = &wire[HEADER_LEN..];
+        if let Err(e) = check_times(&header, now_ns()) {
+            self.malformed();
+            return Err(anyhow!("{}: {e}", self.edge.key));
+        }
+        let kind = header.kind();
         match out.try_forward_with(&header, header.payload_len as usize, |buf| {
-            codec::decode_into(att.codec, body, buf)
+            codec::decode_into(att.codec, body, buf)?;
+            check_decoded(kind, buf)
         })? {
             Ok(()) => Ok(()),
             Err(e) => {
@@ -178,6 +186,13 @@ impl Ingress {
             }
         }
         let header = match codec::wire_header(&head[..filled], Some(out.kind())) {
+            Ok(h) if check_times(&h, now_ns()).is_err() => {
+                self.malformed();
+                return Err(anyhow!(
+                    "{}: implausible times in the header",
+                    self.edge.key
+                ));
+            }
             Ok(h) if payload.len() == HEADER_LEN + h.payload_len as usize => h,
             Ok(h) => {
                 self.malformed();
@@ -208,11 +223,14 @@ impl Ingress {
                 buf[at..at + s.len()].copy_from_slice(s);
                 at += s.len();
             }
-            Ok::<(), std::convert::Infallible>(())
+            check_decoded(header.kind(), buf)
         })?;
         match copied {
             Ok(()) => Ok(()),
-            Err(never) => match never {},
+            Err(e) => {
+                self.malformed();
+                Err(anyhow!("{}: {e}", self.edge.key))
+            }
         }
     }
 
@@ -221,4 +239,13 @@ impl Ingress {
             c.malformed();
         }
     }
+}
+
+/// The decoded payload must hold its kind's layout before it is published here, exactly as
+/// the SDK checks every local sample.
+fn check_decoded(kind: Option<MessageKind>, buf: &[u8]) -> Result<()> {
+    if let Some(kind) = kind {
+        check_payload(kind, buf).map_err(|e| anyhow!("{kind} payload: {e}"))?;
+    }
+    Ok(())
 }

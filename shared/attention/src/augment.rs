@@ -129,4 +129,43 @@ mod tests {
             assert!((*a as i32 - *b as i32).abs() <= 1, "{a} vs {b}");
         }
     }
+
+    #[test]
+    fn nonzero_gains_scale_value_and_shift_hue_as_drawn() {
+        // Value only: every channel of every pixel is scaled by one drawn gain in 1 +- 0.4.
+        let orig: Vec<u8> = vec![200, 100, 50, 120, 120, 120, 10, 60, 30, 90, 0, 180];
+        let mut moved = 0;
+        for seed in 1..20 {
+            let mut px = orig.clone();
+            let v = Hsv {
+                h: 0.0,
+                s: 0.0,
+                v: 0.4,
+            };
+            hsv_jitter(&mut px, v, &mut Rng::new(seed));
+            let gain = px[0] as f32 / orig[0] as f32;
+            assert!((0.59..=1.41).contains(&gain), "gain {gain}");
+            for (a, b) in px.iter().zip(&orig) {
+                let want = (*b as f32 * gain).min(255.0);
+                assert!((*a as f32 - want).abs() <= 2.5, "{a} vs {b} x {gain}");
+            }
+            moved += usize::from((gain - 1.0).abs() > 0.05);
+        }
+        assert!(moved > 10, "value gains were nearly all 1");
+        // Hue only: a pure green moves off green, a grey stays grey, brightness stays.
+        let mut changed = false;
+        for seed in 1..20 {
+            let mut px = vec![0u8, 255, 0, 128, 128, 128];
+            let h = Hsv {
+                h: 0.5,
+                s: 0.0,
+                v: 0.0,
+            };
+            hsv_jitter(&mut px, h, &mut Rng::new(seed));
+            assert_eq!(&px[3..6], &[128, 128, 128]);
+            assert_eq!(px[0].max(px[1]).max(px[2]), 255);
+            changed |= px[..3] != [0, 255, 0];
+        }
+        assert!(changed, "hue gains never moved a colour");
+    }
 }

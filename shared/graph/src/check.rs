@@ -4,7 +4,7 @@
 use crate::diag::{did_you_mean, Diagnostic, Loc};
 use crate::manifest::{Manifest, PortDecl};
 use crate::resolve::{resolve, NodeProgram};
-use crate::spec::{Graph, NodeSpec, Source};
+use crate::spec::{Graph, NodeSpec, QueuePolicy, Source, DEFAULT_QUEUE_SIZE};
 use gazeflow_msg::MessageKind;
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::Path;
@@ -58,6 +58,7 @@ pub fn check(graph: &Graph, workspace: Option<&Path>) -> (Manifests, Vec<Diagnos
         }
         check_inputs(graph, node, &manifests, &mut diags);
     }
+    check_policies(graph, &mut diags);
     crate::check_remote::check(graph, &manifests, &mut diags);
     (manifests, diags)
 }
@@ -216,9 +217,40 @@ fn check_ports_and_params(node: &NodeSpec, m: &Manifest, diags: &mut Vec<Diagnos
                 )
                 .help(decl.doc.clone()),
             ),
-            Some(_) => {}
+            Some(decl) => check_value(node, key, value, decl, at, diags),
         }
     }
+}
+
+/// A string param with declared `values` must be one of them.
+fn check_value(
+    node: &NodeSpec,
+    key: &str,
+    value: &serde_json::Value,
+    decl: &crate::manifest::ParamDecl,
+    at: Loc,
+    diags: &mut Vec<Diagnostic>,
+) {
+    let Some(text) = value.as_str() else { return };
+    if decl.values.is_empty() || decl.values.iter().any(|v| v == text) {
+        return;
+    }
+    let known = decl
+        .values
+        .iter()
+        .map(|v| format!("`{v}`"))
+        .collect::<Vec<_>>();
+    let help = match did_you_mean(text, decl.values.iter().map(String::as_str)) {
+        Some(s) => format!("did you mean `{s}`? ({} takes {})", key, known.join(", ")),
+        None => format!("`{key}` takes {}", known.join(", ")),
+    };
+    diags.push(
+        Diagnostic::error(
+            at,
+            format!("param `{key}` of node `{}` cannot be `{text}`", node.id),
+        )
+        .help(help),
+    );
 }
 
 fn check_inputs(
@@ -277,6 +309,101 @@ fn check_inputs(
     }
 }
 
+/// Every reader of one output must share its queue policy: iceoryx2 turns drop-oldest on or
+/// off for a whole service, so one `block` reader would make every other reader block the
+/// writer too (a logger on `block` would let a slow model throttle the camera).
+fn check_policies(graph: &Graph, diags: &mut Vec<Diagnostic>) {
+    let mut first: BTreeMap<(&str, &str), (&str, &str, QueuePolicy)> = BTreeMap::new();
+    for node in &graph.nodes {
+        for (name, input) in &node.inputs {
+            let Source::Node { node: src, output } = &input.source else {
+                continue;
+            };
+            let key = (src.as_str(), output.as_str());
+            let Some(&(n0, i0, p0)) = first.get(&key) else {
+                first.insert(key, (&node.id, name, input.policy));
+                continue;
+            };
+            if p0 != input.policy {
+                let at = node.locs.inputs.get(name).copied().unwrap_or(node.locs.id);
+                let word = |p: QueuePolicy| match p {
+                    QueuePolicy::Block => "block",
+                    QueuePolicy::DropOldest => "drop_oldest",
+                };
+                diags.push(
+                    Diagnostic::error(
+                        at,
+                        format!(
+                            "input `{name}` of node `{}` reads `{src}/{output}` with policy `{}`, but input `{i0}` of node `{n0}` reads it with `{}`",
+                            node.id,
+                            word(input.policy),
+                            word(p0)
+                        ),
+                    )
+                    .help("every reader of one output shares one policy (a shared-memory service drops or blocks for all its readers): give them the same `policy`, e.g. `drop_oldest` with a deeper `queue_size` for the one that must not lose messages"),
+                );
+            }
+        }
+    }
+}
+
+/// Bytes an input's default queue may hold: four camera frames. A queue the graph file does not
+/// size holds as many messages of its kind as fit (at least 4, at most 256), so tiny messages
+/// (gaze, detections, commands) never drop for want of slots when a writer flushes a burst.
+pub const QUEUE_BYTES: usize = 4 * 848 * 480 * 3;
+
+/// What one message of `kind` typically weighs, for sizing default queues.
+fn typical_bytes(kind: MessageKind) -> usize {
+    match kind {
+        MessageKind::Frame | MessageKind::Bytes => 848 * 480 * 3,
+        MessageKind::AttentionMap => 848 * 480,
+        MessageKind::GazePoints | MessageKind::Detections => 4096,
+        MessageKind::DriveCommand | MessageKind::Tick => 64,
+    }
+}
+
+/// The default queue of an input reading `kind` (a recorder's rides out a slow disk write).
+pub fn default_queue_size(kind: MessageKind, recorder: bool) -> usize {
+    let budget = if recorder {
+        4 * QUEUE_BYTES
+    } else {
+        QUEUE_BYTES
+    };
+    (budget / typical_bytes(kind)).clamp(DEFAULT_QUEUE_SIZE, 256)
+}
+
+/// Gives every input whose queue the graph file leaves unset its kind's default size. Run
+/// after [`check`] and [`wire_recorders`], before planning.
+pub fn size_queues(graph: &mut Graph, manifests: &Manifests) {
+    let kind_of = |node: &str, output: &str| {
+        manifests
+            .get(node)
+            .and_then(|m| m.outputs.get(output))
+            .and_then(PortDecl::message_kind)
+            .unwrap_or(MessageKind::Bytes)
+    };
+    let mut sizes = Vec::new();
+    for node in &graph.nodes {
+        let recorder = manifests.get(&node.id).is_some_and(|m| m.recorder);
+        for (name, input) in &node.inputs {
+            if let (false, Source::Node { node: src, output }) = (input.queue_set, &input.source) {
+                let size = default_queue_size(kind_of(src, output), recorder);
+                sizes.push((node.id.clone(), name.clone(), size));
+            }
+        }
+    }
+    for (id, name, size) in sizes {
+        if let Some(input) = graph
+            .nodes
+            .iter_mut()
+            .find(|n| n.id == id)
+            .and_then(|n| n.inputs.get_mut(&name))
+        {
+            input.queue_size = size;
+        }
+    }
+}
+
 /// Queue of each input a recorder gets by default: deep enough to ride out a slow disk write,
 /// drop-oldest so a recorder never slows the car.
 pub const RECORDER_QUEUE: usize = 16;
@@ -294,11 +421,25 @@ pub fn wire_recorders(graph: &mut Graph, manifests: &Manifests) {
         }
         sources.extend(outs.into_iter().map(|o| (node.id.clone(), o.to_string())));
     }
+    // A recorder takes the output's own policy: one policy a service (see `check_policies`).
+    let policies: Vec<QueuePolicy> = sources
+        .iter()
+        .map(|(src, out)| {
+            let block = graph
+                .readers_of(src, out)
+                .any(|(_, _, i)| i.policy == QueuePolicy::Block);
+            if block {
+                QueuePolicy::Block
+            } else {
+                QueuePolicy::DropOldest
+            }
+        })
+        .collect();
     for node in graph.nodes.iter_mut() {
         if !is_recorder(&node.id) || !node.inputs.is_empty() {
             continue;
         }
-        for (src, output) in &sources {
+        for ((src, output), policy) in sources.iter().zip(&policies) {
             node.inputs.insert(
                 format!("{src}.{output}"),
                 crate::spec::InputSpec {
@@ -307,7 +448,8 @@ pub fn wire_recorders(graph: &mut Graph, manifests: &Manifests) {
                         output: output.clone(),
                     },
                     queue_size: RECORDER_QUEUE,
-                    policy: crate::spec::QueuePolicy::DropOldest,
+                    queue_set: false,
+                    policy: *policy,
                     remote: Default::default(),
                 },
             );

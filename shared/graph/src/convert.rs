@@ -10,6 +10,9 @@ use std::collections::BTreeMap;
 use std::path::Path;
 
 mod remote_keys;
+mod source;
+
+pub use source::parse_source;
 
 const TOP_KEYS: &[&str] = &["name", "description", "machines", "nodes"];
 const NODE_KEYS: &[&str] = &[
@@ -113,6 +116,19 @@ impl Converter {
         v
     }
 
+    /// A whole number within what the runtime can honour; the bound is in the message.
+    fn uint_in(&mut self, n: &Node, what: &str, min: u64, max: u64) -> Option<u64> {
+        let v = self.uint(n, what)?;
+        if v < min || v > max {
+            self.err(Diagnostic::error(
+                loc(n),
+                format!("{what} must be {min} to {max}, found {v}"),
+            ));
+            return None;
+        }
+        Some(v)
+    }
+
     fn string_list(&mut self, n: &Node, what: &str) -> Vec<(String, Loc)> {
         match n {
             Node::Sequence(seq) => seq
@@ -196,6 +212,12 @@ impl Converter {
         };
         for (order, (k, v)) in map.iter().enumerate() {
             let name = k.as_str();
+            if name.is_empty() || !name.chars().all(|c| c.is_ascii_alphanumeric() || c == '_') {
+                self.err(Diagnostic::error(
+                    key_loc(k),
+                    format!("machine name `{name}` may only use letters, digits and `_`"),
+                ));
+            }
             let mut m = Machine {
                 loc: key_loc(k),
                 order,
@@ -250,9 +272,17 @@ impl Converter {
         let path = match map.get_node("path") {
             Some(n) => {
                 locs.path = loc(n);
-                self.scalar(n, "`path`")
+                let path = self
+                    .scalar(n, "`path`")
                     .map(|s| s.as_str().to_string())
-                    .unwrap_or_default()
+                    .unwrap_or_default();
+                if path.trim().is_empty() {
+                    self.err(
+                        Diagnostic::error(locs.path, format!("node `{id}` has an empty `path`"))
+                            .help("set `path:` to a workspace node name (e.g. `test-pattern`), a file, or a program"),
+                    );
+                }
+                path
             }
             None => {
                 self.err(
@@ -380,6 +410,7 @@ impl Converter {
         let mut spec = InputSpec {
             source: Source::Timer { period_ns: 0 },
             queue_size: DEFAULT_QUEUE_SIZE,
+            queue_set: false,
             policy: QueuePolicy::DropOldest,
             remote: RemoteOpts::default(),
         };
@@ -388,12 +419,9 @@ impl Converter {
                 self.check_keys(m, INPUT_KEYS, &format!("input `{name}`"));
                 spec.remote = self.remote_opts(m);
                 if let Some(q) = m.get_node("queue_size") {
-                    match self.uint(q, "`queue_size`") {
-                        Some(0) => {
-                            self.err(Diagnostic::error(loc(q), "`queue_size` must be at least 1"))
-                        }
-                        Some(n) => spec.queue_size = n as usize,
-                        None => {}
+                    if let Some(n) = self.uint_in(q, "`queue_size`", 1, MAX_QUEUE_SIZE as u64) {
+                        spec.queue_size = n as usize;
+                        spec.queue_set = true;
                     }
                 }
                 if let Some(p) = m.get_node("policy") {
@@ -448,17 +476,17 @@ impl Converter {
             Node::Mapping(m) => {
                 self.check_keys(m, RESTART_KEYS, "`restart`");
                 if let Some(v) = m.get_node("max_restarts") {
-                    if let Some(x) = self.uint(v, "`max_restarts`") {
-                        policy.max_restarts = x.min(u32::MAX as u64) as u32;
+                    if let Some(x) = self.uint_in(v, "`max_restarts`", 0, MAX_RESTARTS) {
+                        policy.max_restarts = x as u32;
                     }
                 }
                 if let Some(v) = m.get_node("backoff_ms") {
-                    if let Some(x) = self.uint(v, "`backoff_ms`") {
+                    if let Some(x) = self.uint_in(v, "`backoff_ms`", 0, MAX_BACKOFF_MS) {
                         policy.backoff_ms = x;
                     }
                 }
                 if let Some(v) = m.get_node("max_backoff_ms") {
-                    if let Some(x) = self.uint(v, "`max_backoff_ms`") {
+                    if let Some(x) = self.uint_in(v, "`max_backoff_ms`", 0, MAX_BACKOFF_MS) {
                         policy.max_backoff_ms = x;
                     }
                 }
@@ -510,44 +538,6 @@ fn default_graph_name(base_file: &Path) -> String {
         "graph".into()
     } else {
         clean
-    }
-}
-
-/// Parses `node/output` or a built-in timer `gazeflow/timer/UNIT/N` (`dora/timer/...` too);
-/// the error is a hint for the user.
-pub fn parse_source(text: &str) -> Result<Source, String> {
-    let parts: Vec<&str> = text.split('/').collect();
-    match parts.as_slice() {
-        [ns, "timer", unit, value] if *ns == "gazeflow" || *ns == "dora" => {
-            let v: f64 = value
-                .parse()
-                .ok()
-                .filter(|v: &f64| *v > 0.0 && v.is_finite())
-                .ok_or_else(|| format!("timer value `{value}` must be a positive number"))?;
-            let period_ns = match *unit {
-                "hz" => 1e9 / v,
-                "secs" => v * 1e9,
-                "millis" => v * 1e6,
-                "micros" => v * 1e3,
-                "nanos" => v,
-                other => {
-                    return Err(format!(
-                        "unknown timer unit `{other}`; use hz, secs, millis, micros or nanos"
-                    ))
-                }
-            };
-            Ok(Source::Timer {
-                period_ns: period_ns.round().max(1.0) as u64,
-            })
-        }
-        [node, output] if !node.is_empty() && !output.is_empty() => Ok(Source::Node {
-            node: node.to_string(),
-            output: output.to_string(),
-        }),
-        _ => Err(
-            "write NODE/OUTPUT (e.g. `camera/frame`) or a timer such as `gazeflow/timer/hz/30`"
-                .into(),
-        ),
     }
 }
 

@@ -67,6 +67,12 @@ impl Diagnostic {
         }
     }
 
+    /// The same finding in source `source` (made before the source was registered).
+    pub fn at_source(mut self, source: usize) -> Self {
+        self.loc.source = source;
+        self
+    }
+
     /// Adds a hint on how to fix it.
     pub fn help(mut self, help: impl Into<String>) -> Self {
         self.help = Some(help.into());

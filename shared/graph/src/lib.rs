@@ -42,6 +42,24 @@ impl Loaded {
         self.graph.is_none() || self.diagnostics.iter().any(Diagnostic::is_error)
     }
 
+    /// `FILE: N error(s)` per file that has errors (an overlay's count under its own name).
+    pub fn error_totals(&self, diags: &[Diagnostic]) -> String {
+        let mut per: Vec<(usize, usize)> = Vec::new();
+        for d in diags.iter().filter(|d| d.is_error()) {
+            match per.iter_mut().find(|(s, _)| *s == d.loc.source) {
+                Some((_, n)) => *n += 1,
+                None => per.push((d.loc.source, 1)),
+            }
+        }
+        per.iter()
+            .map(|(s, n)| {
+                let name = self.sources.files.get(*s).map_or("?", |(n, _)| n.as_str());
+                format!("{name}: {n} error(s)")
+            })
+            .collect::<Vec<_>>()
+            .join("\n")
+    }
+
     /// All diagnostics rendered for a terminal.
     pub fn render(&self) -> String {
         self.diagnostics
@@ -58,8 +76,22 @@ pub fn load(base: &Path, overlays: &[PathBuf], sets: &[String]) -> Loaded {
     let mut sources = Sources::default();
     let mut diagnostics = Vec::new();
     for path in std::iter::once(base).chain(overlays.iter().map(PathBuf::as_path)) {
-        match std::fs::read_to_string(path) {
-            Ok(t) => texts.push((path.display().to_string(), t)),
+        match std::fs::read(path) {
+            Ok(bytes) => match String::from_utf8(bytes) {
+                Ok(t) => texts.push((path.display().to_string(), t)),
+                Err(e) => {
+                    let name = path.display().to_string();
+                    let d = yaml::utf8_error(e.as_bytes(), e.utf8_error().valid_up_to(), &name);
+                    let text = String::from_utf8_lossy(e.as_bytes()).into_owned();
+                    let idx = sources.add(name, text);
+                    diagnostics.push(d.at_source(idx));
+                    return Loaded {
+                        graph: None,
+                        diagnostics,
+                        sources,
+                    };
+                }
+            },
             Err(e) => {
                 let idx = sources.add(path.display().to_string(), "");
                 diagnostics.push(Diagnostic::error(
@@ -87,8 +119,10 @@ pub fn load_texts(base: &Path, texts: &[(String, String)], sets: &[String]) -> L
     let mut diagnostics = Vec::new();
     let mut root: Option<marked_yaml::Node> = None;
     for (name, text) in texts {
+        // CR-only and CRLF files: one line break, so lines are counted and quoted alike.
+        let text = yaml::normalize_newlines(text);
         let idx = sources.add(name.clone(), text.clone());
-        match yaml::parse(idx, text) {
+        match yaml::parse(idx, &text) {
             Ok(tree) => match &mut root {
                 None => root = Some(tree),
                 Some(r) => yaml::merge(r, &tree),

@@ -104,6 +104,10 @@ pub struct ParamDecl {
     /// What it does, with its unit.
     #[serde(default)]
     pub doc: String,
+    /// For a string with a fixed set of meanings: the values the node understands, so the
+    /// checker rejects a typo before the run instead of the node at start.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub values: Vec<String>,
 }
 
 /// Why a manifest could not be had.

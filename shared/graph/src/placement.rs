@@ -35,9 +35,10 @@ pub fn machine_of<'a>(graph: &'a Graph, node: &'a NodeSpec) -> Option<&'a str> {
 }
 
 /// Name of one machine's part of a graph: it namespaces shared memory and the run folder, so
-/// two machines' launchers can share a host (network namespaces share `/dev/shm`).
+/// two machines' launchers can share a host (network namespaces share `/dev/shm`). Graph and
+/// machine names never hold `-`, so `a-b_c` and `a_b-c` cannot be mistaken for each other.
 pub fn instance_name(graph: &str, machine: &str) -> String {
-    format!("{graph}_{machine}")
+    format!("{graph}-{machine}")
 }
 
 /// How an input wants its stream carried: explicit, else from its queue policy.
@@ -198,6 +199,7 @@ pub fn plan_machine(
                         output: e.output.clone(),
                     },
                     queue_size,
+                    queue_set: true,
                     policy,
                     remote: Default::default(),
                 },

@@ -137,6 +137,10 @@ pub struct InputSpec {
     pub source: Source,
     /// Messages queued before the policy applies.
     pub queue_size: usize,
+    /// Whether the graph file set `queue_size`; if not, it is sized by the message kind's
+    /// bytes once the kinds are known ([`crate::check::size_queues`]).
+    #[serde(default)]
+    pub queue_set: bool,
     /// Overflow policy.
     pub policy: QueuePolicy,
     /// Codec and reliability when the writer runs on another machine.
@@ -146,6 +150,16 @@ pub struct InputSpec {
 
 /// Default queue size of an input.
 pub const DEFAULT_QUEUE_SIZE: usize = 4;
+/// Largest queue an input may ask for: iceoryx2 reserves every slot up front, per reader.
+pub const MAX_QUEUE_SIZE: usize = 1024;
+/// Shortest timer period (10 us): below that a node does nothing but wake.
+pub const MIN_TIMER_NS: u64 = 10_000;
+/// Longest timer period (24 h).
+pub const MAX_TIMER_NS: u64 = 24 * 3_600_000_000_000;
+/// Most restarts a policy may allow.
+pub const MAX_RESTARTS: u64 = 1_000_000;
+/// Longest restart back-off (an hour).
+pub const MAX_BACKOFF_MS: u64 = 3_600_000;
 
 /// When the launcher restarts a node that exited.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]

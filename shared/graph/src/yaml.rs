@@ -7,12 +7,66 @@ use crate::diag::{Diagnostic, Loc};
 use marked_yaml::types::{MarkedMappingNode, MarkedScalarNode, MarkedSequenceNode};
 use marked_yaml::{LoadError, LoaderOptions, Node, Span};
 
-/// Parses one YAML text registered as source `source`.
+/// Parses one YAML text registered as source `source`. A graph file is one document: a
+/// second one after `---` would be silently dropped by the loader, so it is an error.
 pub fn parse(source: usize, text: &str) -> Result<Node, Diagnostic> {
+    if let Some(line) = second_document(text) {
+        return Err(Diagnostic::error(
+            Loc {
+                source,
+                line,
+                column: 1,
+            },
+            "a second YAML document starts here; a graph file holds one",
+        )
+        .help("remove the `---` line and what follows, or put the other graph in its own file (an overlay is given with -f)"));
+    }
     let opts = LoaderOptions::default()
         .error_on_duplicate_keys(true)
         .toplevel_mapping();
     marked_yaml::parse_yaml_with_options(source, text, opts).map_err(|e| load_error(source, e))
+}
+
+/// The line of a document marker (`---`) that follows content, if any.
+fn second_document(text: &str) -> Option<usize> {
+    let mut content = false;
+    for (i, line) in text.lines().enumerate() {
+        let marker = line == "---" || line.starts_with("--- ") || line.starts_with("---\t");
+        if marker && content {
+            return Some(i + 1);
+        }
+        let t = line.trim();
+        content |= !marker && !t.is_empty() && !t.starts_with('#') && !t.starts_with('%');
+    }
+    None
+}
+
+/// Turns CRLF and lone CR line breaks into LF.
+pub fn normalize_newlines(text: &str) -> String {
+    if !text.contains('\r') {
+        return text.to_string();
+    }
+    text.replace("\r\n", "\n").replace('\r', "\n")
+}
+
+/// The error for a file that is not UTF-8: the line and byte of the first bad byte.
+pub fn utf8_error(bytes: &[u8], valid_up_to: usize, name: &str) -> Diagnostic {
+    let before = &bytes[..valid_up_to.min(bytes.len())];
+    let line = 1 + before.iter().filter(|&&b| b == b'\n').count();
+    let line_start = before
+        .iter()
+        .rposition(|&b| b == b'\n')
+        .map_or(0, |i| i + 1);
+    let column = valid_up_to - line_start + 1;
+    Diagnostic::error(
+        Loc {
+            source: 0,
+            line,
+            column,
+        },
+        format!("{name} is not valid UTF-8: byte {column} of line {line} (offset {valid_up_to})"),
+    )
+    .help("save the file as UTF-8")
 }
 
 fn load_error(source: usize, e: LoadError) -> Diagnostic {

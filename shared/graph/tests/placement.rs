@@ -45,7 +45,7 @@ fn each_machine_runs_its_nodes_and_one_bridge() {
     let car = plan_machine(&g, "car", 30.0).expect("car plan");
     let ids: Vec<&str> = car.local.nodes.iter().map(|n| n.id.as_str()).collect();
     assert_eq!(ids, ["remote.car", "camera", "log"]);
-    assert_eq!(car.local.name, "demo_car");
+    assert_eq!(car.local.name, "demo-car");
     let b = car.bridge.expect("car has a bridge");
     assert_eq!(b.egress.len(), 1);
     assert_eq!(b.egress[0].key, "gazeflow/demo/camera/frame/jpeg");

@@ -8,9 +8,11 @@ pub mod header;
 pub mod kinds;
 pub mod payload;
 pub mod time;
+pub mod validate;
 
 pub use header::{Header, HeaderError, HEADER_LEN, WIRE_VERSION};
 pub use kinds::{MessageKind, UnknownKind};
 pub use payload::{
     Detection, DriveCommand, FrameInfo, GazePoint, PayloadError, PixelEncoding, FRAME_INFO_LEN,
 };
+pub use validate::{check_sample, Malformed};

@@ -20,6 +20,32 @@ pub enum PayloadError {
     /// Unknown pixel encoding value.
     #[error("unknown pixel encoding {0}")]
     Encoding(u32),
+    /// More bytes than the declared layout (a payload is exactly its layout).
+    #[error("payload of {actual} bytes, layout needs exactly {needed}")]
+    TooLong {
+        /// Bytes the layout needs.
+        needed: usize,
+        /// Bytes present.
+        actual: usize,
+    },
+    /// An image side of 0 or beyond [`crate::validate::MAX_IMAGE_SIDE`], or a size that
+    /// overflows.
+    #[error("image of {width}x{height} pixels is not a plausible size")]
+    Size {
+        /// Declared width.
+        width: u32,
+        /// Declared height.
+        height: u32,
+    },
+    /// A list count whose byte size overflows.
+    #[error("list count {0} is impossibly large")]
+    Count(usize),
+    /// A NaN or infinity where the kind needs a number.
+    #[error("value {at} is not a finite number")]
+    NotFinite {
+        /// Index of the offending value (record or pixel).
+        at: usize,
+    },
     /// Stride smaller than a row.
     #[error("stride {stride} is smaller than a row of {row} bytes")]
     Stride {

@@ -4,6 +4,7 @@ use crate::control;
 use crate::error::NodeError;
 use crate::event::Event;
 use crate::input::{Feed, Input};
+use crate::link::{LinkCounter, Waker};
 use crate::output::Output;
 use crate::signals;
 use crate::stats::{InputCounters, OutputCounters};
@@ -27,7 +28,9 @@ const MAX_SLEEP: Duration = Duration::from_millis(200);
 pub struct Node {
     config: NodeConfig,
     manifest: Option<Manifest>,
-    _session: Session,
+    /// `None` only while dropping: it goes before the last-one-out clean-up.
+    session: Option<Session>,
+    namespace: String,
     inputs: Vec<Input>,
     outputs: BTreeMap<String, Output>,
     round_robin: usize,
@@ -36,57 +39,18 @@ pub struct Node {
     link_counters: BTreeMap<String, Arc<InputCounters>>,
 }
 
-/// Wakes a node's event loop from another thread (see [`Node::waker`]).
-#[derive(Debug, Clone, Default)]
-pub struct Waker(());
-
-impl Waker {
-    /// Makes the node's current or next `recv_timeout` return early.
-    pub fn wake(&self) {
-        signals::wake_external();
-    }
-}
-
-/// Counts the messages of one network stream by the sender's own counter: a jump is a loss on
-/// the link, a step back a restarted sender.
-#[derive(Debug)]
-pub struct LinkCounter {
-    counters: Arc<InputCounters>,
-    last: Option<u64>,
-}
-
-impl LinkCounter {
-    /// Message number `seq` arrived; returns how many were lost before it.
-    pub fn received(&mut self, seq: u64) -> u64 {
-        let lost = match self.last {
-            Some(last) if seq > last + 1 => seq - last - 1,
-            _ => 0,
-        };
-        self.last = Some(seq);
-        self.counters.received.fetch_add(1, Ordering::Relaxed);
-        self.counters.dropped.fetch_add(lost, Ordering::Relaxed);
-        self.counters
-            .next_sequence
-            .store(seq + 1, Ordering::Relaxed);
-        lost
-    }
-
-    /// A message was rejected (bad attachment, header or payload).
-    pub fn malformed(&self) {
-        self.counters.malformed.fetch_add(1, Ordering::Relaxed);
-    }
-
-    /// Counts so far.
-    pub fn stats(&self) -> crate::InputStats {
-        self.counters.snapshot()
-    }
-}
-
 impl Drop for Node {
     fn drop(&mut self) {
         if let Some(r) = &self.reporter {
             r.report();
         }
+        // The last process of a graph to leave removes what iceoryx2 keeps on purpose, so
+        // nothing stays in /dev/shm even when the launcher was killed and cannot clean up.
+        self.inputs.clear();
+        self.outputs.clear();
+        self.session = None;
+        let _ = gazeflow_transport::cleanup_stale(&self.namespace);
+        let _ = gazeflow_transport::remove_idle_namespace(&self.namespace);
     }
 }
 
@@ -267,7 +231,7 @@ impl Node {
                     closed_flags.insert(name.clone(), closed.clone());
                     Feed::Shm {
                         sub: Box::new(sub),
-                        last_sequence: None,
+                        last_sequence: Default::default(),
                         closed,
                         closed_reported: false,
                     }
@@ -276,7 +240,17 @@ impl Node {
                     return Err(NodeError::Config(format!("input `{name}` has no service")));
                 }
             };
-            inputs.push(Input::new(name, kind_of(&input.kind)?, feed, counters));
+            let source_node = match &input.source {
+                Source::Node { node, .. } => Some(node.as_str()),
+                Source::Timer { .. } => None,
+            };
+            inputs.push(Input::new(
+                name,
+                kind_of(&input.kind)?,
+                feed,
+                counters,
+                source_node,
+            ));
         }
         let mut link_counters = BTreeMap::new();
         for name in links {
@@ -317,9 +291,10 @@ impl Node {
             }
         }
         Ok(Self {
+            namespace: config.graph.clone(),
             config,
             manifest,
-            _session: session,
+            session: Some(session),
             inputs,
             outputs,
             round_robin: 0,
@@ -331,10 +306,9 @@ impl Node {
 
     /// The counter of link `name` given to [`Node::with_links`].
     pub fn link_counter(&self, name: &str) -> Option<LinkCounter> {
-        self.link_counters.get(name).map(|c| LinkCounter {
-            counters: c.clone(),
-            last: None,
-        })
+        self.link_counters
+            .get(name)
+            .map(|c| LinkCounter::new(c.clone()))
     }
 
     /// A handle other threads use to wake [`Node::recv_timeout`] (it returns `None` early).

@@ -162,7 +162,7 @@ impl Output {
         header.payload_len = payload_len as u32;
         header.write_to(bytes);
         sample.send()?;
-        self.sequence = header.sequence + 1;
+        self.sequence = header.sequence.saturating_add(1);
         self.counters.sent.fetch_add(1, Ordering::Relaxed);
         self.counters
             .bytes

@@ -16,6 +16,7 @@ pub struct InputCounters {
     pub(crate) received: AtomicU64,
     pub(crate) dropped: AtomicU64,
     pub(crate) malformed: AtomicU64,
+    pub(crate) foreign: AtomicU64,
     /// Sequence + 1 of the newest message handed over (0 = none yet).
     pub(crate) next_sequence: AtomicU64,
 }
@@ -38,6 +39,9 @@ pub struct InputStats {
     pub dropped: u64,
     /// Messages rejected as malformed (bad header, wrong type, short payload).
     pub malformed: u64,
+    /// Messages rejected because another process than the input's source wrote them.
+    #[serde(default)]
+    pub foreign: u64,
     /// One past the sequence of the newest message handed over (0 = none yet); the launcher
     /// uses it to know when a finishing writer's last message was consumed.
     #[serde(default)]
@@ -61,7 +65,23 @@ impl InputCounters {
             received: self.received.load(Ordering::Relaxed),
             dropped: self.dropped.load(Ordering::Relaxed),
             malformed: self.malformed.load(Ordering::Relaxed),
+            foreign: self.foreign.load(Ordering::Relaxed),
             next_sequence: self.next_sequence.load(Ordering::Relaxed),
         }
     }
+}
+
+/// Adds `n` without ever wrapping: a counter fed by outside input stops at `u64::MAX`.
+pub(crate) fn saturating_add(c: &AtomicU64, n: u64) {
+    if n > 0 {
+        let _ = c.fetch_update(Ordering::Relaxed, Ordering::Relaxed, |v| {
+            Some(v.saturating_add(n))
+        });
+    }
+}
+
+/// Adds one without wrapping; returns the new value.
+pub(crate) fn saturating_inc(c: &AtomicU64) -> u64 {
+    saturating_add(c, 1);
+    c.load(Ordering::Relaxed)
 }

@@ -12,7 +12,8 @@ pub enum Stream {
     Frame,
     /// The glasses' scene view (rgb8).
     Scene,
-    /// Eye-tracker samples in scene pixels.
+    /// Eye-tracker samples in scene pixels, with the lineage (and so the timestamp) of the
+    /// newest scene frame, the image they belong to.
     Gaze,
     /// The same samples in car-frame pixels, exact.
     GazeTruth,
@@ -130,6 +131,9 @@ pub fn drive<S: Sink>(
     let scene_info = FrameInfo::packed(cfg.scene_width, cfg.scene_height, PixelEncoding::Rgb8);
     let mut counts = DriveCounts::default();
     let mut shown = FrameRef::default();
+    // The newest scene frame: gaze in scene pixels belongs to it (its lineage and timestamp
+    // are that image's, so a viewer pairs them), gaze in car pixels to the car frame.
+    let mut scene: Option<FrameRef> = None;
     loop {
         let due = sim.advance();
         if !sink.before(sim.event_time_ns()) {
@@ -164,14 +168,15 @@ pub fn drive<S: Sink>(
                 }
             }
             Due::Scene => {
+                // The glasses are a camera of their own: a scene frame carries its own
+                // capture time and number; which car frame it shows is the projector's
+                // job to work out (the one on screen at that time).
+                let own = FrameRef {
+                    capture_ns: epoch_ns + sim.event_time_ns(),
+                    sequence: counts.scenes + counts.scenes_skipped,
+                };
+                scene = Some(own);
                 if sink.wants(Stream::Scene) {
-                    // The glasses are a camera of their own: a scene frame carries its own
-                    // capture time and number; which car frame it shows is the projector's
-                    // job to work out (the one on screen at that time).
-                    let own = FrameRef {
-                        capture_ns: epoch_ns + sim.event_time_ns(),
-                        sequence: counts.scenes,
-                    };
                     sink.image(Stream::Scene, scene_info, own, &mut |px| {
                         sim.render_scene(px);
                     })?;
@@ -184,7 +189,11 @@ pub fn drive<S: Sink>(
                 let g = sim.gaze();
                 counts.gaze_samples += 1;
                 let stamp_ns = epoch_ns + g.time_ns;
-                for (stream, point) in [(Stream::Gaze, g.scene_px), (Stream::GazeTruth, g.car_px)] {
+                let scene_of = scene.unwrap_or(shown);
+                for (stream, point, of) in [
+                    (Stream::Gaze, g.scene_px, scene_of),
+                    (Stream::GazeTruth, g.car_px, shown),
+                ] {
                     if sink.wants(stream) {
                         let points: Vec<GazePoint> = point
                             .map(|v| GazePoint {
@@ -194,7 +203,7 @@ pub fn drive<S: Sink>(
                             })
                             .into_iter()
                             .collect();
-                        sink.message(stream, &GazePoint::encode_list(&points), shown)?;
+                        sink.message(stream, &GazePoint::encode_list(&points), of)?;
                     }
                 }
             }

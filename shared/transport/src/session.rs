@@ -53,13 +53,23 @@ pub enum TransportError {
 
 /// The prefix of every shared-memory file of graph `namespace`, so files of one graph can be
 /// told apart from other iceoryx2 users and cleaned up after a crash.
+///
+/// It ends in `.`, which a namespace never holds (graph and machine names are letters, digits
+/// and `_`, joined by `-`), so no graph's prefix is a prefix of another's: cleaning up `a`
+/// never touches `a_b` or `a-car`.
 pub fn shm_prefix(namespace: &str) -> String {
     let clean: String = namespace
         .chars()
-        .map(|c| if c.is_ascii_alphanumeric() { c } else { '_' })
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || c == '-' {
+                c
+            } else {
+                '_'
+            }
+        })
         .take(24)
         .collect();
-    format!("gzf_{clean}_")
+    format!("gzf_{clean}.")
 }
 
 /// Factory of an output's data service.
@@ -100,6 +110,7 @@ impl Session {
                 node: node_name.to_string(),
                 reason: format!("{e:?}"),
             })?;
+        restrict_shared_files(namespace);
         Ok(Self { node, config })
     }
 
@@ -174,4 +185,19 @@ pub(crate) fn config_for(namespace: &str) -> Result<Config, TransportError> {
         reason: format!("{e:?}"),
     })?;
     Ok(config)
+}
+
+/// iceoryx2 makes its per-prefix node-counter segment (`…node.<version>.global_mgmt`)
+/// readable and writable by every user, and no setting changes that; the graph's files are
+/// its user's alone, so it is narrowed to owner-only as soon as it exists.
+fn restrict_shared_files(namespace: &str) {
+    use std::os::unix::fs::PermissionsExt;
+    for f in crate::cleanup::shm_files(namespace) {
+        let global = f
+            .file_name()
+            .is_some_and(|n| n.to_string_lossy().ends_with("global_mgmt"));
+        if global {
+            let _ = std::fs::set_permissions(&f, std::fs::Permissions::from_mode(0o600));
+        }
+    }
 }

@@ -32,6 +32,12 @@ impl ReceivedSample {
     pub fn bytes(&self) -> &[u8] {
         self.sample.payload()
     }
+
+    /// The system-wide id of the writer port that sent it: a restarted or second writer has
+    /// another, so readers count sequence gaps per writer.
+    pub fn writer_id(&self) -> u128 {
+        self.sample.header().publisher_id().value()
+    }
 }
 
 impl Subscriber {

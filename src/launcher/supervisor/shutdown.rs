@@ -33,18 +33,22 @@ impl Supervisor<'_> {
                 }
             }
             let mut running = 0;
-            for p in self.procs.values_mut() {
+            for (id, p) in self.procs.iter_mut() {
                 if let Some(child) = p.child.as_mut() {
                     match child.try_wait() {
                         Ok(Some(status)) => {
-                            p.last_exit = Some(describe_exit(&status));
+                            let exit = describe_exit(&status);
                             p.child = None;
-                            if matches!(
+                            if failed_while_stopping(&status) {
+                                eprintln!("[gazeflow] node `{id}` failed while stopping ({exit})");
+                                p.status = NodeStatus::Failed;
+                            } else if matches!(
                                 p.status,
                                 NodeStatus::Running | NodeStatus::Starting | NodeStatus::Restarting
                             ) {
                                 p.status = NodeStatus::Stopped;
                             }
+                            p.last_exit = Some(exit);
                         }
                         _ => running += 1,
                     }
@@ -94,5 +98,43 @@ impl Supervisor<'_> {
             .unwrap_or_default();
         let failed = nodes.iter().any(|n| n.status == NodeStatus::Failed);
         Ok(Outcome { nodes, failed })
+    }
+}
+
+/// Whether a node that exited during the stop failed on its own: a non-zero exit status (its
+/// own verdict, e.g. a check that did not pass) or a crash. Death by the stop's own signals
+/// (SIGTERM, SIGINT from the terminal, SIGKILL after the grace period) is not a failure.
+pub(crate) fn failed_while_stopping(status: &std::process::ExitStatus) -> bool {
+    use std::os::unix::process::ExitStatusExt;
+    match (status.code(), status.signal()) {
+        (Some(code), _) => code != 0,
+        (None, Some(sig)) => ![libc::SIGTERM, libc::SIGINT, libc::SIGKILL].contains(&sig),
+        _ => true,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::failed_while_stopping;
+    use std::os::unix::process::ExitStatusExt;
+    use std::process::ExitStatus;
+
+    #[test]
+    fn own_failures_count_and_the_stop_does_not() {
+        // (wait status as waitpid gives it, failed?)
+        let cases = [
+            (0, false),             // exit 0 on SIGTERM: a clean stop
+            (1 << 8, true),         // exit 1: e.g. frame-check "expected 1 frames, got 89"
+            (101 << 8, true),       // exit 101: a Rust panic
+            (libc::SIGTERM, false), // killed by the stop's SIGTERM (no handler)
+            (libc::SIGINT, false),  // Ctrl-C reached the node too
+            (libc::SIGKILL, false), // killed after the grace period
+            (libc::SIGSEGV, true),  // crashed while stopping
+            (libc::SIGABRT, true),
+        ];
+        for (raw, failed) in cases {
+            let status = ExitStatus::from_raw(raw);
+            assert_eq!(failed_while_stopping(&status), failed, "{status:?}");
+        }
     }
 }
