@@ -33,11 +33,7 @@ fn the_simulator_publishes_frames_scene_and_gaze_at_their_rates() {
         "{log}\n{t}"
     );
     // The run's summary row of the aggregator: `heat  finished  0  exit 0 ...`.
-    let heat: Vec<&str> = t
-        .lines()
-        .find(|l| l.starts_with("heat "))
-        .map(|l| l.split_whitespace().collect())
-        .unwrap_or_default();
+    let heat = summary_row(&t, "heat");
     assert_eq!(heat.get(1), Some(&"finished"), "{t}");
     assert_eq!(heat.get(2), Some(&"0"), "no restarts: {t}");
 }

@@ -358,11 +358,7 @@ fn a_check_that_fails_while_the_graph_stops_fails_the_run() {
         t.contains("node `check` failed while stopping (exit 1)"),
         "{t}"
     );
-    let row: Vec<&str> = t
-        .lines()
-        .find(|l| l.starts_with("check "))
-        .map(|l| l.split_whitespace().collect())
-        .unwrap_or_default();
+    let row = summary_row(&t, "check");
     assert_eq!(row.get(1), Some(&"failed"), "{t}");
 }
 

@@ -239,3 +239,13 @@ pub fn run_for(dir: &Path, file: &Path, secs: u32) -> Output {
         Duration::from_secs(120),
     )
 }
+
+/// The words of node `id`'s row in a run's closing summary (`id status restarts ...`), empty
+/// when there is none.
+pub fn summary_row<'a>(text: &'a str, id: &str) -> Vec<&'a str> {
+    text.lines()
+        .filter(|l| !l.starts_with(char::is_whitespace)) // node output lines are indented
+        .map(|l| l.split_whitespace().collect::<Vec<_>>())
+        .find(|w| w.first() == Some(&id))
+        .unwrap_or_default()
+}
