@@ -147,25 +147,21 @@ fn graph_command_draws_machines_as_clusters() {
 #[test]
 fn files_that_are_not_plain_utf8_lf_are_located() {
     let dir = TestDir::new("check-bytes");
-    // Invalid UTF-8 on line 3, byte 11.
-    let mut bytes = b"nodes:\n  - id: cam\n    path: t\xffest-pattern\n".to_vec();
-    let bad = dir.path.join("latin1.yaml");
-    std::fs::write(&bad, &bytes).expect("write");
-    let out = run_with_timeout(
-        gazeflow(&dir.path, &["check", bad.to_str().expect("utf8")]),
-        Duration::from_secs(60),
+    // Invalid UTF-8 on line 3, byte 12.
+    let out = check_bytes(
+        &dir,
+        "latin1.yaml",
+        b"nodes:\n  - id: cam\n    path: t\xffest-pattern\n",
     );
     let t = text(&out);
     assert_eq!(out.status.code(), Some(1), "{t}");
     assert!(t.contains("latin1.yaml:3:12"), "{t}");
     assert!(t.contains("not valid UTF-8: byte 12 of line 3"), "{t}");
     // CR-only line endings: the error names the line and quotes it.
-    bytes = b"nodes:\r  - id: cam\r    path: test-pattern\r    restrat: always\r".to_vec();
-    let cr = dir.path.join("cr.yaml");
-    std::fs::write(&cr, &bytes).expect("write");
-    let out = run_with_timeout(
-        gazeflow(&dir.path, &["check", cr.to_str().expect("utf8")]),
-        Duration::from_secs(60),
+    let out = check_bytes(
+        &dir,
+        "cr.yaml",
+        b"nodes:\r  - id: cam\r    path: test-pattern\r    restrat: always\r",
     );
     let t = text(&out);
     assert!(t.contains("cr.yaml:4:5"), "{t}");
@@ -188,6 +184,16 @@ fn files_that_are_not_plain_utf8_lf_are_located() {
     let t = text(&out);
     assert!(t.contains("over.yaml: 1 error(s)"), "{t}");
     assert!(!t.contains("base.yaml: 1 error(s)"), "{t}");
+}
+
+/// `gazeflow check` of a file holding exactly `bytes`.
+fn check_bytes(dir: &TestDir, name: &str, bytes: &[u8]) -> std::process::Output {
+    let file = dir.path.join(name);
+    std::fs::write(&file, bytes).expect("write");
+    run_with_timeout(
+        gazeflow(&dir.path, &["check", file.to_str().expect("utf8")]),
+        Duration::from_secs(60),
+    )
 }
 
 /// A few hundred mutants of the default graph: no panic, no hang, every finding located.
