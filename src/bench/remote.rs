@@ -230,19 +230,9 @@ pub fn main(json: bool, frames: u64, quality: u8, mbit: u32) -> Result<i32> {
     eprintln!("[bench] building release node binaries");
     let status = Command::new(std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into()))
         .current_dir(&ws)
-        .args([
-            "build",
-            "--release",
-            "--quiet",
-            "-p",
-            "test-pattern",
-            "-p",
-            "frame-check",
-            "-p",
-            "camera-source",
-            "-p",
-            "remote-bridge",
-        ])
+        .args(crate::launcher::build::NODE_BUILD_ARGS)
+        .args(crate::launcher::build::feature_args())
+        .args(["--release", "--quiet"])
         .status()?;
     if !status.success() {
         bail!("building the node binaries failed");

@@ -38,6 +38,15 @@ impl Drop for TestDir {
     }
 }
 
+/// The launcher's extra features (`GAZEFLOW_FEATURES`, src/launcher/build.rs): `tests/run`
+/// builds the tests with them, so the node binaries must share them.
+fn features() -> Vec<String> {
+    match std::env::var("GAZEFLOW_FEATURES") {
+        Ok(f) if !f.trim().is_empty() => vec!["--features".into(), f.trim().to_string()],
+        _ => Vec::new(),
+    }
+}
+
 /// Builds every node binary once per test process, without a watchdog, the way the launcher
 /// does: a cold build of burn takes longer than any graph test's time limit.
 fn nodes_built() {
@@ -46,14 +55,11 @@ fn nodes_built() {
         let cargo = std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into());
         let status = Command::new(cargo)
             .current_dir(workspace())
-            .args([
-                "build",
-                "--workspace",
-                "--exclude",
-                "gazeflow",
-                "--bins",
-                "--quiet",
-            ])
+            // The launcher's own arguments (src/launcher/build.rs), so its build finds these
+            // binaries fresh; the dev-dependency check in tests/layering.rs keeps them sharing
+            // every dependency with the test build itself.
+            .args(["build", "--workspace", "--bins", "--quiet"])
+            .args(features())
             .status()
             .expect("run cargo");
         assert!(status.success(), "building the node binaries failed");

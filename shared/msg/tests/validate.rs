@@ -6,7 +6,6 @@ use gazeflow_msg::{
     kinds::ALL_KINDS, Detection, DriveCommand, FrameInfo, GazePoint, Header, MessageKind,
     PayloadError, PixelEncoding, FRAME_INFO_LEN, HEADER_LEN,
 };
-use proptest::prelude::*;
 
 const NOW: u64 = 1_800_000_000_000_000_000;
 
@@ -65,11 +64,14 @@ fn decode_whole(kind: MessageKind, payload: &[u8]) {
     }
 }
 
-proptest! {
-    #![proptest_config(ProptestConfig { cases: 2000, ..ProptestConfig::default() })]
+/// Each property runs on arbitrary inputs for this long (arbtest prints the seed of a failure,
+/// so a failing case can be replayed with `.seed(..)`).
+const BUDGET_MS: u64 = 400;
 
-    #[test]
-    fn arbitrary_bytes_never_panic(bytes in proptest::collection::vec(any::<u8>(), 0..256)) {
+#[test]
+fn arbitrary_bytes_never_panic() {
+    arbtest::arbtest(|u| {
+        let bytes: Vec<u8> = u.arbitrary()?;
         for kind in ALL_KINDS {
             let _ = check_sample(&bytes, kind, NOW);
             if check_payload(kind, &bytes).is_ok() {
@@ -81,43 +83,71 @@ proptest! {
             let _ = DriveCommand::decode(&bytes);
             let _ = Header::read_from(&bytes);
         }
-    }
+        Ok(())
+    })
+    .budget_ms(BUDGET_MS)
+    .run();
+}
 
-    #[test]
-    fn arbitrary_payloads_behind_a_valid_header(
-        kind in proptest::sample::select(ALL_KINDS.to_vec()),
-        payload in proptest::collection::vec(any::<u8>(), 0..200),
-    ) {
+#[test]
+fn arbitrary_payloads_behind_a_valid_header() {
+    arbtest::arbtest(|u| {
+        let kind = *u.choose(&ALL_KINDS)?;
+        let payload: Vec<u8> = u.arbitrary()?;
         let s = sample(kind, &payload);
         match check_sample(&s, kind, NOW) {
             Ok(h) => decode_whole(kind, &s[HEADER_LEN..HEADER_LEN + h.payload_len as usize]),
             Err(Malformed::Payload { .. }) => {}
             Err(e) => panic!("only the payload can be wrong here: {e}"),
         }
-    }
+        Ok(())
+    })
+    .budget_ms(BUDGET_MS)
+    .run();
+}
 
-    #[test]
-    fn lying_image_geometry_is_rejected(
-        width in any::<u32>(), height in any::<u32>(), stride in any::<u32>(),
-        encoding in 0u32..7, extra in 0usize..64,
-    ) {
+#[test]
+fn lying_image_geometry_is_rejected() {
+    arbtest::arbtest(|u| {
+        let (width, height, stride): (u32, u32, u32) = u.arbitrary()?;
+        let encoding = u.int_in_range(0u32..=6)?;
+        let extra = u.int_in_range(0usize..=63)?;
         let mut p = raw_info(width, height, stride, encoding);
         p.resize(p.len() + extra, 0);
         if check_payload(MessageKind::Frame, &p).is_ok() {
             decode_whole(MessageKind::Frame, &p);
         }
-    }
+        Ok(())
+    })
+    .budget_ms(BUDGET_MS)
+    .run();
+}
 
-    #[test]
-    fn lying_list_counts_are_rejected(count in any::<u32>(), records in 0usize..4) {
+#[test]
+fn lying_list_counts_are_rejected() {
+    arbtest::arbtest(|u| {
+        let records = u.int_in_range(0usize..=3)?;
+        // Half the time the count is true, so both answers are exercised.
+        let count: u32 = if u.arbitrary()? {
+            records as u32
+        } else {
+            u.arbitrary()?
+        };
         for (kind, record) in [(MessageKind::GazePoints, 16), (MessageKind::Detections, 24)] {
             let mut p = count.to_le_bytes().to_vec();
             p.extend_from_slice(&[0u8; 4]);
             p.resize(8 + records * record, 0);
             let ok = check_payload(kind, &p).is_ok();
-            prop_assert_eq!(ok, count as usize == records);
+            assert_eq!(
+                ok,
+                count as usize == records,
+                "count {count}, {records} records"
+            );
         }
-    }
+        Ok(())
+    })
+    .budget_ms(BUDGET_MS)
+    .run();
 }
 
 #[test]
