@@ -64,6 +64,7 @@ nodes:
       check_content: false  # simulator frames are not the test pattern: check size, order, rate
       width: 848
       height: 480
+      min_fps: 20           # the camera runs at 30: fail the run if frames came much slower
 
   - id: log
     path: logger

@@ -1,4 +1,5 @@
-//! `gazeflow sim record`: a simulated drive straight into an MCAP file, at full speed.
+//! Simulated drives straight into an MCAP file, at full speed: `gazeflow sim record`, and the
+//! drives the benchmarks replay (its own module, so benchmarks need no command).
 
 use crate::cli::SimRecordArgs;
 use anyhow::{bail, Context, Result};

@@ -3,6 +3,8 @@
 mod bench;
 mod cli;
 mod commands;
+mod drive;
+mod graph_load;
 mod launcher;
 
 use clap::Parser;

@@ -1,133 +1,239 @@
-//! Layering rules from ARCHITECTURE.md, checked on the manifests: lower layers never depend on
-//! higher ones, and only the transport crate links iceoryx2.
+//! Layering rules from ARCHITECTURE.md, checked on cargo's own dependency graph (`cargo
+//! metadata`: transitive, every target platform, build scripts included) for every crate of the
+//! workspace: lower layers never depend on higher ones, only the transport crate links iceoryx2,
+//! only the remote crate links zenoh, and burn stays out of the runtime.
 
+use serde_json::Value;
+use std::collections::{BTreeMap, BTreeSet};
 use std::path::Path;
+use std::sync::OnceLock;
 
-fn deps(krate: &str) -> String {
-    let manifest = Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join(krate)
-        .join("Cargo.toml");
-    let text = std::fs::read_to_string(&manifest).expect("manifest");
-    text.split("[dependencies]")
-        .nth(1)
-        .unwrap_or("")
-        .split("\n[")
-        .next()
-        .unwrap_or("")
-        .to_string()
+/// The resolved graph: package name → its normal and build dependencies (names), and the names
+/// of the workspace's own packages.
+struct Graph {
+    deps: BTreeMap<String, BTreeSet<String>>,
+    workspace: BTreeSet<String>,
+}
+
+fn graph() -> &'static Graph {
+    static GRAPH: OnceLock<Graph> = OnceLock::new();
+    GRAPH.get_or_init(|| {
+        let cargo = std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into());
+        let out = std::process::Command::new(cargo)
+            .current_dir(env!("CARGO_MANIFEST_DIR"))
+            .args(["metadata", "--format-version", "1", "--offline", "--locked"])
+            .output()
+            .expect("run cargo metadata");
+        assert!(
+            out.status.success(),
+            "cargo metadata: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let meta: Value = serde_json::from_slice(&out.stdout).expect("cargo metadata JSON");
+        let name_of: BTreeMap<&str, &str> = meta["packages"]
+            .as_array()
+            .expect("packages")
+            .iter()
+            .filter_map(|p| Some((p["id"].as_str()?, p["name"].as_str()?)))
+            .collect();
+        let workspace = meta["workspace_members"]
+            .as_array()
+            .expect("workspace_members")
+            .iter()
+            .filter_map(|id| Some(name_of.get(id.as_str()?)?.to_string()))
+            .collect();
+        let mut deps = BTreeMap::new();
+        for node in meta["resolve"]["nodes"].as_array().expect("resolve nodes") {
+            let id = node["id"].as_str().expect("id");
+            let set: BTreeSet<String> = node["deps"]
+                .as_array()
+                .expect("deps")
+                .iter()
+                .filter(|d| {
+                    // dev-dependencies are the tests' business, not the layering's
+                    d["dep_kinds"]
+                        .as_array()
+                        .is_some_and(|k| k.iter().any(|k| k["kind"].as_str() != Some("dev")))
+                })
+                .filter_map(|d| Some(name_of.get(d["pkg"].as_str()?)?.to_string()))
+                .collect();
+            deps.insert(name_of[id].to_string(), set);
+        }
+        Graph { deps, workspace }
+    })
+}
+
+/// Direct normal and build dependencies of `krate`.
+fn direct(krate: &str) -> &'static BTreeSet<String> {
+    graph()
+        .deps
+        .get(krate)
+        .unwrap_or_else(|| panic!("no package {krate}"))
+}
+
+/// Everything `krate` links, transitively.
+fn closure(krate: &str) -> BTreeSet<String> {
+    let mut seen = BTreeSet::new();
+    let mut todo = vec![krate.to_string()];
+    while let Some(k) = todo.pop() {
+        for d in direct(&k) {
+            if seen.insert(d.clone()) {
+                todo.push(d.clone());
+            }
+        }
+    }
+    seen
+}
+
+fn workspace_deps(krate: &str) -> BTreeSet<String> {
+    closure(krate)
+        .intersection(&graph().workspace)
+        .cloned()
+        .collect()
+}
+
+/// The workspace crates whose direct dependencies include `dep`.
+fn direct_users(dep: &str) -> BTreeSet<String> {
+    graph()
+        .workspace
+        .iter()
+        .filter(|k| direct(k).contains(dep))
+        .cloned()
+        .collect()
+}
+
+/// The workspace crates that link `dep`, directly or not.
+fn linkers(dep: &str) -> BTreeSet<String> {
+    graph()
+        .workspace
+        .iter()
+        .filter(|k| closure(k).contains(dep))
+        .cloned()
+        .collect()
+}
+
+fn set(names: &[&str]) -> BTreeSet<String> {
+    names.iter().map(|s| s.to_string()).collect()
+}
+
+#[test]
+fn the_graph_holds_every_crate_of_the_workspace() {
+    let g = graph();
+    assert!(g.workspace.len() >= 25, "{:?}", g.workspace);
+    for k in [
+        "gazeflow",
+        "gazeflow-msg",
+        "gazeflow-transport",
+        "camera-source",
+    ] {
+        assert!(g.workspace.contains(k), "{k} missing");
+    }
+    assert!(closure("gazeflow-transport").contains("iceoryx2"));
 }
 
 #[test]
 fn message_types_depend_on_no_workspace_crate() {
-    assert!(
-        !deps("shared/msg").contains("gazeflow-"),
-        "{}",
-        deps("shared/msg")
-    );
+    assert_eq!(workspace_deps("gazeflow-msg"), set(&[]));
 }
 
 #[test]
 fn gaze_sources_depend_on_no_workspace_crate() {
-    let d = deps("shared/gaze");
-    assert!(!d.contains("gazeflow-") && !d.contains("iceoryx2"), "{d}");
+    assert_eq!(workspace_deps("gazeflow-gaze"), set(&[]));
+    assert!(!closure("gazeflow-gaze").contains("iceoryx2"));
 }
 
 #[test]
 fn attention_maps_depend_on_nothing() {
-    assert!(
-        deps("shared/heatmap").trim().is_empty(),
-        "{}",
-        deps("shared/heatmap")
-    );
+    assert_eq!(direct("gazeflow-heatmap"), &set(&[]));
 }
 
 #[test]
 fn graph_spec_knows_nothing_of_transport_or_sdk() {
-    let d = deps("shared/graph");
-    assert!(
-        !d.contains("gazeflow-transport")
-            && !d.contains("gazeflow-node")
-            && !d.contains("iceoryx2"),
-        "{d}"
-    );
+    let c = closure("gazeflow-graph");
+    for k in ["gazeflow-transport", "gazeflow-node", "iceoryx2", "zenoh"] {
+        assert!(!c.contains(k), "gazeflow-graph links {k}");
+    }
 }
 
 #[test]
 fn only_the_transport_crate_touches_shared_memory() {
-    for krate in [
-        "shared/msg",
-        "shared/graph",
-        "shared/node",
-        "nodes/test-pattern",
-        "nodes/frame-check",
-        "nodes/heatmap-aggregator",
-        ".",
-    ] {
-        assert!(
-            !deps(krate).contains("iceoryx2"),
-            "{krate} depends on iceoryx2 directly"
-        );
-    }
-    assert!(deps("shared/transport").contains("iceoryx2"));
+    assert_eq!(direct_users("iceoryx2"), set(&["gazeflow-transport"]));
 }
 
 #[test]
 fn the_sdk_does_not_pull_in_learning_crates() {
-    let d = deps("shared/node");
-    assert!(!d.contains("burn"), "{d}");
+    assert!(!closure("gazeflow-node").contains("burn"));
 }
 
 #[test]
 fn recordings_and_the_simulator_need_only_the_message_types() {
-    for krate in ["shared/record", "shared/sim"] {
-        let d = deps(krate);
-        let workspace: Vec<&str> = d.lines().filter(|l| l.starts_with("gazeflow-")).collect();
-        assert_eq!(workspace, ["gazeflow-msg.workspace = true"], "{krate}: {d}");
-        assert!(!d.contains("iceoryx2"), "{krate}: {d}");
+    for krate in ["gazeflow-record", "gazeflow-sim"] {
+        assert_eq!(workspace_deps(krate), set(&["gazeflow-msg"]), "{krate}");
+        assert!(!closure(krate).contains("iceoryx2"), "{krate}");
     }
 }
 
 #[test]
-fn only_the_attention_crate_pulls_in_burn() {
-    for krate in [
-        "shared/node",
-        "shared/projector",
-        "shared/saliency",
-        "shared/heatmap",
-        "shared/record",
-        "shared/sim",
-        "nodes/gaze-projector",
-        ".",
-    ] {
-        assert!(!deps(krate).contains("burn"), "{krate}: {}", deps(krate));
-    }
-    assert!(deps("shared/attention").contains("burn"));
+fn only_the_model_crates_pull_in_burn() {
+    assert_eq!(
+        direct_users("burn"),
+        set(&["gazeflow-nn", "gazeflow-attention", "gazeflow-detect"])
+    );
+    assert_eq!(
+        linkers("burn"),
+        set(&[
+            "gazeflow-nn",
+            "gazeflow-attention",
+            "gazeflow-detect",
+            "attention-inference",
+            "gazeflow"
+        ]),
+        "burn reaches only the models, their nodes and the trainers in the CLI"
+    );
+}
+
+#[test]
+fn models_share_only_the_model_plumbing() {
+    assert_eq!(workspace_deps("gazeflow-nn"), set(&[]));
+    assert_eq!(workspace_deps("gazeflow-detect"), set(&["gazeflow-nn"]));
+    assert!(workspace_deps("gazeflow-attention").contains("gazeflow-nn"));
 }
 
 #[test]
 fn projection_and_metrics_depend_on_no_workspace_crate() {
-    for krate in ["shared/projector", "shared/saliency"] {
-        assert!(
-            !deps(krate).contains("gazeflow-"),
-            "{krate}: {}",
-            deps(krate)
-        );
+    for krate in ["gazeflow-projector", "gazeflow-saliency"] {
+        assert_eq!(workspace_deps(krate), set(&[]), "{krate}");
     }
 }
 
 #[test]
 fn only_the_remote_crate_and_the_bridge_link_zenoh() {
-    let mut crates: Vec<String> = Vec::new();
+    assert_eq!(direct_users("zenoh"), set(&["gazeflow-remote"]));
+    assert_eq!(linkers("zenoh"), set(&["gazeflow-remote", "remote-bridge"]));
+}
+
+#[test]
+fn the_code_map_in_architecture_md_names_every_crate() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let doc = std::fs::read_to_string(root.join("ARCHITECTURE.md")).expect("ARCHITECTURE.md");
+    let mut missing = Vec::new();
     for dir in ["shared", "nodes"] {
-        let root = Path::new(env!("CARGO_MANIFEST_DIR")).join(dir);
-        for entry in std::fs::read_dir(&root).expect("crate folder").flatten() {
-            crates.push(format!("{dir}/{}", entry.file_name().to_string_lossy()));
+        for entry in std::fs::read_dir(root.join(dir)).expect("list crates") {
+            let path = entry.expect("entry").path();
+            if !path.join("Cargo.toml").exists() {
+                continue;
+            }
+            let name = format!(
+                "`{dir}/{}`",
+                path.file_name().expect("name").to_string_lossy()
+            );
+            if !doc.contains(&format!("- {name}")) {
+                missing.push(name);
+            }
         }
     }
-    crates.push(".".into());
-    for krate in &crates {
-        let linked = deps(krate).contains("zenoh") || deps(krate).contains("gazeflow-remote");
-        let allowed = krate == "shared/remote" || krate == "nodes/remote-bridge";
-        assert_eq!(linked, allowed, "{krate}: zenoh linked = {linked}");
-    }
+    assert!(
+        missing.is_empty(),
+        "ARCHITECTURE.md's code map has no entry (a line starting `- `) for {missing:?}"
+    );
 }

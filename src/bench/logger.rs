@@ -3,7 +3,7 @@
 //! with the drops it had to make.
 
 use crate::cli::{GraphArgs, SimRecordArgs};
-use crate::commands::graph_file::load_checked;
+use crate::graph_load::load_checked;
 use crate::launcher::{self, build::default_profile, RunOptions};
 use anyhow::{Context, Result};
 use gazeflow_heatmap::{Aggregator, HeatmapParams};
@@ -292,7 +292,7 @@ pub fn main(json: bool, rounds: usize, drive_frames: u64, dir: Option<&Path>) ->
         cases.push(graph_case(&Source::Pattern(250.0), 2500, c, threads, &dir)?);
     }
     let drive = dir.join("bench-drive.mcap");
-    crate::commands::sim_record::write_drive(&SimRecordArgs {
+    crate::drive::write_drive(&SimRecordArgs {
         out: drive.clone(),
         frames: drive_frames,
         seed: 1,

@@ -2,35 +2,10 @@
 //! step of `run`.
 
 use crate::cli::{GraphArgs, GraphFormat};
+use crate::graph_load::load_checked;
 use anyhow::{bail, Result};
-use gazeflow_graph::check::{check, size_queues, wire_recorders, Manifests};
-use gazeflow_graph::resolve::find_workspace;
 use gazeflow_graph::runtime::plan;
 use gazeflow_graph::Graph;
-
-/// Loads and checks; prints every diagnostic; `None` when there were errors.
-pub fn load_checked(args: &GraphArgs) -> Option<(Graph, Manifests)> {
-    let loaded = gazeflow_graph::load(&args.file, &args.overlays, &args.sets);
-    let Some(graph) = loaded.graph.clone().filter(|_| !loaded.has_errors()) else {
-        eprint!("{}", loaded.render());
-        eprintln!("{}", loaded.error_totals(&loaded.diagnostics));
-        return None;
-    };
-    let workspace = find_workspace(&graph.base_dir);
-    let (manifests, diags) = check(&graph, workspace.as_deref());
-    let errors = diags.iter().filter(|d| d.is_error()).count();
-    for d in &diags {
-        eprint!("{}", loaded.sources.render(d));
-    }
-    if errors > 0 {
-        eprintln!("{}", loaded.error_totals(&diags));
-        return None;
-    }
-    let mut graph = graph;
-    wire_recorders(&mut graph, &manifests);
-    size_queues(&mut graph, &manifests);
-    Some((graph, manifests))
-}
 
 /// `gazeflow check`.
 pub fn check_command(args: &GraphArgs, machine: Option<&str>) -> Result<i32> {
@@ -153,11 +128,9 @@ pub fn env_command(args: &GraphArgs, node: &str, machine: Option<&str>) -> Resul
     let configs = match machine {
         None => plan(&graph, &manifests, None),
         Some(m) => {
-            let mp = gazeflow_graph::placement::plan_machine(&graph, m, 0.0)
-                .map_err(anyhow::Error::msg)?;
+            let mp = gazeflow_graph::placement::plan_machine(&graph, m, 0.0)?;
             let mut configs = plan(&mp.local, &manifests, None);
-            gazeflow_graph::placement::finish_bridge_config(&mp, &graph, &manifests, &mut configs)
-                .map_err(anyhow::Error::msg)?;
+            gazeflow_graph::placement::finish_bridge_config(&mp, &graph, &manifests, &mut configs)?;
             configs
         }
     };

@@ -7,7 +7,6 @@ mod mcap;
 mod metrics;
 mod replay;
 mod run;
-pub(crate) mod sim_record;
 mod train;
 
 use crate::cli::{BenchCommand, Cli, Command, GazeCommand, McapCommand, SimCommand, TrainCommand};
@@ -60,7 +59,7 @@ pub fn dispatch(cli: Cli) -> Result<i32> {
             GazeCommand::Register { scene, car, json } => gaze::register(&scene, &car, json),
         },
         Command::Sim { which } => match which {
-            SimCommand::Record(args) => sim_record::record(&args),
+            SimCommand::Record(args) => crate::drive::record(&args),
         },
         Command::Bench { which } => match which {
             BenchCommand::Attention {

@@ -1,9 +1,9 @@
 //! `gazeflow replay REC GRAPH`: a graph run with recorded nodes replaced by their recordings,
 //! so downstream nodes (or a swapped one, via an overlay) run again on identical input.
 
-use super::graph_file::load_checked;
 use super::run::run_checked;
 use crate::cli::{GraphArgs, RunArgs};
+use crate::graph_load::load_checked;
 use anyhow::{bail, Context, Result};
 use gazeflow_node::Node;
 use gazeflow_record::Recording;

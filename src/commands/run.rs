@@ -1,7 +1,7 @@
 //! `gazeflow run`.
 
-use super::graph_file::load_checked;
 use crate::cli::{GraphArgs, RunArgs};
+use crate::graph_load::load_checked;
 use crate::launcher::state::NodeStatus;
 use crate::launcher::{self, build::default_profile, RunOptions};
 use anyhow::{bail, Result};

@@ -63,10 +63,11 @@ pub(crate) fn node_command(
 /// placed there run, plus the bridge that links them to the other machines.
 pub fn run(full: &Graph, manifests: &Manifests, opts: &RunOptions) -> Result<Outcome> {
     let plan = match &opts.machine {
-        Some(m) => Some(
-            gazeflow_graph::placement::plan_machine(full, m, opts.remote_wait)
-                .map_err(anyhow::Error::msg)?,
-        ),
+        Some(m) => Some(gazeflow_graph::placement::plan_machine(
+            full,
+            m,
+            opts.remote_wait,
+        )?),
         None => None,
     };
     let graph = plan.as_ref().map(|p| &p.local).unwrap_or(full);

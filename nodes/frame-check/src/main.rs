@@ -11,6 +11,7 @@ struct Params {
     width: u32,
     height: u32,
     report: String,
+    min_fps: f64,
     digests: bool,
     pattern_sequence: String,
 }
@@ -27,6 +28,8 @@ struct Report {
     p50_us: f64,
     p99_us: f64,
     max_us: f64,
+    /// Frames per second between the first and the last arrival (0 with fewer than 2 frames).
+    fps: f64,
     /// Arrival of the first and last frame (ns, Unix epoch), for throughput.
     first_arrival_ns: u64,
     last_arrival_ns: u64,
@@ -115,6 +118,10 @@ fn main() -> Result<()> {
     r.p50_us = pct(0.5);
     r.p99_us = pct(0.99);
     r.max_us = latencies_us.last().copied().unwrap_or(0.0);
+    let span_s = r.last_arrival_ns.saturating_sub(r.first_arrival_ns) as f64 / 1e9;
+    if r.frames >= 2 && span_s > 0.0 {
+        r.fps = (r.frames - 1) as f64 / span_s;
+    }
     let json = serde_json::to_string(&r)?;
     println!("frame-check: {json}");
     if !p.report.is_empty() {
@@ -125,6 +132,13 @@ fn main() -> Result<()> {
             "{} corrupt and {} wrongly sized frames",
             r.corrupt,
             r.wrong_size
+        );
+    }
+    if p.min_fps > 0.0 && r.fps < p.min_fps {
+        bail!(
+            "frames arrived at {:.1} fps, below min_fps {}",
+            r.fps,
+            p.min_fps
         );
     }
     if p.expect_frames > 0 && r.frames != p.expect_frames {

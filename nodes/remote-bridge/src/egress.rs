@@ -5,8 +5,9 @@
 //!
 //! Latest-wins streams keep one message waiting: a newer one replaces it (the receiver counts
 //! the replaced one as lost, by the link sequence), so a slow link carries whole, fresh frames
-//! instead of zenoh dropping fragments of many. Reliable streams queue up to the input's queue
-//! size and then hold the main thread, so back-pressure reaches the producer.
+//! instead of zenoh dropping fragments of many. Reliable streams queue up to `RELIABLE_QUEUE`
+//! (8) packed messages for their sender thread and then hold the main thread, so back-pressure
+//! reaches the bridge's input queue and, through a `block` policy, the producer.
 
 use anyhow::{anyhow, Result};
 use gazeflow_graph::remote::{EgressEdge, Reliability};

@@ -9,8 +9,7 @@ use gazeflow_msg::MessageKind;
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::Path;
 
-/// Manifests per node id, for nodes whose manifest could be had or inferred.
-pub type Manifests = BTreeMap<String, Manifest>;
+pub use crate::manifest::Manifests;
 
 /// Finds the manifest of every node and checks the graph; returns manifests and findings.
 pub fn check(graph: &Graph, workspace: Option<&Path>) -> (Manifests, Vec<Diagnostic>) {

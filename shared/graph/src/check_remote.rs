@@ -2,9 +2,9 @@
 //! reaches a machine in one codec, machines that share edges must be able to reach each other,
 //! and the per-machine names must fit.
 
-use crate::check::Manifests;
 use crate::convert::MAX_GRAPH_NAME;
 use crate::diag::Diagnostic;
+use crate::manifest::Manifests;
 use crate::placement::{crossing_edges, instance_name, machine_of};
 use crate::remote::Codec;
 use crate::spec::{Graph, Source};

@@ -18,6 +18,7 @@ pub mod resolve;
 pub mod runtime;
 pub mod spec;
 pub mod yaml;
+pub mod zenoh_config;
 
 pub use diag::{Diagnostic, Loc, Severity, Sources};
 pub use manifest::Manifest;

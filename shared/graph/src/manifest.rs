@@ -11,6 +11,9 @@ use std::path::Path;
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
+/// Manifests per node id, for nodes whose manifest could be had or inferred.
+pub type Manifests = std::collections::BTreeMap<String, Manifest>;
+
 /// A node's self-description.
 #[derive(Debug, Clone, Default, Serialize, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]

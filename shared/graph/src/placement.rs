@@ -3,7 +3,7 @@
 //! crossing edge over zenoh. Readers of a remote output keep reading the writer's own service
 //! name, which the bridge publishes on, so nodes never know where an input comes from.
 
-use crate::check::Manifests;
+use crate::manifest::Manifests;
 use crate::remote::{key_expr, parse_endpoint, BridgeParams, EgressEdge, IngressEdge, Reliability};
 use crate::runtime::{service_name, service_settings, NodeConfig};
 use crate::spec::{Graph, InputSpec, NodeSpec, QueuePolicy, RestartMode, RestartPolicy, Source};
@@ -140,21 +140,51 @@ pub struct MachinePlan {
     pub bridge: Option<BridgeParams>,
 }
 
+/// Why a machine's part of a graph cannot be planned.
+#[derive(Debug, thiserror::Error)]
+pub enum PlanError {
+    /// `--machine` on a graph without `machines:`.
+    #[error("`--machine {0}`: the graph declares no `machines:`")]
+    NoMachines(String),
+    /// `--machine` names a machine the graph does not declare.
+    #[error("no machine `{machine}` in the graph (it declares {known})")]
+    UnknownMachine {
+        /// The name given.
+        machine: String,
+        /// The machines there are.
+        known: String,
+    },
+    /// One output read on one machine with two codecs (one ingress stream each is not built).
+    #[error("`{output}` is read on machine `{machine}` with two codecs; give its readers there the same `codec`")]
+    TwoCodecs {
+        /// `node/output`.
+        output: String,
+        /// The reading machine.
+        machine: String,
+    },
+    /// The launcher's settings have no entry for this machine's bridge (a bug).
+    #[error("internal: no settings for the bridge of machine `{0}`")]
+    NoBridgeSettings(String),
+    /// The bridge's parameters could not be serialised (a bug).
+    #[error("internal: bridge parameters: {0}")]
+    BridgeParams(#[source] serde_json::Error),
+}
+
 /// Plans machine `machine`'s part of `graph` (checked already).
 pub fn plan_machine(
     graph: &Graph,
     machine: &str,
     start_wait_s: f64,
-) -> Result<MachinePlan, String> {
+) -> Result<MachinePlan, PlanError> {
     if !graph.machines.contains_key(machine) {
         let names: Vec<&str> = graph.machines.keys().map(String::as_str).collect();
         return Err(if names.is_empty() {
-            format!("`--machine {machine}`: the graph declares no `machines:`")
+            PlanError::NoMachines(machine.to_string())
         } else {
-            format!(
-                "no machine `{machine}` in the graph (it declares {})",
-                names.join(", ")
-            )
+            PlanError::UnknownMachine {
+                machine: machine.to_string(),
+                known: names.join(", "),
+            }
         });
     }
     let mut local = graph.clone();
@@ -221,7 +251,10 @@ pub fn plan_machine(
         }
         if e.readers.iter().any(|r| r.0 == machine) {
             if ingress.iter().any(|i: &IngressEdge| i.output == e.port()) {
-                return Err(format!("`{}/{}` is read on machine `{machine}` with two codecs; give its readers there the same `codec`", e.node, e.output));
+                return Err(PlanError::TwoCodecs {
+                    output: format!("{}/{}", e.node, e.output),
+                    machine: machine.to_string(),
+                });
             }
             peers.entry(e.from.clone()).or_default();
             bridge.outputs.push(e.port());
@@ -246,7 +279,7 @@ pub fn plan_machine(
     let params = BridgeParams {
         graph: graph.name.clone(),
         machine: machine.to_string(),
-        zenoh: crate::remote::zenoh_config(graph, machine),
+        zenoh: crate::zenoh_config::zenoh_config(graph, machine),
         egress,
         ingress,
         peers,
@@ -290,12 +323,12 @@ pub fn finish_bridge_config(
     graph: &Graph,
     manifests: &Manifests,
     configs: &mut BTreeMap<String, NodeConfig>,
-) -> Result<(), String> {
+) -> Result<(), PlanError> {
     let Some(params) = &plan.bridge else {
         return Ok(());
     };
     let Some(cfg) = configs.get_mut(&bridge_id(&params.machine)) else {
-        return Err("internal: bridge without settings".into());
+        return Err(PlanError::NoBridgeSettings(params.machine.clone()));
     };
     let kind_of = |node: &str, output: &str| {
         manifests
@@ -318,7 +351,7 @@ pub fn finish_bridge_config(
         out.kind = kind_of(&edge.node, &edge.output);
         out.service_settings = service_settings(&plan.local, &edge.node, &edge.output);
     }
-    let value = serde_json::to_value(&params).map_err(|e| e.to_string())?;
+    let value = serde_json::to_value(&params).map_err(PlanError::BridgeParams)?;
     if let serde_json::Value::Object(map) = value {
         cfg.params = map;
     }

@@ -1,5 +1,7 @@
 //! Plain TCP probes of zenoh endpoints, to say *why* a machine is not reachable ("connection
-//! refused", "no route to host") where zenoh only keeps redialling.
+//! refused", "no route to host") where zenoh only keeps redialling: `gazeflow check --machine`
+//! and the bridge's report of a missing peer both use them. The answers are sentences for the
+//! user (`Err` says why), printed as they are.
 
 use crate::remote::{parse_endpoint, Protocol};
 use std::net::{TcpListener, TcpStream, ToSocketAddrs};
@@ -7,7 +9,7 @@ use std::time::Duration;
 
 /// Tries to open a TCP connection to `endpoint` (`tcp/` or `tls/`); `Ok` names what answered.
 pub fn dial(endpoint: &str, timeout: Duration) -> Result<String, String> {
-    let ep = parse_endpoint(endpoint)?;
+    let ep = parse_endpoint(endpoint).map_err(|e| e.to_string())?;
     let addrs: Vec<_> = ep
         .address()
         .to_socket_addrs()
@@ -32,7 +34,7 @@ pub fn dial(endpoint: &str, timeout: Duration) -> Result<String, String> {
 
 /// Whether this machine can listen on `endpoint`.
 pub fn can_listen(endpoint: &str) -> Result<(), String> {
-    let ep = parse_endpoint(endpoint)?;
+    let ep = parse_endpoint(endpoint).map_err(|e| e.to_string())?;
     match TcpListener::bind(ep.address()) {
         Ok(_) => Ok(()),
         Err(e) if e.kind() == std::io::ErrorKind::AddrInUse => {

@@ -58,11 +58,15 @@ impl Codec {
     }
 
     /// Parses a graph file's `codec:` value with its `quality:` (if any).
-    pub fn parse(name: &str, quality: Option<u64>) -> Result<Codec, String> {
+    pub fn parse(name: &str, quality: Option<u64>) -> Result<Codec, CodecError> {
         let q = |lo: u64, hi: u64, default: u8| match quality {
             None => Ok(default),
             Some(v) if (lo..=hi).contains(&v) => Ok(v as u8),
-            Some(v) => Err(format!("`quality` must be {lo}-{hi} for {name}, found {v}")),
+            Some(v) => Err(CodecError::Quality {
+                codec: name.to_string(),
+                range: (lo, hi),
+                found: v,
+            }),
         };
         let codec = match name {
             "raw" => Codec::Raw,
@@ -74,15 +78,34 @@ impl Codec {
             "jpeg" | "jpg" => Codec::Jpeg {
                 quality: q(1, 100, DEFAULT_JPEG_QUALITY)?,
             },
-            other => return Err(format!("unknown codec `{other}`")),
+            other => return Err(CodecError::Unknown(other.to_string())),
         };
         if quality.is_some() && !matches!(codec, Codec::Jpeg { .. } | Codec::Zstd { .. }) {
-            return Err(format!(
-                "`quality` only applies to jpeg and zstd, not {name}"
-            ));
+            return Err(CodecError::NoQuality(name.to_string()));
         }
         Ok(codec)
     }
+}
+
+/// A `codec:` (with `quality:`) the graph file cannot have.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum CodecError {
+    /// Not a codec name.
+    #[error("unknown codec `{0}`")]
+    Unknown(String),
+    /// A quality out of the codec's range.
+    #[error("`quality` must be {}-{} for {codec}, found {found}", range.0, range.1)]
+    Quality {
+        /// The codec.
+        codec: String,
+        /// Its range.
+        range: (u64, u64),
+        /// What the file says.
+        found: u64,
+    },
+    /// A quality for a codec that has none.
+    #[error("`quality` only applies to jpeg and zstd, not {0}")]
+    NoQuality(String),
 }
 
 /// What happens when a link cannot keep up or goes away.
@@ -147,30 +170,68 @@ impl Endpoint {
     }
 }
 
-/// Parses `tcp/HOST:PORT` or `tls/HOST:PORT`; the error says what to write instead.
-pub fn parse_endpoint(text: &str) -> Result<Endpoint, String> {
-    let (proto, rest) = text.split_once('/').ok_or_else(|| {
-        format!("endpoint `{text}` has no protocol; write tcp/HOST:PORT or tls/HOST:PORT")
-    })?;
+/// An endpoint the graph file cannot have; the message says what to write instead.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum EndpointError {
+    /// No `proto/` part.
+    #[error("endpoint `{0}` has no protocol; write tcp/HOST:PORT or tls/HOST:PORT")]
+    NoProtocol(String),
+    /// A protocol zenoh is not linked with here.
+    #[error("endpoint `{text}`: gazeflow links zenoh with tcp and tls only, not `{protocol}`")]
+    Protocol {
+        /// The endpoint.
+        text: String,
+        /// Its protocol.
+        protocol: String,
+    },
+    /// No `:PORT`.
+    #[error("endpoint `{text}` has no port; write {protocol}/HOST:PORT")]
+    NoPort {
+        /// The endpoint.
+        text: String,
+        /// Its protocol.
+        protocol: String,
+    },
+    /// A port that is not a number of 0-65535.
+    #[error("endpoint `{text}`: `{port}` is not a port number")]
+    Port {
+        /// The endpoint.
+        text: String,
+        /// What stands where the port should.
+        port: String,
+    },
+    /// No host before the port.
+    #[error("endpoint `{0}` has no host")]
+    NoHost(String),
+}
+
+/// Parses `tcp/HOST:PORT` or `tls/HOST:PORT`.
+pub fn parse_endpoint(text: &str) -> Result<Endpoint, EndpointError> {
+    let (proto, rest) = text
+        .split_once('/')
+        .ok_or_else(|| EndpointError::NoProtocol(text.to_string()))?;
     let protocol = match proto {
         "tcp" => Protocol::Tcp,
         "tls" => Protocol::Tls,
         other => {
-            return Err(format!(
-                "endpoint `{text}`: gazeflow links zenoh with tcp and tls only, not `{other}`"
-            ))
+            return Err(EndpointError::Protocol {
+                text: text.to_string(),
+                protocol: other.to_string(),
+            })
         }
     };
     let rest = rest.split('#').next().unwrap_or(rest);
-    let (host, port) = rest
-        .rsplit_once(':')
-        .ok_or_else(|| format!("endpoint `{text}` has no port; write {proto}/HOST:PORT"))?;
+    let (host, port) = rest.rsplit_once(':').ok_or_else(|| EndpointError::NoPort {
+        text: text.to_string(),
+        protocol: proto.to_string(),
+    })?;
     let host = host.trim_start_matches('[').trim_end_matches(']');
-    let port: u16 = port
-        .parse()
-        .map_err(|_| format!("endpoint `{text}`: `{port}` is not a port number"))?;
+    let port: u16 = port.parse().map_err(|_| EndpointError::Port {
+        text: text.to_string(),
+        port: port.to_string(),
+    })?;
     if host.is_empty() {
-        return Err(format!("endpoint `{text}` has no host"));
+        return Err(EndpointError::NoHost(text.to_string()));
     }
     Ok(Endpoint {
         protocol,
@@ -241,65 +302,4 @@ pub struct BridgeParams {
     pub peers: std::collections::BTreeMap<String, Vec<String>>,
     /// Seconds to wait at start for every peer before letting the graph start anyway.
     pub start_wait_s: f64,
-}
-
-/// Seconds without traffic after which zenoh declares a link dead (then it redials).
-pub const LEASE_MS: u64 = 3000;
-
-/// The zenoh configuration of `machine`'s bridge: peer mode, explicit endpoints only (no
-/// multicast scouting, no gossip), a short lease so a dead link is noticed within seconds,
-/// redialling every 0.2-1 s, no message size cap below a whole frame, and mutual TLS with the
-/// graph's CA when the machine names certificates.
-pub fn zenoh_config(graph: &crate::spec::Graph, machine: &str) -> serde_json::Value {
-    use serde_json::json;
-    let Some(m) = graph.machines.get(machine) else {
-        return json!({});
-    };
-    let mut config = json!({
-        "mode": "peer",
-        "listen": { "endpoints": m.listen },
-        "connect": {
-            "endpoints": m.connect,
-            "exit_on_failure": false,
-            "retry": { "period_init_ms": 200, "period_max_ms": 1000, "period_increase_factor": 2 }
-        },
-        "scouting": {
-            "multicast": { "enabled": false },
-            "gossip": { "enabled": false }
-        },
-        "transport": {
-            "link": {
-                "tx": { "lease": LEASE_MS, "keep_alive": 4 },
-                "rx": { "max_message_size": 268_435_456u64 }
-            }
-        }
-    });
-    if let Some(tls) = &m.tls {
-        let abs = |p: &PathBuf| {
-            let p = if p.is_absolute() {
-                p.clone()
-            } else {
-                graph.base_dir.join(p)
-            };
-            std::path::absolute(&p).unwrap_or(p).display().to_string()
-        };
-        let only_tls = m
-            .listen
-            .iter()
-            .chain(&m.connect)
-            .all(|e| parse_endpoint(e).is_ok_and(|e| e.protocol == Protocol::Tls));
-        config["transport"]["link"]["tls"] = json!({
-            "root_ca_certificate": abs(&tls.ca),
-            "listen_certificate": abs(&tls.cert),
-            "listen_private_key": abs(&tls.key),
-            "connect_certificate": abs(&tls.cert),
-            "connect_private_key": abs(&tls.key),
-            "enable_mtls": true,
-            "verify_name_on_connect": true
-        });
-        if only_tls {
-            config["transport"]["link"]["protocols"] = json!(["tls"]);
-        }
-    }
-    config
 }

@@ -2,7 +2,7 @@
 //! `GAZEFLOW_NODE_CONFIG` (JSON), computed from the whole graph so that every participant of a
 //! shared-memory service agrees on its settings.
 
-use crate::check::Manifests;
+use crate::manifest::Manifests;
 use crate::spec::{Graph, QueuePolicy, Source};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;

@@ -103,7 +103,9 @@ fn zenoh_settings_are_explicit_and_tls_is_mutual() {
 
 #[test]
 fn unknown_machine_is_named() {
-    let err = plan_machine(&graph(), "wrkstation", 0.0).expect_err("no such machine");
+    let err = plan_machine(&graph(), "wrkstation", 0.0)
+        .expect_err("no such machine")
+        .to_string();
     assert!(err.contains("no machine `wrkstation`"), "{err}");
     assert!(err.contains("car, workstation"), "{err}");
 }

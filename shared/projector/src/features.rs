@@ -170,14 +170,9 @@ fn spread(corners: &mut Vec<Corner>, w: u32, h: u32, grid: (u32, u32), max: usiz
 /// The BRIEF test pairs: Gaussian around the patch centre (sigma 6.6 in a 32-pixel patch, as
 /// Calonder et al.), drawn once from a fixed seed.
 fn test_pattern() -> Vec<TestPair> {
-    let mut state = 0x0123_4567_89AB_CDEFu64;
-    let mut uniform = move || {
-        state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = state;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
-    };
+    use rand::{Rng, SeedableRng};
+    let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(0x0123_4567_89AB_CDEF);
+    let mut uniform = move || rng.random::<f64>();
     let mut gauss = move || {
         // Box-Muller.
         let (u1, u2) = (uniform().max(1e-12), uniform());

@@ -2,6 +2,8 @@
 //! matches between the scene view and the car frame into a homography.
 
 use nalgebra::{SMatrix, SVector, SymmetricEigen};
+use rand::{Rng, SeedableRng};
+use rand_pcg::Pcg64Mcg;
 
 /// A 3x3 projective map of pixel coordinates, row-major, `h[8]` not necessarily 1.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -195,14 +197,14 @@ pub fn ransac(src: &[(f64, f64)], dst: &[(f64, f64)], p: &RansacParams) -> Optio
     if n < 4 || n != dst.len() {
         return None;
     }
-    let mut rng = SplitMix(p.seed);
+    let mut rng = Pcg64Mcg::seed_from_u64(p.seed);
     let t2 = p.threshold_px * p.threshold_px;
     let mut best: Option<(usize, f64, Homography)> = None;
     let mut needed = p.max_iterations;
     let mut it = 0;
     while it < needed.min(p.max_iterations) {
         it += 1;
-        let idx = rng.sample4(n);
+        let idx = sample4(&mut rng, n);
         let s = idx.map(|i| src[i]);
         if collinear_any(&s) {
             continue;
@@ -284,34 +286,19 @@ fn collinear_any(p: &[(f64, f64); 4]) -> bool {
         .any(|&(i, j, k)| area(p[i], p[j], p[k]) < 25.0)
 }
 
-/// A tiny seeded generator, so RANSAC draws the same samples on every machine.
-struct SplitMix(u64);
-
-impl SplitMix {
-    fn next(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    }
-
-    fn below(&mut self, n: usize) -> usize {
-        (self.next() % n as u64) as usize
-    }
-
-    fn sample4(&mut self, n: usize) -> [usize; 4] {
-        let mut out = [0usize; 4];
-        let mut k = 0;
-        while k < 4 {
-            let c = self.below(n);
-            if !out[..k].contains(&c) {
-                out[k] = c;
-                k += 1;
-            }
+/// Four distinct indices below `n` (at least 4), drawn from the seeded generator, so RANSAC
+/// draws the same samples on every machine.
+fn sample4(rng: &mut Pcg64Mcg, n: usize) -> [usize; 4] {
+    let mut out = [0usize; 4];
+    let mut k = 0;
+    while k < 4 {
+        let c = rng.random_range(0..n);
+        if !out[..k].contains(&c) {
+            out[k] = c;
+            k += 1;
         }
-        out
     }
+    out
 }
 
 #[cfg(test)]
@@ -353,16 +340,22 @@ mod tests {
         let h = truth();
         let mut src = Vec::new();
         let mut dst = Vec::new();
-        let mut rng = SplitMix(7);
+        let mut rng = Pcg64Mcg::seed_from_u64(7);
         for i in 0..300 {
-            let p = ((rng.below(800) + 20) as f64, (rng.below(440) + 20) as f64);
+            let p = (
+                (rng.random_range(0..800usize) + 20) as f64,
+                (rng.random_range(0..440usize) + 20) as f64,
+            );
             let q = h.apply(p.0, p.1).expect("f");
             src.push(p);
             if i % 3 == 0 {
-                dst.push(((rng.below(900)) as f64, (rng.below(500)) as f64));
+                dst.push((
+                    rng.random_range(0..900usize) as f64,
+                    rng.random_range(0..500usize) as f64,
+                ));
             } else {
                 // Half a pixel of noise.
-                let n = |r: &mut SplitMix| r.below(1000) as f64 / 1000.0 - 0.5;
+                let n = |r: &mut Pcg64Mcg| r.random::<f64>() - 0.5;
                 dst.push((q.0 + n(&mut rng), q.1 + n(&mut rng)));
             }
         }

@@ -7,46 +7,16 @@
 //! original payload there, so decoding gives back the exact bytes that were sent.
 
 use crate::compressed::{self, ImageCodec};
+pub use crate::fields::{CodecError, HEADER_FIELD, PAYLOAD_FIELD};
 use crate::proto::{self, Value};
 use base64::Engine;
 use gazeflow_msg::payload::CLASS_NAMES;
 use gazeflow_msg::{
-    Detection, DriveCommand, FrameInfo, GazePoint, Header, HeaderError, MessageKind, PayloadError,
+    Detection, DriveCommand, FrameInfo, GazePoint, Header, HeaderError, MessageKind,
     FRAME_INFO_LEN, HEADER_LEN,
 };
 
-/// Protobuf field holding the gazeflow header.
-pub const HEADER_FIELD: u32 = 1000;
-/// Protobuf field holding the gazeflow payload bytes not otherwise in the message.
-pub const PAYLOAD_FIELD: u32 = 1001;
-
 const B64: base64::engine::GeneralPurpose = base64::engine::general_purpose::STANDARD;
-
-/// Why a sample cannot be stored or a stored message cannot be read back.
-#[derive(Debug, thiserror::Error)]
-pub enum CodecError {
-    /// The sample's header is invalid.
-    #[error(transparent)]
-    Header(#[from] HeaderError),
-    /// The payload does not match its kind's layout.
-    #[error(transparent)]
-    Payload(#[from] PayloadError),
-    /// The header names a kind this build does not know.
-    #[error("unknown message kind {0}")]
-    UnknownKind(u16),
-    /// Protobuf bytes are malformed.
-    #[error(transparent)]
-    Wire(#[from] proto::WireError),
-    /// JSON message is malformed.
-    #[error("bad JSON message: {0}")]
-    Json(String),
-    /// A compressed image cannot be encoded or decoded.
-    #[error("image codec: {0}")]
-    Image(String),
-    /// A stored message lacks the gazeflow header (not written by gazeflow).
-    #[error("message has no gazeflow header")]
-    NoHeader,
-}
 
 /// A sample read back from a recording: its header and its exact payload.
 #[derive(Debug, Clone, PartialEq, Eq)]

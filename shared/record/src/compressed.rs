@@ -2,7 +2,7 @@
 //! (smaller files, lossy), PNG for anything (lossless). The gazeflow header and the frame-info
 //! block ride along as in raw images, so a compressed recording still replays with its lineage.
 
-use crate::codec::{CodecError, HEADER_FIELD, PAYLOAD_FIELD};
+use crate::fields::{CodecError, HEADER_FIELD, PAYLOAD_FIELD};
 use crate::proto::{self, Value};
 use gazeflow_msg::{FrameInfo, Header, PixelEncoding, FRAME_INFO_LEN, HEADER_LEN};
 use image::{ExtendedColorType, ImageEncoder};

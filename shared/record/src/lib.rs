@@ -9,6 +9,7 @@
 
 pub mod codec;
 pub mod compressed;
+mod fields;
 pub mod proto;
 pub mod reader;
 pub mod schema;

@@ -1,5 +1,5 @@
 //! Opening a machine's zenoh session from the configuration the graph planned
-//! (`gazeflow_graph::remote::zenoh_config`): peer mode, explicit endpoints, short lease.
+//! (`gazeflow_graph::zenoh_config::zenoh_config`): peer mode, explicit endpoints, short lease.
 
 use zenoh::{Config, Session, Wait};
 

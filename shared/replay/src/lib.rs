@@ -5,9 +5,8 @@
 //! replaying process in for any recorded node. It lives above both the SDK and the recording
 //! crate so neither has to know the other.
 
-use anyhow::{bail, Context, Result};
-use gazeflow_node::{Lineage, Node, Output};
-use gazeflow_record::Recording;
+use gazeflow_node::{Lineage, Node, NodeError, Output};
+use gazeflow_record::{ReadError, Recording};
 use std::collections::BTreeMap;
 use std::time::{Duration, Instant};
 
@@ -36,27 +35,63 @@ impl ReplayStats {
     }
 }
 
+/// Why a recording cannot be replayed.
+#[derive(Debug, thiserror::Error)]
+pub enum ReplayError {
+    /// The recording cannot be read.
+    #[error(transparent)]
+    Read(#[from] ReadError),
+    /// A stream to replay is not in the recording.
+    #[error("{path} has no topic {topic}")]
+    NoTopic {
+        /// The recording.
+        path: String,
+        /// The topic asked for.
+        topic: String,
+    },
+    /// A topic's messages are not of the kind its output sends.
+    #[error("topic {topic} holds {recorded} messages, output `{output}` sends {sends}")]
+    Kind {
+        /// The topic.
+        topic: String,
+        /// What it holds.
+        recorded: String,
+        /// The output.
+        output: String,
+        /// What the output sends.
+        sends: String,
+    },
+    /// The node could not take an output or send.
+    #[error(transparent)]
+    Node(#[from] NodeError),
+}
+
 /// Takes the node's output for each `(topic, output)` pair, checking that the recorded kind is
 /// the kind the output sends.
 pub fn take_outputs(
     node: &mut Node,
     rec: &Recording,
     streams: &[(String, String)],
-) -> Result<Vec<(String, Output)>> {
+) -> Result<Vec<(String, Output)>, ReplayError> {
     let recorded = rec.topics()?;
     let mut outputs = Vec::new();
     for (topic, name) in streams {
-        let info = recorded
-            .iter()
-            .find(|t| &t.name == topic)
-            .with_context(|| format!("{} has no topic {topic}", rec.path().display()))?;
+        let info =
+            recorded
+                .iter()
+                .find(|t| &t.name == topic)
+                .ok_or_else(|| ReplayError::NoTopic {
+                    path: rec.path().display().to_string(),
+                    topic: topic.clone(),
+                })?;
         let out = node.take_output(name)?;
         if info.kind != Some(out.kind()) {
-            bail!(
-                "topic {topic} holds {} messages, output `{name}` sends {}",
-                info.kind.map_or("foreign", |k| k.name()),
-                out.kind().name()
-            );
+            return Err(ReplayError::Kind {
+                topic: topic.clone(),
+                recorded: info.kind.map_or("foreign", |k| k.name()).to_string(),
+                output: name.clone(),
+                sends: out.kind().name().to_string(),
+            });
         }
         outputs.push((topic.clone(), out));
     }
@@ -69,14 +104,14 @@ pub fn replay(
     rec: &Recording,
     mut outputs: Vec<(String, Output)>,
     opts: &ReplayOptions,
-) -> Result<ReplayStats> {
+) -> Result<ReplayStats, ReplayError> {
     let wanted: Vec<String> = outputs.iter().map(|(t, _)| t.clone()).collect();
     let samples = rec.samples(move |t| wanted.iter().any(|w| w == t))?;
     let start = Instant::now();
     let mut first_log: Option<u64> = None;
     let mut stats = ReplayStats::default();
     for item in samples {
-        let item = item.with_context(|| format!("replaying {}", rec.path().display()))?;
+        let item = item?;
         if opts.speed > 0.0 {
             let t0 = *first_log.get_or_insert(item.log_time_ns);
             let offset = item.log_time_ns.saturating_sub(t0) as f64 / opts.speed;

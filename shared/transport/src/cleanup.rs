@@ -1,6 +1,7 @@
 //! Finding and removing what crashed processes of a graph left in shared memory.
 
-use crate::session::{config_for, shm_prefix, TransportError};
+use crate::error::TransportError;
+use crate::session::{config_for, shm_prefix};
 use crate::Ipc;
 use iceoryx2::prelude::*;
 
@@ -20,7 +21,7 @@ pub fn cleanup_stale(namespace: &str) -> Result<usize, TransportError> {
     });
     result.map_err(|e| TransportError::Node {
         node: "(cleanup)".into(),
-        reason: format!("{e:?}"),
+        source: Box::new(e),
     })?;
     Ok(cleaned)
 }
@@ -55,7 +56,7 @@ pub fn remove_idle_namespace(namespace: &str) -> Result<usize, TransportError> {
     })
     .map_err(|e| TransportError::Node {
         node: "(cleanup)".into(),
-        reason: format!("{e:?}"),
+        source: Box::new(e),
     })?;
     if alive > 0 {
         return Ok(0);

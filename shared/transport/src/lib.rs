@@ -12,15 +12,17 @@
 //! - a writer never blocks unless its service was configured for back-pressure.
 
 mod cleanup;
+mod error;
 mod options;
 mod publisher;
 mod session;
 mod subscriber;
 
 pub use cleanup::{cleanup_stale, remove_idle_namespace, shm_files};
+pub use error::{Cause, TransportError};
 pub use options::{OverflowPolicy, ServiceOptions};
 pub use publisher::{LoanedSample, Publisher};
-pub use session::{shm_prefix, Session, TransportError};
+pub use session::{shm_prefix, Session};
 pub use subscriber::{ReceivedSample, Subscriber};
 
 /// The iceoryx2 service flavour used between processes.

@@ -1,7 +1,8 @@
 //! The writing end of an output: loan a buffer, fill it in place, send, wake the readers.
 
+use crate::error::{Cause, TransportError};
 use crate::options::{OverflowPolicy, ServiceOptions};
-use crate::session::{Session, TransportError};
+use crate::session::Session;
 use crate::Ipc;
 use iceoryx2::port::notifier::Notifier;
 use iceoryx2::port::publisher::Publisher as IoxPublisher;
@@ -38,9 +39,9 @@ impl Publisher {
         initial_len: usize,
     ) -> Result<Self, TransportError> {
         let (data, event) = session.open_services(service, opts)?;
-        let port = |e: String| TransportError::Port {
+        let port = |e: Cause| TransportError::Port {
             service: service.to_string(),
-            reason: e,
+            source: e,
         };
         let backpressure = match opts.policy {
             OverflowPolicy::Block => BackpressureStrategy::RetryUntilDelivered,
@@ -53,11 +54,11 @@ impl Publisher {
             .backpressure_strategy(backpressure)
             .max_loaned_samples(2)
             .create()
-            .map_err(|e| port(format!("{e:?}")))?;
+            .map_err(|e| port(Box::new(e)))?;
         let notifier = event
             .notifier_builder()
             .create()
-            .map_err(|e| port(format!("{e:?}")))?;
+            .map_err(|e| port(Box::new(e)))?;
         Ok(Self {
             service: service.to_string(),
             data,
@@ -84,7 +85,8 @@ impl Publisher {
             .loan_slice_uninit(len)
             .map_err(|e| TransportError::Io {
                 service: self.service.clone(),
-                reason: format!("loan of {len} bytes: {e:?}"),
+                what: format!("loan of {len} bytes"),
+                source: Box::new(e),
             })?;
         // SAFETY: the loaned chunk lies in a mapped shared-memory segment whose bytes are always
         // initialised at the machine level (zero-filled by the kernel or left by an earlier
@@ -103,7 +105,8 @@ impl Publisher {
             .map(|_| ())
             .map_err(|e| TransportError::Io {
                 service: self.service.clone(),
-                reason: format!("notify: {e:?}"),
+                what: "notify".into(),
+                source: Box::new(e),
             })
     }
 }
@@ -119,9 +122,23 @@ impl LoanedSample<'_> {
         let owner = self.owner;
         let n = self.sample.send().map_err(|e| TransportError::Io {
             service: owner.service.clone(),
-            reason: format!("send: {e:?}"),
+            what: "send".into(),
+            source: Box::new(e),
         })?;
         owner.wake()?;
         Ok(n)
+    }
+}
+
+/// Ports are made from a session (here, so the session module needs no port module).
+impl Session {
+    /// Creates the writer of `service`.
+    pub fn publisher(
+        &self,
+        service: &str,
+        opts: &ServiceOptions,
+        initial_len: usize,
+    ) -> Result<Publisher, TransportError> {
+        Publisher::create(self, service, opts, initial_len)
     }
 }

@@ -1,55 +1,9 @@
 //! One process's handle on the transport: its iceoryx2 node and the graph's configuration.
 
+use crate::error::{Cause, TransportError};
 use crate::options::{OverflowPolicy, ServiceOptions};
-use crate::publisher::Publisher;
-use crate::subscriber::Subscriber;
 use crate::Ipc;
 use iceoryx2::prelude::*;
-
-/// Anything that can go wrong setting up or using shared-memory ports.
-#[derive(Debug, thiserror::Error)]
-pub enum TransportError {
-    /// A name iceoryx2 cannot use (too long, bad characters).
-    #[error("invalid name `{name}`: {reason}")]
-    Name {
-        /// The rejected name.
-        name: String,
-        /// Why.
-        reason: String,
-    },
-    /// Creating the process's iceoryx2 node failed.
-    #[error("cannot create the shared-memory node `{node}`: {reason}")]
-    Node {
-        /// Node name.
-        node: String,
-        /// iceoryx2's reason.
-        reason: String,
-    },
-    /// Opening or creating a service failed (often: settings disagree with a running graph).
-    #[error("cannot open service `{service}`: {reason} (is another graph with the same name running with other settings?)")]
-    Service {
-        /// Service name.
-        service: String,
-        /// iceoryx2's reason.
-        reason: String,
-    },
-    /// Creating a publisher, subscriber, notifier or listener failed.
-    #[error("cannot create a port on `{service}`: {reason}")]
-    Port {
-        /// Service name.
-        service: String,
-        /// iceoryx2's reason.
-        reason: String,
-    },
-    /// Loaning, sending or receiving failed.
-    #[error("shared-memory I/O on `{service}` failed: {reason}")]
-    Io {
-        /// Service name.
-        service: String,
-        /// iceoryx2's reason.
-        reason: String,
-    },
-}
 
 /// The prefix of every shared-memory file of graph `namespace`, so files of one graph can be
 /// told apart from other iceoryx2 users and cleaned up after a crash.
@@ -99,7 +53,7 @@ impl Session {
         let config = config_for(namespace)?;
         let name = NodeName::new(node_name).map_err(|e| TransportError::Name {
             name: node_name.to_string(),
-            reason: format!("{e:?}"),
+            source: Box::new(e),
         })?;
         let node = NodeBuilder::new()
             .name(&name)
@@ -108,7 +62,7 @@ impl Session {
             .create::<Ipc>()
             .map_err(|e| TransportError::Node {
                 node: node_name.to_string(),
-                reason: format!("{e:?}"),
+                source: Box::new(e),
             })?;
         restrict_shared_files(namespace);
         Ok(Self { node, config })
@@ -119,26 +73,6 @@ impl Session {
         &self.config
     }
 
-    /// Creates the writer of `service`.
-    pub fn publisher(
-        &self,
-        service: &str,
-        opts: &ServiceOptions,
-        initial_len: usize,
-    ) -> Result<Publisher, TransportError> {
-        Publisher::create(self, service, opts, initial_len)
-    }
-
-    /// Creates a reader of `service` with a queue of `queue` samples.
-    pub fn subscriber(
-        &self,
-        service: &str,
-        opts: &ServiceOptions,
-        queue: usize,
-    ) -> Result<Subscriber, TransportError> {
-        Subscriber::create(self, service, opts, queue)
-    }
-
     /// Opens or creates both services (data and wake-up) of one output.
     pub(crate) fn open_services(
         &self,
@@ -147,11 +81,11 @@ impl Session {
     ) -> Result<(DataFactory, EventFactory), TransportError> {
         let name: ServiceName = service.try_into().map_err(|e| TransportError::Name {
             name: service.to_string(),
-            reason: format!("{e:?}"),
+            source: Box::new(e),
         })?;
-        let fail = |e: String| TransportError::Service {
+        let fail = |e: Cause| TransportError::Service {
             service: service.to_string(),
-            reason: e,
+            source: e,
         };
         let data = self
             .node
@@ -163,7 +97,7 @@ impl Session {
             .history_size(0)
             .enable_safe_overflow(opts.policy == OverflowPolicy::DropOldest)
             .open_or_create()
-            .map_err(|e| fail(format!("{e:?}")))?;
+            .map_err(|e| fail(Box::new(e)))?;
         let event = self
             .node
             .service_builder(&name)
@@ -171,7 +105,7 @@ impl Session {
             .max_notifiers(2)
             .max_listeners(opts.max_readers.max(1))
             .open_or_create()
-            .map_err(|e| fail(format!("{e:?}")))?;
+            .map_err(|e| fail(Box::new(e)))?;
         Ok((data, event))
     }
 }
@@ -182,7 +116,7 @@ pub(crate) fn config_for(namespace: &str) -> Result<Config, TransportError> {
     let prefix = shm_prefix(namespace);
     config.global.prefix = FileName::new(prefix.as_bytes()).map_err(|e| TransportError::Name {
         name: prefix.clone(),
-        reason: format!("{e:?}"),
+        source: Box::new(e),
     })?;
     Ok(config)
 }

@@ -1,7 +1,8 @@
 //! The reading end of an input: borrowed views of samples plus a wake-up listener.
 
+use crate::error::{Cause, TransportError};
 use crate::options::ServiceOptions;
-use crate::session::{Session, TransportError};
+use crate::session::Session;
 use crate::Ipc;
 use iceoryx2::port::listener::Listener;
 use iceoryx2::port::subscriber::Subscriber as IoxSubscriber;
@@ -48,19 +49,19 @@ impl Subscriber {
         queue: usize,
     ) -> Result<Self, TransportError> {
         let (data, event) = session.open_services(service, opts)?;
-        let port = |e: String| TransportError::Port {
+        let port = |e: Cause| TransportError::Port {
             service: service.to_string(),
-            reason: e,
+            source: e,
         };
         let subscriber = data
             .subscriber_builder()
             .buffer_size(queue.clamp(1, opts.max_queue.max(1)))
             .create()
-            .map_err(|e| port(format!("{e:?}")))?;
+            .map_err(|e| port(Box::new(e)))?;
         let listener = event
             .listener_builder()
             .create()
-            .map_err(|e| port(format!("{e:?}")))?;
+            .map_err(|e| port(Box::new(e)))?;
         Ok(Self {
             service: service.to_string(),
             subscriber,
@@ -80,7 +81,8 @@ impl Subscriber {
             .map(|s| s.map(|sample| ReceivedSample { sample }))
             .map_err(|e| TransportError::Io {
                 service: self.service.clone(),
-                reason: format!("receive: {e:?}"),
+                what: "receive".into(),
+                source: Box::new(e),
             })
     }
 
@@ -95,7 +97,8 @@ impl Subscriber {
             .map(|_| ())
             .map_err(|e| TransportError::Io {
                 service: self.service.clone(),
-                reason: format!("connect: {e:?}"),
+                what: "connect".into(),
+                source: Box::new(e),
             })
     }
 
@@ -117,5 +120,18 @@ impl Subscriber {
         // SAFETY: the descriptor belongs to the listener, which lives as long as `self`; callers
         // only poll it and never close it.
         unsafe { self.listener.file_descriptor().native_handle() }
+    }
+}
+
+/// Ports are made from a session (here, so the session module needs no port module).
+impl Session {
+    /// Creates a reader of `service` with a queue of `queue` samples.
+    pub fn subscriber(
+        &self,
+        service: &str,
+        opts: &ServiceOptions,
+        queue: usize,
+    ) -> Result<Subscriber, TransportError> {
+        Subscriber::create(self, service, opts, queue)
     }
 }

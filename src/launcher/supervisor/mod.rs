@@ -109,8 +109,7 @@ impl<'a> Supervisor<'a> {
             .with_context(|| format!("cannot create log folder {}", log_dir.display()))?;
         let mut configs = plan(graph, manifests, Some(socket));
         if let Some((machine_plan, full)) = remote {
-            finish_bridge_config(machine_plan, full, manifests, &mut configs)
-                .map_err(anyhow::Error::msg)?;
+            finish_bridge_config(machine_plan, full, manifests, &mut configs)?;
         }
         let mut procs = BTreeMap::new();
         let mut views = Vec::new();

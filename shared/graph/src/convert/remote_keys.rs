@@ -24,7 +24,9 @@ impl Converter {
                 if let Some(s) = self.scalar(c, "`codec`") {
                     match Codec::parse(s.as_str(), quality) {
                         Ok(codec) => opts.codec = codec,
-                        Err(e) => self.err(Diagnostic::error(loc(c), e).help(CODEC_HELP)),
+                        Err(e) => {
+                            self.err(Diagnostic::error(loc(c), e.to_string()).help(CODEC_HELP))
+                        }
                     }
                 }
             }
