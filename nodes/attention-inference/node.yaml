@@ -9,5 +9,5 @@ outputs:
 params:
   model: {type: string, doc: "checkpoint: NAME.bpk (with NAME.json beside it, as training writes) or an smp state_dict as .safetensors (then set preset)"}
   preset: {type: string, values: ["", resnet34, resnet18, small], default: "", doc: "configuration of a .safetensors checkpoint: resnet34, resnet18 or small"}
-  backend: {type: string, values: [flex, wgpu], default: flex, doc: "flex (CPU) or wgpu (GPU; node built with --features wgpu)"}
+  backend: {type: string, values: [flex, wgpu], default: flex, doc: "flex (CPU) or wgpu (GPU; built with GAZEFLOW_FEATURES=gazeflow-attention/wgpu, see the README)"}
   report_secs: {type: float, default: 10.0, doc: "seconds between rate and latency lines in the log (0 = only at the end)"}

@@ -1,33 +1,19 @@
-//! Checkpoints on disk: burn's own record (`NAME.bpk`) with the model's configuration beside it
-//! (`NAME.json`), so a checkpoint always rebuilds the network it was trained as; or an smp
-//! `state_dict` as safetensors with a configuration named by the user.
+//! Checkpoints on disk: the format every gazeflow model shares (`gazeflow-nn`: burn's record
+//! `NAME.bpk` with the configuration beside it as `NAME.json`), or an smp `state_dict` as
+//! safetensors with a configuration named by the user.
 
 use crate::config::ModelConfig;
 use crate::import::{load_smp, ImportError};
 use crate::model::AttentionModel;
-use burn::module::Module;
 use burn::tensor::Device;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 /// Why a checkpoint could not be used.
 #[derive(Debug, thiserror::Error)]
 pub enum CheckpointError {
-    /// A file could not be read or written.
-    #[error("{path}: {reason}")]
-    Io {
-        /// The file.
-        path: String,
-        /// What went wrong.
-        reason: String,
-    },
-    /// The configuration beside a record is missing or malformed.
-    #[error("{path}: not a model configuration ({reason}); it belongs beside the .bpk record")]
-    Config {
-        /// The configuration file.
-        path: String,
-        /// What went wrong.
-        reason: String,
-    },
+    /// The record or its configuration could not be written or read.
+    #[error(transparent)]
+    Format(#[from] gazeflow_nn::checkpoint::CheckpointError),
     /// A PyTorch import failed.
     #[error(transparent)]
     Import(#[from] ImportError),
@@ -36,27 +22,11 @@ pub enum CheckpointError {
     NeedsConfig(String),
 }
 
-/// The configuration file of a record.
-pub fn config_path(record: &Path) -> PathBuf {
-    record.with_extension("json")
-}
+pub use gazeflow_nn::checkpoint::config_path;
 
 /// Writes `model` to `path` (`.bpk`) and its configuration beside it.
 pub fn save(model: &AttentionModel, cfg: &ModelConfig, path: &Path) -> Result<(), CheckpointError> {
-    let io = |p: &Path, e: String| CheckpointError::Io {
-        path: p.display().to_string(),
-        reason: e,
-    };
-    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
-        std::fs::create_dir_all(dir).map_err(|e| io(dir, e.to_string()))?;
-    }
-    let cfg_path = config_path(path);
-    let text = serde_json::to_string_pretty(cfg).map_err(|e| io(&cfg_path, e.to_string()))?;
-    std::fs::write(&cfg_path, text).map_err(|e| io(&cfg_path, e.to_string()))?;
-    model
-        .clone()
-        .save_file(path)
-        .map_err(|e| io(path, format!("{e:?}")))
+    Ok(gazeflow_nn::checkpoint::save(model, cfg, path)?)
 }
 
 /// Loads a checkpoint: a `.bpk` record with its `.json` configuration, or a `.safetensors`
@@ -74,20 +44,7 @@ pub fn load(
         load_smp(&mut model, path)?;
         return Ok((model, cfg));
     }
-    let cfg_path = config_path(path);
-    let text = std::fs::read_to_string(&cfg_path).map_err(|e| CheckpointError::Config {
-        path: cfg_path.display().to_string(),
-        reason: e.to_string(),
-    })?;
-    let cfg: ModelConfig = serde_json::from_str(&text).map_err(|e| CheckpointError::Config {
-        path: cfg_path.display().to_string(),
-        reason: e.to_string(),
-    })?;
-    let model = AttentionModel::new(&cfg, device)
-        .try_load_file(path)
-        .map_err(|e| CheckpointError::Io {
-            path: path.display().to_string(),
-            reason: format!("{e:?}"),
-        })?;
-    Ok((model, cfg))
+    Ok(gazeflow_nn::checkpoint::load(path, |cfg: &ModelConfig| {
+        AttentionModel::new(cfg, device)
+    })?)
 }

@@ -4,10 +4,10 @@
 //! from the same [`config::ModelConfig`]; it runs on any burn device (Flex on the CPU, wgpu on a
 //! GPU with the `wgpu` feature), and the same weights load on each.
 
-pub mod augment;
 pub mod backend;
 pub mod checkpoint;
 pub mod config;
+pub mod examples;
 pub mod import;
 pub mod input;
 pub mod model;

@@ -77,7 +77,7 @@ impl AttentionModel {
     /// Trainable parameters, as PyTorch counts them (burn's `num_params` adds the batch
     /// norms' running statistics).
     pub fn trainable_params(&self) -> usize {
-        self.num_params() - self.encoder.running_stats() - self.decoder.running_stats()
+        gazeflow_nn::params::trainable_params(self)
     }
 
     /// `[N, 3, H, W]` normalised images (H, W multiples of 32) to `[N, 1, H, W]` logits.

@@ -126,19 +126,6 @@ impl ResNet {
         }
     }
 
-    /// Values of the batch norms' running mean and variance, which burn's `num_params` counts
-    /// and PyTorch's `parameters()` does not.
-    pub fn running_stats(&self) -> usize {
-        let bn = |b: &BatchNorm| b.num_params() / 2;
-        let blocks = [&self.layer1, &self.layer2, &self.layer3, &self.layer4];
-        bn(&self.bn1)
-            + blocks
-                .iter()
-                .flat_map(|l| l.iter())
-                .map(|b| bn(&b.bn1) + bn(&b.bn2) + b.downsample.as_ref().map_or(0, |d| bn(&d.bn)))
-                .sum::<usize>()
-    }
-
     /// Features f1..f5 (the input itself is f0 and not repeated here).
     pub fn forward(&self, x: Tensor<4>) -> [Tensor<4>; 5] {
         let run = |layer: &[BasicBlock], x: Tensor<4>| layer.iter().fold(x, |x, b| b.forward(x));

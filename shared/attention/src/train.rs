@@ -3,63 +3,16 @@
 //! learning-rate schedule with a short warm-up, batch 16, horizontal flip and YOLOv7's HSV
 //! jitter; validation per epoch with KLD, CC, NSS and SIM; a checkpoint per epoch.
 
-use crate::augment::{flip_h, hsv_jitter, Hsv, Rng};
 use crate::config::Plan;
-use crate::input::{MEAN, STD};
+pub use crate::examples::{batch, Example, TrainParams};
 use crate::model::AttentionModel;
 pub use crate::validation::{validate, ScoreSum, Validation};
 use burn::module::Module;
 use burn::nn::loss::{Reduction, SmoothL1LossConfig};
 use burn::optim::{AdamWConfig, GradientsParams};
-use burn::tensor::{Device, Tensor, TensorData};
+use burn::tensor::Device;
+use gazeflow_nn::augment::{below, seeded};
 use std::path::Path;
-
-/// One training example, already cropped and scaled to the model's input (`plan.scaled`).
-#[derive(Debug, Clone)]
-pub struct Example {
-    /// Packed RGB8 at the scaled size.
-    pub rgb: Vec<u8>,
-    /// Target map at the scaled size, mono8.
-    pub target: Vec<u8>,
-    /// Fixations at the scaled size (for NSS).
-    pub fixations: Vec<(usize, usize)>,
-}
-
-/// How to train.
-#[derive(Debug, Clone)]
-pub struct TrainParams {
-    /// Passes over the training examples.
-    pub epochs: usize,
-    /// Examples per step.
-    pub batch: usize,
-    /// Peak learning rate.
-    pub lr: f64,
-    /// AdamW weight decay.
-    pub weight_decay: f32,
-    /// Steps of linear warm-up before the cosine decay.
-    pub warmup_steps: usize,
-    /// Seed of shuffling and augmentation.
-    pub seed: u64,
-    /// Colour jitter.
-    pub hsv: Hsv,
-    /// Flip probability.
-    pub flip: f32,
-}
-
-impl Default for TrainParams {
-    fn default() -> Self {
-        Self {
-            epochs: 60,
-            batch: 16,
-            lr: 3e-4,
-            weight_decay: 5e-5,
-            warmup_steps: 50,
-            seed: 0,
-            hsv: Hsv::default(),
-            flip: 0.5,
-        }
-    }
-}
 
 /// The learning rate at `step` of `total`: linear warm-up, then cosine down to 1% of the peak.
 pub fn learning_rate(p: &TrainParams, step: usize, total: usize) -> f64 {
@@ -69,55 +22,6 @@ pub fn learning_rate(p: &TrainParams, step: usize, total: usize) -> f64 {
     let t = (step - p.warmup_steps) as f64 / (total.saturating_sub(p.warmup_steps)).max(1) as f64;
     let floor = 0.01 * p.lr;
     floor + (p.lr - floor) * 0.5 * (1.0 + (std::f64::consts::PI * t.min(1.0)).cos())
-}
-
-/// Examples `idx` as an input batch `[n, 3, ph, pw]` and target batch `[n, 1, ph, pw]`, with
-/// augmentation when `rng` is given.
-pub fn batch(
-    examples: &[Example],
-    idx: &[usize],
-    plan: &Plan,
-    params: &TrainParams,
-    rng: Option<&mut Rng>,
-    device: &Device,
-) -> (Tensor<4>, Tensor<4>) {
-    let (sw, sh) = plan.scaled;
-    let (pw, ph) = plan.padded;
-    let n = idx.len();
-    let mut x = vec![0.0f32; n * 3 * pw * ph];
-    let mut t = vec![0.0f32; n * pw * ph];
-    let mut rng = rng;
-    for (b, &i) in idx.iter().enumerate() {
-        let ex = &examples[i];
-        let mut rgb = ex.rgb.clone();
-        let mut target = ex.target.clone();
-        if let Some(r) = rng.as_deref_mut() {
-            if r.unit() < params.flip {
-                flip_h(&mut rgb, sw, 3);
-                flip_h(&mut target, sw, 1);
-            }
-            hsv_jitter(&mut rgb, params.hsv, r);
-        }
-        for c in 0..3 {
-            let plane = &mut x[(b * 3 + c) * pw * ph..(b * 3 + c + 1) * pw * ph];
-            for y in 0..sh {
-                for xx in 0..sw {
-                    let v = rgb[(y * sw + xx) * 3 + c] as f32 / 255.0;
-                    plane[y * pw + xx] = (v - MEAN[c]) / STD[c];
-                }
-            }
-        }
-        let plane = &mut t[b * pw * ph..(b + 1) * pw * ph];
-        for y in 0..sh {
-            for xx in 0..sw {
-                plane[y * pw + xx] = target[y * sw + xx] as f32 / 255.0;
-            }
-        }
-    }
-    (
-        Tensor::from_data(TensorData::new(x, [n, 3, ph, pw]), device),
-        Tensor::from_data(TensorData::new(t, [n, 1, ph, pw]), device),
-    )
 }
 
 /// One epoch's outcome.
@@ -145,6 +49,17 @@ pub struct Progress {
 }
 
 type Optim = burn::optim::ModuleOptimizer;
+
+/// The optimiser's state file could not be written or read.
+#[derive(Debug, thiserror::Error)]
+#[error("{path}: {source}")]
+pub struct OptimizerFileError {
+    /// The file.
+    pub path: String,
+    /// burn's error.
+    #[source]
+    pub source: burn::store::RecordError,
+}
 
 /// A training run in progress: the model on the autodiff device, AdamW's moments and the
 /// schedule position, so it can stop after any epoch and resume bit for bit (every epoch draws
@@ -179,11 +94,18 @@ impl Trainer {
     }
 
     /// Continues a run: the optimiser state saved by [`Trainer::save_optimizer`] and where it stood.
-    pub fn resume(mut self, optimizer: &Path, progress: Progress) -> Result<Self, String> {
+    pub fn resume(
+        mut self,
+        optimizer: &Path,
+        progress: Progress,
+    ) -> Result<Self, OptimizerFileError> {
         self.optim = self
             .optim
             .load(optimizer)
-            .map_err(|e| format!("{}: {e:?}", optimizer.display()))?;
+            .map_err(|source| OptimizerFileError {
+                path: optimizer.display().to_string(),
+                source,
+            })?;
         self.progress = progress;
         Ok(self)
     }
@@ -204,10 +126,11 @@ impl Trainer {
     }
 
     /// Writes AdamW's state (moments and step counts) for [`Trainer::resume`].
-    pub fn save_optimizer(&self, path: &Path) -> Result<(), String> {
-        self.optim
-            .save(path)
-            .map_err(|e| format!("{}: {e:?}", path.display()))
+    pub fn save_optimizer(&self, path: &Path) -> Result<(), OptimizerFileError> {
+        self.optim.save(path).map_err(|source| OptimizerFileError {
+            path: path.display().to_string(),
+            source,
+        })
     }
 
     /// One pass over `train` (shuffled, augmented), then validation on `val`; `each_step(step,
@@ -221,7 +144,7 @@ impl Trainer {
         let started = std::time::Instant::now();
         let epoch = self.progress.epochs_done + 1;
         let total = self.total_steps(train.len());
-        let mut rng = Rng::new(
+        let mut rng = seeded(
             self.params
                 .seed
                 .wrapping_mul(0x9E37_79B9_7F4A_7C15)
@@ -229,7 +152,7 @@ impl Trainer {
         );
         let mut order: Vec<usize> = (0..train.len()).collect();
         for i in (1..order.len()).rev() {
-            order.swap(i, rng.below(i + 1));
+            order.swap(i, below(&mut rng, i + 1));
         }
         let loss_fn = SmoothL1LossConfig::new().init();
         let mut sum = 0.0;

@@ -144,14 +144,6 @@ impl Decoder {
         Self { blocks }
     }
 
-    /// Values of the batch norms' running statistics (see `ResNet::running_stats`).
-    pub fn running_stats(&self) -> usize {
-        self.blocks
-            .iter()
-            .map(|b| (b.conv1.bn.num_params() + b.conv2.bn.num_params()) / 2)
-            .sum()
-    }
-
     /// Encoder features f1..f5 in, the last node's output (full input resolution) out.
     pub fn forward(&self, features: [Tensor<4>; 5]) -> Tensor<4> {
         let [f1, f2, f3, f4, f5] = features;

@@ -2,8 +2,8 @@
 //! baselines (any map at all) go through the same sums, so their numbers compare.
 
 use crate::config::Plan;
+use crate::examples::{batch, Example, TrainParams};
 use crate::model::AttentionModel;
-use crate::train::{batch, Example, TrainParams};
 use burn::tensor::Device;
 use gazeflow_saliency::{scores, Map};
 

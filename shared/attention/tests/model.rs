@@ -10,6 +10,7 @@ use gazeflow_attention::resnet::ResNet;
 use gazeflow_attention::scse::Scse;
 use gazeflow_attention::unetpp::Decoder;
 use gazeflow_attention::AttentionModel;
+use gazeflow_nn::params::trainable_params;
 
 fn cpu() -> Device {
     Device::flex()
@@ -20,22 +21,14 @@ fn parameter_counts_equal_the_reference() {
     let d = cpu();
     let paper = ModelConfig::paper_resnet34();
     let enc = ResNet::new(Depth::ResNet34, 64, &d);
-    assert_eq!(
-        enc.num_params() - enc.running_stats(),
-        21_284_672,
-        "resnet34 encoder"
-    );
+    assert_eq!(trainable_params(&enc), 21_284_672, "resnet34 encoder");
     let r18 = ResNet::new(Depth::ResNet18, 64, &d);
-    assert_eq!(r18.num_params() - r18.running_stats(), 11_176_512);
+    assert_eq!(trainable_params(&r18), 11_176_512);
     let with = Decoder::new(paper.encoder_channels(), paper.decoder, true, &d);
-    assert_eq!(
-        with.num_params() - with.running_stats(),
-        4_996_515,
-        "decoder with scSE"
-    );
+    assert_eq!(trainable_params(&with), 4_996_515, "decoder with scSE");
     let without = Decoder::new(paper.encoder_channels(), paper.decoder, false, &d);
     assert_eq!(
-        without.num_params() - without.running_stats(),
+        trainable_params(&without),
         4_793_792,
         "decoder without attention"
     );

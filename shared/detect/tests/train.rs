@@ -1,0 +1,67 @@
+//! The recipe learns: a few SGD steps on one fixed batch lower its loss, the EMA follows the
+//! weights, and the schedule warms up and decays as the reference's.
+
+use burn::tensor::{Device, Distribution, Tensor};
+use gazeflow_detect::assign::Target;
+use gazeflow_detect::boxes::BBox;
+use gazeflow_detect::train::{learning_rate, TrainParams, Trainer};
+use gazeflow_detect::{Detector, DetectorConfig};
+
+#[test]
+fn a_few_sgd_steps_reduce_the_loss_on_a_fixed_batch() {
+    let d = Device::flex();
+    let cfg = DetectorConfig::small(4, 2);
+    let model = Detector::new(&cfg, &d);
+    let mut t = Trainer::new(model, &cfg, &TrainParams::default(), &d);
+    let x = Tensor::random([2, 4, 192, 320], Distribution::Uniform(0.0, 1.0), &d);
+    let targets = [
+        Target {
+            image: 0,
+            class: 0,
+            bbox: BBox::from_centre(100.0, 80.0, 30.0, 24.0),
+        },
+        Target {
+            image: 1,
+            class: 1,
+            bbox: BBox::from_centre(200.0, 120.0, 60.0, 40.0),
+        },
+    ];
+    let mut losses: Vec<f32> = Vec::new();
+    for _ in 0..6 {
+        let l = t.step(x.clone(), &targets, 0.01);
+        assert!(l.boxes > 0.0 && l.objectness > 0.0 && l.classes > 0.0);
+        losses.push(l.total.into_scalar::<f32>());
+    }
+    assert!(losses.iter().all(|l| l.is_finite()), "{losses:?}");
+    assert!(losses[5] < losses[0] * 0.9, "loss did not fall: {losses:?}");
+    // The EMA took every step, and early in a run (its decay ramps up from 0) it stays close
+    // to the raw weights.
+    assert_eq!(t.ema_updates(), 6);
+    let ema_out = t.ema().forward(x.clone());
+    let raw_out = t.model().forward(x);
+    let diff: f32 = (ema_out[0].clone() - raw_out[0].clone())
+        .abs()
+        .max()
+        .into_scalar();
+    let scale: f32 = raw_out[0].clone().abs().max().into_scalar();
+    assert!(
+        diff.is_finite() && diff < 0.05 * scale.max(1.0),
+        "{diff} vs {scale}"
+    );
+}
+
+#[test]
+fn the_schedule_warms_up_then_follows_the_cosine() {
+    let p = TrainParams::default();
+    // 100 steps per epoch, 10 epochs: warm-up 300 steps.
+    let lr = |s| learning_rate(&p, s, 100, 10);
+    assert!(lr(0) < 1e-4);
+    assert!(lr(150) < lr(299));
+    // Epoch 3 onwards: the cosine at that epoch.
+    let cos = |e: f64| {
+        p.lr * (((1.0 - (e * std::f64::consts::PI / 10.0).cos()) / 2.0) * (p.lrf - 1.0) + 1.0)
+    };
+    assert!((lr(300) - cos(3.0)).abs() < 1e-12);
+    assert!((lr(999) - cos(9.0)).abs() < 1e-12);
+    assert!(lr(999) < lr(300));
+}

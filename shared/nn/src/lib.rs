@@ -1,0 +1,16 @@
+//! What every gazeflow model shares in burn, so the attention model, the detector and the
+//! policy accept the same backend names, store their weights one way and augment their images
+//! with one seeded generator:
+//! - [`augment`]: flip and YOLOv7's HSV jitter, and the seeded generator (rand_pcg's PCG);
+//! - [`backend`]: the burn device by name (flex on the CPU; wgpu on a GPU with the `wgpu`
+//!   feature);
+//! - [`checkpoint`]: a burn record with the model's configuration beside it as JSON;
+//! - [`params`]: parameter counts as papers give them.
+
+pub mod augment;
+pub mod backend;
+pub mod checkpoint;
+pub mod params;
+
+pub use burn;
+pub use burn::tensor::Device;
