@@ -5,6 +5,7 @@ use burn::tensor::Device;
 use gazeflow_attention::config::{Depth, InputGeometry, ModelConfig};
 use gazeflow_attention::train::{learning_rate, train, validate, Example, TrainParams};
 use gazeflow_attention::AttentionModel;
+use gazeflow_nn::augment::Hsv;
 
 fn tiny() -> ModelConfig {
     ModelConfig {
@@ -60,11 +61,19 @@ fn a_few_epochs_fit_better_than_the_start() {
     let cfg = tiny();
     let plan = cfg.input.plan(64, 64);
     let data = examples(8);
+    // No augmentation: this checks that the recipe fits a fixed set, and 8 steps on 8
+    // randomly flipped and jittered examples would make it a question of the random stream.
     let params = TrainParams {
         epochs: 4,
         batch: 4,
         lr: 3e-3,
         warmup_steps: 1,
+        flip: 0.0,
+        hsv: Hsv {
+            h: 0.0,
+            s: 0.0,
+            v: 0.0,
+        },
         ..TrainParams::default()
     };
     let model = AttentionModel::new(&cfg, &d);

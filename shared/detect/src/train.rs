@@ -158,7 +158,7 @@ fn decay_conv_weights(model: Detector, factor: f32) -> Detector {
                 let f = self.factor;
                 // Outside the autodiff graph: the decayed weight is a fresh leaf, not an op
                 // the next step's backward would walk into.
-                p.map(|w| (w.detach() * f).require_grad())
+                p.map(|w| (w.inner() * f).autodiff().require_grad())
             } else {
                 p
             }
