@@ -185,10 +185,12 @@ fn only_the_model_crates_pull_in_burn() {
             "gazeflow-nn",
             "gazeflow-attention",
             "gazeflow-detect",
+            "gazeflow-learn",
             "attention-inference",
+            "detector",
             "gazeflow"
         ]),
-        "burn reaches only the models, their nodes and the trainers in the CLI"
+        "burn reaches only the models, their nodes, the training library and the CLI"
     );
 }
 

@@ -1,6 +1,7 @@
 //! `gazeflow bench NAME`: measurements that print a table, or one JSON object per case.
 
 pub mod attention;
+pub mod detector;
 pub mod heatmap;
 pub mod logger;
 pub mod projector;

@@ -1,5 +1,7 @@
 //! One function per subcommand; each returns the process exit code.
 
+mod detector;
+mod experiment;
 mod gaze;
 pub(crate) mod graph_file;
 mod inspect;
@@ -7,9 +9,12 @@ mod mcap;
 mod metrics;
 mod replay;
 mod run;
-mod train;
+mod train_attention;
 
-use crate::cli::{BenchCommand, Cli, Command, GazeCommand, McapCommand, SimCommand, TrainCommand};
+use crate::cli::{
+    BenchCommand, Cli, Command, EvalCommand, ExperimentCommand, GazeCommand, McapCommand,
+    SimCommand, TrainCommand,
+};
 use anyhow::Result;
 
 /// Runs the chosen subcommand.
@@ -47,7 +52,14 @@ pub fn dispatch(cli: Cli) -> Result<i32> {
             McapCommand::Recover { input, output } => mcap::recover(&input, &output),
         },
         Command::Train { which } => match which {
-            TrainCommand::Attention(args) => train::attention(&args),
+            TrainCommand::Attention(args) => train_attention::attention(&args),
+            TrainCommand::Detector(args) => detector::train::main(&args),
+        },
+        Command::Eval { which } => match which {
+            EvalCommand::Detector(args) => detector::eval::main(&args),
+        },
+        Command::Experiment { which } => match which {
+            ExperimentCommand::Brightness(args) => experiment::brightness(&args),
         },
         Command::Metrics {
             pred,
@@ -77,6 +89,13 @@ pub fn dispatch(cli: Cli) -> Result<i32> {
                 (frames, steps, batch),
                 &train,
             ),
+            BenchCommand::Detector {
+                json,
+                backend,
+                frames,
+                steps,
+                batch,
+            } => crate::bench::detector::main(json, &backend, frames, steps, batch),
             BenchCommand::Heatmap { json, frames } => crate::bench::heatmap::main(json, frames),
             BenchCommand::Sim { json, frames, seed } => crate::bench::sim::main(json, frames, seed),
             BenchCommand::Projector {

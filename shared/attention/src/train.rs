@@ -50,16 +50,7 @@ pub struct Progress {
 
 type Optim = burn::optim::ModuleOptimizer;
 
-/// The optimiser's state file could not be written or read.
-#[derive(Debug, thiserror::Error)]
-#[error("{path}: {source}")]
-pub struct OptimizerFileError {
-    /// The file.
-    pub path: String,
-    /// burn's error.
-    #[source]
-    pub source: burn::store::RecordError,
-}
+pub use gazeflow_nn::checkpoint::OptimizerFileError;
 
 /// A training run in progress: the model on the autodiff device, AdamW's moments and the
 /// schedule position, so it can stop after any epoch and resume bit for bit (every epoch draws

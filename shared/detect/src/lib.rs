@@ -8,7 +8,9 @@
 //!   letterbox geometry.
 //! - [`blocks`] and [`yolo`]: the network (ELAN-T blocks, SPP-CSP, PAN neck, IDetect heads).
 //! - [`boxes`]: boxes, IoU and CIoU; [`decode`]: head outputs → scored boxes → class-wise NMS
-//!   → frame pixels; [`map`]: COCO-style mAP@.5 and mAP@.5:.95.
+//!   → frame pixels; [`map`]: COCO-style mAP@.5 and mAP@.5:.95; [`infer`]: frames (and
+//!   their attention maps) to detections in frame pixels, for validation, evaluation and the
+//!   node.
 //! - [`augment`]: Mosaic, affine, flip and HSV, every channel moved together.
 //! - [`assign`], [`loss`] and [`train`]: the reference's simple target assignment, CIoU +
 //!   BCE loss, and one SGD step of the paper's recipe with an EMA of the weights.
@@ -17,8 +19,10 @@ pub mod assign;
 pub mod augment;
 pub mod blocks;
 pub mod boxes;
+pub mod checkpoint;
 pub mod config;
 pub mod decode;
+pub mod infer;
 pub mod loss;
 pub mod map;
 pub mod train;

@@ -7,7 +7,7 @@
 
 use crate::boxes::{iou, BBox};
 use crate::decode::Detection;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// The IoU thresholds of mAP@.5:.95.
 pub const IOU_THRESHOLDS: [f32; 10] = [0.50, 0.55, 0.60, 0.65, 0.70, 0.75, 0.80, 0.85, 0.90, 0.95];
@@ -34,7 +34,7 @@ pub struct ImageResult {
 }
 
 /// Average precision of one class.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ClassAp {
     /// Class index.
     pub class: usize,
@@ -47,7 +47,7 @@ pub struct ClassAp {
 }
 
 /// mAP over a data set.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct MeanAp {
     /// mAP@.5 over the classes with ground truth (0 when none has).
     pub map50: f64,

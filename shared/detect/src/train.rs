@@ -16,6 +16,7 @@ use burn::module::{Module, ModuleMapper, ModuleVisitor, Param, ParamId};
 use burn::optim::momentum::MomentumConfig;
 use burn::optim::{GradientsParams, SgdConfig};
 use burn::tensor::{Device, Tensor};
+use gazeflow_nn::checkpoint::OptimizerFileError;
 use std::collections::HashMap;
 use std::path::Path;
 
@@ -239,7 +240,30 @@ impl Trainer {
     }
 
     /// Writes the optimiser's state (momenta) for a resumed run.
-    pub fn save_optimizer(&self, path: &Path) -> Result<(), burn::store::RecordError> {
-        self.optim.save(path)
+    pub fn save_optimizer(&self, path: &Path) -> Result<(), OptimizerFileError> {
+        self.optim
+            .save(path)
+            .map_err(|e| OptimizerFileError::new(path, e))
+    }
+
+    /// Continues a run that stopped after `updates` steps: `self` was made from the raw
+    /// weights saved then; `ema` is the average saved beside them and `optimizer` the file
+    /// [`Trainer::save_optimizer`] wrote.
+    pub fn resume(
+        mut self,
+        ema: Detector,
+        updates: usize,
+        optimizer: &Path,
+    ) -> Result<Self, OptimizerFileError> {
+        self.optim = self
+            .optim
+            .load(optimizer)
+            .map_err(|e| OptimizerFileError::new(optimizer, e))?;
+        self.ema = Ema {
+            model: ema.valid(),
+            updates,
+            decay: self.params.ema_decay,
+        };
+        Ok(self)
     }
 }

@@ -10,6 +10,8 @@ use gazeflow_detect::{Detector, DetectorConfig};
 #[test]
 fn a_few_sgd_steps_reduce_the_loss_on_a_fixed_batch() {
     let d = Device::flex();
+    // Fixed weights and batch: the same losses on every run (burn's seed is global to flex).
+    d.seed(7);
     let cfg = DetectorConfig::small(4, 2);
     let model = Detector::new(&cfg, &d);
     let mut t = Trainer::new(model, &cfg, &TrainParams::default(), &d);
@@ -27,8 +29,11 @@ fn a_few_sgd_steps_reduce_the_loss_on_a_fixed_batch() {
         },
     ];
     let mut losses: Vec<f32> = Vec::new();
-    for _ in 0..10 {
-        let l = t.step(x.clone(), &targets, 0.01);
+    // Measured here: the mean of the last three falls to 0.79 of the first three (0.97 after
+    // ten steps at 1e-2, too close to call on random input).
+    let n = 16;
+    for _ in 0..n {
+        let l = t.step(x.clone(), &targets, 0.03);
         assert!(l.boxes > 0.0 && l.objectness > 0.0 && l.classes > 0.0);
         losses.push(l.total.into_scalar::<f32>());
     }
@@ -36,12 +41,12 @@ fn a_few_sgd_steps_reduce_the_loss_on_a_fixed_batch() {
     // Batch norm on two images makes single steps noisy: compare the first and last three.
     let mean = |l: &[f32]| l.iter().sum::<f32>() / l.len() as f32;
     assert!(
-        mean(&losses[7..]) < 0.95 * mean(&losses[..3]),
+        mean(&losses[n - 3..]) < 0.9 * mean(&losses[..3]),
         "loss did not fall: {losses:?}"
     );
     // The EMA took every step, and early in a run (its decay ramps up from 0) it stays close
     // to the raw weights.
-    assert_eq!(t.ema_updates(), 10);
+    assert_eq!(t.ema_updates(), n);
     let ema_out = t.ema().forward(x.clone());
     let raw_out = t.model().forward(x);
     let diff: f32 = (ema_out[0].clone() - raw_out[0].clone())

@@ -37,6 +37,27 @@ pub enum CheckpointError {
     },
 }
 
+/// An optimiser's state file (momenta, for a resumed run) could not be written or read.
+#[derive(Debug, thiserror::Error)]
+#[error("{path}: {source}")]
+pub struct OptimizerFileError {
+    /// The file.
+    pub path: String,
+    /// burn's error.
+    #[source]
+    pub source: burn::store::RecordError,
+}
+
+impl OptimizerFileError {
+    /// The error of `path` from burn's `source`.
+    pub fn new(path: &Path, source: burn::store::RecordError) -> Self {
+        Self {
+            path: path.display().to_string(),
+            source,
+        }
+    }
+}
+
 /// The configuration file of a record.
 pub fn config_path(record: &Path) -> PathBuf {
     record.with_extension("json")

@@ -1,9 +1,8 @@
-//! Renders a sample figure of made-up training curves, to look at the output
-//! by eye: `cargo run -p gazeflow-plot --example sample -- /tmp/plot-sample.png`.
+//! Renders sample figures (made-up training curves and an error-bar chart) to look at the
+//! output by eye: `cargo run -p gazeflow-plot --example sample -- /tmp/plot-sample.png`.
 
+use gazeflow_plot::{save_grouped_png, save_png, Chart, Grouped, GroupedSeries, PlotError, Series};
 use std::path::PathBuf;
-
-use gazeflow_plot::{save_png, Chart, PlotError, Series};
 
 fn curve(name: &str, n: u32, f: impl Fn(f64) -> f64) -> Series {
     Series {
@@ -17,69 +16,38 @@ fn main() -> Result<(), PlotError> {
         || std::env::temp_dir().join("plot-sample.png"),
         PathBuf::from,
     );
-    let wiggle = |x: f64| 0.04 * (x * 0.05).sin() * (x * 0.013).cos();
     let charts = [
         Chart {
-            title: "Loss (KLD)".into(),
-            x_label: "step".into(),
-            y_label: "loss".into(),
-            series: vec![
-                curve("train", 3000, |x| {
-                    2.0 * (-x / 600.0).exp() + 0.3 + wiggle(x)
-                }),
-                Series {
-                    name: "validation".into(),
-                    points: (0..16)
-                        .map(|i| {
-                            let x = f64::from(i) * 200.0;
-                            (x, 2.1 * (-x / 700.0).exp() + 0.42)
-                        })
-                        .collect(),
-                },
-            ],
-        },
-        Chart {
-            title: "Metrics on validation set".into(),
+            title: "Loss".into(),
             x_label: "epoch".into(),
-            y_label: "score".into(),
-            series: vec![
-                curve("CC", 25, |x| 0.6 - 0.45 * (-x / 6.0).exp()),
-                curve("SIM", 25, |x| 0.5 - 0.3 * (-x / 8.0).exp()),
-                curve("NSS/10", 25, |x| 0.2 - 0.15 * (-x / 5.0).exp()),
-            ],
-        },
-        Chart {
-            title: "Learning rate".into(),
-            x_label: "step".into(),
-            y_label: "lr".into(),
-            series: vec![curve("cosine", 3000, |x| {
-                3e-4 * 0.5 * (1.0 + (std::f64::consts::PI * x / 3000.0).cos())
-            })],
-        },
-        Chart {
-            title: "Edge cases: flat, single point, NaN".into(),
-            x_label: "x".into(),
-            y_label: "y".into(),
-            series: vec![
-                curve("flat", 10, |_| 1.5),
-                Series {
-                    name: "single".into(),
-                    points: vec![(4.0, 1.55)],
-                },
-                Series {
-                    name: "with NaN".into(),
-                    points: vec![(0.0, 1.4), (3.0, f64::NAN), (6.0, 1.6), (9.0, 1.45)],
-                },
-            ],
-        },
-        Chart {
-            title: "Nothing logged yet".into(),
-            x_label: "step".into(),
             y_label: "loss".into(),
-            series: vec![],
+            series: vec![
+                curve("train", 60, |x| 2.0 * (-x / 12.0).exp() + 0.3),
+                curve("validation", 60, |x| 2.1 * (-x / 14.0).exp() + 0.4),
+            ],
+        },
+        Chart {
+            title: "mAP".into(),
+            x_label: "epoch".into(),
+            y_label: "mAP".into(),
+            series: vec![curve("mAP@.5", 20, |x| 0.8 * (1.0 - (-x / 5.0).exp()))],
         },
     ];
     save_png(&charts, 2, (480, 320), &path)?;
-    println!("wrote {}", path.display());
+    let fig = Grouped {
+        title: "Sample".into(),
+        y_label: "score".into(),
+        categories: vec!["model A".into(), "model B".into(), "model C".into()],
+        series: (0..3)
+            .map(|s| GroupedSeries {
+                name: format!("condition {s}"),
+                values: (0..3)
+                    .map(|c| Some((0.3 + 0.1 * f64::from(c) - 0.05 * f64::from(s), 0.03)))
+                    .collect(),
+            })
+            .collect(),
+    };
+    save_grouped_png(&fig, (800, 480), &path.with_extension("grouped.png"))?;
+    println!("{}", path.display());
     Ok(())
 }

@@ -1,7 +1,13 @@
-//! Tests of whole figures: size, colours, odd data and writing files.
-
 use super::*;
-use crate::chart::{draw_panel, Layout, PALETTE};
+
+fn chart(title: &str, series: Vec<Series>) -> Chart {
+    Chart {
+        title: title.into(),
+        x_label: "epoch".into(),
+        y_label: "loss".into(),
+        series,
+    }
+}
 
 fn series(name: &str, points: Vec<(f64, f64)>) -> Series {
     Series {
@@ -10,205 +16,130 @@ fn series(name: &str, points: Vec<(f64, f64)>) -> Series {
     }
 }
 
-fn chart(title: &str, series: Vec<Series>) -> Chart {
-    Chart {
-        title: title.into(),
-        x_label: "step".into(),
-        y_label: "loss".into(),
-        series,
-    }
-}
-
-fn loss_chart() -> Chart {
-    let train = (0..200).map(|i| {
-        let x = f64::from(i);
-        (x, 2.0 * (-x / 40.0).exp() + 0.1)
-    });
-    let val = (0..20).map(|i| {
-        let x = f64::from(i) * 10.0;
-        (x, 2.2 * (-x / 50.0).exp() + 0.25)
-    });
-    chart(
-        "loss",
-        vec![
-            series("train", train.collect()),
-            series("val", val.collect()),
-        ],
-    )
-}
-
-/// Draws one chart as a single panel and reports where its parts went.
-fn panel(c: &Chart) -> (RgbImage, Layout) {
-    let mut img = RgbImage::new(400, 300);
-    let area = Rect {
-        x: 0,
-        y: 0,
-        w: 400,
-        h: 300,
-    };
-    let layout = draw_panel(&mut Canvas::new(&mut img), area, c, 2);
-    (img, layout)
-}
-
-/// Pixels of `colour` inside the plot area but outside the legend box.
-fn curve_pixels(img: &RgbImage, layout: Layout, colour: Rgb<u8>) -> usize {
-    let plot = layout.plot;
-    img.enumerate_pixels()
-        .filter(|&(x, y, p)| {
-            let (x, y) = (x as i32, y as i32);
-            *p == colour && plot.contains(x, y) && !layout.legend.is_some_and(|l| l.contains(x, y))
-        })
+/// Pixels of `img` in `colour`.
+fn count(img: &RgbImage, colour: RGBColor) -> usize {
+    img.pixels()
+        .filter(|p| p.0 == [colour.0, colour.1, colour.2])
         .count()
 }
 
-fn count(img: &RgbImage, colour: Rgb<u8>) -> usize {
-    img.pixels().filter(|p| **p == colour).count()
+fn non_white(img: &RgbImage) -> usize {
+    img.pixels().filter(|p| p.0 != [255, 255, 255]).count()
 }
 
 #[test]
 fn grid_has_expected_size() {
-    let charts = vec![loss_chart(), loss_chart(), loss_chart()];
-    assert_eq!(render(&charts, 2, (320, 240)).dimensions(), (640, 480));
-    assert_eq!(render(&charts, 5, (320, 240)).dimensions(), (960, 240));
-    assert_eq!(render(&charts, 0, (320, 240)).dimensions(), (320, 720));
+    let charts = vec![chart("a", vec![]), chart("b", vec![]), chart("c", vec![])];
+    let img = render(&charts, 2, (200, 150)).expect("drawn");
+    assert_eq!(img.dimensions(), (400, 300));
+    assert_eq!(
+        render(&[], 3, (200, 150)).expect("drawn").dimensions(),
+        (200, 150)
+    );
 }
 
 #[test]
-fn both_series_are_drawn_in_their_colours() {
-    let (img, layout) = panel(&loss_chart());
-    assert!(layout.legend.is_some());
-    let first = curve_pixels(&img, layout, PALETTE[0]);
-    let second = curve_pixels(&img, layout, PALETTE[1]);
-    assert!(first > 300, "first series: {first} pixels");
-    assert!(second > 300, "second series: {second} pixels");
-    // And the legend shows both colours too.
-    let legend = layout.legend.expect("legend");
-    let in_legend = |c| {
-        img.enumerate_pixels()
-            .filter(|&(x, y, p)| *p == c && legend.contains(x as i32, y as i32))
-            .count()
-    };
-    assert!(in_legend(PALETTE[0]) > 10 && in_legend(PALETTE[1]) > 10);
-}
-
-#[test]
-fn legend_avoids_the_data() {
-    // Falling loss leaves the top-right corner empty; rising accuracy the
-    // bottom-right one.
-    let (_, falling) = panel(&loss_chart());
-    let up = chart(
-        "acc",
-        vec![series(
-            "train",
-            (0..100)
-                .map(|i| (f64::from(i), f64::from(i).sqrt()))
-                .collect(),
-        )],
+fn curves_are_drawn_in_their_palette_colours_with_text() {
+    let a = series(
+        "train",
+        (0..50)
+            .map(|i| (f64::from(i), f64::from(i).sqrt()))
+            .collect(),
     );
-    let (_, rising) = panel(&up);
-    let (f, r) = (
-        falling.legend.expect("legend"),
-        rising.legend.expect("legend"),
+    let b = series(
+        "val",
+        (0..50)
+            .map(|i| (f64::from(i), 7.0 - f64::from(i) * 0.1))
+            .collect(),
     );
-    assert!(f.y < falling.plot.y + falling.plot.h / 2, "{f:?}");
-    let top_right =
-        r.y < rising.plot.y + rising.plot.h / 2 && r.right() > rising.plot.x + rising.plot.w / 2;
-    assert!(!top_right, "{r:?}");
-}
-
-#[test]
-fn nan_and_infinite_points_are_skipped() {
-    let c = chart(
-        "nan",
-        vec![series(
-            "train",
-            vec![
-                (0.0, 1.0),
-                (1.0, f64::NAN),
-                (f64::INFINITY, 0.5),
-                (2.0, 0.5),
-                (3.0, f64::NEG_INFINITY),
-                (4.0, 0.25),
-            ],
-        )],
-    );
-    let (img, layout) = panel(&c);
-    assert!(curve_pixels(&img, layout, PALETTE[0]) > 50);
-}
-
-#[test]
-fn chart_without_data_says_so() {
-    let c = chart(
-        "empty",
-        vec![
-            series("train", vec![]),
-            series("nan", vec![(f64::NAN, 1.0)]),
-        ],
-    );
-    let (img, layout) = panel(&c);
-    assert_eq!(layout.legend, None);
-    assert_eq!(count(&img, PALETTE[0]), 0);
-    // The title and "no data" are drawn in dark and grey ink.
-    assert!(img.pixels().filter(|p| p.0[0] < 200).count() > 50);
-    let grey = img.pixels().filter(|p| p.0 == [0x80, 0x80, 0x80]).count();
-    assert!(grey > 20, "no data text: {grey} pixels");
-    assert_eq!(render(&[], 2, (200, 100)).dimensions(), (200, 100));
+    let img = render(&[chart("loss", vec![a, b])], 1, (480, 320)).expect("drawn");
+    assert!(count(&img, PALETTE[0]) > 150, "first series");
+    assert!(count(&img, PALETTE[1]) > 150, "second series");
+    // Title, tick labels and legend text are drawn in dark ink somewhere.
+    let dark = img.pixels().filter(|p| p.0.iter().all(|&v| v < 90)).count();
+    assert!(dark > 300, "text and axes: {dark}");
 }
 
 #[test]
 fn single_point_and_flat_series_are_drawn() {
-    let one = chart("one", vec![series("p", vec![(3.0, 7.0)])]);
-    let (img, layout) = panel(&one);
-    assert!(curve_pixels(&img, layout, PALETTE[0]) >= 9);
-
-    let flat = chart(
-        "flat",
-        vec![series("c", (0..50).map(|i| (f64::from(i), 0.5)).collect())],
-    );
-    let (img, layout) = panel(&flat);
-    assert!(curve_pixels(&img, layout, PALETTE[0]) > 300);
-}
-
-#[test]
-fn empty_series_keeps_the_colours_of_the_others() {
-    let c = chart(
-        "gap",
-        vec![
-            series("none", vec![]),
-            series("b", (0..10).map(|i| (f64::from(i), f64::from(i))).collect()),
-        ],
-    );
-    let (img, layout) = panel(&c);
-    assert_eq!(count(&img, PALETTE[0]), 0);
-    assert!(curve_pixels(&img, layout, PALETTE[1]) > 100);
+    let one = series("one", vec![(3.0, 0.5)]);
+    let flat = series("flat", (0..10).map(|i| (f64::from(i), 2.0)).collect());
+    let img = render(
+        &[chart("one", vec![one]), chart("flat", vec![flat])],
+        2,
+        (300, 200),
+    )
+    .expect("drawn");
+    assert!(count(&img, PALETTE[0]) > 10);
+    let nan = series("nan", vec![(f64::NAN, 1.0), (1.0, f64::INFINITY)]);
+    let img = render(&[chart("nothing finite", vec![nan])], 1, (300, 200)).expect("drawn");
+    assert_eq!(count(&img, PALETTE[0]), 0, "no finite point, no curve");
 }
 
 #[test]
 fn tiny_and_huge_panels_do_not_panic() {
-    let charts = [loss_chart()];
-    assert_eq!(render(&charts, 1, (0, 0)).dimensions(), (1, 1));
-    assert_eq!(render(&charts, 1, (30, 20)).dimensions(), (30, 20));
-    let wide = chart(
-        "extremes",
-        vec![series("x", vec![(-1e300, f64::MIN), (1e300, f64::MAX)])],
-    );
-    assert_eq!(render(&[wide], 1, (120, 90)).dimensions(), (120, 90));
+    let s = series("s", vec![(0.0, 1.0), (1.0, 2.0)]);
+    for size in [(1, 1), (10, 300), (119, 89), (4000, 20)] {
+        let img = render(&[chart("t", vec![s.clone()])], 1, size).expect("drawn");
+        assert_eq!(img.dimensions(), size);
+    }
+    let wide = series("w", vec![(-1e300, -1e300), (1e300, 1e300)]);
+    assert!(render(&[chart("wide", vec![wide])], 1, (300, 200)).is_ok());
 }
 
 #[test]
 fn save_png_round_trips() {
-    let path = std::env::temp_dir().join(format!("gazeflow-plot-{}.png", std::process::id()));
-    save_png(&[loss_chart(), loss_chart()], 2, (300, 200), &path).expect("save");
-    let back = image::open(&path).expect("read back");
-    std::fs::remove_file(&path).expect("clean up");
-    assert_eq!((back.width(), back.height()), (600, 200));
+    let dir = std::env::temp_dir().join(format!("gazeflow-plot-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("dir");
+    let path = dir.join("curves.png");
+    let s = series(
+        "s",
+        (0..20).map(|i| (f64::from(i), f64::from(i * i))).collect(),
+    );
+    save_png(&[chart("c", vec![s])], 1, (320, 240), &path).expect("saved");
+    let back = image::open(&path).expect("png").to_rgb8();
+    assert_eq!(back.dimensions(), (320, 240));
+    assert!(non_white(&back) > 1000);
+    let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]
 fn unwritable_path_names_the_path() {
-    let path = Path::new("/proc/nonexistent/x.png");
-    let err = save_png(&[loss_chart()], 1, (100, 80), path).expect_err("must fail");
-    let msg = err.to_string();
-    assert!(msg.contains("/proc/nonexistent/x.png"), "{msg}");
-    assert!(matches!(err, PlotError::Io { .. }), "{err:?}");
+    let path = Path::new("/nonexistent-dir/x/curves.png");
+    let e = save_png(&[], 1, (100, 100), path).expect_err("cannot write");
+    assert!(
+        e.to_string().contains("/nonexistent-dir/x/curves.png"),
+        "{e}"
+    );
+}
+
+#[test]
+fn grouped_means_get_a_point_and_a_bar_in_their_colour() {
+    let fig = Grouped {
+        title: "mAP by model".into(),
+        y_label: "mAP@.5:.95".into(),
+        categories: vec!["A".into(), "B".into()],
+        series: vec![
+            GroupedSeries {
+                name: "75%".into(),
+                values: vec![Some((0.5, 0.05)), Some((0.4, 0.1))],
+            },
+            GroupedSeries {
+                name: "185%".into(),
+                values: vec![Some((0.3, 0.0)), None],
+            },
+            GroupedSeries {
+                name: "broken".into(),
+                values: vec![Some((f64::NAN, 0.1))],
+            },
+        ],
+    };
+    let img = grouped::render_grouped(&fig, (640, 400)).expect("drawn");
+    assert!(count(&img, PALETTE[0]) > 80, "two points with bars");
+    assert!(count(&img, PALETTE[1]) > 30, "one point");
+    let dir = std::env::temp_dir().join(format!("gazeflow-plot-g-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("dir");
+    save_grouped_png(&fig, (640, 400), &dir.join("g.png")).expect("saved");
+    assert!(save_grouped_png(&Grouped::default(), (200, 100), &dir.join("empty.png")).is_ok());
+    let _ = std::fs::remove_dir_all(&dir);
 }

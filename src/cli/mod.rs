@@ -1,6 +1,8 @@
 //! Command-line syntax of `gazeflow`.
 
+mod detector;
 use clap::{Args, Parser, Subcommand, ValueEnum};
+pub use detector::{EvalDetectorArgs, ExperimentBrightnessArgs, TrainDetectorArgs};
 use std::path::PathBuf;
 
 /// gazeflow: a dataflow runtime for robot perception and learning.
@@ -142,11 +144,23 @@ pub enum Command {
         #[arg(long)]
         graph: Option<String>,
     },
-    /// Train a model on recordings (the attention model; the detector and policy follow).
+    /// Train a model on recordings (the attention model, the detector; the policy follows).
     Train {
         /// What to train.
         #[command(subcommand)]
         which: TrainCommand,
+    },
+    /// Evaluate a trained model on held-out recordings.
+    Eval {
+        /// What to evaluate.
+        #[command(subcommand)]
+        which: EvalCommand,
+    },
+    /// Reproduce one of the paper's experiments on our own data.
+    Experiment {
+        /// Which.
+        #[command(subcommand)]
+        which: ExperimentCommand,
     },
     /// Saliency metrics of a predicted attention map against a recorded one (image files):
     /// KLD, CC, SIM, and NSS at fixations; the prediction is resized to the recording first.
@@ -274,6 +288,30 @@ pub enum TrainCommand {
     /// HSV jitter. Writes RUN/last.bpk, RUN/best.bpk (best validation CC), RUN/report.json and
     /// RUN/curves.png; `--resume` continues RUN where it stopped.
     Attention(TrainAttentionArgs),
+    /// The obstacle detector (YOLOv7-tiny; with the attention map as a 4th channel:
+    /// Att-YOLOv7) on MCAP recordings with the simulator's boxes, with the paper's recipe: SGD
+    /// 1e-2 Nesterov 0.937, weight decay 5e-4, 3 warm-up epochs, cosine, EMA; CIoU + BCE;
+    /// Mosaic, affine, flip, HSV. Writes RUN/last.bpk, RUN/best.bpk (best validation
+    /// mAP@.5:.95), RUN/report.json and RUN/curves.png; `--resume` continues RUN.
+    Detector(TrainDetectorArgs),
+}
+
+/// The paper's experiments.
+#[derive(Debug, Subcommand)]
+pub enum ExperimentCommand {
+    /// Detection under brightness changes (the paper's first experiment): YOLOv7 and
+    /// Att-YOLOv7, each with and without Mosaic, over several seeds, evaluated on held-out
+    /// drives at 75%, 85%, 100%, 125%, 150% and 185% brightness. Resumable cell by cell;
+    /// writes cells/*.json, results.json, results.md and figure.png.
+    Brightness(ExperimentBrightnessArgs),
+}
+
+/// Models `gazeflow eval` evaluates.
+#[derive(Debug, Subcommand)]
+pub enum EvalCommand {
+    /// COCO mAP@.5:.95 and mAP@.5, per class and overall, of a detector on recordings with
+    /// the simulator's boxes, at one or more brightness factors (the paper's perturbation).
+    Detector(EvalDetectorArgs),
 }
 
 /// Options of `gazeflow train attention`.
@@ -402,6 +440,25 @@ pub enum BenchCommand {
         #[arg(long, default_value_t = 3)]
         steps: usize,
         /// Examples per training step (the paper's 16).
+        #[arg(long, default_value_t = 16)]
+        batch: usize,
+    },
+    /// Detector: inference time per 848x480 frame for `small` and `tiny` with 3 and 4
+    /// channels (the node's whole path), and one training step of `small` at batch 16.
+    Detector {
+        /// One JSON object per case.
+        #[arg(long)]
+        json: bool,
+        /// Device: flex (CPU) or wgpu (GPU, needs the `wgpu` feature).
+        #[arg(long, default_value = "flex")]
+        backend: String,
+        /// Timed frames per configuration (after one warm-up frame).
+        #[arg(long, default_value_t = 20)]
+        frames: usize,
+        /// Timed training steps (after one warm-up step).
+        #[arg(long, default_value_t = 3)]
+        steps: usize,
+        /// Samples per training step (the paper's 16).
         #[arg(long, default_value_t = 16)]
         batch: usize,
     },

@@ -1,0 +1,196 @@
+//! Labelled frames of a recording as detector samples: one frame in `every`, its brightness
+//! scaled (the paper's perturbation: every RGB value times the factor, clipped to 255), the
+//! attention channel added as [`AttentionChannel`] says (a predicted map is computed from the
+//! perturbed frame, as the car's attention model would see it), the simulator's boxes as
+//! objects, and the whole scaled to fit the detector input (padding comes later, from Mosaic
+//! or the letterbox). Frames without any obstacle are kept: they are the negatives.
+//!
+//! Objects the fit leaves under 2 input pixels a side, or thinner than 1:20, are dropped (the
+//! augmentation's rule); no detector at that input size could find them.
+
+use crate::attention_maps::{AttentionChannel, MapCache, MapPredictor};
+use crate::LearnError;
+use gazeflow_detect::augment::Sample;
+use gazeflow_detect::boxes::BBox;
+use gazeflow_detect::infer::{fit, frame_sample};
+use gazeflow_heatmap::HeatmapParams;
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+
+/// The simulator's obstacle classes by index (`gazeflow_sim::ObstacleClass`: 0 box, 1 car),
+/// the classes every detector here is trained on.
+pub const CLASS_NAMES: [&str; 2] = ["box", "car"];
+
+/// How to read a recording.
+#[derive(Clone, Copy)]
+pub struct ReadOptions<'a> {
+    /// One frame in this many becomes a sample.
+    pub every: usize,
+    /// The attention channel.
+    pub channel: AttentionChannel,
+    /// The attention model, for [`AttentionChannel::Predicted`].
+    pub predictor: Option<&'a MapPredictor>,
+    /// Brightness factor (1 = as recorded).
+    pub brightness: f32,
+    /// The detector input (`[width, height]`) samples are fitted to.
+    pub input: [usize; 2],
+}
+
+/// What one recording gave.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct RecordingStats {
+    /// The file.
+    pub path: String,
+    /// Frames read.
+    pub frames: usize,
+    /// Samples kept.
+    pub samples: usize,
+    /// Objects in them.
+    pub objects: usize,
+    /// Samples without an object.
+    pub empty: usize,
+    /// Attention maps predicted now (the rest came from the cache).
+    pub predicted: usize,
+}
+
+/// Multiplies every value by `factor`, rounding and clipping to 0..255.
+pub fn scale_brightness(px: &mut [u8], factor: f32) {
+    if factor == 1.0 {
+        return;
+    }
+    for v in px {
+        *v = (*v as f32 * factor).round().clamp(0.0, 255.0) as u8;
+    }
+}
+
+/// The samples of `path` (see the module documentation); `on_frame` is called for every frame
+/// read, for progress.
+pub fn read_samples(
+    path: &Path,
+    opts: &ReadOptions,
+    on_frame: &mut dyn FnMut(),
+) -> Result<(Vec<Sample>, RecordingStats), LearnError> {
+    let shown = path.display().to_string();
+    let unusable = |what: String| LearnError::Unusable {
+        path: shown.clone(),
+        what,
+    };
+    let topics = gazeflow_dataset::topics(&gazeflow_record::Recording::open(path)?)?;
+    if topics.labels.is_none() {
+        return Err(unusable(
+            "no */labels topic: detection needs the simulator's boxes (`gazeflow sim record` writes camera/labels)".into(),
+        ));
+    }
+    let predictor = match (opts.channel, opts.predictor) {
+        (AttentionChannel::Predicted, None) => {
+            return Err(unusable(
+                "predicted attention needs an attention model".into(),
+            ))
+        }
+        (AttentionChannel::Predicted, Some(p)) => Some(p),
+        _ => None,
+    };
+    // Maps of the frames as recorded are cached; perturbed frames get fresh ones.
+    let mut cache = predictor
+        .filter(|_| opts.brightness == 1.0)
+        .map(|p| MapCache::open(path, p.hash()));
+    let mut stats = RecordingStats {
+        path: shown.clone(),
+        ..RecordingStats::default()
+    };
+    let mut samples = Vec::new();
+    let mut failure: Option<LearnError> = None;
+    let mut index = 0usize;
+    let every = opts.every.max(1);
+    stats.frames = gazeflow_dataset::for_each_frame(path, HeatmapParams::default(), |mut f| {
+        on_frame();
+        let keep = index.is_multiple_of(every) && failure.is_none();
+        index += 1;
+        if !keep {
+            return;
+        }
+        scale_brightness(&mut f.rgb, opts.brightness);
+        let size = [f.width, f.height];
+        let map: Option<Vec<u8>> = match (opts.channel, predictor, cache.as_mut()) {
+            (AttentionChannel::None, _, _) => None,
+            (AttentionChannel::Recorded, _, _) => Some(std::mem::take(&mut f.attention)),
+            (_, Some(p), Some(c)) => c
+                .get_or_predict(p, f.sequence, f.capture_ns, &f.rgb, size)
+                .map(<[u8]>::to_vec)
+                .map_err(|e| failure = Some(e))
+                .ok(),
+            (_, Some(p), None) => p
+                .predict(&f.rgb, f.width, f.height)
+                .map_err(|e| failure = Some(e))
+                .ok(),
+            _ => None,
+        };
+        if failure.is_some() {
+            return;
+        }
+        let mut s = match frame_sample(&f.rgb, f.width, f.height, f.width * 3, map.as_deref()) {
+            Ok(s) => s,
+            Err(e) => {
+                failure = Some(e.into());
+                return;
+            }
+        };
+        s.objects = f
+            .labels
+            .iter()
+            .map(|d| {
+                let b = BBox {
+                    x0: d.x_px,
+                    y0: d.y_px,
+                    x1: d.x_px + d.width_px,
+                    y1: d.y_px + d.height_px,
+                };
+                (d.class_id as usize, b)
+            })
+            .collect();
+        let s = fit(&s, opts.input);
+        stats.objects += s.objects.len();
+        stats.empty += usize::from(s.objects.is_empty());
+        samples.push(s);
+    })?;
+    if let Some(e) = failure {
+        return Err(e);
+    }
+    if let Some(c) = cache.as_mut() {
+        stats.predicted = c.added();
+        c.save()?;
+    } else if predictor.is_some() {
+        stats.predicted = samples.len();
+    }
+    stats.samples = samples.len();
+    Ok((samples, stats))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn brightness_scales_and_clips() {
+        let mut px = [0u8, 100, 200, 255];
+        scale_brightness(&mut px, 1.85);
+        assert_eq!(px, [0, 185, 255, 255]);
+        let mut px = [0u8, 100, 201, 255];
+        scale_brightness(&mut px, 0.75);
+        assert_eq!(px, [0, 75, 151, 191]);
+    }
+
+    #[test]
+    fn attention_channels_parse_and_say_their_width() {
+        for c in [
+            AttentionChannel::Predicted,
+            AttentionChannel::Recorded,
+            AttentionChannel::None,
+        ] {
+            assert_eq!(c.name().parse::<AttentionChannel>(), Ok(c));
+        }
+        assert_eq!(AttentionChannel::None.channels(), 3);
+        assert_eq!(AttentionChannel::Predicted.channels(), 4);
+        assert!("gaze".parse::<AttentionChannel>().is_err());
+    }
+}

@@ -1,0 +1,53 @@
+//! From recordings to trained and evaluated models, below the commands that drive them and
+//! above the model crates (`gazeflow-attention`, `gazeflow-detect`) and the data set reader
+//! (`gazeflow-dataset`):
+//! - [`attention_maps`]: the detector's attention channel (predicted, recorded or none) and
+//!   the predicted maps cached beside each recording;
+//! - [`detection`]: labelled frames of recordings as detector samples (brightness
+//!   perturbation included, as the paper's experiment needs);
+//! - [`detector_run`]: the detector's training epochs (augmentation, batches, the recipe's
+//!   schedule) and its COCO scores on held-out samples.
+
+pub mod attention_maps;
+pub mod detection;
+pub mod detector_run;
+
+/// Why data could not be read or a model not be run.
+#[derive(Debug, thiserror::Error)]
+pub enum LearnError {
+    /// A file could not be read or written.
+    #[error("{path}: {source}")]
+    Io {
+        /// The file.
+        path: String,
+        /// What the system said.
+        #[source]
+        source: std::io::Error,
+    },
+    /// A recording could not be read as training data.
+    #[error(transparent)]
+    Dataset(#[from] gazeflow_dataset::DatasetError),
+    /// A recording could not be read.
+    #[error(transparent)]
+    Read(#[from] gazeflow_record::ReadError),
+    /// A cache file could not be written.
+    #[error(transparent)]
+    Record(#[from] gazeflow_record::RecordError),
+    /// The attention model could not be loaded.
+    #[error(transparent)]
+    AttentionModel(#[from] gazeflow_attention::checkpoint::CheckpointError),
+    /// The attention model could not run on a frame.
+    #[error(transparent)]
+    Predict(#[from] gazeflow_attention::predict::PredictError),
+    /// The detector could not run on a frame.
+    #[error(transparent)]
+    Infer(#[from] gazeflow_detect::infer::InferError),
+    /// A recording lacks what detection needs.
+    #[error("{path}: {what}")]
+    Unusable {
+        /// The recording.
+        path: String,
+        /// What is missing.
+        what: String,
+    },
+}

@@ -1,0 +1,187 @@
+//! Detector speed: inference per 848x480 frame (pack, letterbox, forward, decode, NMS, back to
+//! frame pixels: the node's path) for `tiny` and `small` with 3 and 4 channels, and one
+//! training step (augmentation included) at batch 16.
+
+use super::percentile;
+use anyhow::{Context, Result};
+use gazeflow_detect::augment::Sample;
+use gazeflow_detect::boxes::BBox;
+use gazeflow_detect::decode::DecodeOptions;
+use gazeflow_detect::infer::{fit, frame_sample, FrameDetector};
+use gazeflow_detect::train::Trainer;
+use gazeflow_detect::{Detector, DetectorConfig};
+use gazeflow_learn::detector_run::{train_epoch, Progress, RunParams};
+use serde::Serialize;
+use std::time::Instant;
+
+const WIDTH: usize = 848;
+const HEIGHT: usize = 480;
+
+#[derive(Serialize)]
+struct Case {
+    case: &'static str,
+    preset: String,
+    channels: usize,
+    backend: String,
+    params: usize,
+    input: String,
+    batch: usize,
+    runs: usize,
+    ms_per_frame: f64,
+    p50_ms: f64,
+    p99_ms: f64,
+    fps: f64,
+}
+
+fn case(
+    case: &'static str,
+    preset: &str,
+    cfg: &DetectorConfig,
+    backend: &str,
+    batch: usize,
+    mut ms: Vec<f64>,
+) -> Case {
+    let runs = ms.len();
+    let per_frame = ms.iter().sum::<f64>() / runs.max(1) as f64 / batch as f64;
+    ms.sort_by(f64::total_cmp);
+    Case {
+        case,
+        preset: preset.into(),
+        channels: cfg.in_channels,
+        backend: backend.into(),
+        params: Detector::new(cfg, &gazeflow_nn::Device::flex()).trainable_params(),
+        input: format!("{}x{}", cfg.input[0], cfg.input[1]),
+        batch,
+        runs,
+        ms_per_frame: per_frame,
+        p50_ms: percentile(&ms, 0.5),
+        p99_ms: percentile(&ms, 0.99),
+        fps: 1e3 / per_frame.max(1e-9),
+    }
+}
+
+/// A frame and map with structure in them, and two objects (content does not change the cost).
+fn frame(channels: usize) -> Sample {
+    let rgb: Vec<u8> = (0..WIDTH * HEIGHT * 3)
+        .map(|i| ((i * 31 + (i / (WIDTH * 3)) * 7) % 251) as u8)
+        .collect();
+    let map: Vec<u8> = (0..WIDTH * HEIGHT).map(|i| (i % 253) as u8).collect();
+    let mut s = frame_sample(
+        &rgb,
+        WIDTH,
+        HEIGHT,
+        WIDTH * 3,
+        (channels == 4).then_some(&map[..]),
+    )
+    .expect("the bench's own frame fits");
+    s.objects = vec![
+        (0, BBox::from_centre(300.0, 300.0, 60.0, 50.0)),
+        (1, BBox::from_centre(600.0, 280.0, 120.0, 80.0)),
+    ];
+    s
+}
+
+/// Entry point of `gazeflow bench detector`.
+pub fn main(json: bool, backend: &str, frames: usize, steps: usize, batch: usize) -> Result<i32> {
+    anyhow::ensure!(
+        frames > 0 && steps > 0 && batch > 0,
+        "--frames, --steps and --batch must be at least 1"
+    );
+    let device = gazeflow_nn::backend::device(backend)?;
+    let mut cases = Vec::new();
+    for preset in ["small", "tiny"] {
+        for channels in [3, 4] {
+            let cfg = DetectorConfig::preset(preset, channels, 2).context("preset")?;
+            let det = FrameDetector::new(
+                Detector::new(&cfg, &device),
+                cfg.clone(),
+                device.clone(),
+                DecodeOptions::INFERENCE,
+            );
+            let f = frame(channels);
+            det.detect(&[&f])?;
+            let mut ms = Vec::with_capacity(frames);
+            for _ in 0..frames {
+                let t = Instant::now();
+                det.detect(&[&f])?;
+                ms.push(t.elapsed().as_secs_f64() * 1e3);
+            }
+            cases.push(case("inference", preset, &cfg, backend, 1, ms));
+        }
+    }
+    for channels in [3, 4] {
+        let cfg = DetectorConfig::small(channels, 2);
+        let pool = vec![fit(&frame(channels), cfg.input); batch * (steps + 1)];
+        let run = RunParams {
+            epochs: 1,
+            batch,
+            seed: 0,
+            augment: Default::default(),
+            recipe: Default::default(),
+        };
+        let mut trainer = Trainer::new(Detector::new(&cfg, &device), &cfg, &run.recipe, &device);
+        let mut ms = Vec::with_capacity(steps);
+        let mut last = Instant::now();
+        let mut progress = Progress::default();
+        train_epoch(
+            &mut trainer,
+            &pool,
+            &cfg,
+            &run,
+            &device,
+            &mut progress,
+            |step, _, _| {
+                if step > 1 {
+                    ms.push(last.elapsed().as_secs_f64() * 1e3);
+                }
+                last = Instant::now();
+            },
+        );
+        cases.push(case("train_step", "small", &cfg, backend, batch, ms));
+    }
+    print(json, backend, &cases)
+}
+
+fn print(json: bool, backend: &str, cases: &[Case]) -> Result<i32> {
+    if json {
+        for c in cases {
+            println!("{}", serde_json::to_string(c)?);
+        }
+        return Ok(0);
+    }
+    println!("detector on {backend}: inference per {WIDTH}x{HEIGHT} frame (pack, letterbox, forward, decode, NMS), training step = Mosaic + forward + backward + SGD + EMA");
+    println!(
+        "{:<11} {:<6} {:>3} {:>10} {:>8} {:>6} {:>5} {:>13} {:>9} {:>9} {:>8}",
+        "case",
+        "preset",
+        "ch",
+        "params",
+        "input",
+        "batch",
+        "runs",
+        "ms_per_frame",
+        "p50_ms",
+        "p99_ms",
+        "fps"
+    );
+    for c in cases {
+        println!(
+            "{:<11} {:<6} {:>3} {:>10} {:>8} {:>6} {:>5} {:>13.1} {:>9.1} {:>9.1} {:>8.2}",
+            c.case,
+            c.preset,
+            c.channels,
+            c.params,
+            c.input,
+            c.batch,
+            c.runs,
+            c.ms_per_frame,
+            c.p50_ms,
+            c.p99_ms,
+            c.fps
+        );
+    }
+    println!(
+        "(train_step: p50_ms/p99_ms per step of the whole batch; ms_per_frame and fps per sample)"
+    );
+    Ok(0)
+}

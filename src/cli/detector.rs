@@ -1,0 +1,112 @@
+//! Options of `gazeflow train detector` and `gazeflow eval detector`.
+
+use std::path::PathBuf;
+
+/// Options of `gazeflow train detector`.
+#[derive(Debug, clap::Args)]
+pub struct TrainDetectorArgs {
+    /// Recordings to train on, with the simulator's boxes (`camera/labels`).
+    #[arg(required = true)]
+    pub recordings: Vec<PathBuf>,
+    /// Held-out recordings for the per-epoch validation mAP (split by recording, never by
+    /// frame); without them the last training recording is held out.
+    #[arg(long, num_args = 1..)]
+    pub val: Vec<PathBuf>,
+    /// Use one frame in N (neighbouring frames are near copies).
+    #[arg(long, default_value_t = 3)]
+    pub every: usize,
+    /// Model: small (CPU, 320x192) or tiny (YOLOv7-tiny at 640x384, the paper-scale model).
+    #[arg(long, default_value = "small")]
+    pub preset: String,
+    /// The 4th input channel: predicted (the attention model run over each frame, the
+    /// paper's Att-YOLOv7), recorded (the heatmap aggregator's map from the recorded gaze) or
+    /// none (the 3-channel YOLOv7 baseline).
+    #[arg(long, default_value = "predicted")]
+    pub attention: String,
+    /// The attention model for `--attention predicted` (its maps are cached beside each
+    /// recording, keyed by the model file's hash).
+    #[arg(long, default_value = "models/attention-small.bpk")]
+    pub attention_model: PathBuf,
+    /// Turn Mosaic off (the paper's ablation).
+    #[arg(long)]
+    pub no_mosaic: bool,
+    /// Passes over the training samples.
+    #[arg(long, default_value_t = 100)]
+    pub epochs: usize,
+    /// Samples per optimiser step.
+    #[arg(long, default_value_t = 16)]
+    pub batch: usize,
+    /// Peak learning rate (SGD, Nesterov 0.937).
+    #[arg(long, default_value_t = 1e-2)]
+    pub lr: f64,
+    /// Weight decay of the convolution weights.
+    #[arg(long, default_value_t = 5e-4)]
+    pub weight_decay: f64,
+    /// Warm-up epochs (linear) before the cosine.
+    #[arg(long, default_value_t = 3.0)]
+    pub warmup_epochs: f64,
+    /// Seed of the initial weights, the order and the augmentation.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Device: flex (CPU) or wgpu (GPU, needs the `wgpu` feature).
+    #[arg(long, default_value = "flex")]
+    pub backend: String,
+    /// The run folder.
+    #[arg(long, default_value = "runs/detector")]
+    pub out: PathBuf,
+    /// Continue the run in `--out` from its last epoch (same data and options).
+    #[arg(long)]
+    pub resume: bool,
+}
+
+/// Options of `gazeflow eval detector`.
+#[derive(Debug, clap::Args)]
+pub struct EvalDetectorArgs {
+    /// The detector checkpoint (`.bpk` with its `.json`).
+    #[arg(long)]
+    pub model: PathBuf,
+    /// Recordings to evaluate on, with the simulator's boxes.
+    #[arg(long, required = true, num_args = 1..)]
+    pub data: Vec<PathBuf>,
+    /// Brightness factors, comma separated (the paper's perturbation: pixel values times the
+    /// factor, clipped).
+    #[arg(long, value_delimiter = ',', default_value = "1")]
+    pub brightness: Vec<f32>,
+    /// The attention channel of a 4-channel model: predicted (the default) or recorded.
+    #[arg(long)]
+    pub attention: Option<String>,
+    /// The attention model for predicted maps (default: models/attention-small.bpk).
+    #[arg(long)]
+    pub attention_model: Option<PathBuf>,
+    /// Use one frame in N.
+    #[arg(long, default_value_t = 1)]
+    pub every: usize,
+    /// Device: flex (CPU) or wgpu.
+    #[arg(long, default_value = "flex")]
+    pub backend: String,
+    /// One JSON object per brightness instead of the table.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Options of `gazeflow experiment brightness`.
+#[derive(Debug, clap::Args)]
+pub struct ExperimentBrightnessArgs {
+    /// ci (minutes, every file, no result), cpu (a 2-core machine, cell by cell over a few
+    /// sessions) or paper (YOLOv7-tiny at 640x384, 300 epochs: a GPU).
+    #[arg(long, default_value = "cpu")]
+    pub scale: String,
+    /// The experiment folder (drives, runs, cells, results); default
+    /// experiments/brightness-SCALE.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Run at most this many cells, then write the results of those done and stop.
+    #[arg(long)]
+    pub cells: Option<usize>,
+    /// The attention model of Att-YOLOv7's predicted maps.
+    #[arg(long, default_value = "models/attention-small.bpk")]
+    pub attention_model: PathBuf,
+    /// Device: flex (CPU) or wgpu.
+    #[arg(long, default_value = "flex")]
+    pub backend: String,
+}

@@ -1,0 +1,6 @@
+//! The detector's commands: `gazeflow train detector` and `gazeflow eval detector`.
+
+mod data;
+pub mod eval;
+mod report;
+pub mod train;

@@ -1,0 +1,147 @@
+//! A detector run's `report.json` and `curves.png`: how it was set up, every epoch's loss,
+//! learning rate and held-out mAP, and the best epoch.
+
+use anyhow::{Context, Result};
+use gazeflow_detect::map::MeanAp;
+use gazeflow_learn::detection::RecordingStats;
+use gazeflow_learn::detector_run::EpochLoss;
+use gazeflow_plot::{Chart, Series};
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+
+/// How the run was set up.
+#[derive(Debug, Clone, Default, Serialize, Deserialize)]
+pub struct Setup {
+    /// Model preset.
+    pub preset: String,
+    /// Attention channel (predicted, recorded, none).
+    pub attention: String,
+    /// The attention model and its hash, for predicted maps.
+    pub attention_model: Option<(String, String)>,
+    /// Mosaic on.
+    pub mosaic: bool,
+    /// Epochs, batch, peak learning rate, seed.
+    pub epochs: usize,
+    /// Samples per step.
+    pub batch: usize,
+    /// Peak learning rate.
+    pub lr: f64,
+    /// Seed.
+    pub seed: u64,
+    /// One frame in this many.
+    pub every: usize,
+    /// Trainable parameters.
+    pub parameters: usize,
+    /// Device.
+    pub backend: String,
+    /// Training recordings.
+    pub train: Vec<RecordingStats>,
+    /// Held-out recordings.
+    pub val: Vec<RecordingStats>,
+}
+
+/// One epoch.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct EpochRow {
+    /// 1-based.
+    pub epoch: usize,
+    /// Mean training loss.
+    pub loss: EpochLoss,
+    /// Learning rate at the epoch's end.
+    pub lr: f64,
+    /// Held-out mAP of the averaged weights.
+    pub val: MeanAp,
+    /// Training samples per second.
+    pub samples_per_s: f64,
+}
+
+/// The whole report.
+#[derive(Debug, Clone, Default, Serialize, Deserialize)]
+pub struct Report {
+    /// Set-up.
+    pub setup: Setup,
+    /// Epochs so far.
+    pub epochs: Vec<EpochRow>,
+    /// The epoch `best.bpk` is from (highest held-out mAP@.5:.95).
+    pub best_epoch: Option<usize>,
+    /// Seconds spent training, over every resumed part.
+    pub train_secs: f64,
+}
+
+impl Report {
+    /// The report of a run folder, if it has one.
+    pub fn load(dir: &Path) -> Option<Self> {
+        let text = std::fs::read_to_string(dir.join("report.json")).ok()?;
+        serde_json::from_str(&text).ok()
+    }
+
+    /// The best epoch's row.
+    pub fn best(&self) -> Option<&EpochRow> {
+        let b = self.best_epoch?;
+        self.epochs.iter().find(|e| e.epoch == b)
+    }
+
+    /// Writes `report.json` and `curves.png` into `dir`.
+    pub fn save(&self, dir: &Path) -> Result<()> {
+        let path = dir.join("report.json");
+        std::fs::write(&path, serde_json::to_string_pretty(self)?)
+            .with_context(|| format!("cannot write {}", path.display()))?;
+        gazeflow_plot::save_png(&self.charts(), 3, (480, 320), &dir.join("curves.png"))?;
+        Ok(())
+    }
+
+    fn charts(&self) -> Vec<Chart> {
+        let series = |name: &str, f: &dyn Fn(&EpochRow) -> f64| Series {
+            name: name.into(),
+            points: self.epochs.iter().map(|e| (e.epoch as f64, f(e))).collect(),
+        };
+        let chart = |title: &str, y: &str, s: Vec<Series>| Chart {
+            title: title.into(),
+            x_label: "epoch".into(),
+            y_label: y.into(),
+            series: s,
+        };
+        vec![
+            chart(
+                "Training loss (per step)",
+                "loss",
+                vec![
+                    series("box (CIoU)", &|e| e.loss.boxes),
+                    series("objectness", &|e| e.loss.objectness),
+                    series("class", &|e| e.loss.classes),
+                ],
+            ),
+            chart(
+                "Held-out mAP (EMA weights)",
+                "mAP",
+                vec![
+                    series("mAP@.5", &|e| e.val.map50),
+                    series("mAP@.5:.95", &|e| e.val.map50_95),
+                ],
+            ),
+            chart("Learning rate", "lr", vec![series("lr", &|e| e.lr)]),
+        ]
+    }
+}
+
+/// The per-class table of a score.
+pub fn table(map: &MeanAp) -> String {
+    let names = gazeflow_learn::detection::CLASS_NAMES;
+    let mut t = String::from("class      objects  mAP@.5  mAP@.5:.95\n");
+    for c in &map.classes {
+        let name = names.get(c.class).copied().unwrap_or("?");
+        t += &format!(
+            "{:<10} {:>7}  {:>6.3}  {:>10.3}\n",
+            format!("{} {name}", c.class),
+            c.objects,
+            c.ap50,
+            c.ap50_95
+        );
+    }
+    let objects: usize = map.classes.iter().map(|c| c.objects).sum();
+    t += &format!(
+        "{:<10} {:>7}  {:>6.3}  {:>10.3}",
+        "all", objects, map.map50, map.map50_95
+    );
+    t
+}

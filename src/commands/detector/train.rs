@@ -1,0 +1,270 @@
+//! `gazeflow train detector`: the paper's recipe over recordings with the simulator's boxes,
+//! with a progress bar, held-out mAP after every epoch, checkpoints that resume, and a report.
+//!
+//! Run folder: `last.bpk` (the averaged weights after the last epoch: what is evaluated and
+//! shipped), `best.bpk` (the epoch with the best held-out mAP@.5:.95), `raw.bpk` and
+//! `optimizer.bpk` (the raw weights and momenta a resumed run needs), `progress.json`,
+//! `report.json` and `curves.png`.
+
+use super::data::{load_sets, Sets};
+use super::report::{table, EpochRow, Report, Setup};
+use crate::cli::TrainDetectorArgs;
+use anyhow::{bail, Context, Result};
+use gazeflow_detect::augment::AugmentParams;
+use gazeflow_detect::checkpoint;
+use gazeflow_detect::train::{learning_rate, TrainParams, Trainer};
+use gazeflow_detect::{Detector, DetectorConfig};
+use gazeflow_learn::attention_maps::AttentionChannel;
+use gazeflow_learn::detector_run::{score, steps_per_epoch, train_epoch, Progress, RunParams};
+use indicatif::{ProgressBar, ProgressStyle};
+use std::path::{Path, PathBuf};
+
+/// Files of a run folder.
+struct RunFiles<'a>(&'a Path);
+
+impl RunFiles<'_> {
+    fn path(&self, name: &str) -> PathBuf {
+        self.0.join(name)
+    }
+}
+
+/// A run's weights, as loaded or freshly made.
+struct Start {
+    trainer: Trainer,
+    cfg: DetectorConfig,
+    progress: Progress,
+    report: Report,
+}
+
+fn run_params(args: &TrainDetectorArgs) -> Result<RunParams> {
+    if args.batch == 0 || args.epochs == 0 || args.every == 0 {
+        bail!("--batch, --epochs and --every must be at least 1");
+    }
+    if !(args.lr > 0.0 && args.lr < 1.0) {
+        bail!("--lr must be in 0..1 (got {})", args.lr);
+    }
+    Ok(RunParams {
+        epochs: args.epochs,
+        batch: args.batch,
+        seed: args.seed,
+        augment: AugmentParams {
+            mosaic: !args.no_mosaic,
+            ..AugmentParams::default()
+        },
+        recipe: TrainParams {
+            lr: args.lr,
+            weight_decay: args.weight_decay,
+            warmup_epochs: args.warmup_epochs,
+            ..TrainParams::default()
+        },
+    })
+}
+
+/// A new run, or the one in `--out` continued.
+fn start(
+    args: &TrainDetectorArgs,
+    channel: AttentionChannel,
+    run: &RunParams,
+    device: &gazeflow_nn::Device,
+) -> Result<Start> {
+    let files = RunFiles(&args.out);
+    if args.resume {
+        let ctx = |what: &str| format!("--resume: no {what} in {}", args.out.display());
+        let (raw, cfg) =
+            checkpoint::load(&files.path("raw.bpk"), device).with_context(|| ctx("raw.bpk"))?;
+        let (ema, _) =
+            checkpoint::load(&files.path("last.bpk"), device).with_context(|| ctx("last.bpk"))?;
+        let text = std::fs::read_to_string(files.path("progress.json"))
+            .with_context(|| ctx("progress.json"))?;
+        let progress: Progress = serde_json::from_str(&text).context("--resume: progress.json")?;
+        let trainer = Trainer::new(raw, &cfg, &run.recipe, device).resume(
+            ema,
+            progress.step,
+            &files.path("optimizer.bpk"),
+        )?;
+        let report = Report::load(&args.out).unwrap_or_default();
+        return Ok(Start {
+            trainer,
+            cfg,
+            progress,
+            report,
+        });
+    }
+    let cfg = DetectorConfig::preset(&args.preset, channel.channels(), 2)
+        .with_context(|| format!("unknown preset `{}` (small, tiny)", args.preset))?;
+    // The same seed gives the same initial weights.
+    device.seed(args.seed);
+    let model = Detector::new(&cfg, device);
+    Ok(Start {
+        trainer: Trainer::new(model, &cfg, &run.recipe, device),
+        cfg,
+        progress: Progress::default(),
+        report: Report::default(),
+    })
+}
+
+fn bar(total: u64, at: u64) -> ProgressBar {
+    let b = ProgressBar::new(total).with_style(
+        ProgressStyle::with_template(
+            "epoch {prefix} [{bar:30}] {pos}/{len} steps  loss {msg}  {per_sec}  ETA {eta}",
+        )
+        .unwrap_or_else(|_| ProgressStyle::default_bar())
+        .progress_chars("=> "),
+    );
+    b.set_position(at);
+    b
+}
+
+/// Runs the command; exit code 0 when the run finished.
+pub fn main(args: &TrainDetectorArgs) -> Result<i32> {
+    let channel: AttentionChannel = args.attention.parse().map_err(anyhow::Error::msg)?;
+    let run = run_params(args)?;
+    let device = gazeflow_nn::backend::device(&args.backend)?;
+    let Start {
+        mut trainer,
+        cfg,
+        mut progress,
+        mut report,
+    } = start(args, channel, &run, &device)?;
+    let sets = load_sets(args, channel, cfg.input, &device)?;
+    let Sets {
+        train,
+        val,
+        predictor_hash,
+        train_stats,
+        val_stats,
+    } = sets;
+    let parameters = trainer.model().trainable_params();
+    eprintln!(
+        "{} training samples ({} objects), {} held out; {} {} ({} parameters, {}x{}, {} channels, attention {}), Mosaic {}, on {}",
+        train.len(),
+        train_stats.iter().map(|s| s.objects).sum::<usize>(),
+        val.len(),
+        args.preset,
+        if cfg.in_channels == 4 { "Att-YOLOv7" } else { "YOLOv7" },
+        parameters,
+        cfg.input[0],
+        cfg.input[1],
+        cfg.in_channels,
+        channel.name(),
+        if run.augment.mosaic { "on" } else { "off" },
+        args.backend
+    );
+    report.setup = Setup {
+        preset: args.preset.clone(),
+        attention: channel.name().into(),
+        attention_model: predictor_hash.map(|h| (args.attention_model.display().to_string(), h)),
+        mosaic: run.augment.mosaic,
+        epochs: run.epochs,
+        batch: run.batch,
+        lr: run.recipe.lr,
+        seed: run.seed,
+        every: args.every,
+        parameters,
+        backend: args.backend.clone(),
+        train: train_stats,
+        val: val_stats,
+    };
+    let spe = steps_per_epoch(train.len(), run.batch);
+    let b = bar((spe * run.epochs) as u64, progress.step as u64);
+    let started = std::time::Instant::now();
+    let mut plain = started;
+    while progress.epochs_done < run.epochs {
+        let epoch_start = std::time::Instant::now();
+        b.set_prefix(format!("{}/{}", progress.epochs_done + 1, run.epochs));
+        let mut smooth = None::<f64>;
+        let loss = train_epoch(
+            &mut trainer,
+            &train,
+            &cfg,
+            &run,
+            &device,
+            &mut progress,
+            |step, total, l| {
+                let s = smooth.map_or(l, |s| 0.9 * s + 0.1 * l);
+                smooth = Some(s);
+                b.set_position(step as u64);
+                b.set_message(format!("{s:.4}"));
+                if b.is_hidden() && plain.elapsed().as_secs() >= 30 {
+                    plain = std::time::Instant::now();
+                    eprintln!("step {step}/{total}  loss {s:.4}");
+                }
+            },
+        );
+        let val_map = score(trainer.ema(), &cfg, &val, run.batch, &device)?;
+        let row = EpochRow {
+            epoch: progress.epochs_done,
+            loss,
+            lr: learning_rate(
+                &run.recipe,
+                progress.step.saturating_sub(1),
+                spe,
+                run.epochs,
+            ),
+            samples_per_s: train.len() as f64 / epoch_start.elapsed().as_secs_f64().max(1e-9),
+            val: val_map,
+        };
+        b.suspend(|| {
+            println!(
+                "epoch {:>3}  loss {:.4} (box {:.4}, obj {:.4}, cls {:.4})  val mAP@.5 {:.3}  mAP@.5:.95 {:.3}  {:.1} samples/s  lr {:.2e}",
+                row.epoch, row.loss.total, row.loss.boxes, row.loss.objectness, row.loss.classes,
+                row.val.map50, row.val.map50_95, row.samples_per_s, row.lr
+            )
+        });
+        save_epoch(
+            &trainer,
+            &cfg,
+            &RunFiles(&args.out),
+            progress,
+            row,
+            &mut report,
+        )?;
+        report.train_secs += epoch_start.elapsed().as_secs_f64();
+        report.save(&args.out)?;
+    }
+    b.finish_and_clear();
+    if let Some(best) = report.best() {
+        println!(
+            "held out, best epoch {} (best.bpk):\n{}",
+            best.epoch,
+            table(&best.val)
+        );
+    }
+    println!(
+        "checkpoints {} (best), {} (last); report {}, curves {}",
+        args.out.join("best.bpk").display(),
+        args.out.join("last.bpk").display(),
+        args.out.join("report.json").display(),
+        args.out.join("curves.png").display()
+    );
+    Ok(0)
+}
+
+/// After each epoch: the averaged and raw weights, the optimiser and progress for `--resume`,
+/// and the best checkpoint by held-out mAP@.5:.95.
+fn save_epoch(
+    trainer: &Trainer,
+    cfg: &DetectorConfig,
+    files: &RunFiles,
+    progress: Progress,
+    row: EpochRow,
+    report: &mut Report,
+) -> Result<()> {
+    checkpoint::save(trainer.ema(), cfg, &files.path("last.bpk"))?;
+    checkpoint::save(&trainer.model(), cfg, &files.path("raw.bpk"))?;
+    trainer.save_optimizer(&files.path("optimizer.bpk"))?;
+    let path = files.path("progress.json");
+    std::fs::write(&path, serde_json::to_string_pretty(&progress)?)
+        .with_context(|| format!("cannot write {}", path.display()))?;
+    let better = report
+        .best()
+        .is_none_or(|b| row.val.map50_95 > b.val.map50_95);
+    let epoch = row.epoch;
+    report.epochs.retain(|e| e.epoch < epoch);
+    report.epochs.push(row);
+    if better {
+        report.best_epoch = Some(epoch);
+        checkpoint::save(trainer.ema(), cfg, &files.path("best.bpk"))?;
+    }
+    Ok(())
+}

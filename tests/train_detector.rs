@@ -1,0 +1,248 @@
+//! `gazeflow train detector` and `gazeflow eval detector` end to end on simulated drives: a
+//! run with predicted attention writes its checkpoints, report and curves and caches the
+//! attention maps beside the recordings; `--resume` continues it; the evaluation scores it per
+//! brightness; the 3-channel baseline trains too; bad input is named.
+
+mod common;
+
+use common::*;
+use std::path::Path;
+use std::time::Duration;
+
+fn record(dir: &TestDir, name: &str, seed: &str) -> String {
+    let file = dir.path.join(name);
+    let f = file.to_str().expect("utf8").to_string();
+    let out = run_with_timeout(
+        gazeflow(
+            &dir.path,
+            &[
+                "sim",
+                "record",
+                &f,
+                "--frames",
+                "48",
+                "--no-scene",
+                "--seed",
+                seed,
+            ],
+        ),
+        Duration::from_secs(120),
+    );
+    assert!(out.status.success(), "{}", text(&out));
+    f
+}
+
+fn cli(dir: &TestDir, args: &[&str]) -> std::process::Output {
+    run_with_timeout(gazeflow(&dir.path, args), Duration::from_secs(900))
+}
+
+fn json(path: &Path) -> serde_json::Value {
+    let text = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    serde_json::from_str(&text).expect("json")
+}
+
+const SMALL: &[&str] = &["--every", "6", "--batch", "4", "--warmup-epochs", "1"];
+
+fn attention_model() -> String {
+    workspace()
+        .join("models/attention-small.bpk")
+        .to_str()
+        .expect("utf8")
+        .to_string()
+}
+
+#[test]
+fn a_run_with_predicted_attention_reports_caches_resumes_and_evaluates() {
+    let dir = TestDir::new("train-detector");
+    let a = record(&dir, "a.mcap", "31");
+    let b = record(&dir, "b.mcap", "32");
+    let out_dir = dir.path.join("run");
+    let run = out_dir.to_str().expect("utf8");
+    let model = attention_model();
+    let mut args = vec![
+        "train",
+        "detector",
+        &a,
+        "--val",
+        &b,
+        "--epochs",
+        "1",
+        "--out",
+        run,
+        "--attention-model",
+        &model,
+    ];
+    args.extend_from_slice(SMALL);
+    let out = cli(&dir, &args);
+    let t = text(&out);
+    assert!(out.status.success(), "{t}");
+    assert!(t.contains("Att-YOLOv7"), "{t}");
+    assert!(t.contains("attention maps predicted and cached"), "{t}");
+    for f in [
+        "last.bpk",
+        "last.json",
+        "best.bpk",
+        "raw.bpk",
+        "optimizer.bpk",
+        "curves.png",
+    ] {
+        assert!(out_dir.join(f).exists(), "{f} missing:\n{t}");
+    }
+    // The maps of both recordings were cached beside them, keyed by the model's hash.
+    let cached: Vec<_> = std::fs::read_dir(&dir.path)
+        .expect("dir")
+        .filter_map(|e| e.ok())
+        .map(|e| e.file_name().to_string_lossy().into_owned())
+        .filter(|n| n.contains(".attention-") && n.ends_with(".mcap"))
+        .collect();
+    assert_eq!(cached.len(), 2, "{cached:?}");
+    let report = json(&out_dir.join("report.json"));
+    assert_eq!(report["epochs"].as_array().map(Vec::len), Some(1));
+    assert_eq!(report["setup"]["attention"], "predicted");
+    let map = report["epochs"][0]["val"]["map50_95"]
+        .as_f64()
+        .expect("map");
+    assert!((0.0..=1.0).contains(&map), "{report}");
+
+    // Resume to 2 epochs: one more row, the cache used (nothing predicted again).
+    let mut args = vec![
+        "train",
+        "detector",
+        &a,
+        "--val",
+        &b,
+        "--epochs",
+        "2",
+        "--out",
+        run,
+        "--resume",
+        "--attention-model",
+        &model,
+    ];
+    args.extend_from_slice(SMALL);
+    let out = cli(&dir, &args);
+    let t = text(&out);
+    assert!(out.status.success(), "{t}");
+    assert!(!t.contains("predicted and cached"), "{t}");
+    let report = json(&out_dir.join("report.json"));
+    let epochs: Vec<u64> = report["epochs"]
+        .as_array()
+        .expect("epochs")
+        .iter()
+        .filter_map(|e| e["epoch"].as_u64())
+        .collect();
+    assert_eq!(epochs, vec![1, 2]);
+
+    // Evaluation per brightness, one JSON object each.
+    let last = out_dir.join("last.bpk");
+    let out = cli(
+        &dir,
+        &[
+            "eval",
+            "detector",
+            "--model",
+            last.to_str().expect("utf8"),
+            "--data",
+            &b,
+            "--brightness",
+            "0.75,1",
+            "--every",
+            "6",
+            "--json",
+            "--attention-model",
+            &model,
+        ],
+    );
+    let t = text(&out);
+    assert!(out.status.success(), "{t}");
+    let rows: Vec<serde_json::Value> = String::from_utf8_lossy(&out.stdout)
+        .lines()
+        .filter_map(|l| serde_json::from_str(l).ok())
+        .collect();
+    assert_eq!(rows.len(), 2, "{t}");
+    assert_eq!(rows[0]["brightness"], 0.75);
+    assert_eq!(rows[1]["attention"], "predicted");
+    assert!(rows.iter().all(|r| r["frames"].as_u64() == Some(8)), "{t}");
+}
+
+#[test]
+fn the_baseline_has_three_channels_and_bad_input_is_named() {
+    let dir = TestDir::new("train-detector-baseline");
+    let a = record(&dir, "a.mcap", "33");
+    let b = record(&dir, "b.mcap", "34");
+    let out_dir = dir.path.join("run");
+    let run = out_dir.to_str().expect("utf8");
+    let mut args = vec![
+        "train",
+        "detector",
+        &a,
+        &b,
+        "--epochs",
+        "1",
+        "--out",
+        run,
+        "--attention",
+        "none",
+        "--no-mosaic",
+    ];
+    args.extend_from_slice(SMALL);
+    let out = cli(&dir, &args);
+    let t = text(&out);
+    assert!(out.status.success(), "{t}");
+    assert!(t.contains("YOLOv7") && !t.contains("Att-YOLOv7"), "{t}");
+    let cfg = json(&out_dir.join("last.json"));
+    assert_eq!(cfg["in_channels"], 3);
+    let report = json(&out_dir.join("report.json"));
+    assert_eq!(report["setup"]["mosaic"], false);
+    // The last recording was held out.
+    assert_eq!(report["setup"]["val"][0]["path"], b.as_str());
+
+    // A 3-channel model cannot take an attention channel.
+    let last = out_dir.join("last.bpk");
+    let out = cli(
+        &dir,
+        &[
+            "eval",
+            "detector",
+            "--model",
+            last.to_str().expect("utf8"),
+            "--data",
+            &b,
+            "--attention",
+            "recorded",
+        ],
+    );
+    assert_eq!(out.status.code(), Some(1), "{}", text(&out));
+    assert!(
+        text(&out).contains("the model takes 3 channels"),
+        "{}",
+        text(&out)
+    );
+    // One recording and no --val: no split by recording is possible.
+    let out = cli(
+        &dir,
+        &["train", "detector", &a, "--attention", "none", "--out", run],
+    );
+    assert_eq!(out.status.code(), Some(1));
+    assert!(text(&out).contains("--val"), "{}", text(&out));
+    // Unknown attention channel, missing attention model.
+    let out = cli(&dir, &["train", "detector", &a, &b, "--attention", "gaze"]);
+    assert!(
+        text(&out).contains("one of predicted, recorded, none"),
+        "{}",
+        text(&out)
+    );
+    let out = cli(
+        &dir,
+        &[
+            "train",
+            "detector",
+            &a,
+            &b,
+            "--attention-model",
+            "/nonexistent/model.bpk",
+        ],
+    );
+    assert_eq!(out.status.code(), Some(1));
+    assert!(text(&out).contains("/nonexistent/model"), "{}", text(&out));
+}
