@@ -228,7 +228,7 @@ pub fn main(json: bool, frames: u64, quality: u8, mbit: u32) -> Result<i32> {
     let ws = gazeflow_graph::resolve::find_workspace(&std::env::current_dir()?)
         .context("run the benchmark from the gazeflow checkout (it builds the node binaries)")?;
     eprintln!("[bench] building release node binaries");
-    let status = Command::new(std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into()))
+    let status = crate::launcher::build::cargo_command()
         .current_dir(&ws)
         .args(crate::launcher::build::NODE_BUILD_ARGS)
         .args(crate::launcher::build::feature_args())

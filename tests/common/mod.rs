@@ -53,7 +53,25 @@ fn nodes_built() {
     static BUILT: std::sync::Once = std::sync::Once::new();
     BUILT.call_once(|| {
         let cargo = std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into());
-        let status = Command::new(cargo)
+        let mut cmd = Command::new(cargo);
+        // As the launcher's `cargo_command` (src/launcher/build.rs): the variables `cargo test`
+        // set for this package would reach ring's build script, which tracks
+        // CARGO_MANIFEST_DIR, and rebuild zenoh's TLS stack on every switch between this build
+        // and a plain one.
+        for (name, _) in std::env::vars_os() {
+            let n = name.to_string_lossy();
+            if n == "CARGO_MANIFEST_DIR"
+                || n == "CARGO_MANIFEST_PATH"
+                || n == "CARGO_CRATE_NAME"
+                || n == "CARGO_PRIMARY_PACKAGE"
+                || n == "CARGO_TARGET_TMPDIR"
+                || n.starts_with("CARGO_PKG_")
+                || n.starts_with("CARGO_BIN_EXE_")
+            {
+                cmd.env_remove(&name);
+            }
+        }
+        let status = cmd
             .current_dir(workspace())
             // The launcher's own arguments (src/launcher/build.rs), so its build finds these
             // binaries fresh; the dev-dependency check in tests/layering.rs keeps them sharing

@@ -28,7 +28,8 @@ pub struct FrameSample {
     pub rgb: Vec<u8>,
     /// Gaze inside this frame, car pixels (the fixations of the metrics).
     pub gaze: Vec<(f32, f32)>,
-    /// The attention target after this frame: mono8, `width * height`.
+    /// The attention target after this frame: mono8, `width * height` (empty when read
+    /// without heatmap parameters).
     pub attention: Vec<u8>,
     /// Obstacle boxes, if recorded.
     pub labels: Vec<Detection>,
@@ -104,6 +105,16 @@ pub fn topics(rec: &Recording) -> Result<Topics, DatasetError> {
 pub fn for_each_frame(
     path: &Path,
     heatmap: HeatmapParams,
+    each: impl FnMut(FrameSample),
+) -> Result<usize, DatasetError> {
+    read_frames(path, Some(heatmap), each)
+}
+
+/// As [`for_each_frame`], with the attention target made only when `heatmap` is given (it is
+/// the costly part of reading; a reader that does not use it leaves `attention` empty).
+pub fn read_frames(
+    path: &Path,
+    heatmap: Option<HeatmapParams>,
     mut each: impl FnMut(FrameSample),
 ) -> Result<usize, DatasetError> {
     let rec = Recording::open(path)?;
@@ -129,18 +140,20 @@ pub fn for_each_frame(
                 let Some((_, mut p)) = pending.pop_first() else {
                     break;
                 };
-                let a = agg.get_or_insert_with(|| Aggregator::new(p.width, p.height, heatmap));
-                if a.width() != p.width || a.height() != p.height {
-                    *a = Aggregator::new(p.width, p.height, heatmap);
-                }
                 // Only gaze inside the frame counts (the projector drops the rest the same way).
                 let (w, h) = (p.width as f32, p.height as f32);
                 p.gaze
                     .retain(|&(x, y)| x >= 0.0 && y >= 0.0 && x < w && y < h);
-                a.update(&p.gaze);
-                let mut map = vec![0u8; p.width * p.height];
-                a.write_mono8(&mut map);
-                p.attention = map;
+                if let Some(heatmap) = heatmap {
+                    let a = agg.get_or_insert_with(|| Aggregator::new(p.width, p.height, heatmap));
+                    if a.width() != p.width || a.height() != p.height {
+                        *a = Aggregator::new(p.width, p.height, heatmap);
+                    }
+                    a.update(&p.gaze);
+                    let mut map = vec![0u8; p.width * p.height];
+                    a.write_mono8(&mut map);
+                    p.attention = map;
+                }
                 count += 1;
                 each(p);
             }

@@ -77,22 +77,33 @@ fn blank(width: usize, height: usize, channels: usize) -> Sample {
     }
 }
 
-/// Bilinear sample of channel `c` at `(x, y)` (pixel centres at +0.5), padding outside.
-fn sample_at(s: &Sample, x: f32, y: f32, c: usize) -> u8 {
-    let (fx, fy) = (x - 0.5, y - 0.5);
-    if fx < -0.5 || fy < -0.5 || fx > s.width as f32 - 0.5 || fy > s.height as f32 - 0.5 {
-        return pad_of(c);
-    }
-    let (x0, y0) = (fx.floor(), fy.floor());
-    let (ax, ay) = (fx - x0, fy - y0);
-    let at = |xi: f32, yi: f32| -> f32 {
-        let xi = (xi.max(0.0) as usize).min(s.width - 1);
-        let yi = (yi.max(0.0) as usize).min(s.height - 1);
-        s.pixels[(yi * s.width + xi) * s.channels + c] as f32
-    };
-    let top = at(x0, y0) * (1.0 - ax) + at(x0 + 1.0, y0) * ax;
-    let bottom = at(x0, y0 + 1.0) * (1.0 - ax) + at(x0 + 1.0, y0 + 1.0) * ax;
-    (top * (1.0 - ay) + bottom * ay).round().clamp(0.0, 255.0) as u8
+/// Where one output column (or row) reads in the source: the two neighbours and the weight of
+/// the second, or `None` outside the source (padding).
+#[derive(Clone, Copy)]
+struct Tap {
+    i0: usize,
+    i1: usize,
+    a: f32,
+}
+
+/// Bilinear taps (pixel centres at +0.5) of outputs `from..to` mapped by `out = src * scale +
+/// offset` into a source of `len` pixels.
+fn taps(from: usize, to: usize, scale: f32, offset: f32, len: usize) -> Vec<Option<Tap>> {
+    (from..to)
+        .map(|d| {
+            let f = (d as f32 + 0.5 - offset) / scale - 0.5;
+            if f < -0.5 || f > len as f32 - 0.5 {
+                return None;
+            }
+            let f0 = f.floor();
+            let idx = |v: f32| (v.max(0.0) as usize).min(len - 1);
+            Some(Tap {
+                i0: idx(f0),
+                i1: idx(f0 + 1.0),
+                a: f - f0,
+            })
+        })
+        .collect()
 }
 
 /// `src` mapped by `out = src * scale + offset` into `dst`, only inside the rectangle
@@ -104,12 +115,34 @@ fn warp_into(dst: &mut Sample, src: &Sample, scale: f32, offset: (f32, f32), rec
     if src.width == 0 || src.height == 0 || scale <= 0.0 {
         return;
     }
-    for y in y0..y1.min(dst.height) {
-        let sy = (y as f32 + 0.5 - offset.1) / scale;
-        for x in x0..x1.min(dst.width) {
-            let sx = (x as f32 + 0.5 - offset.0) / scale;
-            for c in 0..ch {
-                dst.pixels[(y * dst.width + x) * dst.channels + c] = sample_at(src, sx, sy, c);
+    let (x1, y1) = (x1.min(dst.width), y1.min(dst.height));
+    // The warp is separable: columns and rows have their taps computed once.
+    let xs = taps(x0, x1.max(x0), scale, offset.0, src.width);
+    let ys = taps(y0, y1.max(y0), scale, offset.1, src.height);
+    let (sw, sc, dc) = (src.width, src.channels, dst.channels);
+    for (y, ty) in (y0..y1).zip(&ys) {
+        let row = &mut dst.pixels[y * dst.width * dc..(y + 1) * dst.width * dc];
+        for (x, tx) in (x0..x1).zip(&xs) {
+            let out = &mut row[x * dc..x * dc + ch];
+            let (Some(tx), Some(ty)) = (tx, ty) else {
+                for (c, v) in out.iter_mut().enumerate() {
+                    *v = pad_of(c);
+                }
+                continue;
+            };
+            let p = |yi: usize, xi: usize| (yi * sw + xi) * sc;
+            let (p00, p10, p01, p11) = (
+                p(ty.i0, tx.i0),
+                p(ty.i0, tx.i1),
+                p(ty.i1, tx.i0),
+                p(ty.i1, tx.i1),
+            );
+            for (c, v) in out.iter_mut().enumerate() {
+                let px = |o: usize| f32::from(src.pixels[o + c]);
+                let top = px(p00) * (1.0 - tx.a) + px(p10) * tx.a;
+                let bottom = px(p01) * (1.0 - tx.a) + px(p11) * tx.a;
+                // Values are 0..255: adding 0.5 and truncating rounds to nearest.
+                *v = (top * (1.0 - ty.a) + bottom * ty.a + 0.5) as u8;
             }
         }
     }

@@ -102,7 +102,9 @@ pub fn read_samples(
     let mut failure: Option<LearnError> = None;
     let mut index = 0usize;
     let every = opts.every.max(1);
-    stats.frames = gazeflow_dataset::for_each_frame(path, HeatmapParams::default(), |mut f| {
+    // The aggregator's map is made only when it is the channel.
+    let heatmap = (opts.channel == AttentionChannel::Recorded).then(HeatmapParams::default);
+    stats.frames = gazeflow_dataset::read_frames(path, heatmap, |mut f| {
         on_frame();
         let keep = index.is_multiple_of(every) && failure.is_none();
         index += 1;

@@ -71,6 +71,50 @@ pub fn targets(samples: &[Sample], classes: usize) -> Vec<Target> {
         .collect()
 }
 
+/// The augmented samples `chunk` of `pool` (positions `first..` of the epoch), on every core.
+/// Each sample draws from its own generator, seeded by the epoch and its position, so the
+/// result does not depend on how the work is split.
+fn augment_batch(
+    pool: &[Sample],
+    chunk: &[usize],
+    first: usize,
+    epoch_seed: u64,
+    size: [usize; 2],
+    params: &AugmentParams,
+) -> Vec<Sample> {
+    let one = |k: usize, i: usize| {
+        let mut rng =
+            seeded(epoch_seed ^ ((first + k) as u64 + 1).wrapping_mul(0xbf58_476d_1ce4_e5b9));
+        augment(pool, i, size, params, &mut rng)
+    };
+    let threads = std::thread::available_parallelism()
+        .map_or(1, |n| n.get())
+        .min(chunk.len().max(1));
+    if threads <= 1 {
+        return chunk.iter().enumerate().map(|(k, &i)| one(k, i)).collect();
+    }
+    let per = chunk.len().div_ceil(threads);
+    std::thread::scope(|scope| {
+        let handles: Vec<_> = chunk
+            .chunks(per)
+            .enumerate()
+            .map(|(t, part)| {
+                let one = &one;
+                scope.spawn(move || {
+                    part.iter()
+                        .enumerate()
+                        .map(|(k, &i)| one(t * per + k, i))
+                        .collect::<Vec<_>>()
+                })
+            })
+            .collect();
+        handles
+            .into_iter()
+            .flat_map(|h| h.join().unwrap_or_else(|e| std::panic::resume_unwind(e)))
+            .collect()
+    })
+}
+
 /// One epoch over `pool`: `each_step(step, total_steps, loss)` after every step. Returns the
 /// mean loss; `progress` moves on by the epoch and its steps.
 pub fn train_epoch(
@@ -90,12 +134,11 @@ pub fn train_epoch(
     for i in (1..order.len()).rev() {
         order.swap(i, below(&mut rng, i + 1));
     }
+    let epoch_seed = run.seed ^ (epoch as u64 + 1).wrapping_mul(0x9e37_79b9_7f4a_7c15);
     let mut sum = EpochLoss::default();
-    for chunk in order.chunks(run.batch.max(1)) {
-        let samples: Vec<Sample> = chunk
-            .iter()
-            .map(|&i| augment(pool, i, cfg.input, &run.augment, &mut rng))
-            .collect();
+    for (b, chunk) in order.chunks(run.batch.max(1)).enumerate() {
+        let first = b * run.batch.max(1);
+        let samples = augment_batch(pool, chunk, first, epoch_seed, cfg.input, &run.augment);
         let refs: Vec<&Sample> = samples.iter().collect();
         let x = batch(&refs, device);
         let lr = learning_rate(&run.recipe, progress.step, spe, run.epochs);
