@@ -8,29 +8,6 @@ use common::*;
 use std::path::Path;
 use std::time::Duration;
 
-fn record(dir: &TestDir, name: &str, seed: &str, frames: &str) -> String {
-    let file = dir.path.join(name);
-    let f = file.to_str().expect("utf8").to_string();
-    let out = run_with_timeout(
-        gazeflow(
-            &dir.path,
-            &[
-                "sim",
-                "record",
-                &f,
-                "--frames",
-                frames,
-                "--no-scene",
-                "--seed",
-                seed,
-            ],
-        ),
-        Duration::from_secs(120),
-    );
-    assert!(out.status.success(), "{}", text(&out));
-    f
-}
-
 fn train(dir: &TestDir, args: &[&str]) -> std::process::Output {
     let mut all = vec!["train", "attention"];
     all.extend_from_slice(args);
@@ -56,8 +33,8 @@ const SMALL: &[&str] = &[
 #[test]
 fn a_run_reports_resumes_and_its_checkpoint_loads() {
     let dir = TestDir::new("train-attention");
-    let a = record(&dir, "a.mcap", "21", "60");
-    let b = record(&dir, "b.mcap", "22", "60");
+    let a = sim_drive(&dir, "a.mcap", "21", "60");
+    let b = sim_drive(&dir, "b.mcap", "22", "60");
     let run = dir.path.join("run");
     let run_s = run.to_str().expect("utf8");
     let mut args = vec![
@@ -202,7 +179,7 @@ fn a_run_reports_resumes_and_its_checkpoint_loads() {
 #[test]
 fn a_split_by_time_keeps_a_gap_and_bad_input_is_named() {
     let dir = TestDir::new("train-split");
-    let a = record(&dir, "a.mcap", "23", "120");
+    let a = sim_drive(&dir, "a.mcap", "23", "120");
     let run = dir.path.join("run");
     let mut args = vec![
         a.as_str(),

@@ -9,29 +9,6 @@ use common::*;
 use std::path::Path;
 use std::time::Duration;
 
-fn record(dir: &TestDir, name: &str, seed: &str) -> String {
-    let file = dir.path.join(name);
-    let f = file.to_str().expect("utf8").to_string();
-    let out = run_with_timeout(
-        gazeflow(
-            &dir.path,
-            &[
-                "sim",
-                "record",
-                &f,
-                "--frames",
-                "48",
-                "--no-scene",
-                "--seed",
-                seed,
-            ],
-        ),
-        Duration::from_secs(120),
-    );
-    assert!(out.status.success(), "{}", text(&out));
-    f
-}
-
 fn cli(dir: &TestDir, args: &[&str]) -> std::process::Output {
     run_with_timeout(gazeflow(&dir.path, args), Duration::from_secs(900))
 }
@@ -54,8 +31,8 @@ fn attention_model() -> String {
 #[test]
 fn a_run_with_predicted_attention_reports_caches_resumes_and_evaluates() {
     let dir = TestDir::new("train-detector");
-    let a = record(&dir, "a.mcap", "31");
-    let b = record(&dir, "b.mcap", "32");
+    let a = sim_drive(&dir, "a.mcap", "31", "48");
+    let b = sim_drive(&dir, "b.mcap", "32", "48");
     let out_dir = dir.path.join("run");
     let run = out_dir.to_str().expect("utf8");
     let model = attention_model();
@@ -168,8 +145,8 @@ fn a_run_with_predicted_attention_reports_caches_resumes_and_evaluates() {
 #[test]
 fn the_baseline_has_three_channels_and_bad_input_is_named() {
     let dir = TestDir::new("train-detector-baseline");
-    let a = record(&dir, "a.mcap", "33");
-    let b = record(&dir, "b.mcap", "34");
+    let a = sim_drive(&dir, "a.mcap", "33", "48");
+    let b = sim_drive(&dir, "b.mcap", "34", "48");
     let out_dir = dir.path.join("run");
     let run = out_dir.to_str().expect("utf8");
     let mut args = vec![

@@ -1,31 +1,15 @@
 //! Attention model speed: inference per 848x480 frame (preprocess, forward, map back to the
 //! frame) for each configuration, and one training step at batch 16, on the chosen backend.
 
-use super::percentile;
+use super::{print_model_cases, ModelCase};
 use anyhow::{Context, Result};
 use gazeflow_attention::predict::Predictor;
 use gazeflow_attention::train::{Example, TrainParams, Trainer};
 use gazeflow_attention::{backend, AttentionModel, ModelConfig};
-use serde::Serialize;
 use std::time::Instant;
 
 const WIDTH: usize = 848;
 const HEIGHT: usize = 480;
-
-#[derive(Serialize)]
-struct Case {
-    case: &'static str,
-    preset: String,
-    backend: String,
-    params: usize,
-    input: String,
-    batch: usize,
-    runs: usize,
-    ms_per_frame: f64,
-    p50_ms: f64,
-    p99_ms: f64,
-    fps: f64,
-}
 
 /// A frame with structure in it (content does not change the cost).
 fn frame() -> Vec<u8> {
@@ -40,26 +24,12 @@ fn case(
     backend: &str,
     cfg: &ModelConfig,
     batch: usize,
-    mut ms: Vec<f64>,
-) -> Case {
-    let runs = ms.len();
-    let mean = ms.iter().sum::<f64>() / runs.max(1) as f64;
-    ms.sort_by(f64::total_cmp);
+    ms: Vec<f64>,
+) -> ModelCase {
     let plan = cfg.input.plan(WIDTH, HEIGHT);
-    let per_frame = mean / batch as f64;
-    Case {
-        case,
-        preset: preset.into(),
-        backend: backend.into(),
-        params: AttentionModel::new(cfg, &gazeflow_attention::Device::flex()).trainable_params(),
-        input: format!("{}x{}", plan.padded.0, plan.padded.1),
-        batch,
-        runs,
-        ms_per_frame: per_frame,
-        p50_ms: percentile(&ms, 0.5),
-        p99_ms: percentile(&ms, 0.99),
-        fps: 1e3 / per_frame.max(1e-9),
-    }
+    let params = AttentionModel::new(cfg, &gazeflow_attention::Device::flex()).trainable_params();
+    let input = format!("{}x{}", plan.padded.0, plan.padded.1);
+    ModelCase::timed((case, preset, None), (backend, params, input), batch, ms)
 }
 
 /// Entry point of `gazeflow bench attention`.
@@ -130,41 +100,7 @@ pub fn main(
             ms,
         ));
     }
-    if json {
-        for c in &cases {
-            println!("{}", serde_json::to_string(c)?);
-        }
-    } else {
-        println!("attention model on {backend_name}: inference per {WIDTH}x{HEIGHT} frame (crop, scale, forward, map back), training step = forward + backward + AdamW");
-        println!(
-            "{:<11} {:<9} {:>11} {:>8} {:>6} {:>5} {:>13} {:>9} {:>9} {:>8}",
-            "case",
-            "preset",
-            "params",
-            "input",
-            "batch",
-            "runs",
-            "ms_per_frame",
-            "p50_ms",
-            "p99_ms",
-            "fps"
-        );
-        for c in &cases {
-            println!(
-                "{:<11} {:<9} {:>11} {:>8} {:>6} {:>5} {:>13.1} {:>9.1} {:>9.1} {:>8.2}",
-                c.case,
-                c.preset,
-                c.params,
-                c.input,
-                c.batch,
-                c.runs,
-                c.ms_per_frame,
-                c.p50_ms,
-                c.p99_ms,
-                c.fps
-            );
-        }
-        println!("(train_step: p50_ms/p99_ms per step of the whole batch; ms_per_frame and fps per example)");
-    }
+    let title = format!("attention model on {backend_name}: inference per {WIDTH}x{HEIGHT} frame (crop, scale, forward, map back), training step = forward + backward + AdamW");
+    print_model_cases(json, &title, &cases)?;
     Ok(0)
 }

@@ -2,7 +2,7 @@
 //! frame pixels: the node's path) for `tiny` and `small` with 3 and 4 channels, and one
 //! training step (augmentation included) at batch 16.
 
-use super::percentile;
+use super::{print_model_cases, ModelCase};
 use anyhow::{Context, Result};
 use gazeflow_detect::augment::Sample;
 use gazeflow_detect::boxes::BBox;
@@ -11,27 +11,10 @@ use gazeflow_detect::infer::{fit, frame_sample, FrameDetector};
 use gazeflow_detect::train::Trainer;
 use gazeflow_detect::{Detector, DetectorConfig};
 use gazeflow_learn::detector_run::{train_epoch, Progress, RunParams};
-use serde::Serialize;
 use std::time::Instant;
 
 const WIDTH: usize = 848;
 const HEIGHT: usize = 480;
-
-#[derive(Serialize)]
-struct Case {
-    case: &'static str,
-    preset: String,
-    channels: usize,
-    backend: String,
-    params: usize,
-    input: String,
-    batch: usize,
-    runs: usize,
-    ms_per_frame: f64,
-    p50_ms: f64,
-    p99_ms: f64,
-    fps: f64,
-}
 
 fn case(
     case: &'static str,
@@ -39,25 +22,16 @@ fn case(
     cfg: &DetectorConfig,
     backend: &str,
     batch: usize,
-    mut ms: Vec<f64>,
-) -> Case {
-    let runs = ms.len();
-    let per_frame = ms.iter().sum::<f64>() / runs.max(1) as f64 / batch as f64;
-    ms.sort_by(f64::total_cmp);
-    Case {
-        case,
-        preset: preset.into(),
-        channels: cfg.in_channels,
-        backend: backend.into(),
-        params: Detector::new(cfg, &gazeflow_nn::Device::flex()).trainable_params(),
-        input: format!("{}x{}", cfg.input[0], cfg.input[1]),
+    ms: Vec<f64>,
+) -> ModelCase {
+    let params = Detector::new(cfg, &gazeflow_nn::Device::flex()).trainable_params();
+    let input = format!("{}x{}", cfg.input[0], cfg.input[1]);
+    ModelCase::timed(
+        (case, preset, Some(cfg.in_channels)),
+        (backend, params, input),
         batch,
-        runs,
-        ms_per_frame: per_frame,
-        p50_ms: percentile(&ms, 0.5),
-        p99_ms: percentile(&ms, 0.99),
-        fps: 1e3 / per_frame.max(1e-9),
-    }
+        ms,
+    )
 }
 
 /// A frame and map with structure in them, and two objects (content does not change the cost).
@@ -139,49 +113,7 @@ pub fn main(json: bool, backend: &str, frames: usize, steps: usize, batch: usize
         );
         cases.push(case("train_step", "small", &cfg, backend, batch, ms));
     }
-    print(json, backend, &cases)
-}
-
-fn print(json: bool, backend: &str, cases: &[Case]) -> Result<i32> {
-    if json {
-        for c in cases {
-            println!("{}", serde_json::to_string(c)?);
-        }
-        return Ok(0);
-    }
-    println!("detector on {backend}: inference per {WIDTH}x{HEIGHT} frame (pack, letterbox, forward, decode, NMS), training step = Mosaic + forward + backward + SGD + EMA");
-    println!(
-        "{:<11} {:<6} {:>3} {:>10} {:>8} {:>6} {:>5} {:>13} {:>9} {:>9} {:>8}",
-        "case",
-        "preset",
-        "ch",
-        "params",
-        "input",
-        "batch",
-        "runs",
-        "ms_per_frame",
-        "p50_ms",
-        "p99_ms",
-        "fps"
-    );
-    for c in cases {
-        println!(
-            "{:<11} {:<6} {:>3} {:>10} {:>8} {:>6} {:>5} {:>13.1} {:>9.1} {:>9.1} {:>8.2}",
-            c.case,
-            c.preset,
-            c.channels,
-            c.params,
-            c.input,
-            c.batch,
-            c.runs,
-            c.ms_per_frame,
-            c.p50_ms,
-            c.p99_ms,
-            c.fps
-        );
-    }
-    println!(
-        "(train_step: p50_ms/p99_ms per step of the whole batch; ms_per_frame and fps per sample)"
-    );
+    let title = format!("detector on {backend}: inference per {WIDTH}x{HEIGHT} frame (pack, letterbox, forward, decode, NMS), training step = Mosaic + forward + backward + SGD + EMA");
+    print_model_cases(json, &title, &cases)?;
     Ok(0)
 }

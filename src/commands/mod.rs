@@ -9,6 +9,7 @@ mod mcap;
 mod metrics;
 mod replay;
 mod run;
+mod run_report;
 mod train_attention;
 
 use crate::cli::{

@@ -273,3 +273,28 @@ pub fn summary_row<'a>(text: &'a str, id: &str) -> Vec<&'a str> {
         .find(|w| w.first() == Some(&id))
         .unwrap_or_default()
 }
+
+/// `gazeflow sim record DIR/NAME --frames FRAMES --no-scene --seed SEED`: a labelled drive for
+/// the training tests; its path.
+pub fn sim_drive(dir: &TestDir, name: &str, seed: &str, frames: &str) -> String {
+    let file = dir.path.join(name);
+    let f = file.to_str().expect("utf8").to_string();
+    let out = run_with_timeout(
+        gazeflow(
+            &dir.path,
+            &[
+                "sim",
+                "record",
+                &f,
+                "--frames",
+                frames,
+                "--no-scene",
+                "--seed",
+                seed,
+            ],
+        ),
+        Duration::from_secs(120),
+    );
+    assert!(out.status.success(), "{}", text(&out));
+    f
+}

@@ -67,45 +67,34 @@ impl Stats {
     }
 }
 
-/// The frame's pixels, packed, if it is an rgb8 frame.
-fn frame_of(msg: &InputMessage) -> Result<Frame, String> {
+/// The image's pixels without row padding, if it is `encoding`; `(width, height, pixels)`.
+fn packed(msg: &InputMessage, encoding: PixelEncoding) -> Result<(usize, usize, Vec<u8>), String> {
     let (info, px) = msg.image().map_err(|e| e.to_string())?;
-    if info.encoding != PixelEncoding::Rgb8 {
-        return Err(format!("{}, not rgb8", info.encoding.name()));
+    if info.encoding != encoding {
+        return Err(format!("{}, not {}", info.encoding.name(), encoding.name()));
     }
     let (w, h, stride) = (
         info.width as usize,
         info.height as usize,
         info.stride as usize,
     );
-    let mut rgb = Vec::with_capacity(w * h * 3);
+    let row = w * encoding.bytes_per_pixel();
+    let mut out = Vec::with_capacity(row * h);
     for y in 0..h {
-        rgb.extend_from_slice(&px[y * stride..y * stride + w * 3]);
+        out.extend_from_slice(&px[y * stride..y * stride + row]);
     }
-    Ok(Frame {
-        rgb,
-        width: w,
-        height: h,
-        lineage: msg.lineage(),
-    })
+    Ok((w, h, out))
 }
 
-/// The map's pixels, packed, if it is a mono8 map.
-fn map_of(msg: &InputMessage) -> Result<(usize, usize, Vec<u8>), String> {
-    let (info, px) = msg.image().map_err(|e| e.to_string())?;
-    if info.encoding != PixelEncoding::Mono8 {
-        return Err(format!("{}, not mono8", info.encoding.name()));
-    }
-    let (w, h, stride) = (
-        info.width as usize,
-        info.height as usize,
-        info.stride as usize,
-    );
-    let mut map = Vec::with_capacity(w * h);
-    for y in 0..h {
-        map.extend_from_slice(&px[y * stride..y * stride + w]);
-    }
-    Ok((w, h, map))
+/// The frame's pixels, packed, if it is an rgb8 frame.
+fn frame_of(msg: &InputMessage) -> Result<Frame, String> {
+    let (width, height, rgb) = packed(msg, PixelEncoding::Rgb8)?;
+    Ok(Frame {
+        rgb,
+        width,
+        height,
+        lineage: msg.lineage(),
+    })
 }
 
 fn to_message(d: &Found) -> Detection {
@@ -183,7 +172,7 @@ fn take(
             }
         }
     } else if four {
-        match map_of(msg) {
+        match packed(msg, PixelEncoding::Mono8) {
             Ok((_, _, map)) => pairing.map(seq, map),
             Err(e) => {
                 stats.rejected += 1;

@@ -1,7 +1,7 @@
 //! A detector run's `report.json` and `curves.png`: how it was set up, every epoch's loss,
 //! learning rate and held-out mAP, and the best epoch.
 
-use anyhow::{Context, Result};
+use anyhow::Result;
 use gazeflow_detect::map::MeanAp;
 use gazeflow_learn::detection::RecordingStats;
 use gazeflow_learn::detector_run::EpochLoss;
@@ -83,11 +83,7 @@ impl Report {
 
     /// Writes `report.json` and `curves.png` into `dir`.
     pub fn save(&self, dir: &Path) -> Result<()> {
-        let path = dir.join("report.json");
-        std::fs::write(&path, serde_json::to_string_pretty(self)?)
-            .with_context(|| format!("cannot write {}", path.display()))?;
-        gazeflow_plot::save_png(&self.charts(), 3, (480, 320), &dir.join("curves.png"))?;
-        Ok(())
+        crate::commands::run_report::save(dir, self, &self.charts(), 3)
     }
 
     fn charts(&self) -> Vec<Chart> {

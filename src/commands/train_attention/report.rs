@@ -3,7 +3,7 @@
 
 use super::data::Source;
 use crate::cli::TrainAttentionArgs;
-use anyhow::{Context, Result};
+use anyhow::Result;
 use gazeflow_attention::train::{EpochReport, Validation};
 use gazeflow_attention::ModelConfig;
 use gazeflow_plot::{Chart, Series};
@@ -57,11 +57,7 @@ impl Report {
 
     /// Writes `DIR/report.json` and `DIR/curves.png`.
     pub fn save(&self, dir: &Path) -> Result<()> {
-        let path = dir.join("report.json");
-        std::fs::write(&path, serde_json::to_string_pretty(self)?)
-            .with_context(|| format!("cannot write {}", path.display()))?;
-        gazeflow_plot::save_png(&self.charts(), 2, (560, 360), &dir.join("curves.png"))?;
-        Ok(())
+        crate::commands::run_report::save(dir, self, &self.charts(), 2)
     }
 
     fn charts(&self) -> Vec<Chart> {
