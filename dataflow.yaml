@@ -9,7 +9,9 @@
 # per car frame the gaze in car pixels; the heatmap aggregator turns that into attention maps.
 # Beside it, attention-inference predicts the map from the car frame alone with the shipped
 # small model (models/attention-small.bpk, trained on simulator drives: models/README.md); on a
-# CPU it runs slower than the camera and skips to the newest frame.
+# CPU it runs slower than the camera and skips to the newest frame. The detector finds the
+# track's boxes and cars with the shipped small Att-YOLOv7 (models/detector-small.bpk): each
+# frame together with the attention map predicted for that same frame, paired by lineage.
 # The logger records the drive to recordings/<UTC time>.mcap (open it in Foxglove, or
 # `gazeflow mcap info FILE`), with the simulator's exact gaze (`gaze_truth`) beside the
 # projected one for checking.
@@ -56,6 +58,16 @@ nodes:
       # newest frame wins; JPEG when the model runs on the workstation (Wi-Fi)
       frame: {source: camera/frame, queue_size: 2, policy: drop_oldest, codec: jpeg, quality: 90}
 
+  - id: detector
+    path: detector                  # obstacles, with the predicted map as a 4th channel
+    params:
+      model: models/detector-small.bpk
+    env:
+      RAYON_NUM_THREADS: "1"
+    inputs:
+      frame: {source: camera/frame, queue_size: 8}       # frames wait here for their maps
+      attention: {source: attention/attention, queue_size: 4}
+
   - id: check
     path: frame-check
     inputs:
@@ -79,3 +91,4 @@ nodes:
       expert: camera/expert
       attention: heatmap/attention
       predicted: {source: attention/attention, codec: png}   # lossless mono8 map, when remote
+      detections: detector/detections   # Foxglove image annotations over camera/frame

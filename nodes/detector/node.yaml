@@ -10,7 +10,7 @@ inputs:
 outputs:
   detections: {type: detections, doc: "boxes in frame pixels with class (0 box, 1 car) and score; one list per processed frame (empty when nothing is found), with the frame's lineage"}
 params:
-  model: {type: string, doc: "checkpoint NAME.bpk with NAME.json beside it, as `gazeflow train detector` writes"}
+  model: {type: string, doc: "checkpoint NAME.bpk with NAME.json beside it, as `gazeflow train detector` writes, or a reference (WongKinYiu/yolov7) state_dict as NAME.safetensors with the same NAME.json"}
   backend: {type: string, values: [flex, wgpu], default: flex, doc: "flex (CPU) or wgpu (GPU; built with GAZEFLOW_FEATURES=gazeflow-attention/wgpu)"}
   score_threshold: {type: float, default: 0.25, doc: "boxes scoring below this are dropped"}
   iou_threshold: {type: float, default: 0.45, doc: "non-maximum suppression: a box overlapping a better one of its class by more than this is dropped"}

@@ -118,26 +118,14 @@ impl Runner {
     /// Detects in `frame` (with `map` for a 4-channel model) and publishes the list.
     fn process(&mut self, frame: &Frame, map: Option<&[u8]>) -> Result<()> {
         let t = Instant::now();
-        let sample = match frame_sample(&frame.rgb, frame.width, frame.height, frame.width * 3, map)
-        {
-            Ok(s) => s,
-            Err(e) => {
-                self.stats.rejected += 1;
-                eprintln!(
-                    "detector: frame {} rejected: {e}",
-                    frame.lineage.source_sequence
-                );
-                return Ok(());
-            }
-        };
-        let found = match self.detector.detect(&[&sample]) {
+        let found = frame_sample(&frame.rgb, frame.width, frame.height, frame.width * 3, map)
+            .and_then(|sample| self.detector.detect(&[&sample]));
+        let found = match found {
             Ok(mut f) => f.pop().unwrap_or_default(),
             Err(e) => {
                 self.stats.rejected += 1;
-                eprintln!(
-                    "detector: frame {} rejected: {e}",
-                    frame.lineage.source_sequence
-                );
+                let seq = frame.lineage.source_sequence;
+                eprintln!("detector: frame {seq} rejected: {e}");
                 return Ok(());
             }
         };

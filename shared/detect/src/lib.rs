@@ -10,7 +10,7 @@
 //! - [`boxes`]: boxes, IoU and CIoU; [`decode`]: head outputs → scored boxes → class-wise NMS
 //!   → frame pixels; [`map`]: COCO-style mAP@.5 and mAP@.5:.95; [`infer`]: frames (and
 //!   their attention maps) to detections in frame pixels, for validation, evaluation and the
-//!   node.
+//!   node; [`import`]: weights in the reference implementation's names (safetensors).
 //! - [`augment`]: Mosaic, affine, flip and HSV, every channel moved together.
 //! - [`assign`], [`loss`] and [`train`]: the reference's simple target assignment, CIoU +
 //!   BCE loss, and one SGD step of the paper's recipe with an EMA of the weights.
@@ -22,6 +22,7 @@ pub mod boxes;
 pub mod checkpoint;
 pub mod config;
 pub mod decode;
+pub mod import;
 pub mod infer;
 pub mod loss;
 pub mod map;
