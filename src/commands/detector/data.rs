@@ -58,8 +58,10 @@ pub fn read_all(
             .with_context(|| format!("cannot read detection data from {}", path.display()))?;
         if st.predicted > 0 {
             spinner.suspend(|| {
+                // Only maps of frames as recorded are cached; perturbed frames get fresh ones.
+                let cached = if opts.brightness == 1.0 { " and cached" } else { "" };
                 eprintln!(
-                    "{}: {} attention maps predicted and cached",
+                    "{}: {} attention maps predicted{cached}",
                     path.display(),
                     st.predicted
                 )
