@@ -62,6 +62,7 @@ nodes:
     path: detector                  # obstacles, with the predicted map as a 4th channel
     params:
       model: models/detector-small.bpk
+      attention_wait_ms: 1500   # a debug build's attention model on one core takes up to ~800 ms
     env:
       RAYON_NUM_THREADS: "1"
     inputs:

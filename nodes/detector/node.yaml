@@ -14,5 +14,5 @@ params:
   backend: {type: string, values: [flex, wgpu], default: flex, doc: "flex (CPU) or wgpu (GPU; built with GAZEFLOW_FEATURES=gazeflow-attention/wgpu)"}
   score_threshold: {type: float, default: 0.25, doc: "boxes scoring below this are dropped"}
   iou_threshold: {type: float, default: 0.45, doc: "non-maximum suppression: a box overlapping a better one of its class by more than this is dropped"}
-  attention_wait_ms: {type: float, default: 500.0, doc: "how long a frame waits for its attention map before it is skipped"}
+  attention_wait_ms: {type: float, default: 1000.0, doc: "how long a frame waits for its attention map before it is skipped"}
   report_secs: {type: float, default: 10.0, doc: "seconds between rate and latency lines in the log (0 = only at the end)"}

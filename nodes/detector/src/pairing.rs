@@ -7,7 +7,7 @@ use std::collections::BTreeMap;
 use std::time::{Duration, Instant};
 
 /// At most this many frames or maps wait (a map input that stalls cannot grow memory).
-pub const MAX_PENDING: usize = 32;
+pub const MAX_PENDING: usize = 64;
 
 /// What pairing dropped.
 #[derive(Debug, Default, Clone, Copy, PartialEq, Eq)]
