@@ -59,7 +59,11 @@ pub fn read_all(
         if st.predicted > 0 {
             spinner.suspend(|| {
                 // Only maps of frames as recorded are cached; perturbed frames get fresh ones.
-                let cached = if opts.brightness == 1.0 { " and cached" } else { "" };
+                let cached = if opts.brightness == 1.0 {
+                    " and cached"
+                } else {
+                    ""
+                };
                 eprintln!(
                     "{}: {} attention maps predicted{cached}",
                     path.display(),
