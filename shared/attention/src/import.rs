@@ -11,40 +11,8 @@
 
 use crate::model::AttentionModel;
 use crate::unetpp::NODES;
-use burn::store::{BurnToPyTorchAdapter, ModuleSnapshot, PyTorchToBurnAdapter, SafetensorsStore};
+pub use gazeflow_nn::pytorch::{ImportError, ImportReport};
 use std::path::Path;
-
-/// What an import matched.
-#[derive(Debug, Clone, PartialEq, Eq)]
-pub struct ImportReport {
-    /// Tensors loaded.
-    pub applied: usize,
-    /// Tensors in the file the model has no place for (e.g. `num_batches_tracked`).
-    pub unused: Vec<String>,
-}
-
-/// Why weights could not be moved.
-#[derive(Debug, thiserror::Error)]
-pub enum ImportError {
-    /// The file could not be read or written, or a tensor did not fit.
-    #[error("{path}: {reason}")]
-    Store {
-        /// The file.
-        path: String,
-        /// What went wrong.
-        reason: String,
-    },
-    /// The file lacks tensors the model needs (another architecture or encoder).
-    #[error("{path}: {count} tensors missing for this model configuration, e.g. {first}")]
-    Missing {
-        /// The file.
-        path: String,
-        /// How many.
-        count: usize,
-        /// The first missing one (our name).
-        first: String,
-    },
-}
 
 /// (smp pattern, our replacement) pairs, applied in order when reading.
 fn smp_to_ours() -> Vec<(String, String)> {
@@ -103,48 +71,10 @@ fn ours_to_smp() -> Vec<(String, String)> {
 /// Loads an smp `state_dict` saved as safetensors into `model` (which must have the same
 /// configuration).
 pub fn load_smp(model: &mut AttentionModel, path: &Path) -> Result<ImportReport, ImportError> {
-    let name = path.display().to_string();
-    let mut store = SafetensorsStore::from_file(path)
-        .with_from_adapter(PyTorchToBurnAdapter)
-        .allow_partial(true);
-    for (a, b) in smp_to_ours() {
-        store = store.with_key_remapping(&a, &b);
-    }
-    let res = model
-        .load_from(&mut store)
-        .map_err(|e| ImportError::Store {
-            path: name.clone(),
-            reason: e.to_string(),
-        })?;
-    if let Some(e) = res.errors.first() {
-        return Err(ImportError::Store {
-            path: name,
-            reason: format!("{e:?}"),
-        });
-    }
-    if let Some(first) = res.missing.first() {
-        return Err(ImportError::Missing {
-            path: name,
-            count: res.missing.len(),
-            first: format!("{first:?}"),
-        });
-    }
-    Ok(ImportReport {
-        applied: res.applied.len(),
-        unused: res.unused.iter().map(|u| u.to_string()).collect(),
-    })
+    gazeflow_nn::pytorch::load(model, path, &smp_to_ours())
 }
 
 /// Writes `model` as an smp-named safetensors `state_dict` (for PyTorch).
 pub fn save_smp(model: &AttentionModel, path: &Path) -> Result<(), ImportError> {
-    let mut store = SafetensorsStore::from_file(path)
-        .with_to_adapter(BurnToPyTorchAdapter)
-        .overwrite(true);
-    for (a, b) in ours_to_smp() {
-        store = store.with_key_remapping(&a, &b);
-    }
-    model.save_into(&mut store).map_err(|e| ImportError::Store {
-        path: path.display().to_string(),
-        reason: e.to_string(),
-    })
+    gazeflow_nn::pytorch::save(model, path, &ours_to_smp())
 }

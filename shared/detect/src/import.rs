@@ -19,31 +19,8 @@
 //! | 77 `m.K`, `ia.K.implicit`, `im.K.implicit` | `heads.K.{conv, implicit_add, implicit_mul}` |
 
 use crate::Detector;
-use burn::store::{BurnToPyTorchAdapter, ModuleSnapshot, PyTorchToBurnAdapter, SafetensorsStore};
+pub use gazeflow_nn::pytorch::{ImportError, ImportReport};
 use std::path::Path;
-
-/// Why weights could not be moved.
-#[derive(Debug, thiserror::Error)]
-pub enum ImportError {
-    /// The file could not be read or written, or a tensor did not fit.
-    #[error("{path}: {reason}")]
-    Store {
-        /// The file.
-        path: String,
-        /// What went wrong.
-        reason: String,
-    },
-    /// The file lacks tensors the model needs (another architecture, width or class count).
-    #[error("{path}: {count} tensors missing for this detector configuration, e.g. {first}")]
-    Missing {
-        /// The file.
-        path: String,
-        /// How many.
-        count: usize,
-        /// The first missing one (our name).
-        first: String,
-    },
-}
 
 /// Our module paths and the reference layer each `Conv` is.
 fn conv_layers() -> Vec<(String, usize)> {
@@ -125,60 +102,13 @@ fn ours_to_reference() -> Vec<(String, String)> {
     m
 }
 
-/// What an import matched.
-#[derive(Debug, Clone, PartialEq, Eq)]
-pub struct ImportReport {
-    /// Tensors loaded.
-    pub applied: usize,
-    /// Tensors of the file the model has no place for (`num_batches_tracked`, the anchors).
-    pub unused: Vec<String>,
-}
-
 /// Loads a reference `state_dict` saved as safetensors into `model` (built from the
 /// configuration the weights were trained as).
 pub fn load_reference(model: &mut Detector, path: &Path) -> Result<ImportReport, ImportError> {
-    let name = path.display().to_string();
-    let mut store = SafetensorsStore::from_file(path)
-        .with_from_adapter(PyTorchToBurnAdapter)
-        .allow_partial(true);
-    for (a, b) in reference_to_ours() {
-        store = store.with_key_remapping(&a, &b);
-    }
-    let res = model
-        .load_from(&mut store)
-        .map_err(|e| ImportError::Store {
-            path: name.clone(),
-            reason: e.to_string(),
-        })?;
-    if let Some(e) = res.errors.first() {
-        return Err(ImportError::Store {
-            path: name,
-            reason: format!("{e:?}"),
-        });
-    }
-    if let Some(first) = res.missing.first() {
-        return Err(ImportError::Missing {
-            path: name,
-            count: res.missing.len(),
-            first: format!("{first:?}"),
-        });
-    }
-    Ok(ImportReport {
-        applied: res.applied.len(),
-        unused: res.unused.iter().map(|u| u.to_string()).collect(),
-    })
+    gazeflow_nn::pytorch::load(model, path, &reference_to_ours())
 }
 
 /// Writes `model` with the reference's names as a safetensors `state_dict` (for PyTorch).
 pub fn save_reference(model: &Detector, path: &Path) -> Result<(), ImportError> {
-    let mut store = SafetensorsStore::from_file(path)
-        .with_to_adapter(BurnToPyTorchAdapter)
-        .overwrite(true);
-    for (a, b) in ours_to_reference() {
-        store = store.with_key_remapping(&a, &b);
-    }
-    model.save_into(&mut store).map_err(|e| ImportError::Store {
-        path: path.display().to_string(),
-        reason: e.to_string(),
-    })
+    gazeflow_nn::pytorch::save(model, path, &ours_to_reference())
 }

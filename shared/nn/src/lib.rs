@@ -5,12 +5,14 @@
 //! - [`backend`]: the burn device by name (flex on the CPU; wgpu on a GPU with the `wgpu`
 //!   feature);
 //! - [`checkpoint`]: a burn record with the model's configuration beside it as JSON;
-//! - [`params`]: parameter counts as papers give them.
+//! - [`params`]: parameter counts as papers give them;
+//! - [`pytorch`]: weights from and to PyTorch `state_dict`s (safetensors), renamed per model.
 
 pub mod augment;
 pub mod backend;
 pub mod checkpoint;
 pub mod params;
+pub mod pytorch;
 
 pub use burn;
 pub use burn::tensor::Device;
