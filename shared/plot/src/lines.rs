@@ -45,6 +45,21 @@ pub(crate) fn range(lo: f64, hi: f64, pad: f64) -> std::ops::Range<f64> {
     lo - span * pad..hi + span * pad
 }
 
+/// An x tick label: whole numbers without a decimal point (epochs, steps), others with at most
+/// three decimals (ticks are computed in floating point: 0.6000000000000001).
+fn tick(v: &f64) -> String {
+    if v.abs() >= 1e6 || (v.abs() < 1e-3 && *v != 0.0) {
+        return format!("{v:.2e}");
+    }
+    let s = format!("{v:.3}");
+    let s = s.trim_end_matches('0').trim_end_matches('.');
+    if s == "-0" {
+        "0".into()
+    } else {
+        s.into()
+    }
+}
+
 /// Draws `chart` into `area`.
 pub(crate) fn draw(
     area: &DrawingArea<BitMapBackend<'_>, Shift>,
@@ -73,6 +88,7 @@ pub(crate) fn draw(
     let mut c = ChartBuilder::on(area)
         .caption(&chart.title, (font, title_size))
         .margin(8)
+        .margin_right(24)
         .x_label_area_size(36)
         .y_label_area_size(56)
         .build_cartesian_2d(range(x0, x1, 0.0), range(y0, y1, 0.05))
@@ -85,6 +101,7 @@ pub(crate) fn draw(
         .light_line_style(RGBColor(0xEE, 0xEE, 0xEE))
         .bold_line_style(RGBColor(0xDD, 0xDD, 0xDD))
         .x_labels(6)
+        .x_label_formatter(&tick)
         .y_labels(6)
         .draw()
         .map_err(draw_err)?;
