@@ -26,9 +26,11 @@ pub fn brightness(args: &ExperimentBrightnessArgs) -> Result<i32> {
     std::fs::create_dir_all(out.join("cells"))
         .with_context(|| format!("cannot create {}", out.display()))?;
     let (train, val) = drives(&scale, &out.join("drives"))?;
-    let cells: Vec<(Variant, u64)> = VARIANTS
+    // Seed-major, so that a partly run experiment already compares every model.
+    let cells: Vec<(Variant, u64)> = scale
+        .seeds
         .iter()
-        .flat_map(|v| scale.seeds.iter().map(move |&s| (*v, s)))
+        .flat_map(|&s| VARIANTS.iter().map(move |v| (*v, s)))
         .collect();
     let mut ran = 0usize;
     for (i, (variant, seed)) in cells.iter().enumerate() {
