@@ -2,27 +2,8 @@
 //! geometry. The paper's configurations and a small one for CPU-only machines are presets;
 //! the config is saved beside every checkpoint, so a checkpoint always rebuilds its own model.
 
+pub use gazeflow_nn::resnet::Depth;
 use serde::{Deserialize, Serialize};
-
-/// ResNet depth of the encoder.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum Depth {
-    /// Basic blocks [2, 2, 2, 2].
-    ResNet18,
-    /// Basic blocks [3, 4, 6, 3] (smp's default encoder).
-    ResNet34,
-}
-
-impl Depth {
-    /// Basic blocks per stage.
-    pub fn blocks(self) -> [usize; 4] {
-        match self {
-            Depth::ResNet18 => [2, 2, 2, 2],
-            Depth::ResNet34 => [3, 4, 6, 3],
-        }
-    }
-}
 
 /// How a camera frame becomes the model's input and the output goes back.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]

@@ -6,10 +6,7 @@
 
 use crate::config::Plan;
 
-/// Per-channel mean of ImageNet RGB (0..1), as smp's `resnet` preprocessing.
-pub const MEAN: [f32; 3] = [0.485, 0.456, 0.406];
-/// Per-channel standard deviation.
-pub const STD: [f32; 3] = [0.229, 0.224, 0.225];
+pub use gazeflow_nn::resnet::{MEAN, STD};
 
 /// Resamples a `sw` x `sh` single-channel plane to `dw` x `dh`.
 pub fn resize_plane(src: &[f32], sw: usize, sh: usize, dw: usize, dh: usize) -> Vec<f32> {

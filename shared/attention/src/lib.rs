@@ -12,7 +12,6 @@ pub mod import;
 pub mod input;
 pub mod model;
 pub mod predict;
-pub mod resnet;
 pub mod scse;
 pub mod train;
 pub mod unetpp;
@@ -20,4 +19,5 @@ pub mod validation;
 
 pub use burn::tensor::Device;
 pub use config::ModelConfig;
+pub use gazeflow_nn::resnet;
 pub use model::AttentionModel;

@@ -3,7 +3,6 @@
 //! prior added to them.
 
 use crate::config::ModelConfig;
-use crate::resnet::ResNet;
 use crate::unetpp::Decoder;
 use burn::module::{Module, Param};
 use burn::nn::conv::{Conv2d, Conv2dConfig};
@@ -11,6 +10,7 @@ use burn::nn::{Initializer, PaddingConfig2d};
 use burn::tensor::module::interpolate;
 use burn::tensor::ops::{InterpolateMode, InterpolateOptions};
 use burn::tensor::{Device, Tensor};
+use gazeflow_nn::resnet::ResNet;
 
 /// Encoder, decoder and head; field names follow smp (`encoder`, `decoder`,
 /// `segmentation_head`) so imported checkpoints map onto it by rule.

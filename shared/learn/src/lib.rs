@@ -1,16 +1,19 @@
 //! From recordings to trained and evaluated models, below the commands that drive them and
-//! above the model crates (`gazeflow-attention`, `gazeflow-detect`) and the data set reader
+//! above the model crates (`gazeflow-attention`, `gazeflow-detect`, `gazeflow-policy`) and the data set reader
 //! (`gazeflow-dataset`):
 //! - [`attention_maps`]: the detector's attention channel (predicted, recorded or none) and
 //!   the predicted maps cached beside each recording;
 //! - [`detection`]: labelled frames of recordings as detector samples (brightness
 //!   perturbation included, as the paper's experiment needs);
 //! - [`detector_run`]: the detector's training epochs (augmentation, batches, the recipe's
-//!   schedule) and its COCO scores on held-out samples.
+//!   schedule) and its COCO scores on held-out samples;
+//! - [`policy_data`]: recorded drives as the policy's examples (frame, attention points, the
+//!   expert's command).
 
 pub mod attention_maps;
 pub mod detection;
 pub mod detector_run;
+pub mod policy_data;
 
 /// Why data could not be read or a model not be run.
 #[derive(Debug, thiserror::Error)]

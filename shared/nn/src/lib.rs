@@ -6,6 +6,7 @@
 //!   feature);
 //! - [`checkpoint`]: a burn record with the model's configuration beside it as JSON;
 //! - [`params`]: parameter counts as papers give them;
+//! - [`resnet`]: the ResNet encoder (torchvision's layout) of the attention model and the policy;
 //! - [`pytorch`]: weights from and to PyTorch `state_dict`s (safetensors), renamed per model.
 
 pub mod augment;
@@ -13,6 +14,7 @@ pub mod backend;
 pub mod checkpoint;
 pub mod params;
 pub mod pytorch;
+pub mod resnet;
 
 pub use burn;
 pub use burn::tensor::Device;

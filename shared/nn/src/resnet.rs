@@ -1,14 +1,41 @@
 //! The ResNet encoder (He et al. 2016; torchvision's layout, so smp checkpoints map onto it):
 //! a 7x7 stride-2 stem, a 3x3 max-pool and four stages of basic blocks, giving features at
-//! 1/2, 1/4, 1/8, 1/16 and 1/32 of the input size.
+//! 1/2, 1/4, 1/8, 1/16 and 1/32 of the input size. One implementation for every model that
+//! encodes an image with a ResNet (the attention model's encoder, the policy's).
 
-use crate::config::Depth;
 use burn::module::Module;
 use burn::nn::conv::{Conv2d, Conv2dConfig};
 use burn::nn::pool::{MaxPool2d, MaxPool2dConfig};
 use burn::nn::{BatchNorm, BatchNormConfig, Initializer, PaddingConfig2d};
 use burn::tensor::activation::relu;
 use burn::tensor::{Device, Tensor};
+
+/// Per-channel mean of ImageNet RGB (0..1): the input normalisation torchvision's and smp's
+/// ResNets expect, so every model's input is scaled one way.
+pub const MEAN: [f32; 3] = [0.485, 0.456, 0.406];
+/// Per-channel standard deviation of ImageNet RGB (0..1).
+pub const STD: [f32; 3] = [0.229, 0.224, 0.225];
+
+/// How deep the encoder is: the paper's models use ResNet18 (policy, small attention model)
+/// and ResNet34 (attention model).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Depth {
+    /// Basic blocks [2, 2, 2, 2].
+    ResNet18,
+    /// Basic blocks [3, 4, 6, 3] (smp's default encoder).
+    ResNet34,
+}
+
+impl Depth {
+    /// Basic blocks per stage.
+    pub fn blocks(self) -> [usize; 4] {
+        match self {
+            Depth::ResNet18 => [2, 2, 2, 2],
+            Depth::ResNet34 => [3, 4, 6, 3],
+        }
+    }
+}
 
 /// torchvision initialises ResNet convolutions with Kaiming-normal, fan-out, ReLU gain.
 fn kaiming_out() -> Initializer {

@@ -1,0 +1,253 @@
+//! Training the policy: MSE on the normalised (steering, speed), AdamW (lr 1e-3, weight decay
+//! 1e-4, epsilon 1e-8) with a linear warm-up and a cosine decay to 1% of the peak, batch 32,
+//! flip and colour jitter; validation per epoch with the error of each output in its own unit.
+//! The recipe is ours: the paper names only the loss.
+
+use crate::config::PolicyConfig;
+pub use crate::examples::{batch, budget_subset, Augment, Example};
+use crate::model::PolicyModel;
+use burn::module::Module;
+use burn::nn::loss::{MseLoss, Reduction};
+use burn::optim::{AdamWConfig, GradientsParams};
+use burn::tensor::Device;
+use gazeflow_nn::augment::{below, seeded};
+pub use gazeflow_nn::checkpoint::OptimizerFileError;
+use std::path::Path;
+
+/// How to train.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TrainParams {
+    /// Passes over the training examples.
+    pub epochs: usize,
+    /// Examples per step.
+    pub batch: usize,
+    /// Peak learning rate.
+    pub lr: f64,
+    /// AdamW weight decay.
+    pub weight_decay: f32,
+    /// Steps of linear warm-up.
+    pub warmup_steps: usize,
+    /// Seed of the order and the augmentation.
+    pub seed: u64,
+    /// Augmentation.
+    pub augment: Augment,
+}
+
+impl Default for TrainParams {
+    fn default() -> Self {
+        Self {
+            epochs: 30,
+            batch: 32,
+            lr: 1e-3,
+            weight_decay: 1e-4,
+            warmup_steps: 100,
+            seed: 0,
+            augment: Augment::default(),
+        }
+    }
+}
+
+/// The learning rate at `step` of `total`: linear warm-up, then cosine down to 1% of the peak.
+pub fn learning_rate(p: &TrainParams, step: usize, total: usize) -> f64 {
+    let warmup = p.warmup_steps.min(total / 4);
+    if step < warmup {
+        return p.lr * (step + 1) as f64 / warmup as f64;
+    }
+    let t = (step - warmup) as f64 / total.saturating_sub(warmup).max(1) as f64;
+    let floor = 0.01 * p.lr;
+    floor + (p.lr - floor) * 0.5 * (1.0 + (std::f64::consts::PI * t.min(1.0)).cos())
+}
+
+/// Prediction error on held-out examples.
+#[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Validation {
+    /// MSE of both outputs in training units (the loss; the paper's measure).
+    pub mse: f64,
+    /// MSE of steering, rad².
+    pub steering_mse: f64,
+    /// MSE of speed, (m/s)².
+    pub speed_mse: f64,
+}
+
+/// The error of `model` on `examples` (no augmentation), in batches of `batch`.
+pub fn validate(
+    model: &PolicyModel,
+    cfg: &PolicyConfig,
+    examples: &[Example],
+    batch_size: usize,
+    device: &Device,
+) -> Validation {
+    let (mut norm, mut steer, mut speed) = (0.0f64, 0.0f64, 0.0f64);
+    let idx: Vec<usize> = (0..examples.len()).collect();
+    for chunk in idx.chunks(batch_size.max(1)) {
+        let (x, _) = batch(examples, chunk, cfg, None, device);
+        let out: Vec<f32> = model
+            .forward(x)
+            .into_data()
+            .try_to_vec::<f32>()
+            .unwrap_or_default();
+        for (k, &i) in chunk.iter().enumerate() {
+            let ex = &examples[i];
+            let y = [out[2 * k], out[2 * k + 1]];
+            let t = cfg.output.normalise(ex.steering, ex.speed);
+            norm += ((y[0] - t[0]).powi(2) + (y[1] - t[1]).powi(2)) as f64 / 2.0;
+            let (s, v) = cfg.output.denormalise(y);
+            steer += ((s - ex.steering) as f64).powi(2);
+            speed += ((v - ex.speed) as f64).powi(2);
+        }
+    }
+    let n = examples.len().max(1) as f64;
+    Validation {
+        mse: norm / n,
+        steering_mse: steer / n,
+        speed_mse: speed / n,
+    }
+}
+
+/// One epoch's outcome.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct EpochReport {
+    /// Epoch number (1-based).
+    pub epoch: usize,
+    /// Mean training loss.
+    pub train_loss: f64,
+    /// Held-out error.
+    pub val: Validation,
+    /// Training examples per second.
+    pub examples_per_s: f64,
+    /// Learning rate at the epoch's end.
+    pub lr: f64,
+}
+
+/// Where a run stands, saved beside its checkpoint so a resumed run continues the schedule.
+#[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Progress {
+    /// Epochs finished.
+    pub epochs_done: usize,
+    /// Optimiser steps taken.
+    pub step: usize,
+}
+
+/// A run in progress: the model on the autodiff device, AdamW's moments and the schedule
+/// position; every epoch draws its order and augmentation from the run's seed and the epoch,
+/// so a run stopped after any epoch resumes bit for bit.
+pub struct Trainer {
+    model: PolicyModel,
+    optim: burn::optim::ModuleOptimizer,
+    cfg: PolicyConfig,
+    params: TrainParams,
+    progress: Progress,
+    device: Device,
+}
+
+impl Trainer {
+    /// Starts training `model` from its current weights.
+    pub fn new(
+        model: PolicyModel,
+        cfg: &PolicyConfig,
+        params: &TrainParams,
+        device: &Device,
+    ) -> Self {
+        let ad = device.clone().autodiff();
+        let optim = AdamWConfig::new()
+            .with_weight_decay(params.weight_decay)
+            .with_epsilon(1e-8)
+            .init();
+        Self {
+            model: model.fork(&ad).train(),
+            optim,
+            cfg: cfg.clone(),
+            params: params.clone(),
+            progress: Progress::default(),
+            device: device.clone(),
+        }
+    }
+
+    /// Continues a run from the optimiser state of [`Trainer::save_optimizer`].
+    pub fn resume(
+        mut self,
+        optimizer: &Path,
+        progress: Progress,
+    ) -> Result<Self, OptimizerFileError> {
+        self.optim = self
+            .optim
+            .load(optimizer)
+            .map_err(|e| OptimizerFileError::new(optimizer, e))?;
+        self.progress = progress;
+        Ok(self)
+    }
+
+    /// Writes AdamW's state for [`Trainer::resume`].
+    pub fn save_optimizer(&self, path: &Path) -> Result<(), OptimizerFileError> {
+        self.optim
+            .save(path)
+            .map_err(|e| OptimizerFileError::new(path, e))
+    }
+
+    /// Where the run stands.
+    pub fn progress(&self) -> Progress {
+        self.progress
+    }
+
+    /// The model as it is now, in inference mode on the plain device.
+    pub fn model(&self) -> PolicyModel {
+        self.model.valid()
+    }
+
+    /// Steps of the whole run over `n` examples.
+    pub fn total_steps(&self, n: usize) -> usize {
+        n.div_ceil(self.params.batch.max(1)) * self.params.epochs
+    }
+
+    /// One pass over `train` (shuffled, augmented), then validation on `val`; `each_step(step,
+    /// total, loss)` after every optimiser step.
+    pub fn epoch(
+        &mut self,
+        train: &[Example],
+        val: &[Example],
+        mut each_step: impl FnMut(usize, usize, f64),
+    ) -> EpochReport {
+        let started = std::time::Instant::now();
+        let epoch = self.progress.epochs_done + 1;
+        let total = self.total_steps(train.len());
+        let epoch_seed = self
+            .params
+            .seed
+            .wrapping_mul(0x9E37_79B9_7F4A_7C15)
+            .wrapping_add(epoch as u64);
+        let mut rng = seeded(epoch_seed);
+        let mut order: Vec<usize> = (0..train.len()).collect();
+        for i in (1..order.len()).rev() {
+            order.swap(i, below(&mut rng, i + 1));
+        }
+        let ad = self.device.clone().autodiff();
+        let (mut sum, mut lr) = (0.0, self.params.lr);
+        for (k, chunk) in order.chunks(self.params.batch.max(1)).enumerate() {
+            let aug = Some((self.params.augment, epoch_seed ^ ((k as u64) << 40)));
+            let (x, t) = batch(train, chunk, &self.cfg, aug, &ad);
+            let loss = MseLoss::new().forward(self.model.forward(x), t, Reduction::Mean);
+            let l: f32 = loss.clone().into_scalar();
+            sum += l as f64 * chunk.len() as f64;
+            let grads = GradientsParams::from_grads(loss.backward(), &self.model);
+            lr = learning_rate(&self.params, self.progress.step, total);
+            self.model = self.optim.step(lr, self.model.clone(), grads);
+            self.progress.step += 1;
+            each_step(self.progress.step, total, l as f64);
+        }
+        let secs = started.elapsed().as_secs_f64();
+        self.progress.epochs_done = epoch;
+        EpochReport {
+            epoch,
+            train_loss: sum / train.len().max(1) as f64,
+            val: validate(
+                &self.model.valid(),
+                &self.cfg,
+                val,
+                self.params.batch,
+                &self.device,
+            ),
+            examples_per_s: train.len() as f64 / secs.max(1e-9),
+            lr,
+        }
+    }
+}
