@@ -1,8 +1,10 @@
 //! Command-line syntax of `gazeflow`.
 
 mod detector;
+mod policy;
 use clap::{Args, Parser, Subcommand, ValueEnum};
 pub use detector::{EvalDetectorArgs, ExperimentBrightnessArgs, TrainDetectorArgs};
+pub use policy::TrainPolicyArgs;
 use std::path::PathBuf;
 
 /// gazeflow: a dataflow runtime for robot perception and learning.
@@ -144,7 +146,7 @@ pub enum Command {
         #[arg(long)]
         graph: Option<String>,
     },
-    /// Train a model on recordings (the attention model, the detector; the policy follows).
+    /// Train a model on recordings (the attention model, the detector, the policy).
     Train {
         /// What to train.
         #[command(subcommand)]
@@ -294,6 +296,13 @@ pub enum TrainCommand {
     /// Mosaic, affine, flip, HSV. Writes RUN/last.bpk, RUN/best.bpk (best validation
     /// mAP@.5:.95), RUN/report.json and RUN/curves.png; `--resume` continues RUN.
     Detector(TrainDetectorArgs),
+    /// The imitation policy (ResNet18, an embedding, fully connected layers; with the
+    /// frame's attention points marked into the image: Agent+Att) on MCAP recordings with the
+    /// expert's commands: MSE, AdamW 1e-3 / 1e-4, warm-up + cosine, batch 32, flip (steering
+    /// negated, marks mirrored) and HSV jitter; `--budget` trains on a seeded fraction. Writes
+    /// RUN/last.bpk, RUN/best.bpk (lowest held-out MSE), RUN/report.json and RUN/curves.png;
+    /// `--resume` continues RUN.
+    Policy(TrainPolicyArgs),
 }
 
 /// The paper's experiments.

@@ -7,6 +7,8 @@ pub(crate) mod graph_file;
 mod inspect;
 mod mcap;
 mod metrics;
+mod policy;
+mod recordings;
 mod replay;
 mod run;
 mod run_report;
@@ -55,6 +57,7 @@ pub fn dispatch(cli: Cli) -> Result<i32> {
         Command::Train { which } => match which {
             TrainCommand::Attention(args) => train_attention::attention(&args),
             TrainCommand::Detector(args) => detector::train::main(&args),
+            TrainCommand::Policy(args) => policy::train::main(&args),
         },
         Command::Eval { which } => match which {
             EvalCommand::Detector(args) => detector::eval::main(&args),

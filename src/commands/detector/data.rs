@@ -6,7 +6,6 @@ use anyhow::{bail, Context, Result};
 use gazeflow_detect::augment::Sample;
 use gazeflow_learn::attention_maps::{AttentionChannel, MapPredictor};
 use gazeflow_learn::detection::{read_samples, ReadOptions, RecordingStats};
-use indicatif::{ProgressBar, ProgressStyle};
 use std::path::PathBuf;
 
 /// Samples of a run.
@@ -46,36 +45,26 @@ pub fn read_all(
     paths: &[PathBuf],
     opts: &ReadOptions,
 ) -> Result<(Vec<Sample>, Vec<RecordingStats>)> {
-    let spinner = ProgressBar::new_spinner().with_style(
-        ProgressStyle::with_template("{spinner} reading {msg}: {pos} frames ({per_sec})")
-            .unwrap_or_else(|_| ProgressStyle::default_spinner()),
-    );
-    let mut samples = Vec::new();
-    let mut stats = Vec::new();
-    for path in paths {
-        spinner.set_message(path.display().to_string());
-        let (s, st) = read_samples(path, opts, &mut || spinner.inc(1))
-            .with_context(|| format!("cannot read detection data from {}", path.display()))?;
-        if st.predicted > 0 {
-            spinner.suspend(|| {
-                // Only maps of frames as recorded are cached; perturbed frames get fresh ones.
-                let cached = if opts.brightness == 1.0 {
-                    " and cached"
-                } else {
-                    ""
-                };
-                eprintln!(
+    crate::commands::recordings::read_each(
+        paths,
+        "detection data",
+        |path, tick| Ok(read_samples(path, opts, tick)?),
+        |path, st: &RecordingStats| {
+            // Only maps of frames as recorded are cached; perturbed frames get fresh ones.
+            let cached = if opts.brightness == 1.0 {
+                " and cached"
+            } else {
+                ""
+            };
+            (st.predicted > 0).then(|| {
+                format!(
                     "{}: {} attention maps predicted{cached}",
                     path.display(),
                     st.predicted
                 )
-            });
-        }
-        samples.extend(s);
-        stats.push(st);
-    }
-    spinner.finish_and_clear();
-    Ok((samples, stats))
+            })
+        },
+    )
 }
 
 /// The run's samples at `input` (`[width, height]`).
@@ -85,14 +74,7 @@ pub fn load_sets(
     input: [usize; 2],
     device: &gazeflow_nn::Device,
 ) -> Result<Sets> {
-    let (train_paths, val_paths): (Vec<PathBuf>, Vec<PathBuf>) = if args.val.is_empty() {
-        let Some((last, rest)) = args.recordings.split_last().filter(|(_, r)| !r.is_empty()) else {
-            bail!("one recording: give held-out recordings with --val (the split is by recording, never by frame)");
-        };
-        (rest.to_vec(), vec![last.clone()])
-    } else {
-        (args.recordings.clone(), args.val.clone())
-    };
+    let (train_paths, val_paths) = crate::commands::recordings::split(&args.recordings, &args.val)?;
     let p = predictor(channel, &args.attention_model, device)?;
     let opts = ReadOptions {
         every: args.every,

@@ -1,0 +1,142 @@
+//! A policy run's `report.json` and `curves.png`: the set-up, every epoch's training loss,
+//! held-out error per output and learning rate, the best epoch, and the mean held-out error of
+//! the last epochs (the paper's measure).
+
+use anyhow::Result;
+use gazeflow_learn::policy_data::PolicyRecordingStats;
+use gazeflow_plot::{Chart, Series};
+use gazeflow_policy::train::Validation;
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+
+/// How the run was set up.
+#[derive(Debug, Clone, Default, Serialize, Deserialize)]
+pub struct Setup {
+    /// Model preset.
+    pub preset: String,
+    /// Marks (recorded, predicted, none).
+    pub marks: String,
+    /// The attention model and its hash, for predicted marks.
+    pub attention_model: Option<(String, String)>,
+    /// Fraction of the training examples used.
+    pub budget: f64,
+    /// Training examples used.
+    pub examples: usize,
+    /// Training examples available before the budget cut.
+    pub available: usize,
+    /// Passes over the examples.
+    pub epochs: usize,
+    /// Examples per step.
+    pub batch: usize,
+    /// Peak learning rate.
+    pub lr: f64,
+    /// Seed.
+    pub seed: u64,
+    /// One frame in this many.
+    pub every: usize,
+    /// Trainable parameters.
+    pub parameters: usize,
+    /// Device.
+    pub backend: String,
+    /// Training recordings.
+    pub train: Vec<PolicyRecordingStats>,
+    /// Held-out recordings.
+    pub val: Vec<PolicyRecordingStats>,
+}
+
+/// One epoch.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct EpochRow {
+    /// 1-based.
+    pub epoch: usize,
+    /// Mean training loss (MSE in training units, augmented examples).
+    pub loss: f64,
+    /// Learning rate at the epoch's end.
+    pub lr: f64,
+    /// Held-out error.
+    pub val: Validation,
+    /// Training examples per second.
+    pub examples_per_s: f64,
+}
+
+/// The whole report.
+#[derive(Debug, Clone, Default, Serialize, Deserialize)]
+pub struct Report {
+    /// Set-up.
+    pub setup: Setup,
+    /// Epochs so far.
+    pub epochs: Vec<EpochRow>,
+    /// The epoch `best.bpk` is from (lowest held-out MSE).
+    pub best_epoch: Option<usize>,
+    /// Seconds spent training, over every resumed part.
+    pub train_secs: f64,
+}
+
+impl Report {
+    /// The report of a run folder, if it has one.
+    pub fn load(dir: &Path) -> Option<Self> {
+        let text = std::fs::read_to_string(dir.join("report.json")).ok()?;
+        serde_json::from_str(&text).ok()
+    }
+
+    /// The best epoch's row.
+    pub fn best(&self) -> Option<&EpochRow> {
+        let b = self.best_epoch?;
+        self.epochs.iter().find(|e| e.epoch == b)
+    }
+
+    /// Mean and standard deviation of the held-out MSE over the last `k` epochs.
+    pub fn last_epochs_mse(&self, k: usize) -> Option<(f64, f64)> {
+        let tail: Vec<f64> = self
+            .epochs
+            .iter()
+            .rev()
+            .take(k.max(1))
+            .map(|e| e.val.mse)
+            .collect();
+        if tail.is_empty() {
+            return None;
+        }
+        let n = tail.len() as f64;
+        let mean = tail.iter().sum::<f64>() / n;
+        let sd = (tail.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / n).sqrt();
+        Some((mean, sd))
+    }
+
+    /// Writes `report.json` and `curves.png` into `dir`.
+    pub fn save(&self, dir: &Path) -> Result<()> {
+        crate::commands::run_report::save(dir, self, &self.charts(), 3)
+    }
+
+    fn charts(&self) -> Vec<Chart> {
+        let series = |name: &str, f: &dyn Fn(&EpochRow) -> f64| Series {
+            name: name.into(),
+            points: self.epochs.iter().map(|e| (e.epoch as f64, f(e))).collect(),
+        };
+        let chart = |title: &str, y: &str, s: Vec<Series>| Chart {
+            title: title.into(),
+            x_label: "epoch".into(),
+            y_label: y.into(),
+            series: s,
+        };
+        vec![
+            chart(
+                "MSE (training units)",
+                "MSE",
+                vec![
+                    series("training", &|e| e.loss),
+                    series("held out", &|e| e.val.mse),
+                ],
+            ),
+            chart(
+                "Held-out error per output",
+                "MSE",
+                vec![
+                    series("steering (rad²)", &|e| e.val.steering_mse),
+                    series("speed ((m/s)²)", &|e| e.val.speed_mse),
+                ],
+            ),
+            chart("Learning rate", "lr", vec![series("lr", &|e| e.lr)]),
+        ]
+    }
+}

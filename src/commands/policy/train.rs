@@ -1,0 +1,248 @@
+//! `gazeflow train policy`: the imitation policy over recorded drives, with a progress bar,
+//! held-out error after every epoch, checkpoints that resume, and a report.
+//!
+//! Run folder: `last.bpk` (the weights after the last epoch), `best.bpk` (the epoch with the
+//! lowest held-out MSE), `optimizer.bpk` and `progress.json` (what `--resume` needs),
+//! `report.json` and `curves.png`.
+
+use super::data::{load_sets, speed_stats, Sets, Source};
+use super::report::{EpochRow, Report, Setup};
+use crate::cli::TrainPolicyArgs;
+use anyhow::{bail, Context, Result};
+use gazeflow_policy::checkpoint;
+use gazeflow_policy::config::{MarkSource, PolicyConfig};
+use gazeflow_policy::train::{Progress, TrainParams, Trainer};
+use gazeflow_policy::PolicyModel;
+use indicatif::{ProgressBar, ProgressStyle};
+use std::path::{Path, PathBuf};
+
+/// One training run, however its examples were read (the command and the budget experiment).
+pub struct RunSpec {
+    /// Preset name (new runs).
+    pub preset: String,
+    /// The recipe.
+    pub params: TrainParams,
+    /// Device name.
+    pub backend: String,
+    /// The run folder.
+    pub out: PathBuf,
+    /// Continue the run in `out`.
+    pub resume: bool,
+}
+
+/// The configuration of the run: the checkpoint's when resuming, else the preset's.
+pub fn config(spec: &RunSpec, marks: MarkSource) -> Result<PolicyConfig> {
+    if spec.resume {
+        let last = spec.out.join("last.bpk");
+        return gazeflow_nn::checkpoint::load_config(&last)
+            .with_context(|| format!("--resume: no run in {}", spec.out.display()));
+    }
+    PolicyConfig::preset(&spec.preset, marks)
+        .with_context(|| format!("unknown preset `{}` (small, paper)", spec.preset))
+}
+
+fn bar(total: u64, at: u64) -> ProgressBar {
+    let b = ProgressBar::new(total).with_style(
+        ProgressStyle::with_template(
+            "epoch {prefix} [{bar:30}] {pos}/{len} steps  loss {msg}  {per_sec}  ETA {eta}",
+        )
+        .unwrap_or_else(|_| ProgressStyle::default_bar())
+        .progress_chars("=> "),
+    );
+    b.set_position(at);
+    b
+}
+
+/// The trainer of a new run (seeded weights, output scaled to the training speeds) or of the
+/// run in `spec.out`.
+fn start(
+    spec: &RunSpec,
+    mut cfg: PolicyConfig,
+    train: &[gazeflow_policy::examples::Example],
+    device: &gazeflow_nn::Device,
+) -> Result<(Trainer, PolicyConfig, Report)> {
+    if spec.resume {
+        let (model, cfg) = checkpoint::load(&spec.out.join("last.bpk"), device)?;
+        let text = std::fs::read_to_string(spec.out.join("progress.json"))
+            .context("--resume: progress.json")?;
+        let progress: Progress = serde_json::from_str(&text).context("--resume: progress.json")?;
+        let trainer = Trainer::new(model, &cfg, &spec.params, device)
+            .resume(&spec.out.join("optimizer.bpk"), progress)?;
+        return Ok((trainer, cfg, Report::load(&spec.out).unwrap_or_default()));
+    }
+    let (offset, scale) = speed_stats(train);
+    cfg.output.speed_offset = offset;
+    cfg.output.speed_scale = scale;
+    // The same seed gives the same initial weights.
+    device.seed(spec.params.seed);
+    let model = PolicyModel::new(&cfg, device);
+    Ok((
+        Trainer::new(model, &cfg, &spec.params, device),
+        cfg,
+        Report::default(),
+    ))
+}
+
+/// Trains `sets` as `spec` says; the report of the finished run.
+pub fn run(spec: &RunSpec, cfg: PolicyConfig, sets: &Sets, mut setup: Setup) -> Result<Report> {
+    let device = gazeflow_nn::backend::device(&spec.backend)?;
+    let (mut trainer, cfg, mut report) = start(spec, cfg, &sets.train, &device)?;
+    setup.parameters = trainer.model().trainable_params();
+    report.setup = setup;
+    let p = &spec.params;
+    let total = trainer.total_steps(sets.train.len());
+    let b = bar(total as u64, trainer.progress().step as u64);
+    let mut plain = std::time::Instant::now();
+    while trainer.progress().epochs_done < p.epochs {
+        let started = std::time::Instant::now();
+        b.set_prefix(format!(
+            "{}/{}",
+            trainer.progress().epochs_done + 1,
+            p.epochs
+        ));
+        let mut smooth = None::<f64>;
+        let r = trainer.epoch(&sets.train, &sets.val, |step, total, l| {
+            let s = smooth.map_or(l, |s| 0.9 * s + 0.1 * l);
+            smooth = Some(s);
+            b.set_position(step as u64);
+            b.set_message(format!("{s:.4}"));
+            if b.is_hidden() && plain.elapsed().as_secs() >= 30 {
+                plain = std::time::Instant::now();
+                eprintln!("step {step}/{total}  loss {s:.4}");
+            }
+        });
+        let row = EpochRow {
+            epoch: r.epoch,
+            loss: r.train_loss,
+            lr: r.lr,
+            val: r.val,
+            examples_per_s: r.examples_per_s,
+        };
+        b.suspend(|| {
+            println!(
+                "epoch {:>3}  loss {:.4}  held out MSE {:.4} (steering {:.5} rad², speed {:.4} (m/s)²)  {:.0} examples/s  lr {:.2e}",
+                row.epoch, row.loss, row.val.mse, row.val.steering_mse, row.val.speed_mse,
+                row.examples_per_s, row.lr
+            )
+        });
+        save_epoch(&trainer, &cfg, &spec.out, row, &mut report)?;
+        report.train_secs += started.elapsed().as_secs_f64();
+        report.save(&spec.out)?;
+    }
+    b.finish_and_clear();
+    Ok(report)
+}
+
+/// After each epoch: the weights, the optimiser and progress for `--resume`, and the best
+/// checkpoint by held-out MSE.
+fn save_epoch(
+    trainer: &Trainer,
+    cfg: &PolicyConfig,
+    out: &Path,
+    row: EpochRow,
+    report: &mut Report,
+) -> Result<()> {
+    let model = trainer.model();
+    checkpoint::save(&model, cfg, &out.join("last.bpk"))?;
+    trainer.save_optimizer(&out.join("optimizer.bpk"))?;
+    let path = out.join("progress.json");
+    std::fs::write(&path, serde_json::to_string_pretty(&trainer.progress())?)
+        .with_context(|| format!("cannot write {}", path.display()))?;
+    let better = report.best().is_none_or(|b| row.val.mse < b.val.mse);
+    let epoch = row.epoch;
+    report.epochs.retain(|e| e.epoch < epoch);
+    report.epochs.push(row);
+    if better {
+        report.best_epoch = Some(epoch);
+        checkpoint::save(&model, cfg, &out.join("best.bpk"))?;
+    }
+    Ok(())
+}
+
+/// Runs the command; exit code 0 when the run finished.
+pub fn main(args: &TrainPolicyArgs) -> Result<i32> {
+    let marks: MarkSource = args.marks.parse().map_err(anyhow::Error::msg)?;
+    if args.batch == 0 || args.epochs == 0 || args.every == 0 {
+        bail!("--batch, --epochs and --every must be at least 1");
+    }
+    if !(args.lr > 0.0 && args.lr < 1.0) {
+        bail!("--lr must be in 0..1 (got {})", args.lr);
+    }
+    let spec = RunSpec {
+        preset: args.preset.clone(),
+        params: TrainParams {
+            epochs: args.epochs,
+            batch: args.batch,
+            lr: args.lr,
+            weight_decay: args.weight_decay,
+            seed: args.seed,
+            ..TrainParams::default()
+        },
+        backend: args.backend.clone(),
+        out: args.out.clone(),
+        resume: args.resume,
+    };
+    let cfg = config(&spec, marks)?;
+    let device = gazeflow_nn::backend::device(&args.backend)?;
+    let src = Source {
+        recordings: &args.recordings,
+        val: &args.val,
+        every: args.every,
+        attention_model: &args.attention_model,
+        budget: args.budget,
+        seed: args.seed,
+    };
+    let sets = load_sets(&src, &cfg, &device)?;
+    eprintln!(
+        "{} training examples ({} of {} at budget {}), {} held out; {} policy (marks {}, {}x{}), on {}",
+        sets.train.len(),
+        sets.train.len(),
+        sets.available,
+        args.budget,
+        sets.val.len(),
+        args.preset,
+        cfg.marks.name(),
+        cfg.input[0],
+        cfg.input[1],
+        args.backend
+    );
+    let setup = Setup {
+        preset: args.preset.clone(),
+        marks: cfg.marks.name().into(),
+        attention_model: sets
+            .predictor_hash
+            .clone()
+            .map(|h| (args.attention_model.display().to_string(), h)),
+        budget: args.budget,
+        examples: sets.train.len(),
+        available: sets.available,
+        epochs: args.epochs,
+        batch: args.batch,
+        lr: args.lr,
+        seed: args.seed,
+        every: args.every,
+        parameters: 0,
+        backend: args.backend.clone(),
+        train: sets.train_stats.clone(),
+        val: sets.val_stats.clone(),
+    };
+    let report = run(&spec, cfg, &sets, setup)?;
+    if let Some(best) = report.best() {
+        println!(
+            "held out, best epoch {} (best.bpk): MSE {:.4}, steering {:.5} rad², speed {:.4} (m/s)²",
+            best.epoch, best.val.mse, best.val.steering_mse, best.val.speed_mse
+        );
+    }
+    let k = args.epochs.min(10);
+    if let Some((mean, sd)) = report.last_epochs_mse(k) {
+        println!("held-out MSE over the last {k} epochs: {mean:.4} ± {sd:.4}");
+    }
+    println!(
+        "checkpoints {} (best), {} (last); report {}, curves {}",
+        args.out.join("best.bpk").display(),
+        args.out.join("last.bpk").display(),
+        args.out.join("report.json").display(),
+        args.out.join("curves.png").display()
+    );
+    Ok(0)
+}
