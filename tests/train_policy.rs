@@ -1,0 +1,169 @@
+//! `gazeflow train policy` end to end on simulated drives: a run with recorded marks writes its
+//! checkpoints, report and curves; `--resume` continues it to the asked epochs; a budget trains
+//! on its seeded share; predicted marks use the attention model's cached maps; bad input is
+//! named.
+
+mod common;
+
+use common::*;
+use std::path::Path;
+use std::time::Duration;
+
+fn cli(dir: &TestDir, args: &[&str]) -> std::process::Output {
+    run_with_timeout(gazeflow(&dir.path, args), Duration::from_secs(600))
+}
+
+fn json(path: &Path) -> serde_json::Value {
+    let text = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    serde_json::from_str(&text).expect("json")
+}
+
+#[test]
+fn a_run_reports_resumes_and_takes_a_budget() {
+    let dir = TestDir::new("train-policy");
+    let a = sim_drive(&dir, "a.mcap", "41", "60");
+    let b = sim_drive(&dir, "b.mcap", "42", "30");
+    let out_dir = dir.path.join("run");
+    let run = out_dir.to_str().expect("utf8");
+    let base = [
+        "train", "policy", &a, "--val", &b, "--every", "2", "--batch", "8", "--out", run,
+    ];
+    let with = |extra: &[&str]| -> Vec<String> {
+        base.iter().chain(extra).map(|s| s.to_string()).collect()
+    };
+    let args = with(&["--epochs", "1"]);
+    let out = cli(&dir, &args.iter().map(String::as_str).collect::<Vec<_>>());
+    let t = text(&out);
+    assert!(out.status.success(), "{t}");
+    assert!(t.contains("30 training examples"), "{t}");
+    assert!(t.contains("marks recorded"), "{t}");
+    for f in [
+        "last.bpk",
+        "last.json",
+        "best.bpk",
+        "optimizer.bpk",
+        "progress.json",
+        "curves.png",
+    ] {
+        assert!(out_dir.join(f).exists(), "{f} missing:\n{t}");
+    }
+    let report = json(&out_dir.join("report.json"));
+    assert_eq!(report["setup"]["marks"], "recorded");
+    let mse = report["epochs"][0]["val"]["mse"].as_f64().expect("mse");
+    assert!(mse.is_finite() && mse > 0.0, "{mse}");
+    // The output scale was set from the training speeds.
+    let cfg = json(&out_dir.join("last.json"));
+    assert!(
+        cfg["output"]["speed_offset"].as_f64().expect("offset") > 0.1,
+        "{cfg}"
+    );
+
+    let args = with(&["--epochs", "2", "--resume"]);
+    let out = cli(&dir, &args.iter().map(String::as_str).collect::<Vec<_>>());
+    let t = text(&out);
+    assert!(out.status.success(), "{t}");
+    assert!(t.contains("epoch   2"), "{t}");
+    assert!(
+        !t.contains("epoch   1 "),
+        "the finished epoch is not run again:\n{t}"
+    );
+    let report = json(&out_dir.join("report.json"));
+    assert_eq!(report["epochs"].as_array().map(Vec::len), Some(2));
+
+    let budget_dir = dir.path.join("budget");
+    let args: Vec<String> = [
+        "train", "policy", &a, "--val", &b, "--every", "2", "--batch", "8", "--epochs", "1",
+        "--budget", "0.2", "--marks", "none", "--out",
+    ]
+    .iter()
+    .map(|s| s.to_string())
+    .chain([budget_dir.to_str().expect("utf8").to_string()])
+    .collect();
+    let out = cli(&dir, &args.iter().map(String::as_str).collect::<Vec<_>>());
+    let t = text(&out);
+    assert!(out.status.success(), "{t}");
+    assert!(
+        t.contains("6 training examples (6 of 30 at budget 0.2)"),
+        "{t}"
+    );
+    assert_eq!(
+        json(&budget_dir.join("report.json"))["setup"]["marks"],
+        "none"
+    );
+}
+
+#[test]
+fn predicted_marks_come_from_the_attention_model_and_bad_input_is_named() {
+    let dir = TestDir::new("train-policy-predicted");
+    let a = sim_drive(&dir, "a.mcap", "43", "20");
+    let b = sim_drive(&dir, "b.mcap", "44", "12");
+    let model = workspace().join("models/attention-small.bpk");
+    let model = model.to_str().expect("utf8");
+    let run = dir.path.join("run");
+    let run = run.to_str().expect("utf8");
+    let out = cli(
+        &dir,
+        &[
+            "train",
+            "policy",
+            &a,
+            "--val",
+            &b,
+            "--every",
+            "4",
+            "--batch",
+            "4",
+            "--epochs",
+            "1",
+            "--marks",
+            "predicted",
+            "--attention-model",
+            model,
+            "--out",
+            run,
+        ],
+    );
+    let t = text(&out);
+    assert!(out.status.success(), "{t}");
+    assert!(t.contains("attention maps predicted and cached"), "{t}");
+    let report = json(&Path::new(run).join("report.json"));
+    assert_eq!(report["setup"]["marks"], "predicted");
+    let points = report["setup"]["train"][0]["points"]
+        .as_u64()
+        .expect("points");
+    assert!(
+        points > 0,
+        "peaks of the predicted maps became marks: {report}"
+    );
+
+    let bad = |args: &[&str], needle: &str| {
+        let out = cli(&dir, args);
+        let t = text(&out);
+        assert!(!out.status.success(), "{t}");
+        assert!(t.contains(needle), "wanted `{needle}`:\n{t}");
+    };
+    bad(
+        &["train", "policy", &a, "--marks", "gaze"],
+        "unknown marks `gaze`",
+    );
+    bad(&["train", "policy", &a], "--val");
+    bad(
+        &["train", "policy", &a, "--val", &b, "--budget", "0"],
+        "--budget",
+    );
+    bad(
+        &["train", "policy", &a, "--val", &b, "--preset", "huge"],
+        "unknown preset",
+    );
+    let nothing = dir.path.join("missing.mcap");
+    bad(
+        &[
+            "train",
+            "policy",
+            &a,
+            "--val",
+            nothing.to_str().expect("utf8"),
+        ],
+        "missing.mcap",
+    );
+}
