@@ -188,7 +188,12 @@ fn recordings_and_the_simulator_need_only_the_message_types() {
 fn only_the_model_crates_pull_in_burn() {
     assert_eq!(
         direct_users("burn"),
-        set(&["gazeflow-nn", "gazeflow-attention", "gazeflow-detect"])
+        set(&[
+            "gazeflow-nn",
+            "gazeflow-attention",
+            "gazeflow-detect",
+            "gazeflow-policy"
+        ])
     );
     assert_eq!(
         linkers("burn"),
@@ -196,9 +201,11 @@ fn only_the_model_crates_pull_in_burn() {
             "gazeflow-nn",
             "gazeflow-attention",
             "gazeflow-detect",
+            "gazeflow-policy",
             "gazeflow-learn",
             "attention-inference",
             "detector",
+            "policy",
             "gazeflow"
         ]),
         "burn reaches only the models, their nodes, the training library and the CLI"
@@ -209,6 +216,7 @@ fn only_the_model_crates_pull_in_burn() {
 fn models_share_only_the_model_plumbing() {
     assert_eq!(workspace_deps("gazeflow-nn"), set(&[]));
     assert_eq!(workspace_deps("gazeflow-detect"), set(&["gazeflow-nn"]));
+    assert_eq!(workspace_deps("gazeflow-policy"), set(&["gazeflow-nn"]));
     assert!(workspace_deps("gazeflow-attention").contains("gazeflow-nn"));
 }
 

@@ -25,27 +25,19 @@ struct Stats {
     processed: u64,
     skipped: u64,
     rejected: u64,
-    infer_ms: Vec<f64>,
+    infer: gazeflow_node::timing::Latencies,
 }
 
 impl Stats {
-    fn line(&mut self, since: Instant) -> String {
-        self.infer_ms.sort_by(f64::total_cmp);
-        let q = |f: f64| {
-            self.infer_ms
-                .get(((self.infer_ms.len() as f64 - 1.0) * f).round().max(0.0) as usize)
-                .copied()
-                .unwrap_or(0.0)
-        };
+    fn line(&self, since: Instant) -> String {
         format!(
-            "attention-inference: {} frames received, {} processed ({:.2} per s), {} skipped for newer ones, {} rejected; inference p50 {:.1} ms, p99 {:.1} ms",
+            "attention-inference: {} frames received, {} processed ({:.2} per s), {} skipped for newer ones, {} rejected; inference {}",
             self.received,
             self.processed,
             self.processed as f64 / since.elapsed().as_secs_f64().max(1e-9),
             self.skipped,
             self.rejected,
-            q(0.5),
-            q(0.99)
+            self.infer.summary()
         )
     }
 }
@@ -128,7 +120,7 @@ fn main() -> Result<()> {
             continue;
         }
         out.send_image(map_info, msg.lineage(), |dst| dst.copy_from_slice(&map))?;
-        stats.infer_ms.push(t.elapsed().as_secs_f64() * 1e3);
+        stats.infer.since(t);
         stats.processed += 1;
         drop(msg);
         if every.is_some_and(|d| last.elapsed() >= d) {

@@ -1,14 +1,12 @@
 //! Detector: camera frames (and, for Att-YOLOv7, their attention maps) in, obstacle boxes out,
 //! newest frame first.
 
-mod pairing;
-
 use anyhow::{bail, Context, Result};
 use gazeflow_detect::decode::{DecodeOptions, Detection as Found};
 use gazeflow_detect::infer::{frame_sample, FrameDetector};
 use gazeflow_node::msg::{Detection, PixelEncoding};
+use gazeflow_node::pairing::{self, Pairing};
 use gazeflow_node::{Event, InputMessage, Lineage, Node, Output};
-use pairing::Pairing;
 use serde::Deserialize;
 use std::path::Path;
 use std::time::{Duration, Instant};
@@ -39,30 +37,22 @@ struct Stats {
     skipped: u64,
     rejected: u64,
     boxes: u64,
-    infer_ms: Vec<f64>,
+    infer: gazeflow_node::timing::Latencies,
 }
 
 impl Stats {
-    fn line(&mut self, since: Instant, dropped: pairing::Dropped) -> String {
-        self.infer_ms.sort_by(f64::total_cmp);
-        let q = |f: f64| {
-            self.infer_ms
-                .get(((self.infer_ms.len() as f64 - 1.0) * f).round().max(0.0) as usize)
-                .copied()
-                .unwrap_or(0.0)
-        };
+    fn line(&self, since: Instant, dropped: pairing::Dropped) -> String {
         format!(
-            "detector: {} frames received, {} processed ({:.2} per s), {} skipped for newer ones, {} without their map in time, {} stray maps, {} rejected; {:.2} boxes per frame; inference p50 {:.1} ms, p99 {:.1} ms",
+            "detector: {} frames received, {} processed ({:.2} per s), {} skipped for newer ones, {} without their map in time, {} stray maps, {} rejected; {:.2} boxes per frame; inference {}",
             self.received,
             self.processed,
             self.processed as f64 / since.elapsed().as_secs_f64().max(1e-9),
             self.skipped + dropped.for_newer,
-            dropped.no_map,
-            dropped.stray_maps,
+            dropped.unpaired,
+            dropped.stray,
             self.rejected,
             self.boxes as f64 / self.processed.max(1) as f64,
-            q(0.5),
-            q(0.99)
+            self.infer.summary()
         )
     }
 }
@@ -132,7 +122,7 @@ impl Runner {
         let list: Vec<Detection> = found.iter().map(to_message).collect();
         self.out
             .send(&Detection::encode_list(&list), frame.lineage)?;
-        self.stats.infer_ms.push(t.elapsed().as_secs_f64() * 1e3);
+        self.stats.infer.since(t);
         self.stats.processed += 1;
         self.stats.boxes += list.len() as u64;
         Ok(())
@@ -161,7 +151,7 @@ fn take(
         }
     } else if four {
         match packed(msg, PixelEncoding::Mono8) {
-            Ok((_, _, map)) => pairing.map(seq, map),
+            Ok((_, _, map)) => pairing.companion(seq, map),
             Err(e) => {
                 stats.rejected += 1;
                 eprintln!("detector: map {} rejected: {e}", msg.header.sequence);

@@ -16,8 +16,10 @@ mod input;
 mod link;
 mod node;
 mod output;
+pub mod pairing;
 pub mod pattern;
 mod signals;
+pub mod timing;
 
 pub use signals::on_termination;
 mod stats;

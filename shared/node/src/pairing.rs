@@ -1,12 +1,13 @@
-//! Frames and their attention maps, paired by lineage (the source frame's sequence number):
-//! a frame is only ever paired with the map of the same frame. Newest first: when a pair is
-//! ready, older frames still waiting are dropped (the node is behind; their maps would come
-//! later still). A frame whose map has not come within the wait is dropped and counted.
+//! Frames and what a node needs beside each (the detector's attention map, the policy's
+//! attention points), paired by lineage (the source frame's sequence number): a frame is only
+//! ever paired with the companion of the same frame. Newest first: when a pair is ready, older
+//! frames still waiting are dropped (the node is behind; their companions would come later
+//! still). A frame whose companion has not come within the wait is dropped and counted.
 
 use std::collections::BTreeMap;
 use std::time::{Duration, Instant};
 
-/// At most this many frames or maps wait (a map input that stalls cannot grow memory).
+/// At most this many frames or companions wait (an input that stalls cannot grow memory).
 pub const MAX_PENDING: usize = 64;
 
 /// What pairing dropped.
@@ -14,13 +15,13 @@ pub const MAX_PENDING: usize = 64;
 pub struct Dropped {
     /// Frames dropped because a newer frame was ready.
     pub for_newer: u64,
-    /// Frames whose map did not come in time.
-    pub no_map: u64,
-    /// Maps of frames already processed or dropped, or never seen.
-    pub stray_maps: u64,
+    /// Frames whose companion did not come in time.
+    pub unpaired: u64,
+    /// Companions of frames already processed or dropped, or never seen.
+    pub stray: u64,
 }
 
-/// Waiting frames (`F`) and maps (`M`) by source sequence.
+/// Waiting frames (`F`) and companions (`M`) by source sequence.
 pub struct Pairing<F, M> {
     frames: BTreeMap<u64, (F, Instant)>,
     maps: BTreeMap<u64, M>,
@@ -32,7 +33,7 @@ pub struct Pairing<F, M> {
 }
 
 impl<F, M> Pairing<F, M> {
-    /// Frames wait at most `wait` for their map.
+    /// Frames wait at most `wait` for their companion.
     pub fn new(wait: Duration) -> Self {
         Self {
             frames: BTreeMap::new(),
@@ -56,24 +57,24 @@ impl<F, M> Pairing<F, M> {
         self.frames.insert(seq, (frame, now));
         while self.frames.len() > MAX_PENDING {
             self.frames.pop_first();
-            self.dropped.no_map += 1;
+            self.dropped.unpaired += 1;
         }
     }
 
-    /// A map arrived.
-    pub fn map(&mut self, seq: u64, map: M) {
+    /// A companion arrived.
+    pub fn companion(&mut self, seq: u64, map: M) {
         if self.is_done(seq) {
-            self.dropped.stray_maps += 1;
+            self.dropped.stray += 1;
             return;
         }
         self.maps.insert(seq, map);
         while self.maps.len() > MAX_PENDING {
             self.maps.pop_first();
-            self.dropped.stray_maps += 1;
+            self.dropped.stray += 1;
         }
     }
 
-    /// The newest frame whose map is here, with it; every older frame and map is dropped.
+    /// The newest frame whose companion is here, with it; every older frame and map is dropped.
     pub fn take_ready(&mut self) -> Option<(u64, F, M)> {
         let seq = *self
             .frames
@@ -87,7 +88,7 @@ impl<F, M> Pairing<F, M> {
         self.frames.retain(|&s, _| s > seq);
         self.maps.retain(|&s, _| s > seq);
         self.dropped.for_newer += older_frames;
-        self.dropped.stray_maps += older_maps;
+        self.dropped.stray += older_maps;
         self.done_upto = Some(seq);
         Some((seq, frame, map))
     }
@@ -99,7 +100,7 @@ impl<F, M> Pairing<F, M> {
         self.frames
             .retain(|_, (_, at)| now.saturating_duration_since(*at) <= wait);
         let n = (before - self.frames.len()) as u64;
-        self.dropped.no_map += n;
+        self.dropped.unpaired += n;
         n
     }
 
@@ -109,7 +110,6 @@ impl<F, M> Pairing<F, M> {
     }
 
     /// Frames waiting.
-    #[cfg(test)]
     pub fn waiting(&self) -> usize {
         self.frames.len()
     }
@@ -124,7 +124,7 @@ mod tests {
         let t0 = Instant::now();
         let mut p: Pairing<&str, &str> = Pairing::new(Duration::from_millis(100));
         p.frame(1, "f1", t0);
-        p.map(2, "m2");
+        p.companion(2, "m2");
         assert!(p.take_ready().is_none(), "frame 1 has no map yet");
         p.frame(2, "f2", t0);
         assert_eq!(p.take_ready(), Some((2, "f2", "m2")));
@@ -132,9 +132,9 @@ mod tests {
         assert_eq!(p.dropped.for_newer, 1);
         assert_eq!(p.waiting(), 0);
         // Its map arriving late is stray, as is a frame at or below what was done.
-        p.map(1, "m1");
+        p.companion(1, "m1");
         p.frame(2, "again", t0);
-        assert_eq!(p.dropped.stray_maps, 1);
+        assert_eq!(p.dropped.stray, 1);
         assert_eq!(p.dropped.for_newer, 2);
         assert!(p.take_ready().is_none());
     }
@@ -147,13 +147,13 @@ mod tests {
         assert_eq!(p.next_deadline(), Some(t0 + Duration::from_millis(100)));
         assert_eq!(p.expire(t0 + Duration::from_millis(50)), 0);
         assert_eq!(p.expire(t0 + Duration::from_millis(150)), 1);
-        assert_eq!(p.dropped.no_map, 1);
+        assert_eq!(p.dropped.unpaired, 1);
         for s in 10..10 + MAX_PENDING as u64 + 5 {
             p.frame(s, s, t0);
-            p.map(s + 1000, s);
+            p.companion(s + 1000, s);
         }
         assert_eq!(p.waiting(), MAX_PENDING);
-        assert_eq!(p.dropped.no_map, 1 + 5);
-        assert_eq!(p.dropped.stray_maps, 5);
+        assert_eq!(p.dropped.unpaired, 1 + 5);
+        assert_eq!(p.dropped.stray, 5);
     }
 }

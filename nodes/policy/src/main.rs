@@ -1,0 +1,224 @@
+//! Policy: camera frames (and, for a model trained with marks, their attention points) in,
+//! drive commands out, newest frame first.
+
+mod limits;
+
+use anyhow::{bail, Context, Result};
+use gazeflow_node::msg::{GazePoint, PixelEncoding};
+use gazeflow_node::pairing::{Dropped, Pairing};
+use gazeflow_node::timing::Latencies;
+use gazeflow_node::{Event, InputMessage, Lineage, Node, Output};
+use gazeflow_policy::Policy;
+use limits::Limits;
+use serde::Deserialize;
+use std::path::Path;
+use std::time::{Duration, Instant};
+
+#[derive(Deserialize)]
+struct Params {
+    model: String,
+    backend: String,
+    max_steering_rad: f32,
+    max_speed_mps: f32,
+    points_wait_ms: f64,
+    report_secs: f64,
+}
+
+/// A frame copied out of shared memory while it waits for its points.
+struct Frame {
+    rgb: Vec<u8>,
+    width: usize,
+    height: usize,
+    stride: usize,
+    lineage: Lineage,
+}
+
+/// Rate, latency and what was dropped or clamped.
+#[derive(Default)]
+struct Stats {
+    received: u64,
+    processed: u64,
+    skipped: u64,
+    rejected: u64,
+    clamped: u64,
+    infer: Latencies,
+}
+
+impl Stats {
+    fn line(&self, since: Instant, dropped: Dropped) -> String {
+        format!(
+            "policy: {} frames received, {} commands ({:.2} per s), {} skipped for newer ones, {} without their points in time, {} stray point lists, {} rejected, {} clamped to the limits; inference {}",
+            self.received,
+            self.processed,
+            self.processed as f64 / since.elapsed().as_secs_f64().max(1e-9),
+            self.skipped + dropped.for_newer,
+            dropped.unpaired,
+            dropped.stray,
+            self.rejected,
+            self.clamped,
+            self.infer.summary()
+        )
+    }
+}
+
+/// The frame's pixels, if it is an rgb8 frame.
+fn frame_of(msg: &InputMessage) -> Result<Frame, String> {
+    let (info, px) = msg.image().map_err(|e| e.to_string())?;
+    if info.encoding != PixelEncoding::Rgb8 {
+        return Err(format!("{}, not rgb8", info.encoding.name()));
+    }
+    Ok(Frame {
+        rgb: px.to_vec(),
+        width: info.width as usize,
+        height: info.height as usize,
+        stride: info.stride as usize,
+        lineage: msg.lineage(),
+    })
+}
+
+struct Runner {
+    policy: Policy,
+    limits: Limits,
+    out: Output,
+    stats: Stats,
+}
+
+impl Runner {
+    /// Runs the policy on `frame` with its points and publishes the clamped command.
+    fn process(&mut self, frame: &Frame, points: &[(f32, f32)]) -> Result<()> {
+        let t = Instant::now();
+        let size = (frame.width, frame.height);
+        let raw = match self.policy.command(&frame.rgb, size, frame.stride, points) {
+            Ok(c) => c,
+            Err(e) => {
+                self.stats.rejected += 1;
+                let seq = frame.lineage.source_sequence;
+                eprintln!("policy: frame {seq} rejected: {e}");
+                return Ok(());
+            }
+        };
+        let (cmd, clamped) = self.limits.apply(raw);
+        self.stats.clamped += u64::from(clamped);
+        self.out.send(&cmd.encode(), frame.lineage)?;
+        self.stats.infer.since(t);
+        self.stats.processed += 1;
+        Ok(())
+    }
+}
+
+/// Files an arriving frame or point list: a model with marks pairs frames with their points;
+/// otherwise the newest frame replaces any unprocessed one.
+fn take(
+    msg: &InputMessage,
+    marks: bool,
+    stats: &mut Stats,
+    pairing: &mut Pairing<Frame, Vec<(f32, f32)>>,
+    newest: &mut Option<Frame>,
+) {
+    let seq = msg.header.source_sequence;
+    if &*msg.input == "frame" {
+        stats.received += 1;
+        match frame_of(msg) {
+            Ok(f) if marks => pairing.frame(seq, f, Instant::now()),
+            Ok(f) => stats.skipped += u64::from(newest.replace(f).is_some()),
+            Err(e) => {
+                stats.rejected += 1;
+                eprintln!("policy: frame {} rejected: {e}", msg.header.sequence);
+            }
+        }
+    } else if marks {
+        match GazePoint::decode_list(msg.payload()) {
+            Ok(p) => pairing.companion(seq, p.iter().map(|p| (p.x_px, p.y_px)).collect()),
+            Err(e) => {
+                stats.rejected += 1;
+                eprintln!("policy: points {} rejected: {e}", msg.header.sequence);
+            }
+        }
+    }
+}
+
+fn main() -> Result<()> {
+    let mut node = Node::from_env(include_str!("../node.yaml"))?;
+    let p: Params = node.params()?;
+    if !(p.points_wait_ms.is_finite() && p.points_wait_ms >= 0.0) {
+        bail!("points_wait_ms must be 0 or more");
+    }
+    let limits = Limits::new(p.max_steering_rad, p.max_speed_mps)?;
+    let dev = gazeflow_nn::backend::device(&p.backend)?;
+    let policy = Policy::load(Path::new(&p.model), &dev)
+        .with_context(|| format!("policy model {}", p.model))?;
+    let marks = policy.wants_points();
+    if marks && !node.has_input("points") {
+        bail!(
+            "{} was trained with {} attention marks: wire the `points` input",
+            p.model,
+            policy.config().marks.name()
+        );
+    }
+    let cfg = policy.config();
+    eprintln!(
+        "policy: {} (marks {}, {}x{} input) on {}; limits ±{} rad, 0..{} m/s",
+        p.model,
+        cfg.marks.name(),
+        cfg.input[0],
+        cfg.input[1],
+        p.backend,
+        p.max_steering_rad,
+        p.max_speed_mps
+    );
+    let out = node
+        .take_output("command")
+        .context("policy needs its `command` output")?;
+    let mut runner = Runner {
+        policy,
+        limits,
+        out,
+        stats: Stats::default(),
+    };
+    let wait = Duration::from_secs_f64(p.points_wait_ms / 1e3);
+    let mut pairing: Pairing<Frame, Vec<(f32, f32)>> = Pairing::new(wait);
+    let start = Instant::now();
+    let mut last = Instant::now();
+    let every = (p.report_secs > 0.0).then(|| Duration::from_secs_f64(p.report_secs));
+    let mut newest: Option<Frame> = None;
+    // Everything already queued is read before anything runs, so the newest frame (or the
+    // newest frame with its points) is the one processed.
+    let mut drained = false;
+    loop {
+        let timeout = if drained {
+            pairing
+                .next_deadline()
+                .map_or(Duration::from_millis(100), |d| {
+                    d.saturating_duration_since(Instant::now())
+                })
+        } else {
+            Duration::ZERO
+        };
+        match node.recv_timeout(timeout)? {
+            Some(Event::Input(msg)) => {
+                drained = false;
+                take(&msg, marks, &mut runner.stats, &mut pairing, &mut newest);
+            }
+            Some(_) => drained = false,
+            None if node.is_finished() && newest.is_none() => break,
+            None => {
+                drained = true;
+                if let Some(f) = newest.take() {
+                    runner.process(&f, &[])?;
+                    drained = false;
+                }
+                pairing.expire(Instant::now());
+                if let Some((_, f, points)) = pairing.take_ready() {
+                    runner.process(&f, &points)?;
+                    drained = false;
+                }
+            }
+        }
+        if every.is_some_and(|d| last.elapsed() >= d) {
+            last = Instant::now();
+            eprintln!("{}", runner.stats.line(start, pairing.dropped));
+        }
+    }
+    eprintln!("{}", runner.stats.line(start, pairing.dropped));
+    Ok(())
+}
