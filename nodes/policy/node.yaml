@@ -15,4 +15,5 @@ params:
   max_steering_rad: {type: float, default: 0.46, doc: "steering is clamped to plus or minus this (the F1TENTH car's limit)"}
   max_speed_mps: {type: float, default: 3.0, doc: "speed is clamped to 0..this"}
   points_wait_ms: {type: float, default: 500.0, doc: "how long a frame waits for its attention points before it is skipped"}
+  every_frame: {type: bool, default: false, doc: "process every frame in order instead of skipping to the newest: for a lockstep closed loop (camera-source pace lockstep), where it makes a drive reproducible"}
   report_secs: {type: float, default: 10.0, doc: "seconds between rate and latency lines in the log (0 = only at the end)"}

@@ -1,6 +1,7 @@
 //! Camera source: the simulator, an image directory, a video file or an MCAP recording, written straight into
 //! loaned shared-memory frames.
 
+mod closed_loop;
 mod demux;
 mod images;
 mod pacing;
@@ -38,15 +39,19 @@ pub struct Params {
     tint: Vec<f32>,
     lighting_jitter: f32,
     fourcc: String,
+    actuation_delay_frames: u64,
+    command_timeout_ms: f64,
 }
 
 fn main() -> Result<()> {
     let mut node = Node::from_env(include_str!("../node.yaml"))?;
     let p: Params = node.params()?;
-    let realtime = match p.pace.as_str() {
-        "realtime" => true,
-        "fast" => false,
-        other => bail!("pace must be `realtime` or `fast`, not `{other}`"),
+    let (realtime, lockstep) = match p.pace.as_str() {
+        "realtime" => (true, false),
+        "fast" => (false, false),
+        "lockstep" if p.backend == "sim" => (false, true),
+        "lockstep" => bail!("pace lockstep is for the sim backend (closed loop)"),
+        other => bail!("pace must be `realtime`, `fast` or `lockstep`, not `{other}`"),
     };
     if !(p.fps > 0.0 && p.fps.is_finite()) {
         bail!("fps must be positive, got {}", p.fps);
@@ -55,7 +60,7 @@ fn main() -> Result<()> {
         bail!("fourcc must be YUYV or MJPG, not `{}`", p.fourcc);
     }
     match p.backend.as_str() {
-        "sim" => sim_source::run(&mut node, &p, realtime),
+        "sim" => sim_source::run(&mut node, &p, realtime, lockstep),
         "images" => images::run(&mut node, &p, realtime),
         "video" => video::run(&mut node, &p, realtime),
         "mcap" => replay::run(&mut node, &p, realtime),

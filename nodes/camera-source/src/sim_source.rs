@@ -1,6 +1,7 @@
 //! The `sim` backend: the built-in simulator's car camera plus everything the car and the
 //! glasses would publish, each stream at its own rate and in time order.
 
+use crate::closed_loop::ClosedLoop;
 use crate::pacing::Pacer;
 use crate::Params;
 use anyhow::{bail, Context, Result};
@@ -9,6 +10,7 @@ use gazeflow_node::{Lineage, Node, NodeError, Output};
 use gazeflow_sim::lighting::Lighting;
 use gazeflow_sim::streams::{drive, FrameRef, Sink, Stream};
 use gazeflow_sim::world::ObstacleCounts;
+use gazeflow_sim::Steering;
 use gazeflow_sim::{Sim, SimConfig};
 
 fn config(p: &Params) -> Result<SimConfig> {
@@ -39,9 +41,10 @@ fn config(p: &Params) -> Result<SimConfig> {
 
 /// Publishes each stream to its output, when the graph wires one.
 struct OutputSink<'a> {
-    node: &'a Node,
+    node: &'a mut Node,
     outputs: Vec<(Stream, Output)>,
     pacer: Pacer,
+    closed: Option<ClosedLoop>,
 }
 
 impl OutputSink<'_> {
@@ -93,10 +96,31 @@ impl Sink for OutputSink<'_> {
             None => Ok(()),
         }
     }
+
+    fn steer(&mut self, sequence: u64) -> Result<Steering, NodeError> {
+        match self.closed.as_mut() {
+            Some(c) => c.steer(self.node, sequence),
+            None => Ok(Steering::Expert),
+        }
+    }
 }
 
-/// Publishes the simulated drive until `frames` car frames went out or stop is requested.
-pub fn run(node: &mut Node, p: &Params, realtime: bool) -> Result<()> {
+/// Publishes the simulated drive until `frames` car frames went out or stop is requested;
+/// in closed loop when the `command` input is wired.
+pub fn run(node: &mut Node, p: &Params, realtime: bool, lockstep: bool) -> Result<()> {
+    let closed = if node.has_input("command") {
+        let c = ClosedLoop::new(p.actuation_delay_frames, p.command_timeout_ms, lockstep)?;
+        eprintln!(
+            "camera-source: closed loop: the car follows `command` ({} frames of actuation delay{}), the expert only publishes",
+            p.actuation_delay_frames,
+            if lockstep { ", lockstep" } else { "" }
+        );
+        Some(c)
+    } else if lockstep {
+        bail!("pace lockstep needs the `command` input wired (closed loop)");
+    } else {
+        None
+    };
     let mut sim = Sim::new(config(p)?)?;
     let mut outputs = vec![(
         Stream::Frame,
@@ -112,9 +136,22 @@ pub fn run(node: &mut Node, p: &Params, realtime: bool) -> Result<()> {
         node,
         outputs,
         pacer: Pacer::new(realtime),
+        closed,
     };
     let counts = drive(&mut sim, &mut sink, p.frames, now_ns())?;
     let stats = sim.stats();
+    if let Some(c) = &sink.closed {
+        eprintln!(
+            "camera-source: closed loop: {} commands received, {} rejected, {} stale stops; {:.2} m along the centre line, {} laps, {} off-track events, mean |lateral| {:.3} m",
+            c.received,
+            c.rejected,
+            c.stale_stops,
+            stats.progress_m,
+            stats.laps,
+            stats.off_track_events,
+            stats.mean_abs_lateral_m()
+        );
+    }
     eprintln!(
         "camera-source: sim seed {} sent {} frames and {} gaze samples ({} scene frames not rendered: no reader); drove {:.1} m, {} obstacle contacts",
         p.seed,

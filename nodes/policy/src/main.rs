@@ -5,12 +5,13 @@ mod limits;
 
 use anyhow::{bail, Context, Result};
 use gazeflow_node::msg::{GazePoint, PixelEncoding};
-use gazeflow_node::pairing::{Dropped, Pairing};
+use gazeflow_node::pairing::{Dropped, Pairing, MAX_PENDING};
 use gazeflow_node::timing::Latencies;
 use gazeflow_node::{Event, InputMessage, Lineage, Node, Output};
 use gazeflow_policy::Policy;
 use limits::Limits;
 use serde::Deserialize;
+use std::collections::VecDeque;
 use std::path::Path;
 use std::time::{Duration, Instant};
 
@@ -21,6 +22,7 @@ struct Params {
     max_steering_rad: f32,
     max_speed_mps: f32,
     points_wait_ms: f64,
+    every_frame: bool,
     report_secs: f64,
 }
 
@@ -106,29 +108,56 @@ impl Runner {
     }
 }
 
-/// Files an arriving frame or point list: a model with marks pairs frames with their points;
-/// otherwise the newest frame replaces any unprocessed one.
-fn take(
-    msg: &InputMessage,
+/// Frames waiting to be processed, and how they are chosen.
+struct Waiting {
+    /// A model with marks pairs frames with their points.
     marks: bool,
-    stats: &mut Stats,
-    pairing: &mut Pairing<Frame, Vec<(f32, f32)>>,
-    newest: &mut Option<Frame>,
-) {
+    /// Every frame in order (lockstep closed loop), else the newest.
+    every_frame: bool,
+    pairing: Pairing<Frame, Vec<(f32, f32)>>,
+    frames: VecDeque<Frame>,
+}
+
+impl Waiting {
+    /// The next frame to process and its points.
+    fn next(&mut self) -> Option<(Frame, Vec<(f32, f32)>)> {
+        if self.marks {
+            self.pairing.expire(Instant::now());
+            let ready = if self.every_frame {
+                self.pairing.take_oldest_ready()
+            } else {
+                self.pairing.take_ready()
+            };
+            return ready.map(|(_, f, p)| (f, p));
+        }
+        self.frames.pop_front().map(|f| (f, Vec::new()))
+    }
+}
+
+/// Files an arriving frame or point list.
+fn take(msg: &InputMessage, stats: &mut Stats, w: &mut Waiting) {
     let seq = msg.header.source_sequence;
     if &*msg.input == "frame" {
         stats.received += 1;
         match frame_of(msg) {
-            Ok(f) if marks => pairing.frame(seq, f, Instant::now()),
-            Ok(f) => stats.skipped += u64::from(newest.replace(f).is_some()),
+            Ok(f) if w.marks => w.pairing.frame(seq, f, Instant::now()),
+            Ok(f) => {
+                if !w.every_frame || w.frames.len() >= MAX_PENDING {
+                    stats.skipped += w.frames.len() as u64;
+                    w.frames.clear();
+                }
+                w.frames.push_back(f);
+            }
             Err(e) => {
                 stats.rejected += 1;
                 eprintln!("policy: frame {} rejected: {e}", msg.header.sequence);
             }
         }
-    } else if marks {
+    } else if w.marks {
         match GazePoint::decode_list(msg.payload()) {
-            Ok(p) => pairing.companion(seq, p.iter().map(|p| (p.x_px, p.y_px)).collect()),
+            Ok(p) => w
+                .pairing
+                .companion(seq, p.iter().map(|p| (p.x_px, p.y_px)).collect()),
             Err(e) => {
                 stats.rejected += 1;
                 eprintln!("policy: points {} rejected: {e}", msg.header.sequence);
@@ -176,17 +205,21 @@ fn main() -> Result<()> {
         stats: Stats::default(),
     };
     let wait = Duration::from_secs_f64(p.points_wait_ms / 1e3);
-    let mut pairing: Pairing<Frame, Vec<(f32, f32)>> = Pairing::new(wait);
+    let mut w = Waiting {
+        marks,
+        every_frame: p.every_frame,
+        pairing: Pairing::new(wait),
+        frames: VecDeque::new(),
+    };
     let start = Instant::now();
     let mut last = Instant::now();
     let every = (p.report_secs > 0.0).then(|| Duration::from_secs_f64(p.report_secs));
-    let mut newest: Option<Frame> = None;
     // Everything already queued is read before anything runs, so the newest frame (or the
     // newest frame with its points) is the one processed.
     let mut drained = false;
     loop {
         let timeout = if drained {
-            pairing
+            w.pairing
                 .next_deadline()
                 .map_or(Duration::from_millis(100), |d| {
                     d.saturating_duration_since(Instant::now())
@@ -197,18 +230,13 @@ fn main() -> Result<()> {
         match node.recv_timeout(timeout)? {
             Some(Event::Input(msg)) => {
                 drained = false;
-                take(&msg, marks, &mut runner.stats, &mut pairing, &mut newest);
+                take(&msg, &mut runner.stats, &mut w);
             }
             Some(_) => drained = false,
-            None if node.is_finished() && newest.is_none() => break,
+            None if node.is_finished() && w.frames.is_empty() => break,
             None => {
                 drained = true;
-                if let Some(f) = newest.take() {
-                    runner.process(&f, &[])?;
-                    drained = false;
-                }
-                pairing.expire(Instant::now());
-                if let Some((_, f, points)) = pairing.take_ready() {
+                if let Some((f, points)) = w.next() {
                     runner.process(&f, &points)?;
                     drained = false;
                 }
@@ -216,9 +244,9 @@ fn main() -> Result<()> {
         }
         if every.is_some_and(|d| last.elapsed() >= d) {
             last = Instant::now();
-            eprintln!("{}", runner.stats.line(start, pairing.dropped));
+            eprintln!("{}", runner.stats.line(start, w.pairing.dropped));
         }
     }
-    eprintln!("{}", runner.stats.line(start, pairing.dropped));
+    eprintln!("{}", runner.stats.line(start, w.pairing.dropped));
     Ok(())
 }

@@ -93,6 +93,23 @@ impl<F, M> Pairing<F, M> {
         Some((seq, frame, map))
     }
 
+    /// The oldest frame whose companion is here, with it, for nodes that process every frame
+    /// in order (a lockstep closed loop); frames before it are dropped as unpaired (in order,
+    /// they can no longer come first), companions before it are stray.
+    pub fn take_oldest_ready(&mut self) -> Option<(u64, F, M)> {
+        let seq = *self.frames.keys().find(|s| self.maps.contains_key(s))?;
+        let (frame, _) = self.frames.remove(&seq)?;
+        let map = self.maps.remove(&seq)?;
+        let older_frames = self.frames.range(..seq).count() as u64;
+        let older_maps = self.maps.range(..seq).count() as u64;
+        self.frames.retain(|&s, _| s > seq);
+        self.maps.retain(|&s, _| s > seq);
+        self.dropped.unpaired += older_frames;
+        self.dropped.stray += older_maps;
+        self.done_upto = Some(seq);
+        Some((seq, frame, map))
+    }
+
     /// Drops frames that waited longer than the wait at `now`; how many.
     pub fn expire(&mut self, now: Instant) -> u64 {
         let wait = self.wait;
@@ -137,6 +154,22 @@ mod tests {
         assert_eq!(p.dropped.stray, 1);
         assert_eq!(p.dropped.for_newer, 2);
         assert!(p.take_ready().is_none());
+    }
+
+    #[test]
+    fn in_order_pairing_takes_the_oldest_ready_frame() {
+        let t0 = Instant::now();
+        let mut p: Pairing<u64, u64> = Pairing::new(Duration::from_millis(100));
+        for s in 1..=3 {
+            p.frame(s, s, t0);
+        }
+        p.companion(3, 30);
+        p.companion(2, 20);
+        assert_eq!(p.take_oldest_ready(), Some((2, 2, 20)));
+        // Frame 1 never got its companion: it can never be paired after 2.
+        assert_eq!(p.dropped.unpaired, 1);
+        assert_eq!(p.take_oldest_ready(), Some((3, 3, 30)));
+        assert!(p.take_oldest_ready().is_none());
     }
 
     #[test]

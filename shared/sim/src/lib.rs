@@ -8,6 +8,7 @@
 //! caller-owned buffers, so a node can render straight into shared memory.
 
 pub mod camera;
+pub mod control;
 pub mod expert;
 pub mod gaze;
 pub mod lighting;
@@ -21,6 +22,7 @@ pub mod world;
 mod eyes;
 
 use camera::{CameraPose, Intrinsics};
+pub use control::{DriveStats, Steering};
 use expert::{Command, Expert, ExpertStyle, Vehicle};
 use gaze::GazeModel;
 use glam::{Mat3, Vec2, Vec3};
@@ -140,19 +142,6 @@ pub struct GazeTruth {
     pub car_px: Option<Vec2>,
 }
 
-/// How the drive went, for tests and reports.
-#[derive(Debug, Clone, Copy, Default, PartialEq)]
-pub struct DriveStats {
-    /// Distance driven (metres).
-    pub distance_m: f64,
-    /// Times the ego car touched an obstacle.
-    pub collisions: u32,
-    /// Physics ticks with the car's centre within 10 cm of a tube or beyond.
-    pub off_track_ticks: u64,
-    /// Largest |lateral offset| seen (metres).
-    pub max_lateral_m: f32,
-}
-
 pub(crate) struct Shown {
     index: u64,
     pose: CameraPose,
@@ -172,6 +161,7 @@ pub struct Sim {
     vehicle: Vehicle,
     expert: Expert,
     command: Command,
+    steering: Steering,
     renderer: Renderer,
     lut: Lut,
     ticks: u64,
@@ -238,6 +228,7 @@ impl Sim {
             renderer: Renderer::new(k),
             expert: Expert::new(cfg.expert),
             command: Command::default(),
+            steering: Steering::Expert,
             cfg,
             track,
             floor,
@@ -316,6 +307,12 @@ impl Sim {
         }
     }
 
+    /// Who drives from now on (the expert by default). The expert's command is computed
+    /// either way, so [`FrameTruth::command`] stays the reference.
+    pub fn steer(&mut self, steering: Steering) {
+        self.steering = steering;
+    }
+
     /// Moves the world to the next event and says which stream it is. Call the matching
     /// `render_frame`, `render_scene` or `gaze` next.
     pub fn advance(&mut self) -> Due {
@@ -342,16 +339,12 @@ impl Sim {
         self.command = self
             .expert
             .command(&self.track, &self.vehicle, &self.obstacles);
-        let before = self.vehicle.pos;
-        self.vehicle.step(&self.track, self.command, dt);
+        let before = (self.vehicle.pos, self.vehicle.s);
+        let applied = self.steering.applied(self.command, &self.vehicle);
+        self.vehicle.step(&self.track, applied, dt);
         world::move_cars(&self.track, &mut self.obstacles, dt);
         self.ticks += 1;
-        self.stats.distance_m += before.distance(self.vehicle.pos) as f64;
-        let lateral = self.vehicle.lateral.abs();
-        self.stats.max_lateral_m = self.stats.max_lateral_m.max(lateral);
-        if lateral > self.track.half_width - 0.1 {
-            self.stats.off_track_ticks += 1;
-        }
+        self.stats.tick(&self.track, before, &self.vehicle);
         let centre = self.vehicle.pos + self.vehicle.forward() * 0.16;
         for (o, touching) in self.obstacles.iter().zip(self.touching.iter_mut()) {
             let now = centre.distance(o.centre) < 0.2 + o.half.x.min(o.half.y);

@@ -2,7 +2,7 @@
 //! a car with eye-tracking glasses publishes, shared by the camera-source node (into shared
 //! memory) and `gazeflow sim record` (into an MCAP file), so both give the same messages.
 
-use crate::{Due, Sim};
+use crate::{Due, Sim, Steering};
 use gazeflow_msg::{Detection, DriveCommand, FrameInfo, GazePoint, MessageKind, PixelEncoding};
 
 /// One of the streams of a drive; `name()` is the camera-source output it goes to.
@@ -88,6 +88,13 @@ pub trait Sink {
 
     /// Publishes a small message.
     fn message(&mut self, stream: Stream, payload: &[u8], of: FrameRef) -> Result<(), Self::Error>;
+
+    /// Who drives from car frame `sequence` until the next one; asked before the frame is
+    /// rendered (closed loop: a policy's command; the camera source may wait for it here).
+    /// Open loop by default: the expert.
+    fn steer(&mut self, _sequence: u64) -> Result<Steering, Self::Error> {
+        Ok(Steering::Expert)
+    }
 }
 
 /// Exact labels as detector messages (score 1), the form the detector is trained to give.
@@ -144,6 +151,8 @@ pub fn drive<S: Sink>(
                 if frames > 0 && counts.frames >= frames {
                     break;
                 }
+                let steering = sink.steer(counts.frames)?;
+                sim.steer(steering);
                 let of = FrameRef {
                     capture_ns: epoch_ns + sim.event_time_ns(),
                     sequence: counts.frames,
