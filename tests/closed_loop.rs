@@ -162,3 +162,42 @@ nodes:
     // 40 frames (1.3 s) of driving would give.
     assert!(along < 0.8, "{along} m\n{camera}");
 }
+
+#[test]
+fn the_closed_loop_example_runs_the_policy_behind_the_projector_without_stalling() {
+    let dir = TestDir::new("closed-loop-example");
+    let model = dir.path.join("policy.bpk");
+    let d = Device::flex();
+    d.seed(22);
+    let cfg = PolicyConfig::small(MarkSource::Recorded);
+    gazeflow_policy::checkpoint::save(&PolicyModel::new(&cfg, &d), &cfg, &model).expect("policy");
+    let example =
+        std::fs::read_to_string(workspace().join("examples/closed-loop.yaml")).expect("example");
+    let graph = example
+        .replace("frames: 900", "frames: 45")
+        .replace("models/policy-small.bpk", model.to_str().expect("utf8"))
+        .replace(
+            "    path: logger\n",
+            &format!(
+                "    path: logger\n    params: {{path: \"{}/run.mcap\"}}\n",
+                dir.path.display()
+            ),
+        );
+    assert!(
+        graph.contains("frames: 45") && graph.contains("run.mcap"),
+        "{graph}"
+    );
+    let out = run_graph(&dir, &graph);
+    assert!(out.status.success(), "{}", text(&out));
+    let camera = log(&dir, "closed_loop", "camera");
+    // 43 frames need a command (the first two brake): none may go stale.
+    assert!(camera.contains("0 stale stops"), "{camera}");
+    let policy = log(&dir, "closed_loop", "policy");
+    assert!(
+        policy.contains("0 without their points in time"),
+        "{policy}"
+    );
+    let r = Recording::open(&dir.path.join("run.mcap")).expect("recording");
+    let commands = r.samples(|t| t == "policy/command").expect("read").count();
+    assert!(commands >= 43, "{commands} commands\n{camera}\n{policy}");
+}
