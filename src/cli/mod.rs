@@ -4,7 +4,7 @@ mod detector;
 mod policy;
 use clap::{Args, Parser, Subcommand, ValueEnum};
 pub use detector::{EvalDetectorArgs, ExperimentBrightnessArgs, TrainDetectorArgs};
-pub use policy::TrainPolicyArgs;
+pub use policy::{EvalPolicyArgs, TrainPolicyArgs};
 use std::path::PathBuf;
 
 /// gazeflow: a dataflow runtime for robot perception and learning.
@@ -321,6 +321,12 @@ pub enum EvalCommand {
     /// COCO mAP@.5:.95 and mAP@.5, per class and overall, of a detector on recordings with
     /// the simulator's boxes, at one or more brightness factors (the paper's perturbation).
     Detector(EvalDetectorArgs),
+    /// Closed-loop drives of a policy on held-out simulator tracks, in lockstep with an
+    /// actuation delay: distance along the centre line (before the first off-track event and in
+    /// all), laps, off-track events, obstacle contacts, mean distance from the centre line,
+    /// stale-command stops and the offline error against the expert on the same frames, per
+    /// drive and in total; the expert's own drives are the reference rows.
+    Policy(EvalPolicyArgs),
 }
 
 /// Options of `gazeflow train attention`.

@@ -54,3 +54,30 @@ pub struct TrainPolicyArgs {
     #[arg(long)]
     pub resume: bool,
 }
+
+/// Options of `gazeflow eval policy`.
+#[derive(Debug, clap::Args)]
+pub struct EvalPolicyArgs {
+    /// The policy checkpoint (NAME.bpk with NAME.json beside it).
+    #[arg(long)]
+    pub model: PathBuf,
+    /// Simulator seeds of the held-out tracks to drive (each its own track, obstacles and
+    /// lighting).
+    #[arg(long, num_args = 1.., default_values_t = [107u64, 108])]
+    pub seeds: Vec<u64>,
+    /// Car frames per drive (30 per simulated second).
+    #[arg(long, default_value_t = 900)]
+    pub frames: u64,
+    /// Actuation delay: the command of frame N takes effect at frame N + this.
+    #[arg(long, default_value_t = 2)]
+    pub delay: u64,
+    /// The attention model, for a policy with predicted marks.
+    #[arg(long, default_value = "models/attention-small.bpk")]
+    pub attention_model: PathBuf,
+    /// Device: flex (CPU) or wgpu (GPU, needs the `wgpu` feature).
+    #[arg(long, default_value = "flex")]
+    pub backend: String,
+    /// One JSON object per drive and one per total, one per line.
+    #[arg(long)]
+    pub json: bool,
+}

@@ -61,6 +61,7 @@ pub fn dispatch(cli: Cli) -> Result<i32> {
         },
         Command::Eval { which } => match which {
             EvalCommand::Detector(args) => detector::eval::main(&args),
+            EvalCommand::Policy(args) => policy::eval::main(&args),
         },
         Command::Experiment { which } => match which {
             ExperimentCommand::Brightness(args) => experiment::brightness(&args),

@@ -8,12 +8,15 @@
 //! - [`detector_run`]: the detector's training epochs (augmentation, batches, the recipe's
 //!   schedule) and its COCO scores on held-out samples;
 //! - [`policy_data`]: recorded drives as the policy's examples (frame, attention points, the
-//!   expert's command).
+//!   expert's command);
+//! - [`policy_drive`]: a policy driving the simulated car in closed loop, in lockstep, and
+//!   the expert's drive as the reference.
 
 pub mod attention_maps;
 pub mod detection;
 pub mod detector_run;
 pub mod policy_data;
+pub mod policy_drive;
 
 /// Why data could not be read or a model not be run.
 #[derive(Debug, thiserror::Error)]

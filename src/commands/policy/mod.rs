@@ -1,5 +1,7 @@
-//! `gazeflow train policy`: the imitation policy from recorded drives.
+//! `gazeflow train policy` and `gazeflow eval policy`: the imitation policy from recorded
+//! drives, and its closed-loop drives in the simulator.
 
 pub mod data;
+pub mod eval;
 pub mod report;
 pub mod train;
