@@ -18,3 +18,17 @@ pub fn save(
     gazeflow_plot::save_png(charts, columns, (520, 340), &dir.join("curves.png"))?;
     Ok(())
 }
+
+/// The progress bar of a training run's steps ("epoch E/N [====] steps loss ETA"), at `at` of
+/// `total` steps (a resumed run starts where it stopped).
+pub fn epoch_bar(total: u64, at: u64) -> indicatif::ProgressBar {
+    let b = indicatif::ProgressBar::new(total).with_style(
+        indicatif::ProgressStyle::with_template(
+            "epoch {prefix} [{bar:30}] {pos}/{len} steps  loss {msg}  {per_sec}  ETA {eta}",
+        )
+        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar())
+        .progress_chars("=> "),
+    );
+    b.set_position(at);
+    b
+}

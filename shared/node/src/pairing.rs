@@ -81,16 +81,9 @@ impl<F, M> Pairing<F, M> {
             .keys()
             .rev()
             .find(|s| self.maps.contains_key(s))?;
-        let (frame, _) = self.frames.remove(&seq)?;
-        let map = self.maps.remove(&seq)?;
-        let older_frames = self.frames.range(..seq).count() as u64;
-        let older_maps = self.maps.range(..seq).count() as u64;
-        self.frames.retain(|&s, _| s > seq);
-        self.maps.retain(|&s, _| s > seq);
-        self.dropped.for_newer += older_frames;
-        self.dropped.stray += older_maps;
-        self.done_upto = Some(seq);
-        Some((seq, frame, map))
+        let (older, pair) = self.take(seq)?;
+        self.dropped.for_newer += older;
+        Some(pair)
     }
 
     /// The oldest frame whose companion is here, with it, for nodes that process every frame
@@ -98,16 +91,21 @@ impl<F, M> Pairing<F, M> {
     /// they can no longer come first), companions before it are stray.
     pub fn take_oldest_ready(&mut self) -> Option<(u64, F, M)> {
         let seq = *self.frames.keys().find(|s| self.maps.contains_key(s))?;
+        let (older, pair) = self.take(seq)?;
+        self.dropped.unpaired += older;
+        Some(pair)
+    }
+
+    /// Takes the pair `seq` and drops everything before it: the frames dropped, and the pair.
+    fn take(&mut self, seq: u64) -> Option<(u64, (u64, F, M))> {
         let (frame, _) = self.frames.remove(&seq)?;
         let map = self.maps.remove(&seq)?;
         let older_frames = self.frames.range(..seq).count() as u64;
-        let older_maps = self.maps.range(..seq).count() as u64;
+        self.dropped.stray += self.maps.range(..seq).count() as u64;
         self.frames.retain(|&s, _| s > seq);
         self.maps.retain(|&s, _| s > seq);
-        self.dropped.unpaired += older_frames;
-        self.dropped.stray += older_maps;
         self.done_upto = Some(seq);
-        Some((seq, frame, map))
+        Some((older_frames, (seq, frame, map)))
     }
 
     /// Drops frames that waited longer than the wait at `now`; how many.

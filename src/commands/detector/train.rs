@@ -16,7 +16,6 @@ use gazeflow_detect::train::{learning_rate, TrainParams, Trainer};
 use gazeflow_detect::{Detector, DetectorConfig};
 use gazeflow_learn::attention_maps::AttentionChannel;
 use gazeflow_learn::detector_run::{score, steps_per_epoch, train_epoch, Progress, RunParams};
-use indicatif::{ProgressBar, ProgressStyle};
 use std::path::{Path, PathBuf};
 
 /// Files of a run folder.
@@ -103,18 +102,6 @@ fn start(
     })
 }
 
-fn bar(total: u64, at: u64) -> ProgressBar {
-    let b = ProgressBar::new(total).with_style(
-        ProgressStyle::with_template(
-            "epoch {prefix} [{bar:30}] {pos}/{len} steps  loss {msg}  {per_sec}  ETA {eta}",
-        )
-        .unwrap_or_else(|_| ProgressStyle::default_bar())
-        .progress_chars("=> "),
-    );
-    b.set_position(at);
-    b
-}
-
 /// Runs the command; exit code 0 when the run finished.
 pub fn main(args: &TrainDetectorArgs) -> Result<i32> {
     let channel: AttentionChannel = args.attention.parse().map_err(anyhow::Error::msg)?;
@@ -166,7 +153,7 @@ pub fn main(args: &TrainDetectorArgs) -> Result<i32> {
         val: val_stats,
     };
     let spe = steps_per_epoch(train.len(), run.batch);
-    let b = bar((spe * run.epochs) as u64, progress.step as u64);
+    let b = crate::commands::run_report::epoch_bar((spe * run.epochs) as u64, progress.step as u64);
     let started = std::time::Instant::now();
     let mut plain = started;
     while progress.epochs_done < run.epochs {

@@ -13,7 +13,6 @@ use gazeflow_policy::checkpoint;
 use gazeflow_policy::config::{MarkSource, PolicyConfig};
 use gazeflow_policy::train::{Progress, TrainParams, Trainer};
 use gazeflow_policy::PolicyModel;
-use indicatif::{ProgressBar, ProgressStyle};
 use std::path::{Path, PathBuf};
 
 /// One training run, however its examples were read (the command and the budget experiment).
@@ -39,18 +38,6 @@ pub fn config(spec: &RunSpec, marks: MarkSource) -> Result<PolicyConfig> {
     }
     PolicyConfig::preset(&spec.preset, marks)
         .with_context(|| format!("unknown preset `{}` (small, paper)", spec.preset))
-}
-
-fn bar(total: u64, at: u64) -> ProgressBar {
-    let b = ProgressBar::new(total).with_style(
-        ProgressStyle::with_template(
-            "epoch {prefix} [{bar:30}] {pos}/{len} steps  loss {msg}  {per_sec}  ETA {eta}",
-        )
-        .unwrap_or_else(|_| ProgressStyle::default_bar())
-        .progress_chars("=> "),
-    );
-    b.set_position(at);
-    b
 }
 
 /// The trainer of a new run (seeded weights, output scaled to the training speeds) or of the
@@ -91,7 +78,7 @@ pub fn run(spec: &RunSpec, cfg: PolicyConfig, sets: &Sets, mut setup: Setup) -> 
     report.setup = setup;
     let p = &spec.params;
     let total = trainer.total_steps(sets.train.len());
-    let b = bar(total as u64, trainer.progress().step as u64);
+    let b = crate::commands::run_report::epoch_bar(total as u64, trainer.progress().step as u64);
     let mut plain = std::time::Instant::now();
     while trainer.progress().epochs_done < p.epochs {
         let started = std::time::Instant::now();

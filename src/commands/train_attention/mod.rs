@@ -169,14 +169,7 @@ pub fn attention(args: &TrainAttentionArgs) -> Result<i32> {
         );
     }
     let total = trainer.total_steps(set.train.len()) as u64;
-    let bar = ProgressBar::new(total).with_style(
-        ProgressStyle::with_template(
-            "epoch {prefix} [{bar:30}] {pos}/{len} steps  loss {msg}  {per_sec}  ETA {eta}",
-        )
-        .unwrap_or_else(|_| ProgressStyle::default_bar())
-        .progress_chars("=> "),
-    );
-    bar.set_position(trainer.progress().step as u64);
+    let bar = crate::commands::run_report::epoch_bar(total, trainer.progress().step as u64);
     let started = std::time::Instant::now();
     let mut plain = started;
     let first_step = trainer.progress().step;
