@@ -4,7 +4,7 @@ mod detector;
 mod policy;
 use clap::{Args, Parser, Subcommand, ValueEnum};
 pub use detector::{EvalDetectorArgs, ExperimentBrightnessArgs, TrainDetectorArgs};
-pub use policy::{EvalPolicyArgs, TrainPolicyArgs};
+pub use policy::{EvalPolicyArgs, ExperimentBudgetArgs, TrainPolicyArgs};
 use std::path::PathBuf;
 
 /// gazeflow: a dataflow runtime for robot perception and learning.
@@ -313,6 +313,12 @@ pub enum ExperimentCommand {
     /// drives at 75%, 85%, 100%, 125%, 150% and 185% brightness. Resumable cell by cell;
     /// writes cells/*.json, results.json, results.md and figure.png.
     Brightness(ExperimentBrightnessArgs),
+    /// Imitation under training budgets (the paper's second experiment): Agent+Att (the
+    /// recorded attention marked into the frames) and Agent-Att, trained on nested seeded
+    /// fractions 0.05, 0.1, 0.25, 0.5 and 1.0 of one training set over several seeds; the mean
+    /// held-out MSE of the last epochs and each agent's closed-loop drives. Resumable cell by
+    /// cell; writes cells/*.json, results.json, results.md, figure.png and figure-drive.png.
+    Budget(ExperimentBudgetArgs),
 }
 
 /// Models `gazeflow eval` evaluates.

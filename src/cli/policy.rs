@@ -81,3 +81,21 @@ pub struct EvalPolicyArgs {
     #[arg(long)]
     pub json: bool,
 }
+
+/// Options of `gazeflow experiment budget`.
+#[derive(Debug, clap::Args)]
+pub struct ExperimentBudgetArgs {
+    /// ci (minutes, every file, no result), cpu (a 2-core machine, cell by cell over a few
+    /// sessions) or paper (16,000 samples, the paper preset, 100 epochs: a GPU).
+    #[arg(long, default_value = "cpu")]
+    pub scale: String,
+    /// The experiment folder (drives, runs, cells, results); default experiments/budget-SCALE.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Run at most this many cells, then write the results of those done and stop.
+    #[arg(long)]
+    pub cells: Option<usize>,
+    /// Device: flex (CPU) or wgpu.
+    #[arg(long, default_value = "flex")]
+    pub backend: String,
+}

@@ -65,6 +65,7 @@ pub fn dispatch(cli: Cli) -> Result<i32> {
         },
         Command::Experiment { which } => match which {
             ExperimentCommand::Brightness(args) => experiment::brightness(&args),
+            ExperimentCommand::Budget(args) => experiment::budget::budget(&args),
         },
         Command::Metrics {
             pred,

@@ -6,6 +6,7 @@
 //! and a cell's result can be committed as soon as it exists. The table and the figure are
 //! made from whatever cells are done.
 
+pub mod budget;
 mod results;
 mod scale;
 
@@ -73,6 +74,17 @@ pub fn brightness(args: &ExperimentBrightnessArgs) -> Result<i32> {
 
 /// The scale's training and held-out drives, recorded into `dir` unless already there.
 fn drives(scale: &Scale, dir: &Path) -> Result<(Vec<PathBuf>, Vec<PathBuf>)> {
+    record_drives(&scale.train_seeds, &scale.val_seeds, scale.frames, dir)
+}
+
+/// Simulated drives of `frames` frames for the training and held-out seeds, recorded into
+/// `dir` unless already there (every machine records the same files from the same seeds).
+pub fn record_drives(
+    train_seeds: &[u64],
+    val_seeds: &[u64],
+    frames: u64,
+    dir: &Path,
+) -> Result<(Vec<PathBuf>, Vec<PathBuf>)> {
     std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
     let record = |seed: u64| -> Result<PathBuf> {
         let path = dir.join(format!("drive-{seed}.mcap"));
@@ -82,7 +94,7 @@ fn drives(scale: &Scale, dir: &Path) -> Result<(Vec<PathBuf>, Vec<PathBuf>)> {
         let tmp = dir.join(format!("drive-{seed}.mcap.partial"));
         let args = SimRecordArgs {
             out: tmp.clone(),
-            frames: scale.frames,
+            frames,
             seed,
             compression: "zstd".into(),
             no_scene: true,
@@ -92,18 +104,16 @@ fn drives(scale: &Scale, dir: &Path) -> Result<(Vec<PathBuf>, Vec<PathBuf>)> {
             epoch_ns: Some(1_700_000_000_000_000_000),
             node: "camera".into(),
         };
-        eprintln!("recording {} ({} frames)", path.display(), scale.frames);
+        eprintln!("recording {} ({frames} frames)", path.display());
         crate::drive::write_drive(&args)?;
         std::fs::rename(&tmp, &path).with_context(|| format!("cannot rename {}", tmp.display()))?;
         Ok(path)
     };
-    let train = scale
-        .train_seeds
+    let train = train_seeds
         .iter()
         .map(|&s| record(s))
         .collect::<Result<_>>()?;
-    let val = scale
-        .val_seeds
+    let val = val_seeds
         .iter()
         .map(|&s| record(s))
         .collect::<Result<_>>()?;

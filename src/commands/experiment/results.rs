@@ -40,7 +40,8 @@ pub struct Stat {
 }
 
 impl Stat {
-    fn of(v: &[f64]) -> Option<Self> {
+    /// The statistics of `v`; none when it is empty.
+    pub fn of(v: &[f64]) -> Option<Self> {
         if v.is_empty() {
             return None;
         }
@@ -74,6 +75,11 @@ pub struct Row {
 
 /// Every cell file in `dir`.
 pub fn load_cells(dir: &Path) -> Result<Vec<Cell>> {
+    load_json(dir)
+}
+
+/// Every `*.json` file in `dir`, in name order, as `T` (the cells of any experiment).
+pub fn load_json<T: serde::de::DeserializeOwned>(dir: &Path) -> Result<Vec<T>> {
     let mut cells = Vec::new();
     let entries =
         std::fs::read_dir(dir).with_context(|| format!("cannot read {}", dir.display()))?;
@@ -84,7 +90,7 @@ pub fn load_cells(dir: &Path) -> Result<Vec<Cell>> {
     paths.sort();
     for p in paths {
         let text = std::fs::read_to_string(&p)?;
-        let cell: Cell =
+        let cell: T =
             serde_json::from_str(&text).with_context(|| format!("{}: not a cell", p.display()))?;
         cells.push(cell);
     }

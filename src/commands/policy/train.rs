@@ -10,7 +10,7 @@ use super::report::{EpochRow, Report, Setup};
 use crate::cli::TrainPolicyArgs;
 use anyhow::{bail, Context, Result};
 use gazeflow_policy::checkpoint;
-use gazeflow_policy::config::{MarkSource, PolicyConfig};
+use gazeflow_policy::config::{MarkSource, OutputScale, PolicyConfig};
 use gazeflow_policy::train::{Progress, TrainParams, Trainer};
 use gazeflow_policy::PolicyModel;
 use std::path::{Path, PathBuf};
@@ -27,6 +27,10 @@ pub struct RunSpec {
     pub out: PathBuf,
     /// Continue the run in `out`.
     pub resume: bool,
+    /// The output scaling of a new run; `None`: from its training examples' speeds. Runs that
+    /// are compared with each other (the budget experiment) share one, so their held-out MSE
+    /// is in the same units.
+    pub output: Option<OutputScale>,
 }
 
 /// The configuration of the run: the checkpoint's when resuming, else the preset's.
@@ -57,9 +61,14 @@ fn start(
             .resume(&spec.out.join("optimizer.bpk"), progress)?;
         return Ok((trainer, cfg, Report::load(&spec.out).unwrap_or_default()));
     }
-    let (offset, scale) = speed_stats(train);
-    cfg.output.speed_offset = offset;
-    cfg.output.speed_scale = scale;
+    cfg.output = spec.output.unwrap_or_else(|| {
+        let (speed_offset, speed_scale) = speed_stats(train);
+        OutputScale {
+            speed_offset,
+            speed_scale,
+            ..cfg.output
+        }
+    });
     // The same seed gives the same initial weights.
     device.seed(spec.params.seed);
     let model = PolicyModel::new(&cfg, device);
@@ -168,6 +177,7 @@ pub fn main(args: &TrainPolicyArgs) -> Result<i32> {
         backend: args.backend.clone(),
         out: args.out.clone(),
         resume: args.resume,
+        output: None,
     };
     let cfg = config(&spec, marks)?;
     let device = gazeflow_nn::backend::device(&args.backend)?;

@@ -1,0 +1,76 @@
+//! `gazeflow experiment budget --scale ci` end to end: it records its drives, trains and drives
+//! both agents at every budget (one cell each), writes its table and both figures, and a second
+//! run finds every cell done; every cell's MSE is in the same units.
+
+mod common;
+
+use common::*;
+use std::time::Duration;
+
+#[test]
+fn the_ci_scale_writes_its_cells_table_and_figures_and_resumes() {
+    let dir = TestDir::new("experiment-budget");
+    let out = dir.path.join("exp");
+    let args = [
+        "experiment",
+        "budget",
+        "--scale",
+        "ci",
+        "--out",
+        out.to_str().expect("utf8"),
+    ];
+    let mut first = args.to_vec();
+    first.extend(["--cells", "2"]);
+    let o = run_with_timeout(gazeflow(&dir.path, &first), Duration::from_secs(900));
+    assert!(o.status.success(), "{}", text(&o));
+    assert!(text(&o).contains("2 of 10 cells done"), "{}", text(&o));
+    let o = run_with_timeout(gazeflow(&dir.path, &args), Duration::from_secs(900));
+    let t = text(&o);
+    assert!(o.status.success(), "{t}");
+    assert_eq!(t.matches("== cell").count(), 8, "done cells ran again: {t}");
+    let cells: Vec<serde_json::Value> = std::fs::read_dir(out.join("cells"))
+        .expect("cells")
+        .filter_map(|e| e.ok())
+        .map(|e| {
+            serde_json::from_str(&std::fs::read_to_string(e.path()).expect("read")).expect("json")
+        })
+        .collect();
+    assert_eq!(cells.len(), 10, "{t}");
+    for c in &cells {
+        let mse = c["mse_last_k"].as_f64().expect("mse");
+        assert!(mse.is_finite() && mse > 0.0, "{c}");
+        assert!(c["drive"]["frames"].as_u64() == Some(30), "{c}");
+    }
+    // Budgets are nested fractions of one pool of 40 examples.
+    let examples = |agent: &str, budget: f64| {
+        cells
+            .iter()
+            .find(|c| {
+                c["agent"] == agent && (c["budget"].as_f64().unwrap_or(0.0) - budget).abs() < 1e-9
+            })
+            .and_then(|c| c["examples"].as_u64())
+    };
+    assert_eq!(examples("agent-att", 0.05), Some(2));
+    assert_eq!(examples("agent-noatt", 0.25), Some(10));
+    assert_eq!(examples("agent-att", 1.0), Some(40));
+    // One output scaling for every cell: the runs' configurations agree.
+    let cfg = |run: &str| {
+        let text =
+            std::fs::read_to_string(out.join("runs").join(run).join("last.json")).expect("cfg");
+        serde_json::from_str::<serde_json::Value>(&text).expect("json")["output"].clone()
+    };
+    assert_eq!(cfg("agent-att-b0.05-seed0"), cfg("agent-noatt-b1.00-seed0"));
+    for f in [
+        "results.json",
+        "results.md",
+        "figure.png",
+        "figure-drive.png",
+    ] {
+        assert!(out.join(f).exists(), "{f} missing");
+    }
+    let md = std::fs::read_to_string(out.join("results.md")).expect("md");
+    assert!(
+        md.contains("| Agent+Att | 0.05 |") && md.contains("| Agent-Att | 1 |"),
+        "{md}"
+    );
+}
