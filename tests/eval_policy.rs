@@ -82,3 +82,50 @@ fn drives_of_the_policy_and_the_expert_are_reported_per_seed_and_in_total() {
         text(&out)
     );
 }
+
+#[test]
+fn bench_policy_prints_one_json_object_per_case() {
+    let dir = TestDir::new("bench-policy");
+    let args = [
+        "bench",
+        "policy",
+        "--json",
+        "--frames",
+        "1",
+        "--steps",
+        "1",
+        "--batch",
+        "2",
+        "--loop-frames",
+        "20",
+    ];
+    let out = run_with_timeout(gazeflow(&dir.path, &args), Duration::from_secs(600));
+    assert!(out.status.success(), "{}", text(&out));
+    let lines: Vec<serde_json::Value> = String::from_utf8_lossy(&out.stdout)
+        .lines()
+        .map(|l| serde_json::from_str(l).expect("one JSON object per line"))
+        .collect();
+    let cases: Vec<(&str, &str)> = lines
+        .iter()
+        .map(|l| {
+            (
+                l["case"].as_str().unwrap_or(""),
+                l["preset"].as_str().unwrap_or(""),
+            )
+        })
+        .collect();
+    assert_eq!(
+        cases,
+        [
+            ("inference", "small"),
+            ("inference", "paper"),
+            ("train_step", "small"),
+            ("closed_loop", "small")
+        ]
+    );
+    assert_eq!(lines[1]["params"], 11_349_122);
+    assert_eq!(lines[3]["batch"], 20, "the closed loop's frames");
+    for l in &lines {
+        assert!(l["ms_per_frame"].as_f64().is_some_and(|v| v > 0.0), "{l}");
+    }
+}

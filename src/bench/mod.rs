@@ -4,6 +4,7 @@ pub mod attention;
 pub mod detector;
 pub mod heatmap;
 pub mod logger;
+pub mod policy;
 pub mod projector;
 pub mod remote;
 pub mod sim;

@@ -483,6 +483,29 @@ pub enum BenchCommand {
         #[arg(long, default_value_t = 16)]
         batch: usize,
     },
+    /// Policy: inference time per 848x480 frame for `small` and `paper` (the node's whole
+    /// path), one training step of `small` at batch 32, and the closed loop in lockstep
+    /// (simulator + policy) per frame. Run with RAYON_NUM_THREADS=1 for one core.
+    Policy {
+        /// One JSON object per case.
+        #[arg(long)]
+        json: bool,
+        /// Device: flex (CPU) or wgpu (GPU, needs the `wgpu` feature).
+        #[arg(long, default_value = "flex")]
+        backend: String,
+        /// Timed frames per configuration (after one warm-up frame).
+        #[arg(long, default_value_t = 30)]
+        frames: usize,
+        /// Timed training steps (after one warm-up step).
+        #[arg(long, default_value_t = 3)]
+        steps: usize,
+        /// Examples per training step.
+        #[arg(long, default_value_t = 32)]
+        batch: usize,
+        /// Frames of the closed-loop drive.
+        #[arg(long, default_value_t = 300)]
+        loop_frames: u64,
+    },
     /// Time per 848x480 attention-map frame with 16 focus points: this crate vs a naive version.
     Heatmap {
         /// One JSON object per case.

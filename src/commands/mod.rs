@@ -102,6 +102,14 @@ pub fn dispatch(cli: Cli) -> Result<i32> {
                 steps,
                 batch,
             } => crate::bench::detector::main(json, &backend, frames, steps, batch),
+            BenchCommand::Policy {
+                json,
+                backend,
+                frames,
+                steps,
+                batch,
+                loop_frames,
+            } => crate::bench::policy::main(json, &backend, frames, steps, batch, loop_frames),
             BenchCommand::Heatmap { json, frames } => crate::bench::heatmap::main(json, frames),
             BenchCommand::Sim { json, frames, seed } => crate::bench::sim::main(json, frames, seed),
             BenchCommand::Projector {

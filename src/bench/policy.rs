@@ -1,0 +1,99 @@
+//! Policy speed: inference per 848x480 frame (scale, marks, normalise, forward: the node's
+//! path) for `small` and `paper`, one training step at batch 32, and the closed loop in
+//! lockstep (simulator, policy and actuation delay in one process) in frames per second.
+
+use super::{print_model_cases, ModelCase};
+use anyhow::Result;
+use gazeflow_learn::policy_drive::drive_closed_loop;
+use gazeflow_policy::examples::Example;
+use gazeflow_policy::train::{TrainParams, Trainer};
+use gazeflow_policy::{MarkSource, Policy, PolicyConfig, PolicyModel};
+use std::time::Instant;
+
+const WIDTH: usize = 848;
+const HEIGHT: usize = 480;
+
+fn frame() -> Vec<u8> {
+    (0..WIDTH * HEIGHT * 3)
+        .map(|i| ((i * 31 + (i / (WIDTH * 3)) * 7) % 251) as u8)
+        .collect()
+}
+
+fn case(
+    case: &'static str,
+    preset: &str,
+    cfg: &PolicyConfig,
+    backend: &str,
+    batch: usize,
+    ms: Vec<f64>,
+) -> ModelCase {
+    let params = PolicyModel::new(cfg, &gazeflow_nn::Device::flex()).trainable_params();
+    let input = format!("{}x{}", cfg.input[0], cfg.input[1]);
+    ModelCase::timed((case, preset, None), (backend, params, input), batch, ms)
+}
+
+/// Entry point of `gazeflow bench policy`.
+pub fn main(
+    json: bool,
+    backend: &str,
+    frames: usize,
+    steps: usize,
+    batch: usize,
+    loop_frames: u64,
+) -> Result<i32> {
+    anyhow::ensure!(
+        frames > 0 && steps > 0 && batch > 0 && loop_frames > 0,
+        "--frames, --steps, --batch and --loop-frames must be at least 1"
+    );
+    let device = gazeflow_nn::backend::device(backend)?;
+    device.seed(0);
+    let px = frame();
+    let points = [(300.0, 260.0), (520.0, 240.0), (424.0, 300.0)];
+    let mut cases = Vec::new();
+    for preset in ["small", "paper"] {
+        let cfg = PolicyConfig::preset(preset, MarkSource::Recorded)
+            .unwrap_or_else(|| PolicyConfig::small(MarkSource::Recorded));
+        let policy = Policy::new(PolicyModel::new(&cfg, &device), cfg.clone(), &device);
+        policy.command(&px, (WIDTH, HEIGHT), WIDTH * 3, &points)?;
+        let mut ms = Vec::with_capacity(frames);
+        for _ in 0..frames {
+            let t = Instant::now();
+            policy.command(&px, (WIDTH, HEIGHT), WIDTH * 3, &points)?;
+            ms.push(t.elapsed().as_secs_f64() * 1e3);
+        }
+        cases.push(case("inference", preset, &cfg, backend, 1, ms));
+    }
+    let cfg = PolicyConfig::small(MarkSource::Recorded);
+    let ex = Example::from_frame(&px, (WIDTH, HEIGHT), WIDTH * 3, &points, (0.1, 1.5), &cfg)?;
+    let pool = vec![ex; batch * (steps + 1)];
+    let params = TrainParams {
+        epochs: 1,
+        batch,
+        ..TrainParams::default()
+    };
+    let mut trainer = Trainer::new(PolicyModel::new(&cfg, &device), &cfg, &params, &device);
+    let mut ms = Vec::with_capacity(steps);
+    let mut last = Instant::now();
+    trainer.epoch(&pool, &[], |step, _, _| {
+        if step > 1 {
+            ms.push(last.elapsed().as_secs_f64() * 1e3);
+        }
+        last = Instant::now();
+    });
+    cases.push(case("train_step", "small", &cfg, backend, batch, ms));
+    let policy = Policy::new(PolicyModel::new(&cfg, &device), cfg.clone(), &device);
+    let t = Instant::now();
+    let drive = drive_closed_loop(7, loop_frames, 2, Some(&policy), None)?;
+    let total_ms = t.elapsed().as_secs_f64() * 1e3;
+    cases.push(case(
+        "closed_loop",
+        "small",
+        &cfg,
+        backend,
+        drive.frames as usize,
+        vec![total_ms],
+    ));
+    let title = format!("policy on {backend}: inference per {WIDTH}x{HEIGHT} frame (scale, 3 marks, forward), training step = flip + HSV + forward + backward + AdamW, closed loop = simulator + policy per frame in lockstep");
+    print_model_cases(json, &title, &cases)?;
+    Ok(0)
+}
