@@ -222,8 +222,34 @@ pub fn run_graph(dir: &TestDir, graph: &str) -> Output {
 
 /// The JSON report a `frame-check` node wrote.
 pub fn read_report(path: &Path) -> serde_json::Value {
-    let text = std::fs::read_to_string(path)
-        .unwrap_or_else(|e| panic!("no report at {}: {e}", path.display()));
+    let text = std::fs::read_to_string(path).unwrap_or_else(|e| {
+        // The logs of the run say why the check wrote none.
+        let logs = path.parent().map(|d| d.join(".gazeflow/logs"));
+        let mut said = String::new();
+        for dir in logs
+            .iter()
+            .filter_map(|d| std::fs::read_dir(d).ok())
+            .flatten()
+            .flatten()
+        {
+            for f in std::fs::read_dir(dir.path())
+                .into_iter()
+                .flatten()
+                .flatten()
+            {
+                let name = f.file_name().to_string_lossy().into_owned();
+                if name.starts_with("check") || name.starts_with("launcher") {
+                    let text = std::fs::read_to_string(f.path()).unwrap_or_default();
+                    let tail: Vec<&str> = text.lines().rev().take(15).collect();
+                    said += &format!(
+                        "--- {name}\n{}\n",
+                        tail.into_iter().rev().collect::<Vec<_>>().join("\n")
+                    );
+                }
+            }
+        }
+        panic!("no report at {}: {e}\n{said}", path.display())
+    });
     serde_json::from_str(&text).expect("report is JSON")
 }
 

@@ -3,6 +3,7 @@
 use anyhow::{bail, Result};
 use gazeflow_node::{pattern, Event, Node};
 use serde::{Deserialize, Serialize};
+use std::io::Write;
 
 #[derive(Deserialize)]
 struct Params {
@@ -58,7 +59,18 @@ fn main() -> Result<()> {
     };
     let mut r = Report::default();
     let mut latencies_us = Vec::new();
-    while let Some(event) = node.recv()? {
+    // A lost control channel (the launcher killed) ends the stream like a stop: the report of
+    // what was seen is written either way, then the error is returned.
+    let mut ended = None;
+    loop {
+        let event = match node.recv() {
+            Ok(Some(event)) => event,
+            Ok(None) => break,
+            Err(e) => {
+                ended = Some(e);
+                break;
+            }
+        };
         let Event::Input(msg) = event else { continue };
         let seq = msg.header.sequence;
         match r.last_sequence {
@@ -123,9 +135,14 @@ fn main() -> Result<()> {
         r.fps = (r.frames - 1) as f64 / span_s;
     }
     let json = serde_json::to_string(&r)?;
-    println!("frame-check: {json}");
+    // The report file first: when the launcher was killed its log pipe is gone, and a line to
+    // stdout can fail (it is not worth a panic).
     if !p.report.is_empty() {
         std::fs::write(&p.report, &json)?;
+    }
+    let _ = writeln!(std::io::stdout().lock(), "frame-check: {json}");
+    if let Some(e) = ended {
+        return Err(e.into());
     }
     if r.corrupt > 0 || r.wrong_size > 0 {
         bail!(
