@@ -13,18 +13,6 @@ use gazeflow_nn::Device;
 use gazeflow_record::Recording;
 use std::collections::BTreeMap;
 
-/// `(source_sequence, capture_ns)` and payload of every sample on `topic`.
-fn samples(r: &Recording, topic: &str) -> Vec<(u64, u64, Vec<u8>)> {
-    r.samples(|t| t == topic)
-        .expect("read")
-        .map(|s| s.expect("decode"))
-        .map(|s| {
-            let h = s.sample.header;
-            (h.source_sequence, h.capture_ns, s.sample.payload)
-        })
-        .collect()
-}
-
 #[test]
 fn one_list_per_processed_frame_each_with_its_own_frames_map() {
     let dir = TestDir::new("detector-node");

@@ -13,18 +13,6 @@ use gazeflow_record::Recording;
 use std::collections::BTreeMap;
 use std::path::Path;
 
-/// `(source_sequence, capture_ns)` and payload of every sample on `topic`.
-fn samples(r: &Recording, topic: &str) -> Vec<(u64, u64, Vec<u8>)> {
-    r.samples(|t| t == topic)
-        .expect("read")
-        .map(|s| s.expect("decode"))
-        .map(|s| {
-            let h = s.sample.header;
-            (h.source_sequence, h.capture_ns, s.sample.payload)
-        })
-        .collect()
-}
-
 /// A fresh policy whose outputs are scaled far beyond the car's limits.
 fn wild_policy(path: &Path, marks: MarkSource) {
     let d = Device::flex();

@@ -324,3 +324,15 @@ pub fn sim_drive(dir: &TestDir, name: &str, seed: &str, frames: &str) -> String 
     assert!(out.status.success(), "{}", text(&out));
     f
 }
+
+/// `(source_sequence, capture_ns)` and payload of every sample on `topic` of a recording.
+pub fn samples(r: &gazeflow_record::Recording, topic: &str) -> Vec<(u64, u64, Vec<u8>)> {
+    r.samples(|t| t == topic)
+        .expect("read")
+        .map(|s| s.expect("decode"))
+        .map(|s| {
+            let h = s.sample.header;
+            (h.source_sequence, h.capture_ns, s.sample.payload)
+        })
+        .collect()
+}

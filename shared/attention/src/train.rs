@@ -16,12 +16,7 @@ use std::path::Path;
 
 /// The learning rate at `step` of `total`: linear warm-up, then cosine down to 1% of the peak.
 pub fn learning_rate(p: &TrainParams, step: usize, total: usize) -> f64 {
-    if step < p.warmup_steps {
-        return p.lr * (step + 1) as f64 / p.warmup_steps as f64;
-    }
-    let t = (step - p.warmup_steps) as f64 / (total.saturating_sub(p.warmup_steps)).max(1) as f64;
-    let floor = 0.01 * p.lr;
-    floor + (p.lr - floor) * 0.5 * (1.0 + (std::f64::consts::PI * t.min(1.0)).cos())
+    gazeflow_nn::schedule::warmup_cosine(p.lr, p.warmup_steps, step, total)
 }
 
 /// One epoch's outcome.
@@ -39,14 +34,7 @@ pub struct EpochReport {
     pub lr: f64,
 }
 
-/// Where a run stands, saved beside its checkpoint so `resume` continues the same schedule.
-#[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize, serde::Deserialize)]
-pub struct Progress {
-    /// Epochs finished.
-    pub epochs_done: usize,
-    /// Optimiser steps taken.
-    pub step: usize,
-}
+pub use gazeflow_nn::schedule::Progress;
 
 type Optim = burn::optim::ModuleOptimizer;
 

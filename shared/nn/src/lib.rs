@@ -7,6 +7,7 @@
 //! - [`checkpoint`]: a burn record with the model's configuration beside it as JSON;
 //! - [`params`]: parameter counts as papers give them;
 //! - [`resnet`]: the ResNet encoder (torchvision's layout) of the attention model and the policy;
+//! - [`schedule`]: warm-up + cosine learning rates and a run's position, for resuming;
 //! - [`pytorch`]: weights from and to PyTorch `state_dict`s (safetensors), renamed per model.
 
 pub mod augment;
@@ -15,6 +16,7 @@ pub mod checkpoint;
 pub mod params;
 pub mod pytorch;
 pub mod resnet;
+pub mod schedule;
 
 pub use burn;
 pub use burn::tensor::Device;

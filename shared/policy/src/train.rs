@@ -47,15 +47,10 @@ impl Default for TrainParams {
     }
 }
 
-/// The learning rate at `step` of `total`: linear warm-up, then cosine down to 1% of the peak.
+/// The learning rate at `step` of `total`: linear warm-up (at most a quarter of the run, for
+/// the short runs of small budgets), then cosine down to 1% of the peak.
 pub fn learning_rate(p: &TrainParams, step: usize, total: usize) -> f64 {
-    let warmup = p.warmup_steps.min(total / 4);
-    if step < warmup {
-        return p.lr * (step + 1) as f64 / warmup as f64;
-    }
-    let t = (step - warmup) as f64 / total.saturating_sub(warmup).max(1) as f64;
-    let floor = 0.01 * p.lr;
-    floor + (p.lr - floor) * 0.5 * (1.0 + (std::f64::consts::PI * t.min(1.0)).cos())
+    gazeflow_nn::schedule::warmup_cosine(p.lr, p.warmup_steps.min(total / 4), step, total)
 }
 
 /// Prediction error on held-out examples.
@@ -119,14 +114,7 @@ pub struct EpochReport {
     pub lr: f64,
 }
 
-/// Where a run stands, saved beside its checkpoint so a resumed run continues the schedule.
-#[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize, serde::Deserialize)]
-pub struct Progress {
-    /// Epochs finished.
-    pub epochs_done: usize,
-    /// Optimiser steps taken.
-    pub step: usize,
-}
+pub use gazeflow_nn::schedule::Progress;
 
 /// A run in progress: the model on the autodiff device, AdamW's moments and the schedule
 /// position; every epoch draws its order and augmentation from the run's seed and the epoch,
