@@ -3,7 +3,7 @@
 //! lockstep (simulator, policy and actuation delay in one process) in frames per second.
 
 use super::{print_model_cases, ModelCase};
-use anyhow::Result;
+use anyhow::{Context, Result};
 use gazeflow_learn::policy_drive::drive_closed_loop;
 use gazeflow_policy::examples::Example;
 use gazeflow_policy::train::{TrainParams, Trainer};
@@ -51,8 +51,7 @@ pub fn main(
     let points = [(300.0, 260.0), (520.0, 240.0), (424.0, 300.0)];
     let mut cases = Vec::new();
     for preset in ["small", "paper"] {
-        let cfg = PolicyConfig::preset(preset, MarkSource::Recorded)
-            .unwrap_or_else(|| PolicyConfig::small(MarkSource::Recorded));
+        let cfg = PolicyConfig::preset(preset, MarkSource::Recorded).context("preset")?;
         let policy = Policy::new(PolicyModel::new(&cfg, &device), cfg.clone(), &device);
         policy.command(&px, (WIDTH, HEIGHT), WIDTH * 3, &points)?;
         let mut ms = Vec::with_capacity(frames);
