@@ -12,22 +12,32 @@ use gazeflow_graph::Graph;
 pub fn load_checked(args: &GraphArgs) -> Option<(Graph, Manifests)> {
     let loaded = gazeflow_graph::load(&args.file, &args.overlays, &args.sets);
     let Some(graph) = loaded.graph.clone().filter(|_| !loaded.has_errors()) else {
-        eprint!("{}", loaded.render());
-        eprintln!("{}", loaded.error_totals(&loaded.diagnostics));
+        say(&format!(
+            "{}{}\n",
+            loaded.render(),
+            loaded.error_totals(&loaded.diagnostics)
+        ));
         return None;
     };
     let workspace = find_workspace(&graph.base_dir);
     let (manifests, diags) = check(&graph, workspace.as_deref());
     let errors = diags.iter().filter(|d| d.is_error()).count();
     for d in &diags {
-        eprint!("{}", loaded.sources.render(d));
+        say(&loaded.sources.render(d));
     }
     if errors > 0 {
-        eprintln!("{}", loaded.error_totals(&diags));
+        say(&format!("{}\n", loaded.error_totals(&diags)));
         return None;
     }
     let mut graph = graph;
     wire_recorders(&mut graph, &manifests);
     size_queues(&mut graph, &manifests);
     Some((graph, manifests))
+}
+
+/// Diagnostics are the command's output (as a compiler's are), not log lines: written as they
+/// are, and a closed stderr loses them without a panic.
+fn say(text: &str) {
+    use std::io::Write;
+    let _ = std::io::stderr().lock().write_all(text.as_bytes());
 }

@@ -9,12 +9,31 @@ mod launcher;
 
 use clap::Parser;
 
+/// The modules whose log lines go among the nodes' on the launcher's console, marked
+/// `[gazeflow]` to tell them apart.
+const LAUNCHER_MODULES: &[&str] = &["gazeflow::launcher", "gazeflow::commands::run"];
+
 fn main() {
     let cli = cli::Cli::parse();
+    gazeflow_log::init(
+        gazeflow_log::Who::Cli {
+            prefixed: LAUNCHER_MODULES,
+        },
+        cli.verbose,
+    );
+    if !matches!(
+        cli.command,
+        cli::Command::Run { .. } | cli::Command::Bench { .. }
+    ) {
+        // A tool's output piped into `head` ends the tool quietly, as any Unix tool does. The
+        // launcher keeps ignoring SIGPIPE: it must outlive a closed console to stop its nodes.
+        // SAFETY: restoring the default action of one signal before any thread is started.
+        unsafe { libc::signal(libc::SIGPIPE, libc::SIG_DFL) };
+    }
     let code = match commands::dispatch(cli) {
         Ok(code) => code,
         Err(e) => {
-            eprintln!("error: {e:#}");
+            tracing::error!("{e:#}");
             1
         }
     };

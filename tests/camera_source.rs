@@ -126,3 +126,28 @@ fn a_video_file_from_an_independent_encoder_plays_through_a_graph() {
         .unwrap_or_default();
     assert!(log.contains("sent 45 frames"), "{log}");
 }
+
+#[test]
+fn rust_log_in_a_nodes_env_sets_its_level_and_lines_carry_it() {
+    let dir = TestDir::new("log-levels");
+    let graph = |env: &str| {
+        format!("name: e2e_loglevel\nnodes:\n  - id: cam\n    path: camera-source\n    params: {{frames: 5, pace: fast, width: 64, height: 48, scene_width: 64, scene_height: 48}}\n{env}  - id: quiet\n    path: camera-source\n    params: {{frames: 5, pace: fast, width: 64, height: 48, scene_width: 64, scene_height: 48}}\n    env: {{RUST_LOG: warn}}\n")
+    };
+    let out = run_graph(&dir, &graph(""));
+    assert!(out.status.success(), "{}", text(&out));
+    let t = text(&out);
+    // The launcher puts the id in front; the node adds its level.
+    assert!(t.contains("cam |  INFO sim seed"), "{t}");
+    assert!(
+        !t.contains("quiet |  INFO"),
+        "RUST_LOG=warn keeps info out: {t}"
+    );
+    let out = run_graph(&dir, &graph("    env: {RUST_LOG: debug}\n"));
+    assert!(out.status.success(), "{}", text(&out));
+    let t = text(&out);
+    assert!(
+        t.contains("cam | DEBUG gazeflow_node"),
+        "debug lines name their module: {t}"
+    );
+    assert!(!t.contains("quiet | DEBUG"), "{t}");
+}

@@ -38,7 +38,7 @@ fn a_logger_with_no_inputs_records_every_output_and_python_reads_it() {
     assert!(out.status.success(), "{}", text(&out));
     let t = text(&out);
     assert!(
-        t.contains("logger: wrote") && t.contains("recordings/"),
+        t.contains(" INFO wrote ") && t.contains("recordings/"),
         "{t}"
     );
     let file = only_recording(&dir.path.join("recordings"));
@@ -384,7 +384,7 @@ fn ctrl_c_finalises_the_recording_and_an_unwritable_path_is_a_clear_error() {
     unsafe { libc::kill(launcher.id() as i32, libc::SIGINT) };
     let out = wait_output(launcher, Duration::from_secs(60));
     let t = text(&out);
-    assert!(t.contains("logger: wrote"), "{t}");
+    assert!(t.contains(" INFO wrote "), "{t}");
     let rec = Recording::open(&file).expect("open");
     assert!(
         rec.summary().expect("readable").is_some(),

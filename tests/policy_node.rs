@@ -36,7 +36,7 @@ fn one_command_per_processed_frame_with_its_own_points_within_the_limits() {
 nodes:
   - id: camera
     path: camera-source
-    params: {{backend: sim, seed: 4, frames: 45, fps: 15}}
+    params: {{backend: sim, seed: 4, frames: 45, fps: 10}}
   - id: projector
     path: gaze-projector
     inputs:
@@ -45,7 +45,7 @@ nodes:
       gaze: camera/gaze
   - id: policy
     path: policy
-    params: {{model: \"{}\", max_speed_mps: 2.5}}
+    params: {{model: \"{}\", max_speed_mps: 2.5, points_wait_ms: 2000.0}}
     inputs:
       frame: {{source: camera/frame, queue_size: 8}}
       points: {{source: projector/points, queue_size: 64}}

@@ -227,7 +227,7 @@ fn run_case(spec: &Spec, pair: Option<&netns::NetPair>, dir: &Path, port: u16) -
 pub fn main(json: bool, frames: u64, quality: u8, mbit: u32) -> Result<i32> {
     let ws = gazeflow_graph::resolve::find_workspace(&std::env::current_dir()?)
         .context("run the benchmark from the gazeflow checkout (it builds the node binaries)")?;
-    eprintln!("[bench] building release node binaries");
+    tracing::info!("[bench] building release node binaries");
     let status = crate::launcher::build::cargo_command()
         .current_dir(&ws)
         .args(crate::launcher::build::NODE_BUILD_ARGS)
@@ -240,7 +240,9 @@ pub fn main(json: bool, frames: u64, quality: u8, mbit: u32) -> Result<i32> {
     let pair = match netns::NetPair::create(9) {
         Ok(p) => Some(p),
         Err(why) => {
-            eprintln!("[bench] no network namespaces ({why}): loopback only, shaped cases skipped");
+            tracing::info!(
+                "[bench] no network namespaces ({why}): loopback only, shaped cases skipped"
+            );
             None
         }
     };
@@ -251,7 +253,7 @@ pub fn main(json: bool, frames: u64, quality: u8, mbit: u32) -> Result<i32> {
         if spec.shaped_mbit.is_some() && pair.is_none() {
             continue;
         }
-        eprintln!("[bench] {}", spec.name);
+        tracing::info!("[bench] {}", spec.name);
         let case = run_case(spec, pair.as_ref(), &dir, 17447 + i as u16)?;
         if json {
             println!("{}", serde_json::to_string(&case)?);

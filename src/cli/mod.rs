@@ -14,6 +14,9 @@ use std::path::PathBuf;
 #[derive(Debug, Parser)]
 #[command(name = "gazeflow", version, about, long_about)]
 pub struct Cli {
+    /// Debug lines too (RUST_LOG, when set, decides instead).
+    #[arg(short, long, global = true)]
+    pub verbose: bool,
     /// What to do.
     #[command(subcommand)]
     pub command: Command,

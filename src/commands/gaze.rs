@@ -19,8 +19,8 @@ pub fn register(scene: &Path, car: &Path, json: bool) -> Result<i32> {
     let reg = match Registrar::default().register(&s, &c, None) {
         Ok(r) => r,
         Err(e) => {
-            eprintln!(
-                "gazeflow: no registration of {} to {}: {e}",
+            tracing::info!(
+                "no registration of {} to {}: {e}",
                 scene.display(),
                 car.display()
             );

@@ -31,7 +31,7 @@ fn check_machine(graph: &Graph, machine: &str) -> Result<i32> {
     let plan = match plan_machine(graph, machine, 0.0) {
         Ok(p) => p,
         Err(e) => {
-            eprintln!("error: {e}");
+            tracing::warn!("{e}");
             return Ok(1);
         }
     };

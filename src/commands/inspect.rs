@@ -165,7 +165,7 @@ pub fn restart(node: &str, path: Option<String>, graph: Option<&str>) -> Result<
             Ok(0)
         }
         ToolReply::Error { message } => {
-            eprintln!("error: {message}");
+            tracing::error!("{message}");
             Ok(1)
         }
         ToolReply::Graph(_) => bail!("unexpected reply from the launcher"),

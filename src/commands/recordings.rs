@@ -36,7 +36,7 @@ pub fn read_each<T, S>(
         let (s, st) = read(path, &mut || spinner.inc(1))
             .with_context(|| format!("cannot read {what} from {}", path.display()))?;
         if let Some(line) = note(path, &st) {
-            spinner.suspend(|| eprintln!("{line}"));
+            spinner.suspend(|| tracing::info!("{line}"));
         }
         items.extend(s);
         stats.push(st);

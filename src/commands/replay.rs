@@ -78,11 +78,7 @@ pub fn replay_command(
     let exe = std::env::current_exe()?;
     let file = std::fs::canonicalize(recording)?;
     for node in graph.nodes.iter_mut().filter(|n| nodes.contains(&n.id)) {
-        eprintln!(
-            "[gazeflow] {} replays from {}",
-            node.id,
-            recording.display()
-        );
+        tracing::info!("{} replays from {}", node.id, recording.display());
         node.path = exe.display().to_string();
         node.args = vec![
             "replay-node".into(),
@@ -114,7 +110,7 @@ pub fn replay_node(recording: &Path, speed: f64, topics: &[String]) -> Result<i3
         if selected && recorded.iter().any(|t| t.name == topic) {
             streams.push((topic, out));
         } else if selected {
-            eprintln!("replay: {topic} is not in the recording; output `{out}` stays silent");
+            tracing::info!("replay: {topic} is not in the recording; output `{out}` stays silent");
         }
     }
     let outputs = take_outputs(&mut node, &rec, &streams)?;
@@ -125,7 +121,7 @@ pub fn replay_node(recording: &Path, speed: f64, topics: &[String]) -> Result<i3
         &ReplayOptions { speed, limit: None },
     )?;
     let list: Vec<String> = stats.sent.iter().map(|(t, n)| format!("{t} {n}")).collect();
-    eprintln!(
+    tracing::info!(
         "replay: sent {} messages as {id} ({})",
         stats.total(),
         list.join(", ")

@@ -7,6 +7,7 @@ use crate::launcher::{self, build::default_profile, RunOptions};
 use anyhow::{bail, Result};
 use gazeflow_graph::check::Manifests;
 use gazeflow_graph::Graph;
+use std::io::Write;
 use std::time::Duration;
 
 /// Runs the graph and prints a summary table; exit 1 if a node failed.
@@ -45,9 +46,9 @@ pub fn run_checked(
         remote_wait: run.remote_wait,
     };
     match &run.machine {
-        Some(m) => eprintln!("[gazeflow] running the nodes placed on machine {m}"),
-        None if !graph.machines.is_empty() => eprintln!(
-            "[gazeflow] running every node here (no --machine); the graph places nodes on {}",
+        Some(m) => tracing::info!("running the nodes placed on machine {m}"),
+        None if !graph.machines.is_empty() => tracing::info!(
+            "running every node here (no --machine); the graph places nodes on {}",
             graph
                 .machines
                 .keys()
@@ -58,7 +59,10 @@ pub fn run_checked(
         None => {}
     }
     let outcome = launcher::run(graph, manifests, &opts)?;
-    eprintln!(
+    // The summary table is the command's output, not a log line.
+    let mut err = std::io::stderr().lock();
+    let _ = writeln!(
+        err,
         "\n{:<16} {:<9} {:>8} {:<22} {:>10} {:>10} {:>8}",
         "node", "status", "restarts", "last exit", "sent", "received", "dropped"
     );
@@ -67,7 +71,8 @@ pub fn run_checked(
         let recv: u64 = n.inputs.values().map(|p| p.count).sum();
         let drop: u64 = n.inputs.values().map(|p| p.dropped).sum();
         let status = format!("{:?}", n.status).to_lowercase();
-        eprintln!(
+        let _ = writeln!(
+            err,
             "{:<16} {:<9} {:>8} {:<22} {:>10} {:>10} {:>8}",
             n.id,
             status,
@@ -80,7 +85,7 @@ pub fn run_checked(
     }
     if let Some(n) = outcome.nodes.first() {
         if let Some(dir) = std::path::Path::new(&n.log).parent() {
-            eprintln!("logs: {}", dir.display());
+            tracing::info!("logs: {}", dir.display());
         }
     }
     Ok(

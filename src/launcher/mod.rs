@@ -85,11 +85,7 @@ pub fn run(full: &Graph, manifests: &Manifests, opts: &RunOptions) -> Result<Out
         let ws = workspace
             .as_deref()
             .context("workspace nodes are used but no workspace with nodes/ was found")?;
-        eprintln!(
-            "[gazeflow] building {} ({})",
-            crates.join(", "),
-            opts.profile
-        );
+        tracing::info!("building {} ({})", crates.join(", "), opts.profile);
         build::build(ws, &crates, &opts.profile)?;
     }
     if let Some(pid) = rundir::live_launcher(&graph.name) {
@@ -97,7 +93,10 @@ pub fn run(full: &Graph, manifests: &Manifests, opts: &RunOptions) -> Result<Out
     }
     let cleaned = gazeflow_transport::cleanup_stale(&graph.name).unwrap_or(0);
     if cleaned > 0 {
-        eprintln!("[gazeflow] removed shared memory of {cleaned} dead process(es) from an earlier run of `{}`", graph.name);
+        tracing::info!(
+            "removed shared memory of {cleaned} dead process(es) from an earlier run of `{}`",
+            graph.name
+        );
     }
     let remote = plan.as_ref().map(|p| (p, full));
     supervisor::Supervisor::start(graph, manifests, workspace, opts, remote)?.run()

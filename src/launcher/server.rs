@@ -58,7 +58,7 @@ pub fn serve(listener: UnixListener, view: Arc<Mutex<GraphView>>, events: Sender
             let events = events.clone();
             std::thread::spawn(move || {
                 if let Err(e) = connection(stream, &view, &events) {
-                    eprintln!("[gazeflow] control connection: {e}");
+                    tracing::warn!("control connection: {e}");
                 }
             });
         }

@@ -41,6 +41,7 @@ pub fn spawn(cmd: &NodeCommand, note: &str) -> std::io::Result<Child> {
         .args(&cmd.args)
         .envs(&cmd.env)
         .env("PYTHONUNBUFFERED", "1")
+        .env(gazeflow_log::PREFIXED_ENV, "1")
         .stdin(Stdio::null())
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
@@ -97,10 +98,11 @@ fn tee(
                 let _ = writeln!(f, "{line}");
             }
             if echo {
+                // A console that is gone loses the echo, not the node: the log file has it.
                 if is_err {
-                    eprintln!("{id:>12} | {line}");
+                    let _ = writeln!(std::io::stderr().lock(), "{id:>12} | {line}");
                 } else {
-                    println!("{id:>12} | {line}");
+                    let _ = writeln!(std::io::stdout().lock(), "{id:>12} | {line}");
                 }
             }
             buf.clear();

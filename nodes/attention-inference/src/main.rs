@@ -31,7 +31,7 @@ struct Stats {
 impl Stats {
     fn line(&self, since: Instant) -> String {
         format!(
-            "attention-inference: {} frames received, {} processed ({:.2} per s), {} skipped for newer ones, {} rejected; inference {}",
+            "{} frames received, {} processed ({:.2} per s), {} skipped for newer ones, {} rejected; inference {}",
             self.received,
             self.processed,
             self.processed as f64 / since.elapsed().as_secs_f64().max(1e-9),
@@ -67,8 +67,8 @@ fn main() -> Result<()> {
         })?)
     };
     let (model, cfg) = checkpoint::load(Path::new(&p.model), preset.as_ref(), &dev)?;
-    eprintln!(
-        "attention-inference: {} ({:?}, width {}, {} parameters) on {}",
+    tracing::info!(
+        "{} ({:?}, width {}, {} parameters) on {}",
         p.model,
         cfg.depth,
         cfg.width,
@@ -91,17 +91,14 @@ fn main() -> Result<()> {
             Ok(v) => v,
             Err(e) => {
                 stats.rejected += 1;
-                eprintln!(
-                    "attention-inference: frame {} rejected: {e}",
-                    msg.header.sequence
-                );
+                tracing::warn!("frame {} rejected: {e}", msg.header.sequence);
                 continue;
             }
         };
         if info.encoding != PixelEncoding::Rgb8 {
             stats.rejected += 1;
-            eprintln!(
-                "attention-inference: frame {} is {}, not rgb8",
+            tracing::warn!(
+                "frame {} is {}, not rgb8",
                 msg.header.sequence,
                 info.encoding.name()
             );
@@ -113,10 +110,7 @@ fn main() -> Result<()> {
         let mut map = vec![0u8; w * h];
         if let Err(e) = predictor.predict(px, w, h, info.stride as usize, &mut map) {
             stats.rejected += 1;
-            eprintln!(
-                "attention-inference: frame {} rejected: {e}",
-                msg.header.sequence
-            );
+            tracing::warn!("frame {} rejected: {e}", msg.header.sequence);
             continue;
         }
         out.send_image(map_info, msg.lineage(), |dst| dst.copy_from_slice(&map))?;
@@ -125,9 +119,9 @@ fn main() -> Result<()> {
         drop(msg);
         if every.is_some_and(|d| last.elapsed() >= d) {
             last = Instant::now();
-            eprintln!("{}", stats.line(start));
+            tracing::info!("{}", stats.line(start));
         }
     }
-    eprintln!("{}", stats.line(start));
+    tracing::info!("{}", stats.line(start));
     Ok(())
 }

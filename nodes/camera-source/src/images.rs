@@ -50,11 +50,11 @@ pub fn run(node: &mut Node, p: &Params, realtime: bool) -> Result<()> {
         pacer.wait_until((i as f64 * period_ns) as u64);
         if let Err(e) = send_file(&mut out, path) {
             skipped += 1;
-            eprintln!("camera-source: skipping {}: {e:#}", path.display());
+            tracing::warn!("skipping {}: {e:#}", path.display());
         }
     }
-    eprintln!(
-        "camera-source: sent {} of {} images from {} ({skipped} unreadable)",
+    tracing::info!(
+        "sent {} of {} images from {} ({skipped} unreadable)",
         out.next_sequence(),
         files.len(),
         p.path

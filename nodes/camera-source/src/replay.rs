@@ -60,8 +60,8 @@ pub fn run(node: &mut Node, p: &Params, realtime: bool) -> Result<()> {
         limit: (p.frames > 0).then(|| (frame_topic.clone(), p.frames)),
     };
     let stats = replay(node, &rec, outputs, &opts)?;
-    eprintln!(
-        "camera-source: replayed {} frames ({} messages on {} topics of {prefix}) from {}",
+    tracing::info!(
+        "replayed {} frames ({} messages on {} topics of {prefix}) from {}",
         stats.sent.get(&frame_topic).copied().unwrap_or(0),
         stats.total(),
         streams.len(),

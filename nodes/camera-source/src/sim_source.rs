@@ -110,8 +110,8 @@ impl Sink for OutputSink<'_> {
 pub fn run(node: &mut Node, p: &Params, realtime: bool, lockstep: bool) -> Result<()> {
     let closed = if node.has_input("command") {
         let c = ClosedLoop::new(p.actuation_delay_frames, p.command_timeout_ms, lockstep)?;
-        eprintln!(
-            "camera-source: closed loop: the car follows `command` ({} frames of actuation delay{}), the expert only publishes",
+        tracing::info!(
+            "closed loop: the car follows `command` ({} frames of actuation delay{}), the expert only publishes",
             p.actuation_delay_frames,
             if lockstep { ", lockstep" } else { "" }
         );
@@ -141,8 +141,8 @@ pub fn run(node: &mut Node, p: &Params, realtime: bool, lockstep: bool) -> Resul
     let counts = drive(&mut sim, &mut sink, p.frames, now_ns())?;
     let stats = sim.stats();
     if let Some(c) = &sink.closed {
-        eprintln!(
-            "camera-source: closed loop: {} commands received, {} rejected, {} stale stops; {:.2} m along the centre line, {} laps, {} off-track events, mean |lateral| {:.3} m",
+        tracing::info!(
+            "closed loop: {} commands received, {} rejected, {} stale stops; {:.2} m along the centre line, {} laps, {} off-track events, mean |lateral| {:.3} m",
             c.received,
             c.rejected,
             c.stale_stops,
@@ -152,8 +152,8 @@ pub fn run(node: &mut Node, p: &Params, realtime: bool, lockstep: bool) -> Resul
             stats.mean_abs_lateral_m()
         );
     }
-    eprintln!(
-        "camera-source: sim seed {} sent {} frames and {} gaze samples ({} scene frames not rendered: no reader); drove {:.1} m, {} obstacle contacts",
+    tracing::info!(
+        "sim seed {} sent {} frames and {} gaze samples ({} scene frames not rendered: no reader); drove {:.1} m, {} obstacle contacts",
         p.seed,
         counts.frames,
         counts.gaze_samples,

@@ -61,9 +61,14 @@ pub fn run(node: &mut Node, p: &Params) -> Result<()> {
     let params = dev
         .set_params(&v4l::video::capture::Parameters::with_fps(fps))
         .with_context(|| format!("{path}: cannot set {fps} FPS"))?;
-    eprintln!(
-        "camera-source: {path}: {}x{} {} at {} ({}x{} requested)",
-        fmt.width, fmt.height, fmt.fourcc, params.interval, p.width, p.height
+    tracing::info!(
+        "{path}: {}x{} {} at {} ({}x{} requested)",
+        fmt.width,
+        fmt.height,
+        fmt.fourcc,
+        params.interval,
+        p.width,
+        p.height
     );
     let (w, h) = (fmt.width as usize, fmt.height as usize);
     let info = FrameInfo::packed(fmt.width, fmt.height, PixelEncoding::Rgb8);
@@ -109,11 +114,11 @@ pub fn run(node: &mut Node, p: &Params) -> Result<()> {
         }?;
         if let Err(e) = sent {
             bad += 1;
-            eprintln!("camera-source: {path}: dropped a bad frame: {e:#}");
+            tracing::warn!("{path}: dropped a bad frame: {e:#}");
         }
     }
-    eprintln!(
-        "camera-source: sent {} frames from {path} ({bad} bad frames dropped)",
+    tracing::info!(
+        "sent {} frames from {path} ({bad} bad frames dropped)",
         out.next_sequence()
     );
     Ok(())

@@ -30,8 +30,8 @@ pub fn decode_file(
 ) -> Result<(u64, u64)> {
     let mut demuxer: Box<dyn Demuxer> = demux::open(path)?;
     let track = demuxer.info();
-    eprintln!(
-        "camera-source: {}: H.264 {}x{}, {} frames",
+    tracing::info!(
+        "{}: H.264 {}x{}, {} frames",
         path.display(),
         track.width,
         track.height,
@@ -61,10 +61,7 @@ pub fn decode_file(
             Ok(None) => {}
             Err(e) => {
                 rejected += 1;
-                eprintln!(
-                    "camera-source: {}: skipping a corrupt packet: {e}",
-                    path.display()
-                );
+                tracing::warn!("{}: skipping a corrupt packet: {e}", path.display());
             }
         }
     }
@@ -107,8 +104,8 @@ pub fn run(node: &mut Node, p: &Params, realtime: bool) -> Result<()> {
         out.send_image(info, lineage, |px| pic.yuv.write_rgb8(px))?;
         Ok(true)
     })?;
-    eprintln!(
-        "camera-source: sent {} frames of {} ({} decoded, {} corrupt packets skipped)",
+    tracing::info!(
+        "sent {} frames of {} ({} decoded, {} corrupt packets skipped)",
         out.next_sequence(),
         p.path,
         pictures,

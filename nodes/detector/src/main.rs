@@ -43,7 +43,7 @@ struct Stats {
 impl Stats {
     fn line(&self, since: Instant, dropped: pairing::Dropped) -> String {
         format!(
-            "detector: {} frames received, {} processed ({:.2} per s), {} skipped for newer ones, {} without their map in time, {} stray maps, {} rejected; {:.2} boxes per frame; inference {}",
+            "{} frames received, {} processed ({:.2} per s), {} skipped for newer ones, {} without their map in time, {} stray maps, {} rejected; {:.2} boxes per frame; inference {}",
             self.received,
             self.processed,
             self.processed as f64 / since.elapsed().as_secs_f64().max(1e-9),
@@ -115,7 +115,7 @@ impl Runner {
             Err(e) => {
                 self.stats.rejected += 1;
                 let seq = frame.lineage.source_sequence;
-                eprintln!("detector: frame {seq} rejected: {e}");
+                tracing::warn!("frame {seq} rejected: {e}");
                 return Ok(());
             }
         };
@@ -146,7 +146,7 @@ fn take(
             Ok(f) => stats.skipped += u64::from(newest.replace(f).is_some()),
             Err(e) => {
                 stats.rejected += 1;
-                eprintln!("detector: frame {} rejected: {e}", msg.header.sequence);
+                tracing::warn!("frame {} rejected: {e}", msg.header.sequence);
             }
         }
     } else if four {
@@ -154,7 +154,7 @@ fn take(
             Ok((_, _, map)) => pairing.companion(seq, map),
             Err(e) => {
                 stats.rejected += 1;
-                eprintln!("detector: map {} rejected: {e}", msg.header.sequence);
+                tracing::warn!("map {} rejected: {e}", msg.header.sequence);
             }
         }
     }
@@ -176,8 +176,8 @@ fn main() -> Result<()> {
             p.model
         );
     }
-    eprintln!(
-        "detector: {} ({}, {} channels, {}x{} input, {} parameters) on {}",
+    tracing::info!(
+        "{} ({}, {} channels, {}x{} input, {} parameters) on {}",
         p.model,
         if four { "Att-YOLOv7" } else { "YOLOv7" },
         cfg.in_channels,
@@ -240,9 +240,9 @@ fn main() -> Result<()> {
         }
         if every.is_some_and(|d| last.elapsed() >= d) {
             last = Instant::now();
-            eprintln!("{}", runner.stats.line(start, pairing.dropped));
+            tracing::info!("{}", runner.stats.line(start, pairing.dropped));
         }
     }
-    eprintln!("{}", runner.stats.line(start, pairing.dropped));
+    tracing::info!("{}", runner.stats.line(start, pairing.dropped));
     Ok(())
 }

@@ -100,7 +100,7 @@ fn main() -> Result<()> {
         let (info, pixels) = match msg.image() {
             Ok(x) => x,
             Err(e) => {
-                eprintln!("frame-check: frame {seq}: {e}");
+                tracing::warn!("frame {seq}: {e}");
                 r.corrupt += 1;
                 continue;
             }
@@ -115,7 +115,7 @@ fn main() -> Result<()> {
                 seq
             };
             if let Some(at) = pattern::first_mismatch(pixels, info.stride as usize, n) {
-                eprintln!("frame-check: frame {seq} differs from the pattern at byte {at}");
+                tracing::warn!("frame {seq} differs from the pattern at byte {at}");
                 r.corrupt += 1;
             }
         }

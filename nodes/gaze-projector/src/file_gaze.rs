@@ -73,8 +73,8 @@ pub fn open(p: &RunParams) -> Result<Option<(FileGaze, RunClock)>> {
         (p.sync_offset_ms * 1e6).round() as i64,
     );
     let source = Vps19Tsv::open(&tsv)?;
-    eprintln!(
-        "gaze-projector: gaze from {}; car frame {} = scene frame {} (offset {:.3} ms)",
+    tracing::info!(
+        "gaze from {}; car frame {} = scene frame {} (offset {:.3} ms)",
         source.describe(),
         pair.car_frame,
         pair.scene_frame,
@@ -100,7 +100,7 @@ impl FileGaze {
                     Ok(Some(s)) => self.next = Some(s),
                     Ok(None) => self.done = true,
                     Err(e) => {
-                        eprintln!("gaze-projector: gaze file stops here: {e}");
+                        tracing::warn!("gaze file stops here: {e}");
                         self.done = true;
                     }
                 }

@@ -72,9 +72,7 @@ impl FailureLog {
     fn note(&mut self, scene_seq: u64, e: &SceneError, failed: u64) {
         // The first few, then every hundredth: a lost screen must not flood the log.
         if self.shown < 5 || failed.is_multiple_of(100) {
-            eprintln!(
-                "gaze-projector: scene frame {scene_seq} not registered: {e} (no points from it)"
-            );
+            tracing::warn!("scene frame {scene_seq} not registered: {e} (no points from it)");
             self.shown += 1;
         }
     }
@@ -171,10 +169,7 @@ fn main() -> Result<()> {
                 }
                 Err(e) => {
                     rejected += 1;
-                    eprintln!(
-                        "gaze-projector: car frame {} rejected: {e}",
-                        msg.header.sequence
-                    );
+                    tracing::warn!("car frame {} rejected: {e}", msg.header.sequence);
                 }
             },
             "scene" if proj.wants_scenes() => match rgb_view(&msg) {
@@ -195,10 +190,7 @@ fn main() -> Result<()> {
                 }
                 Err(e) => {
                     rejected += 1;
-                    eprintln!(
-                        "gaze-projector: scene frame {} rejected: {e}",
-                        msg.header.sequence
-                    );
+                    tracing::warn!("scene frame {} rejected: {e}", msg.header.sequence);
                 }
             },
             "gaze" if recorded.is_none() => match GazePoint::decode_list(msg.payload()) {
@@ -220,10 +212,7 @@ fn main() -> Result<()> {
                 }
                 Err(e) => {
                     rejected += 1;
-                    eprintln!(
-                        "gaze-projector: gaze message {} rejected: {e}",
-                        msg.header.sequence
-                    );
+                    tracing::warn!("gaze message {} rejected: {e}", msg.header.sequence);
                 }
             },
             _ => {}
@@ -243,15 +232,15 @@ fn main() -> Result<()> {
     publish(&mut out, proj.finish(), lineage_of)?;
     report(&proj, rejected);
     if let Some((file, _)) = &recorded {
-        eprintln!("gaze-projector: {}", file.summary());
+        tracing::info!("{}", file.summary());
     }
     Ok(())
 }
 
 fn report(proj: &Projector, rejected: u64) {
     let s = proj.stats();
-    eprintln!(
-        "gaze-projector: {} car frames, {} scene frames ({} registered, {} failed), {} gaze samples: {} inside, {} outside the frame, {} without a registration, {} late; {} malformed messages rejected",
+    tracing::info!(
+        "{} car frames, {} scene frames ({} registered, {} failed), {} gaze samples: {} inside, {} outside the frame, {} without a registration, {} late; {} malformed messages rejected",
         s.frames, s.scenes, s.registered, s.failed, s.gaze, s.inside, s.outside, s.unregistered, s.late, rejected
     );
 }

@@ -36,10 +36,7 @@ fn main() -> Result<()> {
         let gaze = match GazePoint::decode_list(msg.payload()) {
             Ok(g) => g,
             Err(e) => {
-                eprintln!(
-                    "heatmap-aggregator: skipping gaze message {}: {e}",
-                    msg.header.sequence
-                );
+                tracing::warn!("skipping gaze message {}: {e}", msg.header.sequence);
                 continue;
             }
         };

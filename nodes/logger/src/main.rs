@@ -167,8 +167,8 @@ fn main() -> Result<()> {
     let path = expand_path(&p.path);
     let files = Files::create(path.clone(), options, codec, split, flush, topics)
         .with_context(|| format!("cannot start recording {}", path.display()))?;
-    eprintln!(
-        "logger: recording {} topics to {}",
+    tracing::info!(
+        "recording {} topics to {}",
         topic_names.len(),
         path.display()
     );
@@ -247,8 +247,8 @@ fn main() -> Result<()> {
     match result {
         Ok(paths) => {
             let list: Vec<String> = paths.iter().map(|p| p.display().to_string()).collect();
-            eprintln!(
-                "logger: wrote {written} of {received} messages on {} topics ({dropped} dropped at the disk queue, {lost} lost before the logger) to {}",
+            tracing::info!(
+                "wrote {written} of {received} messages on {} topics ({dropped} dropped at the disk queue, {lost} lost before the logger) to {}",
                 topic_names.len(),
                 list.join(", ")
             );

@@ -49,7 +49,7 @@ struct Stats {
 impl Stats {
     fn line(&self, since: Instant, dropped: Dropped) -> String {
         format!(
-            "policy: {} frames received, {} commands ({:.2} per s), {} skipped for newer ones, {} without their points in time, {} stray point lists, {} rejected, {} clamped to the limits; inference {}",
+            "{} frames received, {} commands ({:.2} per s), {} skipped for newer ones, {} without their points in time, {} stray point lists, {} rejected, {} clamped to the limits; inference {}",
             self.received,
             self.processed,
             self.processed as f64 / since.elapsed().as_secs_f64().max(1e-9),
@@ -95,7 +95,7 @@ impl Runner {
             Err(e) => {
                 self.stats.rejected += 1;
                 let seq = frame.lineage.source_sequence;
-                eprintln!("policy: frame {seq} rejected: {e}");
+                tracing::warn!("frame {seq} rejected: {e}");
                 return Ok(());
             }
         };
@@ -150,7 +150,7 @@ fn take(msg: &InputMessage, stats: &mut Stats, w: &mut Waiting) {
             }
             Err(e) => {
                 stats.rejected += 1;
-                eprintln!("policy: frame {} rejected: {e}", msg.header.sequence);
+                tracing::warn!("frame {} rejected: {e}", msg.header.sequence);
             }
         }
     } else if w.marks {
@@ -160,7 +160,7 @@ fn take(msg: &InputMessage, stats: &mut Stats, w: &mut Waiting) {
                 .companion(seq, p.iter().map(|p| (p.x_px, p.y_px)).collect()),
             Err(e) => {
                 stats.rejected += 1;
-                eprintln!("policy: points {} rejected: {e}", msg.header.sequence);
+                tracing::warn!("points {} rejected: {e}", msg.header.sequence);
             }
         }
     }
@@ -185,8 +185,8 @@ fn main() -> Result<()> {
         );
     }
     let cfg = policy.config();
-    eprintln!(
-        "policy: {} (marks {}, {}x{} input) on {}; limits ±{} rad, 0..{} m/s",
+    tracing::info!(
+        "{} (marks {}, {}x{} input) on {}; limits ±{} rad, 0..{} m/s",
         p.model,
         cfg.marks.name(),
         cfg.input[0],
@@ -244,9 +244,9 @@ fn main() -> Result<()> {
         }
         if every.is_some_and(|d| last.elapsed() >= d) {
             last = Instant::now();
-            eprintln!("{}", runner.stats.line(start, w.pairing.dropped));
+            tracing::info!("{}", runner.stats.line(start, w.pairing.dropped));
         }
     }
-    eprintln!("{}", runner.stats.line(start, w.pairing.dropped));
+    tracing::info!("{}", runner.stats.line(start, w.pairing.dropped));
     Ok(())
 }

@@ -209,7 +209,7 @@ fn send_loop(publisher: &Publisher<'static>, mailbox: &Shared, key: &str) {
             .wait();
         if let Err(e) = r {
             if last_error.elapsed() > Duration::from_secs(1) {
-                eprintln!("{key}: {e}");
+                tracing::warn!("{key}: {e}");
                 last_error = Instant::now();
             }
         }

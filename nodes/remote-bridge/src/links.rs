@@ -69,17 +69,17 @@ pub fn watch(
             match s.kind() {
                 SampleKind::Put if !p.up => {
                     match p.since {
-                        Some(t) if p.losses > 0 => eprintln!(
+                        Some(t) if p.losses > 0 => tracing::info!(
                             "link to machine {name} back after {:.1} s",
                             now.duration_since(t).as_secs_f64()
                         ),
-                        _ => eprintln!("linked to machine {name}"),
+                        _ => tracing::info!("linked to machine {name}"),
                     }
                     p.up = true;
                     p.since = Some(now);
                 }
                 SampleKind::Delete if p.up => {
-                    eprintln!(
+                    tracing::warn!(
                         "link to machine {name} lost; redialling, losses are counted per edge"
                     );
                     p.up = false;

@@ -61,7 +61,7 @@ fn main() -> Result<()> {
     let mut last_error = Instant::now() - Duration::from_secs(2);
     let mut report = |e: anyhow::Error| {
         if last_error.elapsed() > Duration::from_secs(1) {
-            eprintln!("{e:#}");
+            tracing::warn!("{e:#}");
             last_error = Instant::now();
         }
     };
@@ -126,7 +126,7 @@ fn wait_for_peers(peers: &links::Peers, outgoing: &[egress::Egress], wait_s: f64
         if now >= deadline {
             let missing = missing(peers);
             if !missing.is_empty() {
-                eprintln!(
+                tracing::warn!(
                     "starting without machine {}: its edges start when it connects",
                     missing.join(", ")
                 );
@@ -136,7 +136,7 @@ fn wait_for_peers(peers: &links::Peers, outgoing: &[egress::Egress], wait_s: f64
         if now >= next_say {
             if let Ok(p) = peers.lock() {
                 for (name, peer) in p.iter().filter(|(_, p)| !p.up) {
-                    eprintln!(
+                    tracing::info!(
                         "{} ({:.0} of {:.0} s)",
                         links::why_missing(name, peer),
                         now.duration_since(start).as_secs_f64(),

@@ -66,8 +66,8 @@ fn main() -> Result<()> {
         }
         send(&mut out)?;
     }
-    eprintln!(
-        "test-pattern: sent {} frames of {}x{} {}",
+    tracing::info!(
+        "sent {} frames of {}x{} {}",
         out.next_sequence(),
         p.width,
         p.height,

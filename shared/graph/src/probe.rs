@@ -1,21 +1,63 @@
 //! Plain TCP probes of zenoh endpoints, to say *why* a machine is not reachable ("connection
 //! refused", "no route to host") where zenoh only keeps redialling: `gazeflow check --machine`
 //! and the bridge's report of a missing peer both use them. The answers are sentences for the
-//! user (`Err` says why), printed as they are.
+//! user: an `Err` displays as why, and keeps the OS error as its source.
 
-use crate::remote::{parse_endpoint, Protocol};
+use crate::remote::{parse_endpoint, EndpointError, Protocol};
 use std::net::{TcpListener, TcpStream, ToSocketAddrs};
 use std::time::Duration;
 
+/// Why an endpoint cannot be dialled or listened on, as a sentence for the user.
+#[derive(Debug, thiserror::Error)]
+pub enum ProbeError {
+    /// The endpoint text is not an endpoint.
+    #[error(transparent)]
+    Endpoint(#[from] EndpointError),
+    /// The host name does not resolve.
+    #[error("cannot resolve {host}: {source}")]
+    Resolve {
+        /// The host.
+        host: String,
+        /// The resolver's error.
+        source: std::io::Error,
+    },
+    /// The host name resolves to nothing.
+    #[error("{host} resolves to no address")]
+    NoAddress {
+        /// The host.
+        host: String,
+    },
+    /// Something here listens on the address already.
+    #[error("address in use (is this machine's graph already running?)")]
+    InUse(#[source] std::io::Error),
+    /// The address is not one of this machine's.
+    #[error("{host} is not an address of this machine")]
+    NotHere {
+        /// The host.
+        host: String,
+        /// The OS error.
+        #[source]
+        source: std::io::Error,
+    },
+    /// Refused, timed out, unreachable or another OS error.
+    #[error("{}", describe(.0))]
+    Io(#[source] std::io::Error),
+}
+
 /// Tries to open a TCP connection to `endpoint` (`tcp/` or `tls/`); `Ok` names what answered.
-pub fn dial(endpoint: &str, timeout: Duration) -> Result<String, String> {
-    let ep = parse_endpoint(endpoint).map_err(|e| e.to_string())?;
+pub fn dial(endpoint: &str, timeout: Duration) -> Result<String, ProbeError> {
+    let ep = parse_endpoint(endpoint)?;
     let addrs: Vec<_> = ep
         .address()
         .to_socket_addrs()
-        .map_err(|e| format!("cannot resolve {}: {e}", ep.host))?
+        .map_err(|source| ProbeError::Resolve {
+            host: ep.host.clone(),
+            source,
+        })?
         .collect();
-    let mut last = format!("{} resolves to no address", ep.host);
+    let mut last = ProbeError::NoAddress {
+        host: ep.host.clone(),
+    };
     for a in addrs {
         match TcpStream::connect_timeout(&a, timeout) {
             Ok(_) => {
@@ -26,24 +68,23 @@ pub fn dial(endpoint: &str, timeout: Duration) -> Result<String, String> {
                     }
                 })
             }
-            Err(e) => last = describe(&e),
+            Err(e) => last = ProbeError::Io(e),
         }
     }
     Err(last)
 }
 
 /// Whether this machine can listen on `endpoint`.
-pub fn can_listen(endpoint: &str) -> Result<(), String> {
-    let ep = parse_endpoint(endpoint).map_err(|e| e.to_string())?;
+pub fn can_listen(endpoint: &str) -> Result<(), ProbeError> {
+    let ep = parse_endpoint(endpoint)?;
     match TcpListener::bind(ep.address()) {
         Ok(_) => Ok(()),
-        Err(e) if e.kind() == std::io::ErrorKind::AddrInUse => {
-            Err("address in use (is this machine's graph already running?)".into())
-        }
-        Err(e) if e.kind() == std::io::ErrorKind::AddrNotAvailable => {
-            Err(format!("{} is not an address of this machine", ep.host))
-        }
-        Err(e) => Err(describe(&e)),
+        Err(e) if e.kind() == std::io::ErrorKind::AddrInUse => Err(ProbeError::InUse(e)),
+        Err(e) if e.kind() == std::io::ErrorKind::AddrNotAvailable => Err(ProbeError::NotHere {
+            host: ep.host.clone(),
+            source: e,
+        }),
+        Err(e) => Err(ProbeError::Io(e)),
     }
 }
 
@@ -70,15 +111,20 @@ mod tests {
             dial(&format!("tcp/127.0.0.1:{port}"), Duration::from_secs(1)).as_deref(),
             Ok("reachable")
         );
-        assert_eq!(
-            can_listen(&format!("tcp/127.0.0.1:{port}")).map_err(|e| e.contains("in use")),
-            Err(true)
-        );
+        assert!(matches!(
+            can_listen(&format!("tcp/127.0.0.1:{port}")),
+            Err(ProbeError::InUse(_))
+        ));
         drop(l);
+        let refused = dial(&format!("tcp/127.0.0.1:{port}"), Duration::from_secs(1));
         assert_eq!(
-            dial(&format!("tcp/127.0.0.1:{port}"), Duration::from_secs(1)),
-            Err("connection refused".into())
+            refused.as_ref().map_err(|e| e.to_string()),
+            Err(&"connection refused".to_string())
         );
+        let source = std::error::Error::source(&refused.expect_err("refused"))
+            .map(|s| s.to_string())
+            .unwrap_or_default();
+        assert!(source.contains("refused"), "{source}");
         assert!(dial("udp/1.2.3.4:1", Duration::from_secs(1)).is_err());
     }
 }

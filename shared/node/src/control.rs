@@ -145,7 +145,7 @@ pub fn join(
                 Ok(LauncherToNode::Go) => break,
                 Ok(LauncherToNode::Closed { input }) => mark_closed(&closed, &input),
                 Ok(LauncherToNode::Drained) => {}
-                Err(e) => eprintln!("gazeflow: ignoring bad control message: {e}"),
+                Err(e) => tracing::warn!("ignoring bad control message: {e}"),
             },
             Err(e)
                 if matches!(

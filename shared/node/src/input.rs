@@ -180,7 +180,7 @@ impl Warnings {
             .last
             .is_none_or(|t| t.elapsed() > Duration::from_secs(1))
         {
-            eprintln!("gazeflow: input `{input}`: rejected {what} message ({why}); {n} so far");
+            tracing::warn!("input `{input}`: rejected {what} message ({why}); {n} so far");
             self.last = Some(Instant::now());
         }
     }

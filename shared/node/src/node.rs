@@ -79,6 +79,15 @@ fn kind_of(name: &str) -> Result<MessageKind, NodeError> {
         .map_err(|e: gazeflow_msg::UnknownKind| NodeError::Config(e.to_string()))
 }
 
+/// The process's logger (a node is a process): `RUST_LOG`, or `--verbose` in the node's
+/// arguments for debug lines.
+fn init_log(node_id: &str) {
+    let verbose = std::env::args()
+        .skip(1)
+        .any(|a| a == "--verbose" || a == "-v");
+    gazeflow_log::init(gazeflow_log::Who::Node(node_id.to_string()), verbose);
+}
+
 /// Handles `--describe` and `--help` for a node with manifest `manifest_yaml`; exits if asked.
 fn answer_cli(manifest: &Manifest) {
     let args: Vec<String> = std::env::args().skip(1).collect();
@@ -86,7 +95,7 @@ fn answer_cli(manifest: &Manifest) {
         match serde_json::to_string_pretty(manifest) {
             Ok(json) => json + "\n",
             Err(e) => {
-                eprintln!("cannot print manifest: {e}");
+                tracing::error!("cannot print manifest: {e}");
                 std::process::exit(1);
             }
         }
@@ -156,6 +165,7 @@ impl Node {
     pub fn stand_in() -> Result<Self, NodeError> {
         let mut config = config_from_env()?;
         config.inputs.clear();
+        init_log(&config.node_id);
         Self::with_config(config, None)
     }
 
@@ -167,6 +177,7 @@ impl Node {
         answer_cli(&manifest);
         let mut config = config_from_env()?;
         config.params = manifest.resolve_params(&config.params);
+        init_log(&config.node_id);
         Self::with_config(config, Some(manifest))
     }
 
@@ -191,6 +202,7 @@ impl Node {
             let counters = Arc::new(OutputCounters::default());
             let publisher =
                 session.publisher(&out.service, &service_options(&out.service_settings), 4096)?;
+            tracing::debug!("output `{name}` ({}) on service {}", out.kind, out.service);
             out_counters.insert(name.clone(), counters.clone());
             outputs.insert(
                 name.clone(),
@@ -264,7 +276,7 @@ impl Node {
                     for input in &inputs {
                         if let Feed::Shm { sub, .. } = &input.feed {
                             if let Err(e) = sub.connect() {
-                                eprintln!("gazeflow: input `{}`: {e}", input.name);
+                                tracing::warn!("input `{}`: {e}", input.name);
                             }
                         }
                     }

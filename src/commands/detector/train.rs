@@ -122,7 +122,7 @@ pub fn main(args: &TrainDetectorArgs) -> Result<i32> {
         val_stats,
     } = sets;
     let parameters = trainer.model().trainable_params();
-    eprintln!(
+    tracing::info!(
         "{} training samples ({} objects), {} held out; {} {} ({} parameters, {}x{}, {} channels, attention {}), Mosaic {}, on {}",
         train.len(),
         train_stats.iter().map(|s| s.objects).sum::<usize>(),
@@ -174,7 +174,7 @@ pub fn main(args: &TrainDetectorArgs) -> Result<i32> {
                 b.set_message(format!("{s:.4}"));
                 if b.is_hidden() && plain.elapsed().as_secs() >= 30 {
                     plain = std::time::Instant::now();
-                    eprintln!("step {step}/{total}  loss {s:.4}");
+                    tracing::info!("step {step}/{total}  loss {s:.4}");
                 }
             },
         );

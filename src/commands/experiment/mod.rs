@@ -44,7 +44,7 @@ pub fn brightness(args: &ExperimentBrightnessArgs) -> Result<i32> {
         if args.cells.is_some_and(|n| ran >= n) {
             break;
         }
-        eprintln!(
+        tracing::info!(
             "== cell {}/{}: {} (attention {}, Mosaic {}), seed {seed}",
             i + 1,
             cells.len(),
@@ -55,7 +55,7 @@ pub fn brightness(args: &ExperimentBrightnessArgs) -> Result<i32> {
         let cell = run_cell(&scale, variant, *seed, &train, &val, &out, args)?;
         let text = serde_json::to_string_pretty(&cell)?;
         std::fs::write(&file, text).with_context(|| format!("cannot write {}", file.display()))?;
-        eprintln!("   {}", file.display());
+        tracing::info!("   {}", file.display());
         ran += 1;
     }
     let done = results::load_cells(&out.join("cells"))?;
@@ -104,7 +104,7 @@ pub fn record_drives(
             epoch_ns: Some(1_700_000_000_000_000_000),
             node: "camera".into(),
         };
-        eprintln!("recording {} ({frames} frames)", path.display());
+        tracing::info!("recording {} ({frames} frames)", path.display());
         crate::drive::write_drive(&args)?;
         std::fs::rename(&tmp, &path).with_context(|| format!("cannot rename {}", tmp.display()))?;
         Ok(path)
@@ -164,7 +164,7 @@ fn run_cell(
         backend: &args.backend,
     };
     let scores: Vec<Scored> = evaluate(&e, |s| {
-        eprintln!(
+        tracing::info!(
             "   brightness {:>4.0}%: mAP@.5:.95 {:.3}, mAP@.5 {:.3}",
             s.brightness * 100.0,
             s.map.map50_95,

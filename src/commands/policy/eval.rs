@@ -87,7 +87,7 @@ pub fn main(args: &EvalPolicyArgs) -> Result<i32> {
         .with_context(|| format!("policy model {}", args.model.display()))?;
     let predictor = super::data::predictor(policy.config(), &args.attention_model, &device)?;
     if !args.json {
-        eprintln!(
+        tracing::info!(
             "{} (marks {}) on seeds {:?}, {} frames each, {} frames of actuation delay, lockstep",
             args.model.display(),
             policy.config().marks.name(),

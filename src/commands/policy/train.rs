@@ -104,7 +104,7 @@ pub fn run(spec: &RunSpec, cfg: PolicyConfig, sets: &Sets, mut setup: Setup) -> 
             b.set_message(format!("{s:.4}"));
             if b.is_hidden() && plain.elapsed().as_secs() >= 30 {
                 plain = std::time::Instant::now();
-                eprintln!("step {step}/{total}  loss {s:.4}");
+                tracing::info!("step {step}/{total}  loss {s:.4}");
             }
         });
         let row = EpochRow {
@@ -190,7 +190,7 @@ pub fn main(args: &TrainPolicyArgs) -> Result<i32> {
         seed: args.seed,
     };
     let sets = load_sets(&src, &cfg, &device)?;
-    eprintln!(
+    tracing::info!(
         "{} training examples ({} of {} at budget {}), {} held out; {} policy (marks {}, {}x{}), on {}",
         sets.train.len(),
         sets.train.len(),

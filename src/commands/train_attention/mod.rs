@@ -133,7 +133,7 @@ pub fn attention(args: &TrainAttentionArgs) -> Result<i32> {
         bail!("no frames in the recordings");
     };
     let val: Vec<_> = set.val.iter().map(|h| h.example.clone()).collect();
-    eprintln!(
+    tracing::info!(
         "{} training examples, {} held out ({} frames read; one in {}); model {} ({} parameters) at {}x{} on {}",
         set.train.len(),
         val.len(),
@@ -163,9 +163,10 @@ pub fn attention(args: &TrainAttentionArgs) -> Result<i32> {
         trainer = trainer
             .resume(&files.optimizer(), progress)
             .map_err(|e| anyhow::anyhow!("--resume: {e}"))?;
-        eprintln!(
+        tracing::info!(
             "resuming after epoch {} (step {})",
-            progress.epochs_done, progress.step
+            progress.epochs_done,
+            progress.step
         );
     }
     let total = trainer.total_steps(set.train.len()) as u64;
@@ -190,7 +191,7 @@ pub fn attention(args: &TrainAttentionArgs) -> Result<i32> {
                 plain = std::time::Instant::now();
                 let done = step.saturating_sub(first_step).max(1) as f64;
                 let per_step = started.elapsed().as_secs_f64() / done;
-                eprintln!(
+                tracing::info!(
                     "step {step}/{total}  loss {s:.5}  {:.2} examples/s  ETA {:.0} min",
                     params.batch as f64 / per_step,
                     per_step * total.saturating_sub(step) as f64 / 60.0

@@ -24,8 +24,8 @@ impl Supervisor<'_> {
                 return;
             }
             if !waiting.is_empty() {
-                eprintln!(
-                    "[gazeflow] starting although {} did not confirm its inputs within {}s",
+                tracing::warn!(
+                    "starting although {} did not confirm its inputs within {}s",
                     waiting
                         .iter()
                         .map(|s| s.as_str())
@@ -58,8 +58,8 @@ impl Supervisor<'_> {
             return;
         }
         if timed_out && !waiting.is_empty() {
-            eprintln!(
-                "[gazeflow] starting without {} (no hello within {}s; not using the gazeflow SDK?)",
+            tracing::warn!(
+                "starting without {} (no hello within {}s; not using the gazeflow SDK?)",
                 waiting
                     .iter()
                     .map(|s| s.as_str())

@@ -196,7 +196,7 @@ impl<'a> Supervisor<'a> {
     pub(crate) fn run(mut self) -> Result<Outcome> {
         for id in self.order.clone() {
             if self.opts.skip.contains(&id) {
-                eprintln!("[gazeflow] not starting `{id}` (--skip): start it with GAZEFLOW_NODE_CONFIG from `gazeflow env`");
+                tracing::info!("not starting `{id}` (--skip): start it with GAZEFLOW_NODE_CONFIG from `gazeflow env`");
                 if let Some(p) = self.procs.get_mut(&id) {
                     p.status = NodeStatus::Stopped;
                     p.last_exit = Some("skipped".into());
@@ -214,11 +214,11 @@ impl<'a> Supervisor<'a> {
             self.publish_view();
             self.release_drains(false);
             if SIGNALS.load(Ordering::SeqCst) > 0 {
-                eprintln!("[gazeflow] stop requested; stopping nodes");
+                tracing::info!("stop requested; stopping nodes");
                 break;
             }
             if deadline.is_some_and(|d| Instant::now() >= d) {
-                eprintln!("[gazeflow] --for elapsed; stopping nodes");
+                tracing::info!("--for elapsed; stopping nodes");
                 break;
             }
             // Bridges serve the rest: the run is over when the nodes here are.
@@ -249,7 +249,7 @@ impl<'a> Supervisor<'a> {
                 }
             }
             Err(e) => {
-                eprintln!("[gazeflow] node `{id}`: {e}");
+                tracing::warn!("node `{id}`: {e}");
                 p.last_exit = Some(e.to_string());
                 self.after_exit(id, false);
             }
@@ -341,7 +341,7 @@ impl<'a> Supervisor<'a> {
             }
         }
         let what = path.map(|p| format!(" with `{p}`")).unwrap_or_default();
-        eprintln!("[gazeflow] replacing node `{node}`{what}");
+        tracing::info!("replacing node `{node}`{what}");
         ToolReply::Ok {
             message: format!("node `{node}` is being restarted{what}"),
         }
@@ -360,7 +360,7 @@ impl<'a> Supervisor<'a> {
                 Ok(Some(s)) => s,
                 Ok(None) => continue,
                 Err(e) => {
-                    eprintln!("[gazeflow] cannot wait for node `{id}`: {e}");
+                    tracing::warn!("cannot wait for node `{id}`: {e}");
                     continue;
                 }
             };
@@ -395,8 +395,8 @@ impl<'a> Supervisor<'a> {
             p.restarts += 1;
             p.restart_at = Some(Instant::now() + delay);
             p.status = NodeStatus::Restarting;
-            eprintln!(
-                "[gazeflow] node `{id}` exited ({exit}); restart {}/{} in {} ms",
+            tracing::warn!(
+                "node `{id}` exited ({exit}); restart {}/{} in {} ms",
                 p.restarts,
                 p.policy.max_restarts,
                 delay.as_millis()
@@ -414,9 +414,7 @@ impl<'a> Supervisor<'a> {
             } else {
                 String::new()
             };
-            eprintln!(
-                "[gazeflow] node `{id}` failed ({exit}){why}; the rest of the graph keeps running"
-            );
+            tracing::warn!("node `{id}` failed ({exit}){why}; the rest of the graph keeps running");
         }
         self.close_downstream(id);
     }

@@ -40,7 +40,7 @@ impl Supervisor<'_> {
                             let exit = describe_exit(&status);
                             p.child = None;
                             if failed_while_stopping(&status) {
-                                eprintln!("[gazeflow] node `{id}` failed while stopping ({exit})");
+                                tracing::warn!("node `{id}` failed while stopping ({exit})");
                                 p.status = NodeStatus::Failed;
                             } else if matches!(
                                 p.status,
@@ -63,7 +63,7 @@ impl Supervisor<'_> {
             if Instant::now() >= deadline || again {
                 for (id, p) in self.procs.iter_mut() {
                     if let Some(child) = p.child.as_mut() {
-                        eprintln!("[gazeflow] node `{id}` did not stop in time; killing it");
+                        tracing::warn!("node `{id}` did not stop in time; killing it");
                         spawn::signal(child, libc::SIGKILL);
                         let _ = child.wait();
                         p.child = None;
@@ -82,8 +82,8 @@ impl Supervisor<'_> {
         let _ = gazeflow_transport::remove_idle_namespace(&self.graph.name);
         let left = gazeflow_transport::shm_files(&self.graph.name);
         if !left.is_empty() {
-            eprintln!(
-                "[gazeflow] warning: {} shared-memory file(s) of `{}` remain in /dev/shm",
+            tracing::warn!(
+                "{} shared-memory file(s) of `{}` remain in /dev/shm",
                 left.len(),
                 self.graph.name
             );

@@ -41,7 +41,7 @@ fn read_data(scale: &BudgetScale, train: &[PathBuf], val: &[PathBuf]) -> Result<
     let (mut pool, _) = read_all(train, &cfg, scale.every, None)?;
     pool.truncate(scale.pool);
     let (val, _) = read_all(val, &cfg, scale.every, None)?;
-    eprintln!(
+    tracing::info!(
         "{} training examples (budget 1.0), {} held out",
         pool.len(),
         val.len()
@@ -93,12 +93,12 @@ pub fn budget(args: &ExperimentBudgetArgs) -> Result<i32> {
         )?;
         let data = read_data(&scale, &train, &val)?;
         for (seed, budget, agent) in todo {
-            eprintln!("== cell: {} at budget {budget}, seed {seed}", agent.name);
+            tracing::info!("== cell: {} at budget {budget}, seed {seed}", agent.name);
             let cell = run_cell(&scale, agent, *budget, *seed, &data, &out, &args.backend)?;
             let file = cell_file(&out, agent, *budget, *seed);
             std::fs::write(&file, serde_json::to_string_pretty(&cell)?)
                 .with_context(|| format!("cannot write {}", file.display()))?;
-            eprintln!("   {}", file.display());
+            tracing::info!("   {}", file.display());
         }
     }
     let done: Vec<BudgetCell> = super::results::load_json(&out.join("cells"))?;
