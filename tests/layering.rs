@@ -17,61 +17,70 @@ struct Graph {
 
 fn graph() -> &'static Graph {
     static GRAPH: OnceLock<Graph> = OnceLock::new();
-    GRAPH.get_or_init(|| {
-        let cargo = std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into());
-        // This machine's platform: dependencies for other targets (wasm, Android) are not
-        // downloaded by a build here, and --offline cannot resolve them.
-        let rustc = std::process::Command::new("rustc")
-            .arg("-vV")
-            .output()
-            .expect("run rustc -vV");
-        let host = String::from_utf8_lossy(&rustc.stdout)
-            .lines()
-            .find_map(|l| l.strip_prefix("host: ").map(str::to_string))
-            .expect("rustc -vV names the host");
-        let out = std::process::Command::new(cargo)
-            .current_dir(env!("CARGO_MANIFEST_DIR"))
-            .args(["metadata", "--format-version", "1", "--offline", "--locked"])
-            .args(["--filter-platform", &host])
-            .output()
-            .expect("run cargo metadata");
-        assert!(
-            out.status.success(),
-            "cargo metadata: {}",
-            String::from_utf8_lossy(&out.stderr)
-        );
-        let meta: Value = serde_json::from_slice(&out.stdout).expect("cargo metadata JSON");
-        let name_of: BTreeMap<&str, &str> = meta["packages"]
+    GRAPH.get_or_init(|| load(&[]))
+}
+
+/// The graph of the CLI built without its default features (the car's launcher).
+fn graph_without_learn() -> &'static Graph {
+    static GRAPH: OnceLock<Graph> = OnceLock::new();
+    GRAPH.get_or_init(|| load(&["--no-default-features"]))
+}
+
+fn load(features: &[&str]) -> Graph {
+    let cargo = std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into());
+    // This machine's platform: dependencies for other targets (wasm, Android) are not
+    // downloaded by a build here, and --offline cannot resolve them.
+    let rustc = std::process::Command::new("rustc")
+        .arg("-vV")
+        .output()
+        .expect("run rustc -vV");
+    let host = String::from_utf8_lossy(&rustc.stdout)
+        .lines()
+        .find_map(|l| l.strip_prefix("host: ").map(str::to_string))
+        .expect("rustc -vV names the host");
+    let out = std::process::Command::new(cargo)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .args(["metadata", "--format-version", "1", "--offline", "--locked"])
+        .args(["--filter-platform", &host])
+        .args(features)
+        .output()
+        .expect("run cargo metadata");
+    assert!(
+        out.status.success(),
+        "cargo metadata: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let meta: Value = serde_json::from_slice(&out.stdout).expect("cargo metadata JSON");
+    let name_of: BTreeMap<&str, &str> = meta["packages"]
+        .as_array()
+        .expect("packages")
+        .iter()
+        .filter_map(|p| Some((p["id"].as_str()?, p["name"].as_str()?)))
+        .collect();
+    let workspace = meta["workspace_members"]
+        .as_array()
+        .expect("workspace_members")
+        .iter()
+        .filter_map(|id| Some(name_of.get(id.as_str()?)?.to_string()))
+        .collect();
+    let mut deps = BTreeMap::new();
+    for node in meta["resolve"]["nodes"].as_array().expect("resolve nodes") {
+        let id = node["id"].as_str().expect("id");
+        let set: BTreeSet<String> = node["deps"]
             .as_array()
-            .expect("packages")
+            .expect("deps")
             .iter()
-            .filter_map(|p| Some((p["id"].as_str()?, p["name"].as_str()?)))
+            .filter(|d| {
+                // dev-dependencies are the tests' business, not the layering's
+                d["dep_kinds"]
+                    .as_array()
+                    .is_some_and(|k| k.iter().any(|k| k["kind"].as_str() != Some("dev")))
+            })
+            .filter_map(|d| Some(name_of.get(d["pkg"].as_str()?)?.to_string()))
             .collect();
-        let workspace = meta["workspace_members"]
-            .as_array()
-            .expect("workspace_members")
-            .iter()
-            .filter_map(|id| Some(name_of.get(id.as_str()?)?.to_string()))
-            .collect();
-        let mut deps = BTreeMap::new();
-        for node in meta["resolve"]["nodes"].as_array().expect("resolve nodes") {
-            let id = node["id"].as_str().expect("id");
-            let set: BTreeSet<String> = node["deps"]
-                .as_array()
-                .expect("deps")
-                .iter()
-                .filter(|d| {
-                    // dev-dependencies are the tests' business, not the layering's
-                    d["dep_kinds"]
-                        .as_array()
-                        .is_some_and(|k| k.iter().any(|k| k["kind"].as_str() != Some("dev")))
-                })
-                .filter_map(|d| Some(name_of.get(d["pkg"].as_str()?)?.to_string()))
-                .collect();
-            deps.insert(name_of[id].to_string(), set);
-        }
-        Graph { deps, workspace }
-    })
+        deps.insert(name_of[id].to_string(), set);
+    }
+    Graph { deps, workspace }
 }
 
 /// Direct normal and build dependencies of `krate`.
@@ -256,5 +265,33 @@ fn the_code_map_in_architecture_md_names_every_crate() {
     assert!(
         missing.is_empty(),
         "ARCHITECTURE.md's code map has no entry (a line starting `- `) for {missing:?}"
+    );
+}
+
+#[test]
+fn the_launcher_built_without_learn_links_neither_burn_nor_the_models() {
+    let g = graph_without_learn();
+    let mut seen = BTreeSet::new();
+    let mut todo = vec!["gazeflow".to_string()];
+    while let Some(k) = todo.pop() {
+        for d in g.deps.get(&k).into_iter().flatten() {
+            if seen.insert(d.clone()) {
+                todo.push(d.clone());
+            }
+        }
+    }
+    for k in [
+        "burn",
+        "gazeflow-nn",
+        "gazeflow-learn",
+        "gazeflow-attention",
+        "zenoh",
+    ] {
+        assert!(!seen.contains(k), "the launcher without `learn` links {k}");
+    }
+    assert!(seen.contains("gazeflow-transport") && seen.contains("gazeflow-graph"));
+    assert!(
+        closure("gazeflow").contains("burn"),
+        "with `learn` (the default) it does"
     );
 }

@@ -1,14 +1,22 @@
 //! `gazeflow bench NAME`: measurements that print a table, or one JSON object per case.
 
+#[cfg(feature = "learn")]
 pub mod attention;
+#[cfg(feature = "learn")]
 pub mod detector;
 pub mod heatmap;
 pub mod logger;
+#[cfg(feature = "learn")]
+mod model_case;
+#[cfg(feature = "learn")]
 pub mod policy;
 pub mod projector;
 pub mod remote;
 pub mod sim;
 pub mod transport;
+
+#[cfg(feature = "learn")]
+pub use model_case::{print_model_cases, ModelCase};
 
 /// Percentile `q` (0..1) of sorted values.
 pub fn percentile(sorted: &[f64], q: f64) -> f64 {
@@ -17,111 +25,4 @@ pub fn percentile(sorted: &[f64], q: f64) -> f64 {
     }
     let idx = ((sorted.len() as f64 - 1.0) * q).round() as usize;
     sorted[idx.min(sorted.len() - 1)]
-}
-
-/// One timed case of a model benchmark (attention, detector): the same keys and table for
-/// every model.
-#[derive(serde::Serialize)]
-pub struct ModelCase {
-    /// `inference` or `train_step`.
-    pub case: &'static str,
-    /// The configuration's name.
-    pub preset: String,
-    /// Input channels, where a model has a choice.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub channels: Option<usize>,
-    /// Device.
-    pub backend: String,
-    /// Trainable parameters.
-    pub params: usize,
-    /// Network input, `WxH`.
-    pub input: String,
-    /// Frames or samples per timed run.
-    pub batch: usize,
-    /// Timed runs.
-    pub runs: usize,
-    /// Mean time per frame or sample.
-    pub ms_per_frame: f64,
-    /// Median time per run.
-    pub p50_ms: f64,
-    /// 99th percentile per run.
-    pub p99_ms: f64,
-    /// Frames or samples per second.
-    pub fps: f64,
-}
-
-impl ModelCase {
-    /// A case from its timed runs `ms` (each of `batch` frames or samples).
-    pub fn timed(
-        (case, preset, channels): (&'static str, &str, Option<usize>),
-        (backend, params, input): (&str, usize, String),
-        batch: usize,
-        mut ms: Vec<f64>,
-    ) -> Self {
-        let runs = ms.len();
-        let per_frame = ms.iter().sum::<f64>() / runs.max(1) as f64 / batch.max(1) as f64;
-        ms.sort_by(f64::total_cmp);
-        Self {
-            case,
-            preset: preset.into(),
-            channels,
-            backend: backend.into(),
-            params,
-            input,
-            batch,
-            runs,
-            ms_per_frame: per_frame,
-            p50_ms: percentile(&ms, 0.5),
-            p99_ms: percentile(&ms, 0.99),
-            fps: 1e3 / per_frame.max(1e-9),
-        }
-    }
-}
-
-/// Prints `cases` as JSON lines, or as a table under `title`.
-pub fn print_model_cases(json: bool, title: &str, cases: &[ModelCase]) -> anyhow::Result<()> {
-    if json {
-        for c in cases {
-            println!("{}", serde_json::to_string(c)?);
-        }
-        return Ok(());
-    }
-    println!("{title}");
-    println!(
-        "{:<11} {:<9} {:>3} {:>11} {:>8} {:>6} {:>5} {:>13} {:>9} {:>9} {:>8}",
-        "case",
-        "preset",
-        "ch",
-        "params",
-        "input",
-        "batch",
-        "runs",
-        "ms_per_frame",
-        "p50_ms",
-        "p99_ms",
-        "fps"
-    );
-    for c in cases {
-        let ch = c
-            .channels
-            .map_or_else(|| "-".to_string(), |c| c.to_string());
-        println!(
-            "{:<11} {:<9} {:>3} {:>11} {:>8} {:>6} {:>5} {:>13.1} {:>9.1} {:>9.1} {:>8.2}",
-            c.case,
-            c.preset,
-            ch,
-            c.params,
-            c.input,
-            c.batch,
-            c.runs,
-            c.ms_per_frame,
-            c.p50_ms,
-            c.p99_ms,
-            c.fps
-        );
-    }
-    println!(
-        "(train_step: p50_ms/p99_ms per step of the whole batch; ms_per_frame and fps per example)"
-    );
-    Ok(())
 }

@@ -1,9 +1,13 @@
 //! Command-line syntax of `gazeflow`.
 
+#[cfg(feature = "learn")]
 mod detector;
+#[cfg(feature = "learn")]
 mod policy;
 use clap::{Args, Parser, Subcommand, ValueEnum};
+#[cfg(feature = "learn")]
 pub use detector::{EvalDetectorArgs, ExperimentBrightnessArgs, TrainDetectorArgs};
+#[cfg(feature = "learn")]
 pub use policy::{EvalPolicyArgs, ExperimentBudgetArgs, TrainPolicyArgs};
 use std::path::PathBuf;
 
@@ -149,18 +153,21 @@ pub enum Command {
         #[arg(long)]
         graph: Option<String>,
     },
+    #[cfg(feature = "learn")]
     /// Train a model on recordings (the attention model, the detector, the policy).
     Train {
         /// What to train.
         #[command(subcommand)]
         which: TrainCommand,
     },
+    #[cfg(feature = "learn")]
     /// Evaluate a trained model on held-out recordings.
     Eval {
         /// What to evaluate.
         #[command(subcommand)]
         which: EvalCommand,
     },
+    #[cfg(feature = "learn")]
     /// Reproduce one of the paper's experiments on our own data.
     Experiment {
         /// Which.
@@ -285,6 +292,7 @@ pub enum GazeCommand {
     },
 }
 
+#[cfg(feature = "learn")]
 /// Models `gazeflow train` trains.
 #[derive(Debug, Subcommand)]
 pub enum TrainCommand {
@@ -308,6 +316,7 @@ pub enum TrainCommand {
     Policy(TrainPolicyArgs),
 }
 
+#[cfg(feature = "learn")]
 /// The paper's experiments.
 #[derive(Debug, Subcommand)]
 pub enum ExperimentCommand {
@@ -324,6 +333,7 @@ pub enum ExperimentCommand {
     Budget(ExperimentBudgetArgs),
 }
 
+#[cfg(feature = "learn")]
 /// Models `gazeflow eval` evaluates.
 #[derive(Debug, Subcommand)]
 pub enum EvalCommand {
@@ -442,6 +452,7 @@ pub struct SimRecordArgs {
 /// Benchmarks.
 #[derive(Debug, Subcommand)]
 pub enum BenchCommand {
+    #[cfg(feature = "learn")]
     /// Attention model: inference time per 848x480 frame for each configuration and one
     /// training step at batch 16, on the CPU (flex) or a GPU (wgpu).
     Attention {
@@ -467,6 +478,7 @@ pub enum BenchCommand {
         #[arg(long, default_value_t = 16)]
         batch: usize,
     },
+    #[cfg(feature = "learn")]
     /// Detector: inference time per 848x480 frame for `small` and `tiny` with 3 and 4
     /// channels (the node's whole path), and one training step of `small` at batch 16.
     Detector {
@@ -486,6 +498,7 @@ pub enum BenchCommand {
         #[arg(long, default_value_t = 16)]
         batch: usize,
     },
+    #[cfg(feature = "learn")]
     /// Policy: inference time per 848x480 frame for `small` and `paper` (the node's whole
     /// path), one training step of `small` at batch 32, and the closed loop in lockstep
     /// (simulator + policy) per frame. Run with RAYON_NUM_THREADS=1 for one core.

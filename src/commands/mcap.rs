@@ -56,102 +56,155 @@ fn metadata_records(bytes: &[u8]) -> Vec<(String, BTreeMap<String, String>)> {
         .collect()
 }
 
-/// `gazeflow mcap info FILE [--json]`.
-pub fn info(file: &Path, json: bool) -> Result<i32> {
-    let rec = Recording::open(file)?;
-    let has_summary = rec.summary().ok().flatten().is_some();
-    let mut topics: BTreeMap<String, TopicStats> = BTreeMap::new();
-    let mut stopped = None;
-    for m in rec.stream()? {
-        let m = match m {
-            Ok(m) => m,
-            Err(e) => {
-                stopped = Some(e.to_string());
-                break;
-            }
-        };
-        let t = topics.entry(m.channel.topic.clone()).or_default();
-        if t.count == 0 {
-            t.schema = m
+impl TopicStats {
+    /// Counts one message of the topic.
+    fn add(&mut self, m: &mcap::Message<'_>) {
+        if self.count == 0 {
+            self.schema = m
                 .channel
                 .schema
                 .as_ref()
                 .map(|s| s.name.clone())
                 .unwrap_or_default();
-            t.kind = kind_of(&m.channel);
-            t.first_ns = m.log_time;
+            self.kind = kind_of(&m.channel);
+            self.first_ns = m.log_time;
         }
-        t.count += 1;
-        t.bytes += m.data.len() as u64;
-        t.last_ns = t.last_ns.max(m.log_time);
-        if let Some(kind) = t.kind {
+        self.count += 1;
+        self.bytes += m.data.len() as u64;
+        self.last_ns = self.last_ns.max(m.log_time);
+        if let Some(kind) = self.kind {
             match header_only(kind, &m.data) {
                 Ok(h) => {
-                    t.edge_us
+                    self.edge_us
                         .push(m.log_time.saturating_sub(h.publish_ns) as f64 / 1e3);
-                    t.pipeline_ms
+                    self.pipeline_ms
                         .push(h.publish_ns.saturating_sub(h.capture_ns) as f64 / 1e6);
                 }
-                Err(_) => t.bad_headers += 1,
+                Err(_) => self.bad_headers += 1,
+            }
+        }
+    }
+
+    /// Mean message rate over the topic's span.
+    fn hz(&self) -> f64 {
+        let span = self.last_ns.saturating_sub(self.first_ns) as f64 / 1e9;
+        if span > 0.0 {
+            (self.count - 1) as f64 / span
+        } else {
+            0.0
+        }
+    }
+}
+
+/// What `mcap info` found in a file.
+struct Info {
+    size: u64,
+    duration_s: f64,
+    has_summary: bool,
+    topics: BTreeMap<String, TopicStats>,
+    /// Why reading stopped before the end (a file cut off by a crash).
+    stopped: Option<String>,
+    meta: Vec<(String, BTreeMap<String, String>)>,
+    /// The logger's drop counts, `TOPIC.queue_dropped` and `TOPIC.transport_lost`.
+    drops: BTreeMap<String, String>,
+}
+
+fn scan(file: &Path) -> Result<Info> {
+    let rec = Recording::open(file)?;
+    let has_summary = rec.summary().ok().flatten().is_some();
+    let mut topics: BTreeMap<String, TopicStats> = BTreeMap::new();
+    let mut stopped = None;
+    for m in rec.stream()? {
+        match m {
+            Ok(m) => topics.entry(m.channel.topic.clone()).or_default().add(&m),
+            Err(e) => {
+                stopped = Some(e.to_string());
+                break;
             }
         }
     }
     let meta = metadata_records(rec.bytes());
-    let drops: BTreeMap<String, String> = meta
+    let drops = meta
         .iter()
         .filter(|(name, _)| name == "gazeflow.logger")
         .flat_map(|(_, m)| m.clone())
         .collect();
     let start = topics.values().map(|t| t.first_ns).min().unwrap_or(0);
     let end = topics.values().map(|t| t.last_ns).max().unwrap_or(0);
-    let duration_s = end.saturating_sub(start) as f64 / 1e9;
-    let size = std::fs::metadata(file).map(|m| m.len()).unwrap_or(0);
+    Ok(Info {
+        size: std::fs::metadata(file).map(|m| m.len()).unwrap_or(0),
+        duration_s: end.saturating_sub(start) as f64 / 1e9,
+        has_summary,
+        topics,
+        stopped,
+        meta,
+        drops,
+    })
+}
+
+/// `gazeflow mcap info FILE [--json]`.
+pub fn info(file: &Path, json: bool) -> Result<i32> {
+    let mut info = scan(file)?;
     if json {
-        let mut out = serde_json::Map::new();
-        out.insert("file".into(), file.display().to_string().into());
-        out.insert("size_bytes".into(), size.into());
-        out.insert("duration_s".into(), duration_s.into());
-        out.insert("summary".into(), has_summary.into());
-        out.insert("truncated".into(), stopped.clone().into());
-        let mut list = Vec::new();
-        for (name, t) in &mut topics {
-            let span = t.last_ns.saturating_sub(t.first_ns) as f64 / 1e9;
-            list.push(serde_json::json!({
-                "topic": name,
-                "schema": t.schema,
-                "kind": t.kind.map(|k| k.name()),
-                "messages": t.count,
-                "size_bytes": t.bytes,
-                "hz": if span > 0.0 { (t.count - 1) as f64 / span } else { 0.0 },
-                "edge_p50_us": pct(&mut t.edge_us, 0.5),
-                "edge_p99_us": pct(&mut t.edge_us, 0.99),
-                "pipeline_p50_ms": pct(&mut t.pipeline_ms, 0.5),
-                "pipeline_p99_ms": pct(&mut t.pipeline_ms, 0.99),
-                "queue_dropped": drops.get(&format!("{name}.queue_dropped")).and_then(|v| v.parse::<u64>().ok()),
-                "transport_lost": drops.get(&format!("{name}.transport_lost")).and_then(|v| v.parse::<u64>().ok()),
-            }));
-        }
-        out.insert("topics".into(), list.into());
-        out.insert(
-            "metadata".into(),
-            serde_json::to_value(&meta).unwrap_or_default(),
-        );
-        println!("{}", serde_json::Value::Object(out));
-        return Ok(0);
+        print_json(file, &mut info);
+    } else {
+        print_table(file, &mut info);
     }
+    Ok(0)
+}
+
+fn print_json(file: &Path, info: &mut Info) {
+    let mut out = serde_json::Map::new();
+    out.insert("file".into(), file.display().to_string().into());
+    out.insert("size_bytes".into(), info.size.into());
+    out.insert("duration_s".into(), info.duration_s.into());
+    out.insert("summary".into(), info.has_summary.into());
+    out.insert("truncated".into(), info.stopped.clone().into());
+    let drops = &info.drops;
+    let count = |name: &str, k: &str| {
+        drops
+            .get(&format!("{name}.{k}"))
+            .and_then(|v| v.parse::<u64>().ok())
+    };
+    let mut list = Vec::new();
+    for (name, t) in &mut info.topics {
+        list.push(serde_json::json!({
+            "topic": name,
+            "schema": t.schema,
+            "kind": t.kind.map(|k| k.name()),
+            "messages": t.count,
+            "size_bytes": t.bytes,
+            "hz": t.hz(),
+            "edge_p50_us": pct(&mut t.edge_us, 0.5),
+            "edge_p99_us": pct(&mut t.edge_us, 0.99),
+            "pipeline_p50_ms": pct(&mut t.pipeline_ms, 0.5),
+            "pipeline_p99_ms": pct(&mut t.pipeline_ms, 0.99),
+            "queue_dropped": count(name, "queue_dropped"),
+            "transport_lost": count(name, "transport_lost"),
+        }));
+    }
+    out.insert("topics".into(), list.into());
+    out.insert(
+        "metadata".into(),
+        serde_json::to_value(&info.meta).unwrap_or_default(),
+    );
+    println!("{}", serde_json::Value::Object(out));
+}
+
+fn print_table(file: &Path, info: &mut Info) {
     println!(
         "{}: {:.1} MB, {:.2} s, {} topics{}",
         file.display(),
-        size as f64 / 1e6,
-        duration_s,
-        topics.len(),
-        if has_summary {
+        info.size as f64 / 1e6,
+        info.duration_s,
+        info.topics.len(),
+        if info.has_summary {
             ""
         } else {
             ", no summary (writer did not finish: `gazeflow mcap recover` rewrites it)"
         }
     );
-    if let Some(why) = &stopped {
+    if let Some(why) = &info.stopped {
         println!("read up to the last complete chunk; then: {why}");
     }
     println!(
@@ -168,13 +221,8 @@ pub fn info(file: &Path, json: bool) -> Result<i32> {
         "dropped",
         "lost"
     );
-    for (name, t) in &mut topics {
-        let span = t.last_ns.saturating_sub(t.first_ns) as f64 / 1e9;
-        let hz = if span > 0.0 {
-            (t.count - 1) as f64 / span
-        } else {
-            0.0
-        };
+    let drops = &info.drops;
+    for (name, t) in &mut info.topics {
         let get = |k: &str| {
             drops
                 .get(&format!("{name}.{k}"))
@@ -186,7 +234,7 @@ pub fn info(file: &Path, json: bool) -> Result<i32> {
             name,
             t.schema,
             t.count,
-            hz,
+            t.hz(),
             t.bytes as f64 / 1e6,
             pct(&mut t.edge_us, 0.5),
             pct(&mut t.edge_us, 0.99),
@@ -203,13 +251,12 @@ pub fn info(file: &Path, json: bool) -> Result<i32> {
         }
     }
     println!("edge = log time - publish time (into the recorder); pipe = publish time - capture time of the source frame");
-    for (name, values) in &meta {
+    for (name, values) in &info.meta {
         if name != "gazeflow.logger" {
             let text: Vec<String> = values.iter().map(|(k, v)| format!("{k}={v}")).collect();
             println!("metadata {name}: {}", text.join(" "));
         }
     }
-    Ok(0)
 }
 
 /// `gazeflow mcap recover IN OUT`: every message up to the last complete chunk, plus the

@@ -1,23 +1,28 @@
 //! One function per subcommand; each returns the process exit code.
 
+#[cfg(feature = "learn")]
 mod detector;
+#[cfg(feature = "learn")]
 mod experiment;
 mod gaze;
 pub(crate) mod graph_file;
 mod inspect;
 mod mcap;
 mod metrics;
+#[cfg(feature = "learn")]
 mod policy;
+#[cfg(feature = "learn")]
 mod recordings;
 mod replay;
 mod run;
+#[cfg(feature = "learn")]
 mod run_report;
+#[cfg(feature = "learn")]
 mod train_attention;
 
-use crate::cli::{
-    BenchCommand, Cli, Command, EvalCommand, ExperimentCommand, GazeCommand, McapCommand,
-    SimCommand, TrainCommand,
-};
+use crate::cli::{BenchCommand, Cli, Command, GazeCommand, McapCommand, SimCommand};
+#[cfg(feature = "learn")]
+use crate::cli::{EvalCommand, ExperimentCommand, TrainCommand};
 use anyhow::Result;
 
 /// Runs the chosen subcommand.
@@ -54,15 +59,18 @@ pub fn dispatch(cli: Cli) -> Result<i32> {
             McapCommand::Info { file, json } => mcap::info(&file, json),
             McapCommand::Recover { input, output } => mcap::recover(&input, &output),
         },
+        #[cfg(feature = "learn")]
         Command::Train { which } => match which {
             TrainCommand::Attention(args) => train_attention::attention(&args),
             TrainCommand::Detector(args) => detector::train::main(&args),
             TrainCommand::Policy(args) => policy::train::main(&args),
         },
+        #[cfg(feature = "learn")]
         Command::Eval { which } => match which {
             EvalCommand::Detector(args) => detector::eval::main(&args),
             EvalCommand::Policy(args) => policy::eval::main(&args),
         },
+        #[cfg(feature = "learn")]
         Command::Experiment { which } => match which {
             ExperimentCommand::Brightness(args) => experiment::brightness(&args),
             ExperimentCommand::Budget(args) => experiment::budget::budget(&args),
@@ -79,72 +87,71 @@ pub fn dispatch(cli: Cli) -> Result<i32> {
         Command::Sim { which } => match which {
             SimCommand::Record(args) => crate::drive::record(&args),
         },
-        Command::Bench { which } => match which {
-            BenchCommand::Attention {
-                json,
-                presets,
-                train,
-                backend,
-                frames,
-                steps,
-                batch,
-            } => crate::bench::attention::main(
-                json,
-                &presets,
-                &backend,
-                (frames, steps, batch),
-                &train,
-            ),
-            BenchCommand::Detector {
-                json,
-                backend,
-                frames,
-                steps,
-                batch,
-            } => crate::bench::detector::main(json, &backend, frames, steps, batch),
-            BenchCommand::Policy {
-                json,
-                backend,
-                frames,
-                steps,
-                batch,
-                loop_frames,
-            } => crate::bench::policy::main(json, &backend, frames, steps, batch, loop_frames),
-            BenchCommand::Heatmap { json, frames } => crate::bench::heatmap::main(json, frames),
-            BenchCommand::Sim { json, frames, seed } => crate::bench::sim::main(json, frames, seed),
-            BenchCommand::Projector {
-                json,
-                frames,
-                seeds,
-                smoothing,
-            } => crate::bench::projector::main(json, frames, &seeds, &smoothing),
-            BenchCommand::Logger {
-                json,
-                rounds,
-                drive_frames,
-                dir,
-            } => crate::bench::logger::main(json, rounds, drive_frames, dir.as_deref()),
-            BenchCommand::Remote {
-                json,
-                frames,
-                quality,
-                rate_mbit,
-            } => crate::bench::remote::main(json, frames, quality, rate_mbit),
-            BenchCommand::Transport {
-                json,
-                count,
-                rate,
-                sizes,
-                placement,
-                reader,
-            } => crate::bench::transport::main(
-                json,
-                count,
-                rate,
-                &sizes,
-                &placement,
-                reader.as_deref(),
-            ),
-        },
+        Command::Bench { which } => bench(which),
+    }
+}
+
+/// `gazeflow bench NAME`.
+fn bench(which: BenchCommand) -> Result<i32> {
+    match which {
+        #[cfg(feature = "learn")]
+        BenchCommand::Attention {
+            json,
+            presets,
+            train,
+            backend,
+            frames,
+            steps,
+            batch,
+        } => {
+            crate::bench::attention::main(json, &presets, &backend, (frames, steps, batch), &train)
+        }
+        #[cfg(feature = "learn")]
+        BenchCommand::Detector {
+            json,
+            backend,
+            frames,
+            steps,
+            batch,
+        } => crate::bench::detector::main(json, &backend, frames, steps, batch),
+        #[cfg(feature = "learn")]
+        BenchCommand::Policy {
+            json,
+            backend,
+            frames,
+            steps,
+            batch,
+            loop_frames,
+        } => crate::bench::policy::main(json, &backend, frames, steps, batch, loop_frames),
+        BenchCommand::Heatmap { json, frames } => crate::bench::heatmap::main(json, frames),
+        BenchCommand::Sim { json, frames, seed } => crate::bench::sim::main(json, frames, seed),
+        BenchCommand::Projector {
+            json,
+            frames,
+            seeds,
+            smoothing,
+        } => crate::bench::projector::main(json, frames, &seeds, &smoothing),
+        BenchCommand::Logger {
+            json,
+            rounds,
+            drive_frames,
+            dir,
+        } => crate::bench::logger::main(json, rounds, drive_frames, dir.as_deref()),
+        BenchCommand::Remote {
+            json,
+            frames,
+            quality,
+            rate_mbit,
+        } => crate::bench::remote::main(json, frames, quality, rate_mbit),
+        BenchCommand::Transport {
+            json,
+            count,
+            rate,
+            sizes,
+            placement,
+            reader,
+        } => {
+            crate::bench::transport::main(json, count, rate, &sizes, &placement, reader.as_deref())
+        }
     }
 }

@@ -111,21 +111,8 @@ fn writer_loop(
     files.finish(&snapshot(&shared.counters))
 }
 
-fn main() -> Result<()> {
-    // A file-size limit (ulimit -f, quotas) must give a write error we can report, not kill the
-    // process mid-chunk.
-    // SAFETY: setting a signal's disposition to "ignore" has no preconditions.
-    unsafe { libc::signal(libc::SIGXFSZ, libc::SIG_IGN) };
-    let mut node = Node::from_env(include_str!("../node.yaml"))?;
-    let p: Params = node.params()?;
-    let compression = p.compression.parse().map_err(anyhow::Error::msg)?;
-    let codec = match p.image_codec.parse().map_err(anyhow::Error::msg)? {
-        ImageCodec::Jpeg(_) => ImageCodec::Jpeg(p.jpeg_quality.clamp(1, 100)),
-        other => other,
-    };
-    if !(p.chunk_mb > 0.0 && p.queue_mb > 0.0) {
-        bail!("chunk_mb and queue_mb must be positive");
-    }
+/// The inputs as topics, sorted by topic name, with the input names in the same order.
+fn topics_of(node: &Node) -> Result<(Vec<String>, Vec<Topic>)> {
     let mut inputs: Vec<(String, Topic)> = node
         .config()
         .inputs
@@ -145,12 +132,19 @@ fn main() -> Result<()> {
     if inputs.is_empty() {
         bail!("the logger has no inputs: the graph has no other node with outputs");
     }
-    let index: HashMap<String, usize> = inputs
-        .iter()
-        .enumerate()
-        .map(|(i, (name, _))| (name.clone(), i))
-        .collect();
-    let names: Vec<String> = inputs.iter().map(|(n, _)| n.clone()).collect();
+    Ok(inputs.into_iter().unzip())
+}
+
+/// The recording's files from the params: path, compression, image codec, chunks, splits.
+fn open_files(p: &Params, topics: Vec<Topic>) -> Result<(Files, PathBuf, Option<Duration>)> {
+    let compression = p.compression.parse().map_err(anyhow::Error::msg)?;
+    let codec = match p.image_codec.parse().map_err(anyhow::Error::msg)? {
+        ImageCodec::Jpeg(_) => ImageCodec::Jpeg(p.jpeg_quality.clamp(1, 100)),
+        other => other,
+    };
+    if !(p.chunk_mb > 0.0 && p.queue_mb > 0.0) {
+        bail!("chunk_mb and queue_mb must be positive");
+    }
     let options = RecordOptions {
         compression,
         chunk_bytes: (p.chunk_mb * 1e6) as u64,
@@ -162,16 +156,81 @@ fn main() -> Result<()> {
         every: (p.split_secs > 0.0).then(|| Duration::from_secs_f64(p.split_secs)),
     };
     let flush = (p.flush_secs > 0.0).then(|| Duration::from_secs_f64(p.flush_secs));
-    let topics: Vec<Topic> = inputs.into_iter().map(|(_, t)| t).collect();
-    let topic_names: Vec<String> = topics.iter().map(|t| t.name.clone()).collect();
     let path = expand_path(&p.path);
     let files = Files::create(path.clone(), options, codec, split, flush, topics)
         .with_context(|| format!("cannot start recording {}", path.display()))?;
-    tracing::info!(
-        "recording {} topics to {}",
-        topic_names.len(),
-        path.display()
-    );
+    Ok((files, path, flush))
+}
+
+/// Copies each received message into the writer's queue, or drops and counts it when the
+/// queue holds `limit` bytes; until the inputs end or the writer fails.
+fn receive(
+    node: &mut Node,
+    names: &[String],
+    shared: &Shared,
+    jobs: Sender<Job>,
+    spare: &Receiver<Vec<u8>>,
+    limit: u64,
+) -> Result<()> {
+    let index: HashMap<&str, usize> = names
+        .iter()
+        .enumerate()
+        .map(|(i, name)| (name.as_str(), i))
+        .collect();
+    while let Some(event) = node.recv()? {
+        if shared.failed.load(Ordering::Relaxed) {
+            break;
+        }
+        let Event::Input(msg) = event else { continue };
+        let Some(&topic) = index.get(&*msg.input) else {
+            continue;
+        };
+        let c = &shared.counters[topic];
+        c.received.fetch_add(1, Ordering::Relaxed);
+        if let Some(s) = node.input_stats(&names[topic]) {
+            c.transport_lost.store(s.dropped, Ordering::Relaxed);
+        }
+        let payload = msg.payload();
+        let size = (HEADER_LEN + payload.len()) as u64;
+        if shared.in_flight.load(Ordering::Relaxed) + size > limit {
+            c.queue_dropped.fetch_add(1, Ordering::Relaxed);
+            continue;
+        }
+        let mut buf = spare.try_recv().unwrap_or_default();
+        buf.clear();
+        buf.extend_from_slice(payload);
+        shared.in_flight.fetch_add(size, Ordering::Relaxed);
+        let job = Job {
+            topic,
+            log_time_ns: now_ns(),
+            header: msg.header,
+            payload: buf,
+        };
+        if jobs.send(job).is_err() {
+            break;
+        }
+    }
+    for (i, name) in names.iter().enumerate() {
+        if let Some(s) = node.input_stats(name) {
+            shared.counters[i]
+                .transport_lost
+                .store(s.dropped, Ordering::Relaxed);
+        }
+    }
+    Ok(())
+}
+
+fn main() -> Result<()> {
+    // A file-size limit (ulimit -f, quotas) must give a write error we can report, not kill the
+    // process mid-chunk.
+    // SAFETY: setting a signal's disposition to "ignore" has no preconditions.
+    unsafe { libc::signal(libc::SIGXFSZ, libc::SIG_IGN) };
+    let mut node = Node::from_env(include_str!("../node.yaml"))?;
+    let p: Params = node.params()?;
+    let (names, topics) = topics_of(&node)?;
+    let n_topics = topics.len();
+    let (files, path, flush) = open_files(&p, topics)?;
+    tracing::info!("recording {n_topics} topics to {}", path.display());
 
     let shared = Arc::new(Shared {
         counters: (0..names.len()).map(|_| TopicCounters::default()).collect(),
@@ -193,49 +252,8 @@ fn main() -> Result<()> {
                 r
             })?
     };
-
     let limit = (p.queue_mb * 1e6) as u64;
-    while let Some(event) = node.recv()? {
-        if shared.failed.load(Ordering::Relaxed) {
-            break;
-        }
-        let Event::Input(msg) = event else { continue };
-        let Some(&topic) = index.get(&*msg.input) else {
-            continue;
-        };
-        let c = &shared.counters[topic];
-        c.received.fetch_add(1, Ordering::Relaxed);
-        if let Some(s) = node.input_stats(&names[topic]) {
-            c.transport_lost.store(s.dropped, Ordering::Relaxed);
-        }
-        let payload = msg.payload();
-        let size = (HEADER_LEN + payload.len()) as u64;
-        if shared.in_flight.load(Ordering::Relaxed) + size > limit {
-            c.queue_dropped.fetch_add(1, Ordering::Relaxed);
-            continue;
-        }
-        let mut buf = spare_rx.try_recv().unwrap_or_default();
-        buf.clear();
-        buf.extend_from_slice(payload);
-        shared.in_flight.fetch_add(size, Ordering::Relaxed);
-        let job = Job {
-            topic,
-            log_time_ns: now_ns(),
-            header: msg.header,
-            payload: buf,
-        };
-        if job_tx.send(job).is_err() {
-            break;
-        }
-    }
-    for (i, name) in names.iter().enumerate() {
-        if let Some(s) = node.input_stats(name) {
-            shared.counters[i]
-                .transport_lost
-                .store(s.dropped, Ordering::Relaxed);
-        }
-    }
-    drop(job_tx);
+    receive(&mut node, &names, &shared, job_tx, &spare_rx, limit)?;
     let result = writer
         .join()
         .map_err(|_| anyhow::anyhow!("the MCAP writer thread panicked"))?;
@@ -248,8 +266,7 @@ fn main() -> Result<()> {
         Ok(paths) => {
             let list: Vec<String> = paths.iter().map(|p| p.display().to_string()).collect();
             tracing::info!(
-                "wrote {written} of {received} messages on {} topics ({dropped} dropped at the disk queue, {lost} lost before the logger) to {}",
-                topic_names.len(),
+                "wrote {written} of {received} messages on {n_topics} topics ({dropped} dropped at the disk queue, {lost} lost before the logger) to {}",
                 list.join(", ")
             );
             Ok(())

@@ -8,8 +8,8 @@ mod report;
 
 use crate::cli::TrainAttentionArgs;
 use anyhow::{bail, Context, Result};
-use gazeflow_attention::train::{validate, EpochReport, Progress, TrainParams, Trainer};
-use gazeflow_attention::{backend, checkpoint, AttentionModel, ModelConfig};
+use gazeflow_attention::train::{validate, EpochReport, Example, Progress, TrainParams, Trainer};
+use gazeflow_attention::{backend, checkpoint, AttentionModel, Device, ModelConfig};
 use indicatif::{ProgressBar, ProgressStyle};
 use report::{HeldOut, Report};
 use std::path::Path;
@@ -32,106 +32,35 @@ impl RunFiles<'_> {
     }
 }
 
+/// Where a run starts: a new model (or `--init`), or the last epoch of `--resume`.
+struct Start {
+    model: AttentionModel,
+    cfg: ModelConfig,
+    progress: Progress,
+    report: Report,
+    /// The centre prior is new: set it to the training data's mean map before the first step.
+    new_prior: bool,
+}
+
 /// Runs the command; exit code 0 when the run finished.
 pub fn attention(args: &TrainAttentionArgs) -> Result<i32> {
     let device = backend::device(&args.backend).map_err(anyhow::Error::msg)?;
     let files = RunFiles(&args.out);
-    let resuming = args.resume;
-    let mut new_prior = false;
-    let (mut model, mut cfg, progress, mut report) = if resuming {
-        let (model, cfg) = checkpoint::load(&files.last(), None, &device)
-            .with_context(|| format!("--resume: no run to continue in {}", args.out.display()))?;
-        let text = std::fs::read_to_string(files.progress())
-            .with_context(|| format!("--resume: {} is missing", files.progress().display()))?;
-        let progress: Progress = serde_json::from_str(&text)
-            .with_context(|| format!("--resume: {} is malformed", files.progress().display()))?;
-        let report = Report::load(&args.out).unwrap_or_default();
-        (model, cfg, progress, report)
+    let start = if args.resume {
+        resumed(args, &files, &device)?
     } else {
-        let mut cfg = ModelConfig::preset(&args.preset).with_context(|| {
-            format!(
-                "unknown preset `{}` (small, resnet18, resnet34)",
-                args.preset
-            )
-        })?;
-        if let Some(scale) = args.scale {
-            if !(0.05..=2.0).contains(&scale) {
-                bail!("--scale must be in 0.05..2 (got {scale})");
-            }
-            cfg.input.scale = scale;
-        }
-        if args.no_prior {
-            cfg.prior = None;
-        }
-        let model = match &args.init {
-            Some(p) => {
-                let mut model = checkpoint::load(p, Some(&cfg), &device)
-                    .with_context(|| format!("--init {}", p.display()))?
-                    .0;
-                match (cfg.prior, &model.centre_prior) {
-                    // --no-prior: the network's weights only.
-                    (None, _) => model.centre_prior = None,
-                    // A checkpoint from before the prior: its weights, a new prior.
-                    (Some(_), None) => {
-                        model.centre_prior = AttentionModel::new(&cfg, &device).centre_prior;
-                        new_prior = true;
-                    }
-                    // Its own prior goes on training, at its own size.
-                    (Some(_), Some(p)) => {
-                        let [_, _, h, w] = p.val().dims();
-                        cfg.prior = Some([h, w]);
-                    }
-                }
-                model
-            }
-            None => {
-                new_prior = true;
-                AttentionModel::new(&cfg, &device)
-            }
-        };
-        (model, cfg, Progress::default(), Report::default())
+        fresh(args, &device)?
     };
-    let params = TrainParams {
-        epochs: args.epochs,
-        batch: args.batch,
-        lr: args.lr,
-        weight_decay: args.weight_decay,
-        warmup_steps: args.warmup_steps,
-        seed: args.seed,
-        ..TrainParams::default()
-    };
-    if params.batch == 0 || params.epochs == 0 || args.every == 0 {
-        bail!("--batch, --epochs and --every must be at least 1");
-    }
-    if !(0.0..1.0).contains(&args.val_split) {
-        bail!("--val-split must be in 0..1 (got {})", args.val_split);
-    }
+    let params = train_params(args)?;
+    let Start {
+        mut model,
+        mut cfg,
+        progress,
+        mut report,
+        new_prior,
+    } = start;
 
-    // Data.
-    let input = cfg.input;
-    let plan_for = move |w: usize, h: usize| input.plan(w, h);
-    let reading = ProgressBar::new_spinner().with_style(
-        ProgressStyle::with_template("{spinner} reading recordings: {pos} frames ({per_sec})")
-            .unwrap_or_else(|_| ProgressStyle::default_spinner()),
-    );
-    let split = data::Split {
-        train: &args.recordings,
-        val: &args.val,
-        val_fraction: args.val_split,
-        every: args.every,
-    };
-    let set = data::load(&split, &plan_for, &mut || reading.inc(1))?;
-    reading.finish_and_clear();
-    if set.train.is_empty() || set.val.is_empty() {
-        bail!(
-            "{} training and {} validation examples: give more recordings, a smaller --every, or --val FILE",
-            set.train.len(),
-            set.val.len()
-        );
-    }
-    let Some(plan) = frame_plan(&args.recordings, &cfg) else {
-        bail!("no frames in the recordings");
-    };
+    let (set, plan) = read_data(args, &cfg)?;
     let val: Vec<_> = set.val.iter().map(|h| h.example.clone()).collect();
     tracing::info!(
         "{} training examples, {} held out ({} frames read; one in {}); model {} ({} parameters) at {}x{} on {}",
@@ -157,9 +86,8 @@ pub fn attention(args: &TrainAttentionArgs) -> Result<i32> {
         previous_map: baseline::score(&set.val, plan.scaled, baseline::previous),
     });
 
-    // Training.
     let mut trainer = Trainer::new(model, &plan, &params, &device);
-    if resuming {
+    if args.resume {
         trainer = trainer
             .resume(&files.optimizer(), progress)
             .map_err(|e| anyhow::anyhow!("--resume: {e}"))?;
@@ -169,39 +97,10 @@ pub fn attention(args: &TrainAttentionArgs) -> Result<i32> {
             progress.step
         );
     }
-    let total = trainer.total_steps(set.train.len()) as u64;
-    let bar = crate::commands::run_report::epoch_bar(total, trainer.progress().step as u64);
     let started = std::time::Instant::now();
-    let mut plain = started;
-    let first_step = trainer.progress().step;
-    while trainer.progress().epochs_done < params.epochs {
-        bar.set_prefix(format!(
-            "{}/{}",
-            trainer.progress().epochs_done + 1,
-            params.epochs
-        ));
-        let mut smooth = None::<f64>;
-        let epoch = trainer.epoch(&set.train, &val, |step, total, loss| {
-            let s = smooth.map_or(loss, |s| 0.9 * s + 0.1 * loss);
-            smooth = Some(s);
-            bar.set_position(step as u64);
-            bar.set_message(format!("{s:.5}"));
-            // Not a terminal (a log file, CI): a plain line now and then instead of the bar.
-            if bar.is_hidden() && plain.elapsed().as_secs() >= 30 {
-                plain = std::time::Instant::now();
-                let done = step.saturating_sub(first_step).max(1) as f64;
-                let per_step = started.elapsed().as_secs_f64() / done;
-                tracing::info!(
-                    "step {step}/{total}  loss {s:.5}  {:.2} examples/s  ETA {:.0} min",
-                    params.batch as f64 / per_step,
-                    per_step * total.saturating_sub(step) as f64 / 60.0
-                );
-            }
-        });
-        bar.suspend(|| print_epoch(&epoch));
-        save_epoch(&trainer, &cfg, &files, &epoch, &mut report)?;
-    }
-    bar.finish_and_clear();
+    train_epochs(&mut trainer, &set.train, &val, &params, |trainer, epoch| {
+        save_epoch(trainer, &cfg, &files, epoch, &mut report)
+    })?;
 
     // Held-out report with the best epoch's model.
     let (best, _) = checkpoint::load(&files.best(), None, &device)?;
@@ -219,6 +118,173 @@ pub fn attention(args: &TrainAttentionArgs) -> Result<i32> {
         args.out.join("curves.png").display()
     );
     Ok(0)
+}
+
+/// `--resume`: the last checkpoint, its progress and the report so far.
+fn resumed(args: &TrainAttentionArgs, files: &RunFiles, device: &Device) -> Result<Start> {
+    let (model, cfg) = checkpoint::load(&files.last(), None, device)
+        .with_context(|| format!("--resume: no run to continue in {}", args.out.display()))?;
+    let text = std::fs::read_to_string(files.progress())
+        .with_context(|| format!("--resume: {} is missing", files.progress().display()))?;
+    let progress: Progress = serde_json::from_str(&text)
+        .with_context(|| format!("--resume: {} is malformed", files.progress().display()))?;
+    Ok(Start {
+        model,
+        cfg,
+        progress,
+        report: Report::load(&args.out).unwrap_or_default(),
+        new_prior: false,
+    })
+}
+
+/// A new run: the preset with the command's changes, from scratch or from `--init`.
+fn fresh(args: &TrainAttentionArgs, device: &Device) -> Result<Start> {
+    let mut cfg = ModelConfig::preset(&args.preset).with_context(|| {
+        format!(
+            "unknown preset `{}` (small, resnet18, resnet34)",
+            args.preset
+        )
+    })?;
+    if let Some(scale) = args.scale {
+        if !(0.05..=2.0).contains(&scale) {
+            bail!("--scale must be in 0.05..2 (got {scale})");
+        }
+        cfg.input.scale = scale;
+    }
+    if args.no_prior {
+        cfg.prior = None;
+    }
+    let mut new_prior = false;
+    let model = match &args.init {
+        Some(p) => {
+            let mut model = checkpoint::load(p, Some(&cfg), device)
+                .with_context(|| format!("--init {}", p.display()))?
+                .0;
+            match (cfg.prior, &model.centre_prior) {
+                // --no-prior: the network's weights only.
+                (None, _) => model.centre_prior = None,
+                // A checkpoint from before the prior: its weights, a new prior.
+                (Some(_), None) => {
+                    model.centre_prior = AttentionModel::new(&cfg, device).centre_prior;
+                    new_prior = true;
+                }
+                // Its own prior goes on training, at its own size.
+                (Some(_), Some(p)) => {
+                    let [_, _, h, w] = p.val().dims();
+                    cfg.prior = Some([h, w]);
+                }
+            }
+            model
+        }
+        None => {
+            new_prior = true;
+            AttentionModel::new(&cfg, device)
+        }
+    };
+    Ok(Start {
+        model,
+        cfg,
+        progress: Progress::default(),
+        report: Report::default(),
+        new_prior,
+    })
+}
+
+/// The recipe from the command line, checked.
+fn train_params(args: &TrainAttentionArgs) -> Result<TrainParams> {
+    let params = TrainParams {
+        epochs: args.epochs,
+        batch: args.batch,
+        lr: args.lr,
+        weight_decay: args.weight_decay,
+        warmup_steps: args.warmup_steps,
+        seed: args.seed,
+        ..TrainParams::default()
+    };
+    if params.batch == 0 || params.epochs == 0 || args.every == 0 {
+        bail!("--batch, --epochs and --every must be at least 1");
+    }
+    if !(0.0..1.0).contains(&args.val_split) {
+        bail!("--val-split must be in 0..1 (got {})", args.val_split);
+    }
+    Ok(params)
+}
+
+/// The examples (with a spinner while the recordings are read) and the input plan.
+fn read_data(
+    args: &TrainAttentionArgs,
+    cfg: &ModelConfig,
+) -> Result<(data::DataSet, gazeflow_attention::config::Plan)> {
+    let input = cfg.input;
+    let plan_for = move |w: usize, h: usize| input.plan(w, h);
+    let reading = ProgressBar::new_spinner().with_style(
+        ProgressStyle::with_template("{spinner} reading recordings: {pos} frames ({per_sec})")
+            .unwrap_or_else(|_| ProgressStyle::default_spinner()),
+    );
+    let split = data::Split {
+        train: &args.recordings,
+        val: &args.val,
+        val_fraction: args.val_split,
+        every: args.every,
+    };
+    let set = data::load(&split, &plan_for, &mut || reading.inc(1))?;
+    reading.finish_and_clear();
+    if set.train.is_empty() || set.val.is_empty() {
+        bail!(
+            "{} training and {} validation examples: give more recordings, a smaller --every, or --val FILE",
+            set.train.len(),
+            set.val.len()
+        );
+    }
+    let Some(plan) = frame_plan(&args.recordings, cfg) else {
+        bail!("no frames in the recordings");
+    };
+    Ok((set, plan))
+}
+
+/// The remaining epochs with a progress bar (plain lines every 30 s off a terminal), calling
+/// `after` with each epoch's report.
+fn train_epochs(
+    trainer: &mut Trainer,
+    train: &[Example],
+    val: &[Example],
+    params: &TrainParams,
+    mut after: impl FnMut(&Trainer, &EpochReport) -> Result<()>,
+) -> Result<()> {
+    let total = trainer.total_steps(train.len()) as u64;
+    let bar = crate::commands::run_report::epoch_bar(total, trainer.progress().step as u64);
+    let started = std::time::Instant::now();
+    let mut plain = started;
+    let first_step = trainer.progress().step;
+    while trainer.progress().epochs_done < params.epochs {
+        bar.set_prefix(format!(
+            "{}/{}",
+            trainer.progress().epochs_done + 1,
+            params.epochs
+        ));
+        let mut smooth = None::<f64>;
+        let epoch = trainer.epoch(train, val, |step, total, loss| {
+            let s = smooth.map_or(loss, |s| 0.9 * s + 0.1 * loss);
+            smooth = Some(s);
+            bar.set_position(step as u64);
+            bar.set_message(format!("{s:.5}"));
+            // Not a terminal (a log file, CI): a plain line now and then instead of the bar.
+            if bar.is_hidden() && plain.elapsed().as_secs() >= 30 {
+                plain = std::time::Instant::now();
+                let done = step.saturating_sub(first_step).max(1) as f64;
+                let per_step = started.elapsed().as_secs_f64() / done;
+                tracing::info!(
+                    "step {step}/{total}  loss {s:.5}  {:.2} examples/s  ETA {:.0} min",
+                    params.batch as f64 / per_step,
+                    per_step * total.saturating_sub(step) as f64 / 60.0
+                );
+            }
+        });
+        bar.suspend(|| print_epoch(&epoch));
+        after(trainer, &epoch)?;
+    }
+    bar.finish_and_clear();
+    Ok(())
 }
 
 /// The input plan of the first recording's frame size.
