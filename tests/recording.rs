@@ -138,6 +138,8 @@ fn replaying_a_file_that_is_not_a_recording_is_a_clear_error() {
     let log = std::fs::read_to_string(dir.path.join(".gazeflow/logs/e2e_replay_bad/cam.log"))
         .expect("cam log");
     assert!(log.contains("junk.mcap"), "{log}");
+    // The cause travels as the error's source and is printed with it.
+    assert!(log.contains("not an MCAP file"), "{log}");
 }
 
 fn python_has_mcap() -> bool {

@@ -19,19 +19,3 @@ pub use codec::{CodecError, Sample};
 pub use compressed::ImageCodec;
 pub use reader::{ReadError, Recorded, Recording, TopicInfo};
 pub use writer::{Compression, RecordError, RecordOptions, Recorder, TopicId};
-
-/// An error and its causes on one line ("I/O error from writing: File too large (os error
-/// 27)"), for errors whose own message leaves the cause out.
-pub(crate) fn error_chain(e: &dyn std::error::Error) -> String {
-    let mut text = e.to_string();
-    let mut cause = e.source();
-    while let Some(c) = cause {
-        let more = c.to_string();
-        if !text.contains(&more) {
-            text.push_str(": ");
-            text.push_str(&more);
-        }
-        cause = c.source();
-    }
-    text
-}

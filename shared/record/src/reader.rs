@@ -11,23 +11,25 @@ use std::path::{Path, PathBuf};
 #[derive(Debug, thiserror::Error)]
 pub enum ReadError {
     /// The file cannot be opened or mapped.
-    #[error("cannot read recording {path}: {error}")]
+    #[error("cannot read recording {path}")]
     Io {
         /// The recording.
         path: PathBuf,
         /// The OS error.
+        #[source]
         error: std::io::Error,
     },
     /// The file is not valid MCAP (or is cut off: see `gazeflow mcap recover`).
-    #[error("{path}: {error}")]
+    #[error("{path} is not a readable MCAP file")]
     Mcap {
         /// The recording.
         path: PathBuf,
-        /// What the library said, with its causes.
-        error: String,
+        /// What the library said.
+        #[source]
+        error: mcap::McapError,
     },
     /// A message on a gazeflow channel cannot be decoded.
-    #[error("{path}: topic {topic}, message {sequence}: {error}")]
+    #[error("{path}: topic {topic}, message {sequence}")]
     Codec {
         /// The recording.
         path: PathBuf,
@@ -36,6 +38,7 @@ pub enum ReadError {
         /// Its MCAP sequence number.
         sequence: u32,
         /// Why.
+        #[source]
         error: CodecError,
     },
 }
@@ -114,7 +117,7 @@ impl Recording {
     fn mcap_err(&self, error: mcap::McapError) -> ReadError {
         ReadError::Mcap {
             path: self.path.clone(),
-            error: crate::error_chain(&error),
+            error,
         }
     }
 

@@ -62,27 +62,30 @@ impl Default for RecordOptions {
 #[derive(Debug, thiserror::Error)]
 pub enum RecordError {
     /// The file could not be created or written (disk full, permissions).
-    #[error("{path}: {error}")]
+    #[error("cannot write recording {path}")]
     Io {
         /// The recording.
         path: PathBuf,
         /// The OS error.
+        #[source]
         error: std::io::Error,
     },
     /// The MCAP library refused (usually an I/O error underneath).
-    #[error("{path}: {error}")]
+    #[error("cannot write recording {path}")]
     Mcap {
         /// The recording.
         path: PathBuf,
-        /// What the library said, with its causes.
-        error: String,
+        /// What the library said.
+        #[source]
+        error: mcap::McapError,
     },
     /// The sample cannot be encoded.
-    #[error("topic {topic}: {error}")]
+    #[error("topic {topic}: the sample cannot be recorded")]
     Codec {
         /// The topic.
         topic: String,
         /// Why.
+        #[source]
         error: CodecError,
     },
     /// The sample's kind is not the topic's kind.
@@ -141,7 +144,7 @@ impl Recorder {
             .create(BufWriter::with_capacity(1 << 20, file))
             .map_err(|error| RecordError::Mcap {
                 path: path.to_owned(),
-                error: crate::error_chain(&error),
+                error,
             })?;
         Ok(Self {
             writer,
@@ -166,7 +169,7 @@ impl Recorder {
     fn mcap_err(&self, error: mcap::McapError) -> RecordError {
         RecordError::Mcap {
             path: self.path.clone(),
-            error: crate::error_chain(&error),
+            error,
         }
     }
 

@@ -1,7 +1,7 @@
 //! Finding and removing what crashed processes of a graph left in shared memory.
 
 use crate::error::TransportError;
-use crate::session::{config_for, shm_prefix};
+use crate::namespace::{config_for, shm_prefix};
 use crate::Ipc;
 use iceoryx2::prelude::*;
 

@@ -13,6 +13,7 @@
 
 mod cleanup;
 mod error;
+mod namespace;
 mod options;
 mod publisher;
 mod session;
@@ -20,9 +21,10 @@ mod subscriber;
 
 pub use cleanup::{cleanup_stale, remove_idle_namespace, shm_files};
 pub use error::{Cause, TransportError};
+pub use namespace::shm_prefix;
 pub use options::{OverflowPolicy, ServiceOptions};
 pub use publisher::{LoanedSample, Publisher};
-pub use session::{shm_prefix, Session};
+pub use session::Session;
 pub use subscriber::{ReceivedSample, Subscriber};
 
 /// The iceoryx2 service flavour used between processes.

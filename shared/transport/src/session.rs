@@ -1,30 +1,10 @@
 //! One process's handle on the transport: its iceoryx2 node and the graph's configuration.
 
 use crate::error::{Cause, TransportError};
+use crate::namespace::config_for;
 use crate::options::{OverflowPolicy, ServiceOptions};
 use crate::Ipc;
 use iceoryx2::prelude::*;
-
-/// The prefix of every shared-memory file of graph `namespace`, so files of one graph can be
-/// told apart from other iceoryx2 users and cleaned up after a crash.
-///
-/// It ends in `.`, which a namespace never holds (graph and machine names are letters, digits
-/// and `_`, joined by `-`), so no graph's prefix is a prefix of another's: cleaning up `a`
-/// never touches `a_b` or `a-car`.
-pub fn shm_prefix(namespace: &str) -> String {
-    let clean: String = namespace
-        .chars()
-        .map(|c| {
-            if c.is_ascii_alphanumeric() || c == '-' {
-                c
-            } else {
-                '_'
-            }
-        })
-        .take(24)
-        .collect();
-    format!("gzf_{clean}.")
-}
 
 /// Factory of an output's data service.
 pub(crate) type DataFactory =
@@ -108,17 +88,6 @@ impl Session {
             .map_err(|e| fail(Box::new(e)))?;
         Ok((data, event))
     }
-}
-
-/// The iceoryx2 configuration of graph `namespace`: the default with our file prefix.
-pub(crate) fn config_for(namespace: &str) -> Result<Config, TransportError> {
-    let mut config = Config::default();
-    let prefix = shm_prefix(namespace);
-    config.global.prefix = FileName::new(prefix.as_bytes()).map_err(|e| TransportError::Name {
-        name: prefix.clone(),
-        source: Box::new(e),
-    })?;
-    Ok(config)
 }
 
 /// iceoryx2 makes its per-prefix node-counter segment (`…node.<version>.global_mgmt`)
