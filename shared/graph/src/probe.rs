@@ -107,10 +107,8 @@ mod tests {
     fn names_refused_and_reachable() {
         let l = TcpListener::bind("127.0.0.1:0").expect("bind");
         let port = l.local_addr().expect("addr").port();
-        assert_eq!(
-            dial(&format!("tcp/127.0.0.1:{port}"), Duration::from_secs(1)).as_deref(),
-            Ok("reachable")
-        );
+        let reached = dial(&format!("tcp/127.0.0.1:{port}"), Duration::from_secs(1));
+        assert_eq!(reached.ok().as_deref(), Some("reachable"));
         assert!(matches!(
             can_listen(&format!("tcp/127.0.0.1:{port}")),
             Err(ProbeError::InUse(_))
@@ -118,8 +116,8 @@ mod tests {
         drop(l);
         let refused = dial(&format!("tcp/127.0.0.1:{port}"), Duration::from_secs(1));
         assert_eq!(
-            refused.as_ref().map_err(|e| e.to_string()),
-            Err(&"connection refused".to_string())
+            refused.as_ref().err().map(|e| e.to_string()).as_deref(),
+            Some("connection refused")
         );
         let source = std::error::Error::source(&refused.expect_err("refused"))
             .map(|s| s.to_string())
