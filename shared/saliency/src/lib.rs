@@ -3,6 +3,9 @@
 //! models?"): KLD, CC, NSS and SIM. Plain `f32` maps, no model crates, so training, the CLI and
 //! anyone's scripts compute the same numbers.
 
+mod resample;
+pub use resample::resize_plane;
+
 /// Small constant of the KLD definition.
 pub const EPS: f64 = 2.2e-16;
 
@@ -52,30 +55,10 @@ fn check(m: &Map) -> Result<(), MetricError> {
     Ok(())
 }
 
-/// Resamples `m` to `w` x `h` bilinearly (pixel centres), as the benchmark resizes predictions
-/// to the ground truth's size first.
+/// Resamples `m` to `w` x `h` (area when shrinking, bilinear when growing), as the benchmark
+/// resizes predictions to the recording's size first.
 pub fn resize(m: &Map, w: usize, h: usize) -> Vec<f32> {
-    if (m.width, m.height) == (w, h) {
-        return m.values.to_vec();
-    }
-    let sx = m.width as f32 / w as f32;
-    let sy = m.height as f32 / h as f32;
-    let mut out = Vec::with_capacity(w * h);
-    for y in 0..h {
-        let v = ((y as f32 + 0.5) * sy - 0.5).clamp(0.0, (m.height - 1) as f32);
-        let (y0, fy) = (v.floor() as usize, v - v.floor());
-        let y1 = (y0 + 1).min(m.height - 1);
-        for x in 0..w {
-            let u = ((x as f32 + 0.5) * sx - 0.5).clamp(0.0, (m.width - 1) as f32);
-            let (x0, fx) = (u.floor() as usize, u - u.floor());
-            let x1 = (x0 + 1).min(m.width - 1);
-            let p = |x: usize, y: usize| m.values[y * m.width + x];
-            let top = p(x0, y0) * (1.0 - fx) + p(x1, y0) * fx;
-            let bottom = p(x0, y1) * (1.0 - fx) + p(x1, y1) * fx;
-            out.push(top * (1.0 - fy) + bottom * fy);
-        }
-    }
-    out
+    resize_plane(m.values, m.width, m.height, w, h)
 }
 
 fn mean_std(v: &[f32], sample: bool) -> (f64, f64) {
