@@ -1,11 +1,13 @@
 //! Attention model speed: inference per 848x480 frame (preprocess, forward, map back to the
 //! frame) for each configuration, and one training step at batch 16, on the chosen backend.
 
-use super::{print_model_cases, ModelCase};
+use super::{forward_ms, print_model_cases, time_runs, ModelCase};
 use anyhow::{Context, Result};
 use gazeflow_attention::predict::Predictor;
 use gazeflow_attention::train::{Example, TrainParams, Trainer};
 use gazeflow_attention::{backend, AttentionModel, ModelConfig};
+use gazeflow_nn::burn::module::Module;
+use gazeflow_nn::burn::tensor::{Distribution, Tensor};
 use std::time::Instant;
 
 const WIDTH: usize = 848;
@@ -56,15 +58,19 @@ pub fn main(
             device.clone(),
         );
         let mut map = vec![0u8; WIDTH * HEIGHT];
-        // One warm-up pass (allocations, kernel selection).
-        predictor.predict(&rgb, WIDTH, HEIGHT, WIDTH * 3, &mut map)?;
-        let mut ms = Vec::with_capacity(frames);
-        for _ in 0..frames {
-            let t = Instant::now();
+        let ms = time_runs(frames, || {
             predictor.predict(&rgb, WIDTH, HEIGHT, WIDTH * 3, &mut map)?;
-            ms.push(t.elapsed().as_secs_f64() * 1e3);
-        }
+            Ok(())
+        })?;
         cases.push(case("inference", preset, backend_name, &cfg, 1, ms));
+        let (w, h) = cfg.input.plan(WIDTH, HEIGHT).padded;
+        let x = Tensor::<4>::random([1, 3, h, w], Distribution::Normal(0.0, 1.0), &device);
+        let model = AttentionModel::new(&cfg, &device).valid();
+        let ms = forward_ms(frames, |x| vec![model.forward(x)], &x)?;
+        cases.push(case("forward_unfolded", preset, backend_name, &cfg, 1, ms));
+        let model = model.fold();
+        let ms = forward_ms(frames, |x| vec![model.forward(x)], &x)?;
+        cases.push(case("forward_folded", preset, backend_name, &cfg, 1, ms));
     }
     for preset in train_presets {
         let cfg =

@@ -2,7 +2,7 @@
 //! frame pixels: the node's path) for `tiny` and `small` with 3 and 4 channels, and one
 //! training step (augmentation included) at batch 16.
 
-use super::{print_model_cases, ModelCase};
+use super::{forward_ms, print_model_cases, time_runs, ModelCase};
 use anyhow::{Context, Result};
 use gazeflow_detect::augment::Sample;
 use gazeflow_detect::boxes::BBox;
@@ -11,6 +11,8 @@ use gazeflow_detect::infer::{fit, frame_sample, FrameDetector};
 use gazeflow_detect::train::Trainer;
 use gazeflow_detect::{Detector, DetectorConfig};
 use gazeflow_learn::detector_run::{train_epoch, Progress, RunParams};
+use gazeflow_nn::burn::module::Module;
+use gazeflow_nn::burn::tensor::{Distribution, Tensor};
 use std::time::Instant;
 
 const WIDTH: usize = 848;
@@ -73,14 +75,23 @@ pub fn main(json: bool, backend: &str, frames: usize, steps: usize, batch: usize
                 DecodeOptions::INFERENCE,
             );
             let f = frame(channels);
-            det.detect(&[&f])?;
-            let mut ms = Vec::with_capacity(frames);
-            for _ in 0..frames {
-                let t = Instant::now();
+            let ms = time_runs(frames, || {
                 det.detect(&[&f])?;
-                ms.push(t.elapsed().as_secs_f64() * 1e3);
-            }
+                Ok(())
+            })?;
             cases.push(case("inference", preset, &cfg, backend, 1, ms));
+            let [w, h] = cfg.input;
+            let x = Tensor::<4>::random(
+                [1, channels, h, w],
+                Distribution::Uniform(0.0, 1.0),
+                &device,
+            );
+            let model = Detector::new(&cfg, &device).valid();
+            let ms = forward_ms(frames, |x| model.forward(x), &x)?;
+            cases.push(case("forward_unfolded", preset, &cfg, backend, 1, ms));
+            let model = model.fold();
+            let ms = forward_ms(frames, |x| model.forward(x), &x)?;
+            cases.push(case("forward_folded", preset, &cfg, backend, 1, ms));
         }
     }
     for channels in [3, 4] {

@@ -16,7 +16,7 @@ pub mod sim;
 pub mod transport;
 
 #[cfg(feature = "learn")]
-pub use model_case::{print_model_cases, ModelCase};
+pub use model_case::{forward_ms, print_model_cases, time_runs, ModelCase};
 
 /// Percentile `q` (0..1) of sorted values.
 pub fn percentile(sorted: &[f64], q: f64) -> f64 {

@@ -6,7 +6,8 @@ use super::percentile;
 /// every model.
 #[derive(serde::Serialize)]
 pub struct ModelCase {
-    /// `inference` or `train_step`.
+    /// `inference` (the node's whole path), `forward_unfolded` / `forward_folded` (the network
+    /// alone, as trained and in its inference form) or `train_step`.
     pub case: &'static str,
     /// The configuration's name.
     pub preset: String,
@@ -61,6 +62,35 @@ impl ModelCase {
     }
 }
 
+/// Times `runs` calls of `f` after one warm-up call (allocations, kernel selection), in ms.
+pub fn time_runs(
+    runs: usize,
+    mut f: impl FnMut() -> anyhow::Result<()>,
+) -> anyhow::Result<Vec<f64>> {
+    f()?;
+    let mut ms = Vec::with_capacity(runs);
+    for _ in 0..runs {
+        let t = std::time::Instant::now();
+        f()?;
+        ms.push(t.elapsed().as_secs_f64() * 1e3);
+    }
+    Ok(ms)
+}
+
+/// The network's forward pass alone on `x`, read back to the host (which waits for a GPU).
+pub fn forward_ms<const D: usize>(
+    runs: usize,
+    forward: impl Fn(gazeflow_nn::burn::tensor::Tensor<4>) -> Vec<gazeflow_nn::burn::tensor::Tensor<D>>,
+    x: &gazeflow_nn::burn::tensor::Tensor<4>,
+) -> anyhow::Result<Vec<f64>> {
+    time_runs(runs, || {
+        for y in forward(x.clone()) {
+            y.into_data();
+        }
+        Ok(())
+    })
+}
+
 /// Prints `cases` as JSON lines, or as a table under `title`.
 pub fn print_model_cases(json: bool, title: &str, cases: &[ModelCase]) -> anyhow::Result<()> {
     if json {
@@ -71,7 +101,7 @@ pub fn print_model_cases(json: bool, title: &str, cases: &[ModelCase]) -> anyhow
     }
     println!("{title}");
     println!(
-        "{:<11} {:<9} {:>3} {:>11} {:>8} {:>6} {:>5} {:>13} {:>9} {:>9} {:>8}",
+        "{:<16} {:<9} {:>3} {:>11} {:>8} {:>6} {:>5} {:>13} {:>9} {:>9} {:>8}",
         "case",
         "preset",
         "ch",
@@ -89,7 +119,7 @@ pub fn print_model_cases(json: bool, title: &str, cases: &[ModelCase]) -> anyhow
             .channels
             .map_or_else(|| "-".to_string(), |c| c.to_string());
         println!(
-            "{:<11} {:<9} {:>3} {:>11} {:>8} {:>6} {:>5} {:>13.1} {:>9.1} {:>9.1} {:>8.2}",
+            "{:<16} {:<9} {:>3} {:>11} {:>8} {:>6} {:>5} {:>13.1} {:>9.1} {:>9.1} {:>8.2}",
             c.case,
             c.preset,
             ch,

@@ -2,9 +2,11 @@
 //! path) for `small` and `paper`, one training step at batch 32, and the closed loop in
 //! lockstep (simulator, policy and actuation delay in one process) in frames per second.
 
-use super::{print_model_cases, ModelCase};
+use super::{forward_ms, print_model_cases, time_runs, ModelCase};
 use anyhow::{Context, Result};
 use gazeflow_learn::policy_drive::drive_closed_loop;
+use gazeflow_nn::burn::module::Module;
+use gazeflow_nn::burn::tensor::{Distribution, Tensor};
 use gazeflow_policy::examples::Example;
 use gazeflow_policy::train::{TrainParams, Trainer};
 use gazeflow_policy::{MarkSource, Policy, PolicyConfig, PolicyModel};
@@ -35,10 +37,9 @@ fn case(
 /// Entry point of `gazeflow bench policy`.
 pub fn main(
     json: bool,
+    presets: &[String],
     backend: &str,
-    frames: usize,
-    steps: usize,
-    batch: usize,
+    (frames, steps, batch): (usize, usize, usize),
     loop_frames: u64,
 ) -> Result<i32> {
     anyhow::ensure!(
@@ -50,17 +51,23 @@ pub fn main(
     let px = frame();
     let points = [(300.0, 260.0), (520.0, 240.0), (424.0, 300.0)];
     let mut cases = Vec::new();
-    for preset in ["small", "paper"] {
-        let cfg = PolicyConfig::preset(preset, MarkSource::Recorded).context("preset")?;
+    for preset in presets {
+        let cfg = PolicyConfig::preset(preset, MarkSource::Recorded)
+            .with_context(|| format!("unknown preset `{preset}`"))?;
         let policy = Policy::new(PolicyModel::new(&cfg, &device), cfg.clone(), &device);
-        policy.command(&px, (WIDTH, HEIGHT), WIDTH * 3, &points)?;
-        let mut ms = Vec::with_capacity(frames);
-        for _ in 0..frames {
-            let t = Instant::now();
+        let ms = time_runs(frames, || {
             policy.command(&px, (WIDTH, HEIGHT), WIDTH * 3, &points)?;
-            ms.push(t.elapsed().as_secs_f64() * 1e3);
-        }
+            Ok(())
+        })?;
         cases.push(case("inference", preset, &cfg, backend, 1, ms));
+        let [w, h] = cfg.input;
+        let x = Tensor::<4>::random([1, 3, h, w], Distribution::Normal(0.0, 1.0), &device);
+        let model = PolicyModel::new(&cfg, &device).valid();
+        let ms = forward_ms(frames, |x| vec![model.forward(x)], &x)?;
+        cases.push(case("forward_unfolded", preset, &cfg, backend, 1, ms));
+        let model = model.fold();
+        let ms = forward_ms(frames, |x| vec![model.forward(x)], &x)?;
+        cases.push(case("forward_folded", preset, &cfg, backend, 1, ms));
     }
     let cfg = PolicyConfig::small(MarkSource::Recorded);
     let ex = Example::from_frame(&px, (WIDTH, HEIGHT), WIDTH * 3, &points, (0.1, 1.5), &cfg)?;

@@ -506,6 +506,9 @@ pub enum BenchCommand {
         /// One JSON object per case.
         #[arg(long)]
         json: bool,
+        /// Configurations to time for inference.
+        #[arg(long, value_delimiter = ',', default_value = "small,paper")]
+        presets: Vec<String>,
         /// Device: flex (CPU) or wgpu (GPU, needs the `wgpu` feature).
         #[arg(long, default_value = "flex")]
         backend: String,

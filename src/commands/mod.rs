@@ -117,12 +117,19 @@ fn bench(which: BenchCommand) -> Result<i32> {
         #[cfg(feature = "learn")]
         BenchCommand::Policy {
             json,
+            presets,
             backend,
             frames,
             steps,
             batch,
             loop_frames,
-        } => crate::bench::policy::main(json, &backend, frames, steps, batch, loop_frames),
+        } => crate::bench::policy::main(
+            json,
+            &presets,
+            &backend,
+            (frames, steps, batch),
+            loop_frames,
+        ),
         BenchCommand::Heatmap { json, frames } => crate::bench::heatmap::main(json, frames),
         BenchCommand::Sim { json, frames, seed } => crate::bench::sim::main(json, frames, seed),
         BenchCommand::Projector {

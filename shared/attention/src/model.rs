@@ -47,6 +47,14 @@ impl AttentionModel {
         }
     }
 
+    /// The inference form: every batch norm folded into its convolution (the same map, fewer
+    /// operations; see [`gazeflow_nn::fold`]). Not for training: the norms are gone.
+    pub fn fold(mut self) -> Self {
+        self.encoder.fold();
+        self.decoder.fold();
+        self
+    }
+
     /// Sets the centre prior to `map` (`width` x `height` values in 0..1, the mean training
     /// target) inside a `padded` (width, height) prior, zero beyond it; a model without a
     /// prior is left as it is. Training starts from there, so the network begins as good as

@@ -32,10 +32,10 @@ pub struct Predictor {
 }
 
 impl Predictor {
-    /// Wraps a loaded model (switched to inference mode).
+    /// Wraps a loaded model in its inference form (evaluation mode, batch norms folded).
     pub fn new(model: AttentionModel, cfg: ModelConfig, device: Device) -> Self {
         Self {
-            model: burn::module::Module::valid(&model),
+            model: burn::module::Module::valid(&model).fold(),
             cfg,
             device,
         }

@@ -10,14 +10,15 @@ use burn::tensor::activation::relu;
 use burn::tensor::module::interpolate;
 use burn::tensor::ops::{InterpolateMode, InterpolateOptions};
 use burn::tensor::{Device, Tensor};
+use gazeflow_nn::fold::{conv_bn, fold};
 
 /// A 3x3 convolution without bias, batch norm and ReLU (smp's `Conv2dReLU`).
 #[derive(Module, Debug)]
 pub struct ConvBnRelu {
     /// The convolution.
     pub conv: Conv2d,
-    /// Its batch norm.
-    pub bn: BatchNorm,
+    /// Its batch norm (`None` once folded into the convolution).
+    pub bn: Option<BatchNorm>,
 }
 
 impl ConvBnRelu {
@@ -32,12 +33,16 @@ impl ConvBnRelu {
                     fan_out_only: false,
                 })
                 .init(device),
-            bn: BatchNormConfig::new(o).init(device),
+            bn: Some(BatchNormConfig::new(o).init(device)),
         }
     }
 
     fn forward(&self, x: Tensor<4>) -> Tensor<4> {
-        relu(self.bn.forward(self.conv.forward(x)))
+        relu(conv_bn(&self.conv, self.bn.as_ref(), x))
+    }
+
+    fn fold(&mut self) {
+        fold(&mut self.conv, &mut self.bn);
     }
 }
 
@@ -142,6 +147,14 @@ impl Decoder {
             .map(|&(i, s, o)| DecoderBlock::new(i, s, o, scse, device))
             .collect();
         Self { blocks }
+    }
+
+    /// The inference form: every batch norm folded into its convolution.
+    pub fn fold(&mut self) {
+        for b in &mut self.blocks {
+            b.conv1.fold();
+            b.conv2.fold();
+        }
     }
 
     /// Encoder features f1..f5 in, the last node's output (full input resolution) out.

@@ -7,14 +7,15 @@ use burn::nn::pool::{MaxPool2d, MaxPool2dConfig};
 use burn::nn::{BatchNorm, BatchNormConfig, PaddingConfig2d};
 use burn::tensor::activation::leaky_relu;
 use burn::tensor::{Device, Tensor};
+use gazeflow_nn::fold::{conv_bn, fold};
 
 /// Convolution (`k` x `k`, padding `k/2`, no bias) + batch norm + LeakyReLU(0.1).
 #[derive(Module, Debug)]
 pub struct Conv {
     /// The convolution.
     pub conv: Conv2d,
-    /// Its batch norm (YOLO's epsilon 1e-3 and momentum 0.03).
-    pub bn: BatchNorm,
+    /// Its batch norm (YOLO's epsilon 1e-3 and momentum 0.03; `None` once folded).
+    pub bn: Option<BatchNorm>,
 }
 
 impl Conv {
@@ -27,16 +28,23 @@ impl Conv {
                 .with_padding(PaddingConfig2d::Explicit(p, p, p, p))
                 .with_bias(false)
                 .init(device),
-            bn: BatchNormConfig::new(o)
-                .with_epsilon(1e-3)
-                .with_momentum(0.03)
-                .init(device),
+            bn: Some(
+                BatchNormConfig::new(o)
+                    .with_epsilon(1e-3)
+                    .with_momentum(0.03)
+                    .init(device),
+            ),
         }
     }
 
     /// Applies the block.
     pub fn forward(&self, x: Tensor<4>) -> Tensor<4> {
-        leaky_relu(self.bn.forward(self.conv.forward(x)), 0.1)
+        leaky_relu(conv_bn(&self.conv, self.bn.as_ref(), x), 0.1)
+    }
+
+    /// The inference form: the batch norm folded into the convolution.
+    pub fn fold(&mut self) {
+        fold(&mut self.conv, &mut self.bn);
     }
 }
 
@@ -65,6 +73,19 @@ impl Elan {
             b1: Conv::new(c, c, 3, 1, device),
             b2: Conv::new(c, c, 3, 1, device),
             out: Conv::new(4 * c, 2 * c, 1, 1, device),
+        }
+    }
+
+    /// The inference form of every convolution.
+    pub fn fold(&mut self) {
+        for c in [
+            &mut self.a,
+            &mut self.b,
+            &mut self.b1,
+            &mut self.b2,
+            &mut self.out,
+        ] {
+            c.fold();
         }
     }
 
@@ -115,6 +136,19 @@ impl SppCsp {
             pooled: Conv::new(4 * c, c, 1, 1, device),
             out: Conv::new(2 * c, c, 1, 1, device),
             pools: [5, 9, 13].iter().map(|&k| pool(k, 1)).collect(),
+        }
+    }
+
+    /// The inference form of every convolution.
+    pub fn fold(&mut self) {
+        let convs = [
+            &mut self.shortcut,
+            &mut self.reduce,
+            &mut self.pooled,
+            &mut self.out,
+        ];
+        for c in convs {
+            c.fold();
         }
     }
 

@@ -144,10 +144,11 @@ pub struct FrameDetector {
 }
 
 impl FrameDetector {
-    /// Wraps `model` (switched to inference mode) with the decode thresholds `opts`.
+    /// Wraps `model` in its inference form (evaluation mode, batch norms folded) with the
+    /// decode thresholds `opts`.
     pub fn new(model: Detector, cfg: DetectorConfig, device: Device, opts: DecodeOptions) -> Self {
         Self {
-            model: burn::module::Module::valid(&model),
+            model: burn::module::Module::valid(&model).fold(),
             cfg,
             device,
             opts,

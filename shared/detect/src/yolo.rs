@@ -106,6 +106,19 @@ impl Backbone {
         }
     }
 
+    fn fold(&mut self) {
+        self.stem1.fold();
+        self.stem2.fold();
+        for stage in [
+            &mut self.stage1,
+            &mut self.stage2,
+            &mut self.stage3,
+            &mut self.stage4,
+        ] {
+            stage.fold();
+        }
+    }
+
     /// P3, P4, P5.
     fn forward(&self, x: Tensor<4>) -> [Tensor<4>; 3] {
         let x = self
@@ -178,6 +191,29 @@ impl Neck {
         }
     }
 
+    fn fold(&mut self) {
+        self.spp.fold();
+        let convs = [
+            &mut self.up4,
+            &mut self.lateral4,
+            &mut self.up3,
+            &mut self.lateral3,
+            &mut self.down4,
+            &mut self.down5,
+        ];
+        convs
+            .into_iter()
+            .chain(&mut self.outputs)
+            .for_each(Conv::fold);
+        let elans = [
+            &mut self.top4,
+            &mut self.top3,
+            &mut self.bottom4,
+            &mut self.bottom5,
+        ];
+        elans.into_iter().for_each(Elan::fold);
+    }
+
     fn forward(&self, [p3, p4, p5]: [Tensor<4>; 3]) -> Vec<Tensor<4>> {
         let s5 = self.spp.forward(p5);
         let t4 = self.top4.forward(Tensor::cat(
@@ -240,6 +276,14 @@ impl Detector {
             .zip(features)
             .map(|(h, f)| h.forward(f, self.outputs))
             .collect()
+    }
+
+    /// The inference form: every batch norm folded into its convolution (the same boxes,
+    /// fewer operations; see [`gazeflow_nn::fold`]). Not for training: the norms are gone.
+    pub fn fold(mut self) -> Self {
+        self.backbone.fold();
+        self.neck.fold();
+        self
     }
 
     /// Trainable values, as PyTorch's `parameters()` counts them.

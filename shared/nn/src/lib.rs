@@ -5,6 +5,7 @@
 //! - [`backend`]: the burn device by name (flex on the CPU; wgpu on a GPU with the `wgpu`
 //!   feature);
 //! - [`checkpoint`]: a burn record with the model's configuration beside it as JSON;
+//! - [`fold`]: batch norm folded into the convolution before it, the inference form;
 //! - [`params`]: parameter counts as papers give them;
 //! - [`resnet`]: the ResNet encoder (torchvision's layout) of the attention model and the policy;
 //! - [`schedule`]: warm-up + cosine learning rates and a run's position, for resuming;
@@ -13,6 +14,7 @@
 pub mod augment;
 pub mod backend;
 pub mod checkpoint;
+pub mod fold;
 pub mod params;
 pub mod pytorch;
 pub mod resnet;

@@ -10,6 +10,8 @@ use burn::nn::{BatchNorm, BatchNormConfig, Initializer, PaddingConfig2d};
 use burn::tensor::activation::relu;
 use burn::tensor::{Device, Tensor};
 
+use crate::fold::{conv_bn, fold};
+
 /// Per-channel mean of ImageNet RGB (0..1): the input normalisation torchvision's and smp's
 /// ResNets expect, so every model's input is scaled one way.
 pub const MEAN: [f32; 3] = [0.485, 0.456, 0.406];
@@ -60,8 +62,8 @@ fn conv(i: usize, o: usize, k: usize, stride: usize, device: &Device) -> Conv2d 
 pub struct Downsample {
     /// 1x1 convolution with the block's stride.
     pub conv: Conv2d,
-    /// Its batch norm.
-    pub bn: BatchNorm,
+    /// Its batch norm (`None` once folded into the convolution).
+    pub bn: Option<BatchNorm>,
 }
 
 /// Two 3x3 convolutions with a residual connection.
@@ -69,12 +71,12 @@ pub struct Downsample {
 pub struct BasicBlock {
     /// First 3x3 convolution (carries the stride).
     pub conv1: Conv2d,
-    /// Its batch norm.
-    pub bn1: BatchNorm,
+    /// Its batch norm (`None` once folded).
+    pub bn1: Option<BatchNorm>,
     /// Second 3x3 convolution.
     pub conv2: Conv2d,
-    /// Its batch norm.
-    pub bn2: BatchNorm,
+    /// Its batch norm (`None` once folded).
+    pub bn2: Option<BatchNorm>,
     /// Projection of the shortcut, when needed.
     pub downsample: Option<Downsample>,
 }
@@ -83,25 +85,33 @@ impl BasicBlock {
     fn new(i: usize, o: usize, stride: usize, device: &Device) -> Self {
         let downsample = (stride != 1 || i != o).then(|| Downsample {
             conv: conv(i, o, 1, stride, device),
-            bn: BatchNormConfig::new(o).init(device),
+            bn: Some(BatchNormConfig::new(o).init(device)),
         });
         Self {
             conv1: conv(i, o, 3, stride, device),
-            bn1: BatchNormConfig::new(o).init(device),
+            bn1: Some(BatchNormConfig::new(o).init(device)),
             conv2: conv(o, o, 3, 1, device),
-            bn2: BatchNormConfig::new(o).init(device),
+            bn2: Some(BatchNormConfig::new(o).init(device)),
             downsample,
         }
     }
 
     fn forward(&self, x: Tensor<4>) -> Tensor<4> {
-        let y = relu(self.bn1.forward(self.conv1.forward(x.clone())));
-        let y = self.bn2.forward(self.conv2.forward(y));
+        let y = relu(conv_bn(&self.conv1, self.bn1.as_ref(), x.clone()));
+        let y = conv_bn(&self.conv2, self.bn2.as_ref(), y);
         let shortcut = match &self.downsample {
-            Some(d) => d.bn.forward(d.conv.forward(x)),
+            Some(d) => conv_bn(&d.conv, d.bn.as_ref(), x),
             None => x,
         };
         relu(y + shortcut)
+    }
+
+    fn fold(&mut self) {
+        fold(&mut self.conv1, &mut self.bn1);
+        fold(&mut self.conv2, &mut self.bn2);
+        if let Some(d) = &mut self.downsample {
+            fold(&mut d.conv, &mut d.bn);
+        }
     }
 }
 
@@ -110,8 +120,8 @@ impl BasicBlock {
 pub struct ResNet {
     /// 7x7 stride-2 stem.
     pub conv1: Conv2d,
-    /// Its batch norm.
-    pub bn1: BatchNorm,
+    /// Its batch norm (`None` once folded).
+    pub bn1: Option<BatchNorm>,
     maxpool: MaxPool2d,
     /// Stage 1 (width w, 1/4).
     pub layer1: Vec<BasicBlock>,
@@ -141,7 +151,7 @@ impl ResNet {
         let w = width;
         Self {
             conv1: conv(3, w, 7, 2, device),
-            bn1: BatchNormConfig::new(w).init(device),
+            bn1: Some(BatchNormConfig::new(w).init(device)),
             maxpool: MaxPool2dConfig::new([3, 3])
                 .with_strides([2, 2])
                 .with_padding(PaddingConfig2d::Explicit(1, 1, 1, 1))
@@ -156,11 +166,27 @@ impl ResNet {
     /// Features f1..f5 (the input itself is f0 and not repeated here).
     pub fn forward(&self, x: Tensor<4>) -> [Tensor<4>; 5] {
         let run = |layer: &[BasicBlock], x: Tensor<4>| layer.iter().fold(x, |x, b| b.forward(x));
-        let f1 = relu(self.bn1.forward(self.conv1.forward(x)));
+        let f1 = relu(conv_bn(&self.conv1, self.bn1.as_ref(), x));
         let f2 = run(&self.layer1, self.maxpool.forward(f1.clone()));
         let f3 = run(&self.layer2, f2.clone());
         let f4 = run(&self.layer3, f3.clone());
         let f5 = run(&self.layer4, f4.clone());
         [f1, f2, f3, f4, f5]
+    }
+
+    /// The inference form: every batch norm folded into its convolution (see [`crate::fold`]).
+    pub fn fold(&mut self) {
+        fold(&mut self.conv1, &mut self.bn1);
+        for block in [
+            &mut self.layer1,
+            &mut self.layer2,
+            &mut self.layer3,
+            &mut self.layer4,
+        ]
+        .into_iter()
+        .flatten()
+        {
+            block.fold();
+        }
     }
 }

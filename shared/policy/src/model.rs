@@ -44,6 +44,13 @@ impl PolicyModel {
         }
     }
 
+    /// The inference form: the encoder's batch norms folded into their convolutions (the
+    /// same outputs, fewer operations; see [`gazeflow_nn::fold`]). Not for training.
+    pub fn fold(mut self) -> Self {
+        self.encoder.fold();
+        self
+    }
+
     /// Trainable parameters, as PyTorch counts them.
     pub fn trainable_params(&self) -> usize {
         gazeflow_nn::params::trainable_params(self)

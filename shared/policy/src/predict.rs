@@ -15,10 +15,11 @@ pub struct Policy {
 }
 
 impl Policy {
-    /// Wraps a model and its configuration.
+    /// Wraps a model in its inference form (evaluation mode, batch norms folded) with its
+    /// configuration.
     pub fn new(model: PolicyModel, cfg: PolicyConfig, device: &Device) -> Self {
         Self {
-            model,
+            model: burn::module::Module::valid(&model).fold(),
             cfg,
             device: device.clone(),
         }
