@@ -12,6 +12,7 @@ use burn::nn::pool::MaxPool2d;
 use burn::tensor::module::interpolate;
 use burn::tensor::ops::{InterpolateMode, InterpolateOptions};
 use burn::tensor::{Device, Distribution, Tensor, TensorData};
+use gazeflow_nn::stem::SpaceToDepth;
 
 /// One detection level's head: `x + implicit_add`, a 1x1 convolution with bias to
 /// `3 * (5 + classes)` channels, then `* implicit_mul` (the reference's IDetect).
@@ -90,6 +91,9 @@ pub struct Backbone {
     /// Layers 23-28 (stride 32, P5).
     pub stage4: Elan,
     pool: MaxPool2d,
+    /// The stem's input rearrangement once the stem is rewritten (the inference form).
+    #[module(skip)]
+    stem_s2d: Option<SpaceToDepth>,
 }
 
 impl Backbone {
@@ -103,11 +107,19 @@ impl Backbone {
             stage3: Elan::new(c(128), c(128), device),
             stage4: Elan::new(c(256), c(256), device),
             pool: downsample(),
+            stem_s2d: None,
         }
     }
 
     fn fold(&mut self) {
         self.stem1.fold();
+        let stem = &mut self.stem1;
+        if SpaceToDepth::pays(&stem.conv) && stem.bn.is_none() {
+            if let Some((s2d, conv)) = SpaceToDepth::rewrite(&stem.conv) {
+                stem.conv = conv;
+                self.stem_s2d = Some(s2d);
+            }
+        }
         self.stem2.fold();
         for stage in [
             &mut self.stage1,
@@ -121,6 +133,10 @@ impl Backbone {
 
     /// P3, P4, P5.
     fn forward(&self, x: Tensor<4>) -> [Tensor<4>; 3] {
+        let x = match &self.stem_s2d {
+            Some(s2d) => s2d.arrange(x),
+            None => x,
+        };
         let x = self
             .stage1
             .forward(self.stem2.forward(self.stem1.forward(x)));

@@ -8,6 +8,7 @@
 //! - [`fold`]: batch norm folded into the convolution before it, the inference form;
 //! - [`params`]: parameter counts as papers give them;
 //! - [`resnet`]: the ResNet encoder (torchvision's layout) of the attention model and the policy;
+//! - [`stem`]: a stride-2 stem rewritten on a space-to-depth input, the inference form;
 //! - [`schedule`]: warm-up + cosine learning rates and a run's position, for resuming;
 //! - [`pytorch`]: weights from and to PyTorch `state_dict`s (safetensors), renamed per model.
 
@@ -19,6 +20,7 @@ pub mod params;
 pub mod pytorch;
 pub mod resnet;
 pub mod schedule;
+pub mod stem;
 
 pub use burn;
 pub use burn::tensor::Device;

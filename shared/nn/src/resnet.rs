@@ -11,6 +11,7 @@ use burn::tensor::activation::relu;
 use burn::tensor::{Device, Tensor};
 
 use crate::fold::{conv_bn, fold};
+use crate::stem::SpaceToDepth;
 
 /// Per-channel mean of ImageNet RGB (0..1): the input normalisation torchvision's and smp's
 /// ResNets expect, so every model's input is scaled one way.
@@ -131,6 +132,9 @@ pub struct ResNet {
     pub layer3: Vec<BasicBlock>,
     /// Stage 4 (8w, 1/32).
     pub layer4: Vec<BasicBlock>,
+    /// The stem's input rearrangement once the stem is rewritten (the inference form).
+    #[module(skip)]
+    stem_s2d: Option<SpaceToDepth>,
 }
 
 impl ResNet {
@@ -160,12 +164,17 @@ impl ResNet {
             layer2: stage(blocks[1], w, 2 * w, 2),
             layer3: stage(blocks[2], 2 * w, 4 * w, 2),
             layer4: stage(blocks[3], 4 * w, 8 * w, 2),
+            stem_s2d: None,
         }
     }
 
     /// Features f1..f5 (the input itself is f0 and not repeated here).
     pub fn forward(&self, x: Tensor<4>) -> [Tensor<4>; 5] {
         let run = |layer: &[BasicBlock], x: Tensor<4>| layer.iter().fold(x, |x, b| b.forward(x));
+        let x = match &self.stem_s2d {
+            Some(s2d) => s2d.arrange(x),
+            None => x,
+        };
         let f1 = relu(conv_bn(&self.conv1, self.bn1.as_ref(), x));
         let f2 = run(&self.layer1, self.maxpool.forward(f1.clone()));
         let f3 = run(&self.layer2, f2.clone());
@@ -174,9 +183,16 @@ impl ResNet {
         [f1, f2, f3, f4, f5]
     }
 
-    /// The inference form: every batch norm folded into its convolution (see [`crate::fold`]).
+    /// The inference form: every batch norm folded into its convolution (see [`crate::fold`])
+    /// and the stem rewritten on a space-to-depth input (see [`crate::stem`]).
     pub fn fold(&mut self) {
         fold(&mut self.conv1, &mut self.bn1);
+        if SpaceToDepth::pays(&self.conv1) && self.bn1.is_none() {
+            if let Some((s2d, conv)) = SpaceToDepth::rewrite(&self.conv1) {
+                self.conv1 = conv;
+                self.stem_s2d = Some(s2d);
+            }
+        }
         for block in [
             &mut self.layer1,
             &mut self.layer2,
