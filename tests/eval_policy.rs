@@ -118,13 +118,17 @@ fn bench_policy_prints_one_json_object_per_case() {
         cases,
         [
             ("inference", "small"),
+            ("forward_unfolded", "small"),
+            ("forward_folded", "small"),
             ("inference", "paper"),
+            ("forward_unfolded", "paper"),
+            ("forward_folded", "paper"),
             ("train_step", "small"),
             ("closed_loop", "small")
         ]
     );
-    assert_eq!(lines[1]["params"], 11_349_122);
-    assert_eq!(lines[3]["batch"], 20, "the closed loop's frames");
+    assert_eq!(lines[3]["params"], 11_349_122);
+    assert_eq!(lines[7]["batch"], 20, "the closed loop's frames");
     for l in &lines {
         assert!(l["ms_per_frame"].as_f64().is_some_and(|v| v > 0.0), "{l}");
     }

@@ -256,15 +256,20 @@ fn bench_attention_prints_one_json_object_per_case() {
         .lines()
         .map(|l| serde_json::from_str(l).expect("one JSON object per line"))
         .collect();
-    assert_eq!(lines.len(), 2);
+    let cases: Vec<_> = lines.iter().map(|l| l["case"].as_str()).collect();
     assert_eq!(
-        (lines[0]["case"].as_str(), lines[1]["case"].as_str()),
-        (Some("inference"), Some("train_step"))
+        cases,
+        [
+            Some("inference"),
+            Some("forward_unfolded"),
+            Some("forward_folded"),
+            Some("train_step")
+        ]
     );
     for l in &lines {
         assert_eq!(l["params"], 1_047_284);
         assert!(l["ms_per_frame"].as_f64().is_some_and(|v| v > 0.0), "{l}");
         assert!(l["fps"].as_f64().is_some_and(|v| v > 0.0), "{l}");
     }
-    assert_eq!(lines[1]["batch"], 2);
+    assert_eq!(lines[3]["batch"], 2);
 }
