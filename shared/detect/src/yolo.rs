@@ -114,11 +114,8 @@ impl Backbone {
     fn fold(&mut self) {
         self.stem1.fold();
         let stem = &mut self.stem1;
-        if SpaceToDepth::pays(&stem.conv) && stem.bn.is_none() {
-            if let Some((s2d, conv)) = SpaceToDepth::rewrite(&stem.conv) {
-                stem.conv = conv;
-                self.stem_s2d = Some(s2d);
-            }
+        if let Some(s2d) = SpaceToDepth::rewrite_in_place(&mut stem.conv, stem.bn.as_ref()) {
+            self.stem_s2d = Some(s2d);
         }
         self.stem2.fold();
         for stage in [

@@ -187,11 +187,8 @@ impl ResNet {
     /// and the stem rewritten on a space-to-depth input (see [`crate::stem`]).
     pub fn fold(&mut self) {
         fold(&mut self.conv1, &mut self.bn1);
-        if SpaceToDepth::pays(&self.conv1) && self.bn1.is_none() {
-            if let Some((s2d, conv)) = SpaceToDepth::rewrite(&self.conv1) {
-                self.conv1 = conv;
-                self.stem_s2d = Some(s2d);
-            }
+        if let Some(s2d) = SpaceToDepth::rewrite_in_place(&mut self.conv1, self.bn1.as_ref()) {
+            self.stem_s2d = Some(s2d);
         }
         for block in [
             &mut self.layer1,

@@ -65,6 +65,17 @@ impl SpaceToDepth {
         ))
     }
 
+    /// Rewrites `conv` in place where that pays and its norm is folded already (`bn` is
+    /// `None`), returning the input rearrangement its forward pass now needs.
+    pub fn rewrite_in_place(conv: &mut Conv2d, bn: Option<&burn::nn::BatchNorm>) -> Option<Self> {
+        if bn.is_some() || !Self::pays(conv) {
+            return None;
+        }
+        let (s2d, rewritten) = Self::rewrite(conv)?;
+        *conv = rewritten;
+        Some(s2d)
+    }
+
     /// `x` (`[N, C, H, W]`) padded as the original stem padded it (and to even sizes), then
     /// 2x2 blocks to channels: `[N, 4C, H', W']`, channel `4c + 2dy + dx`.
     pub fn arrange(&self, x: Tensor<4>) -> Tensor<4> {
