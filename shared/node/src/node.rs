@@ -140,7 +140,8 @@ fn help_text(manifest: &Manifest) -> String {
 }
 
 /// The settings the launcher passed in `GAZEFLOW_NODE_CONFIG` (JSON, or `@file`), for nodes
-/// that must read their params before joining (a bridge dials its peers first).
+/// that must read their params before joining (a bridge dials its peers first). Installs the
+/// node's logger too, so what such a node logs before it joins is not lost.
 pub fn config_from_env() -> Result<NodeConfig, NodeError> {
     let raw = std::env::var(CONFIG_ENV).map_err(|_| {
             NodeError::Config(format!(
@@ -155,6 +156,7 @@ pub fn config_from_env() -> Result<NodeConfig, NodeError> {
     };
     let config: NodeConfig = serde_json::from_str(&text)
         .map_err(|e| NodeError::Config(format!("invalid {CONFIG_ENV}: {e}")))?;
+    init_log(&config.node_id);
     Ok(config)
 }
 
@@ -165,7 +167,6 @@ impl Node {
     pub fn stand_in() -> Result<Self, NodeError> {
         let mut config = config_from_env()?;
         config.inputs.clear();
-        init_log(&config.node_id);
         Self::with_config(config, None)
     }
 
@@ -177,7 +178,6 @@ impl Node {
         answer_cli(&manifest);
         let mut config = config_from_env()?;
         config.params = manifest.resolve_params(&config.params);
-        init_log(&config.node_id);
         Self::with_config(config, Some(manifest))
     }
 
