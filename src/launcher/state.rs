@@ -109,20 +109,7 @@ pub struct GraphView {
     pub nodes: Vec<NodeView>,
 }
 
-/// A request from a tool on the control socket.
-#[derive(Debug, Clone, Serialize, Deserialize)]
-#[serde(tag = "t", rename_all = "snake_case")]
-pub enum ToolRequest {
-    /// Send a [`GraphView`].
-    List,
-    /// Replace one node's process, optionally with another program.
-    Restart {
-        /// Node id.
-        node: String,
-        /// New `path`, if swapping the node.
-        path: Option<String>,
-    },
-}
+pub use gazeflow_node::proto::ToolRequest;
 
 /// Answer to a [`ToolRequest`].
 #[derive(Debug, Clone, Serialize, Deserialize)]

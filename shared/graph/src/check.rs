@@ -143,6 +143,7 @@ fn inferred_manifest(node: &NodeSpec) -> Manifest {
             .collect(),
         params: BTreeMap::new(),
         recorder: false,
+        recorder_queue: None,
     }
 }
 
@@ -383,10 +384,14 @@ pub fn size_queues(graph: &mut Graph, manifests: &Manifests) {
     };
     let mut sizes = Vec::new();
     for node in &graph.nodes {
-        let recorder = manifests.get(&node.id).is_some_and(|m| m.recorder);
+        let manifest = manifests.get(&node.id);
+        let recorder = manifest.is_some_and(|m| m.recorder);
+        let fixed = manifest.and_then(|m| m.recorder_queue).filter(|_| recorder);
         for (name, input) in &node.inputs {
             if let (false, Source::Node { node: src, output }) = (input.queue_set, &input.source) {
-                let size = default_queue_size(kind_of(src, output), recorder);
+                let size = fixed
+                    .unwrap_or_else(|| default_queue_size(kind_of(src, output), recorder))
+                    .max(1);
                 sizes.push((node.id.clone(), name.clone(), size));
             }
         }

@@ -34,6 +34,10 @@ pub struct Manifest {
     /// none, reads every output of every other node (see [`crate::check::wire_recorders`]).
     #[serde(default, skip_serializing_if = "std::ops::Not::not")]
     pub recorder: bool,
+    /// A recorder's queue per input when the graph file sets none: a live view wants the
+    /// newest message (2), a logger rides out a slow disk (unset: sized by the kind's bytes).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub recorder_queue: Option<usize>,
 }
 
 /// One port.

@@ -84,9 +84,55 @@ pub mod proto {
         /// Every reader has taken what this node sent (or is gone): it may exit.
         Drained,
     }
+
+    /// A request from a tool (`gazeflow list`, `restart`, a node that shows the graph's
+    /// health) on the control socket; answered with one JSON line.
+    #[derive(Debug, Clone, Serialize, Deserialize)]
+    #[serde(tag = "t", rename_all = "snake_case")]
+    pub enum ToolRequest {
+        /// Send the graph's state (the launcher's `GraphView`: nodes, status, port rates).
+        List,
+        /// Replace one node's process, optionally with another program.
+        Restart {
+            /// Node id.
+            node: String,
+            /// New `path`, if swapping the node.
+            path: Option<String>,
+        },
+    }
 }
 
-use proto::{LauncherToNode, NodeToLauncher};
+use proto::{LauncherToNode, NodeToLauncher, ToolRequest};
+
+/// Asks the launcher at `socket` for the graph's state, as `gazeflow list --json` prints it
+/// (one JSON object: `graph`, `uptime_s`, `nodes` with status, restarts and port counters).
+/// Waits at most `timeout` for the answer.
+pub fn graph_state(socket: &Path, timeout: Duration) -> Result<serde_json::Value, NodeError> {
+    let io = |e: std::io::Error| NodeError::Control(format!("{}: {e}", socket.display()));
+    let mut stream = UnixStream::connect(socket).map_err(io)?;
+    stream.set_read_timeout(Some(timeout)).map_err(io)?;
+    stream.set_write_timeout(Some(timeout)).map_err(io)?;
+    let mut line =
+        serde_json::to_string(&ToolRequest::List).map_err(|e| NodeError::Control(e.to_string()))?;
+    line.push('\n');
+    stream.write_all(line.as_bytes()).map_err(io)?;
+    let mut answer = String::new();
+    BufReader::new(stream).read_line(&mut answer).map_err(io)?;
+    let mut v: serde_json::Value = serde_json::from_str(&answer)
+        .map_err(|e| NodeError::Control(format!("launcher's answer: {e}")))?;
+    match v.get("t").and_then(|t| t.as_str()) {
+        Some("graph") => {
+            if let Some(map) = v.as_object_mut() {
+                map.remove("t");
+            }
+            Ok(v)
+        }
+        _ => Err(NodeError::Control(format!(
+            "launcher refused: {}",
+            answer.trim()
+        ))),
+    }
+}
 
 /// Per-input "upstream finished" flags set by the control thread.
 pub type ClosedFlags = BTreeMap<String, Arc<AtomicBool>>;

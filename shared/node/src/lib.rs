@@ -24,7 +24,7 @@ pub mod timing;
 pub use signals::on_termination;
 mod stats;
 
-pub use control::proto;
+pub use control::{graph_state, proto};
 pub use error::NodeError;
 pub use event::{Event, InputMessage};
 pub use gazeflow_graph::runtime::NodeConfig;
