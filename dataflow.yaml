@@ -93,3 +93,9 @@ nodes:
       attention: heatmap/attention
       predicted: {source: attention/attention, codec: png}   # lossless mono8 map, when remote
       detections: detector/detections   # Foxglove image annotations over camera/frame
+
+  - id: live
+    path: foxglove-bridge           # the graph live in Foxglove: Open connection, ws://127.0.0.1:8765
+    # With no `inputs` it serves every output; nothing is copied until a client subscribes.
+    params:
+      address: 127.0.0.1:8765       # loopback; 0.0.0.0:8765 to watch from another machine

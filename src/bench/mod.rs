@@ -4,6 +4,7 @@
 pub mod attention;
 #[cfg(feature = "learn")]
 pub mod detector;
+pub mod foxglove;
 pub mod heatmap;
 pub mod logger;
 #[cfg(feature = "learn")]

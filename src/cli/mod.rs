@@ -525,6 +525,17 @@ pub enum BenchCommand {
         #[arg(long, default_value_t = 300)]
         loop_frames: u64,
     },
+    /// Live view: publish-to-arrival latency of 848x480 frames at 30 FPS in 1 and 3 clients of
+    /// the Foxglove WebSocket protocol (its own JavaScript client, run by Node.js: `npm ci
+    /// --prefix tests/foxglove` first), raw and JPEG, and the bridge's CPU share.
+    Foxglove {
+        /// One JSON object per case.
+        #[arg(long)]
+        json: bool,
+        /// Seconds the clients watch per case.
+        #[arg(long, default_value_t = 10)]
+        secs: u32,
+    },
     /// Time per 848x480 attention-map frame with 16 focus points: this crate vs a naive version.
     Heatmap {
         /// One JSON object per case.

@@ -130,6 +130,7 @@ fn bench(which: BenchCommand) -> Result<i32> {
             (frames, steps, batch),
             loop_frames,
         ),
+        BenchCommand::Foxglove { json, secs } => crate::bench::foxglove::main(json, secs),
         BenchCommand::Heatmap { json, frames } => crate::bench::heatmap::main(json, frames),
         BenchCommand::Sim { json, frames, seed } => crate::bench::sim::main(json, frames, seed),
         BenchCommand::Projector {
