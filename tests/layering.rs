@@ -187,8 +187,13 @@ fn the_sdk_does_not_pull_in_learning_crates() {
 
 #[test]
 fn recordings_and_the_simulator_need_only_the_message_types() {
-    for krate in ["gazeflow-record", "gazeflow-sim"] {
-        assert_eq!(workspace_deps(krate), set(&["gazeflow-msg"]), "{krate}");
+    assert_eq!(
+        workspace_deps("gazeflow-record"),
+        set(&["gazeflow-msg", "gazeflow-imgcodec"])
+    );
+    assert_eq!(workspace_deps("gazeflow-sim"), set(&["gazeflow-msg"]));
+    assert_eq!(workspace_deps("gazeflow-imgcodec"), set(&[]));
+    for krate in ["gazeflow-record", "gazeflow-sim", "gazeflow-imgcodec"] {
         assert!(!closure(krate).contains("iceoryx2"), "{krate}");
     }
 }

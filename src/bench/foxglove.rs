@@ -18,6 +18,7 @@ struct Case {
     case: String,
     clients: usize,
     image_codec: String,
+    downscale: u32,
     received: u64,
     skipped: u64,
     fps: f64,
@@ -91,12 +92,13 @@ fn run_clients(
     Ok(out)
 }
 
-fn case(dir: &Path, script: &Path, clients: usize, codec: &str, secs: u32) -> Result<Case> {
+fn case(dir: &Path, script: &Path, look: (usize, &str, u32), secs: u32) -> Result<Case> {
+    let (clients, codec, downscale) = look;
     let port = std::net::TcpListener::bind("127.0.0.1:0")?
         .local_addr()?
         .port();
     let text = format!(
-        "name: {GRAPH}\nnodes:\n  - id: cam\n    path: test-pattern\n    params: {{fps: 30}}\n  - id: live\n    path: foxglove-bridge\n    params: {{address: \"127.0.0.1:{port}\", image_codec: {codec}, health_hz: 0}}\n"
+        "name: {GRAPH}\nnodes:\n  - id: cam\n    path: test-pattern\n    params: {{fps: 30}}\n  - id: live\n    path: foxglove-bridge\n    params: {{address: \"127.0.0.1:{port}\", image_codec: {codec}, downscale: {downscale}, health_hz: 0}}\n"
     );
     let file = dir.join("bench-foxglove.yaml");
     std::fs::write(&file, text)?;
@@ -150,9 +152,14 @@ fn case(dir: &Path, script: &Path, clients: usize, codec: &str, secs: u32) -> Re
         _ => f64::NAN,
     };
     Ok(Case {
-        case: format!("848x480 rgb8 at 30 FPS, {clients} client(s), {codec}"),
+        case: if downscale > 1 {
+            format!("848x480 rgb8 at 30 FPS, {clients} client(s), {codec}, 1/{downscale} size")
+        } else {
+            format!("848x480 rgb8 at 30 FPS, {clients} client(s), {codec}")
+        },
         clients,
         image_codec: codec.into(),
+        downscale,
         received: received as u64,
         skipped: get("skipped").iter().sum::<f64>() as u64,
         fps: mean("received") / f64::from(secs),
@@ -172,11 +179,21 @@ pub fn main(json: bool, secs: u32) -> Result<i32> {
         .context("this benchmark needs the gazeflow source tree (its nodes and tests/foxglove)")?;
     let script = client_script(&workspace)?;
     let mut cases = Vec::new();
-    for (clients, codec) in [(1, "raw"), (3, "raw"), (1, "jpeg"), (3, "jpeg")] {
+    let looks = [
+        (1, "raw", 1),
+        (3, "raw", 1),
+        (1, "jpeg", 1),
+        (3, "jpeg", 1),
+        (1, "jpeg", 2),
+    ];
+    for look in looks {
         if !json {
-            eprintln!("[bench] {clients} client(s), {codec} ...");
+            eprintln!(
+                "[bench] {} client(s), {}, downscale {} ...",
+                look.0, look.1, look.2
+            );
         }
-        cases.push(case(&dir, &script, clients, codec, secs)?);
+        cases.push(case(&dir, &script, look, secs)?);
     }
     let _ = std::fs::remove_file(dir.join("bench-foxglove.yaml"));
     if json {
@@ -186,12 +203,12 @@ pub fn main(json: bool, secs: u32) -> Result<i32> {
         return Ok(0);
     }
     println!(
-        "{:<44} {:>6} {:>7} {:>8} {:>9} {:>9} {:>9} {:>8}",
+        "{:<56} {:>6} {:>7} {:>8} {:>9} {:>9} {:>9} {:>8}",
         "case", "fps", "skipped", "MB/s", "p50 µs", "p99 µs", "max µs", "cpu %"
     );
     for c in &cases {
         println!(
-            "{:<44} {:>6.1} {:>7} {:>8.1} {:>9.0} {:>9.0} {:>9.0} {:>8.1}",
+            "{:<56} {:>6.1} {:>7} {:>8.1} {:>9.0} {:>9.0} {:>9.0} {:>8.1}",
             c.case,
             c.fps,
             c.skipped,

@@ -4,8 +4,8 @@
 
 use crate::fields::{CodecError, HEADER_FIELD, PAYLOAD_FIELD};
 use crate::proto::{self, Value};
+use gazeflow_imgcodec::Layout;
 use gazeflow_msg::{FrameInfo, Header, PixelEncoding, FRAME_INFO_LEN, HEADER_LEN};
-use image::{ExtendedColorType, ImageEncoder};
 
 /// How image messages (frames, attention maps) are stored.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -56,9 +56,9 @@ pub fn encode(
     out.clear();
     let (w, h) = (info.width as usize, info.height as usize);
     let bpp = info.encoding.bytes_per_pixel();
-    let colour = match info.encoding {
-        PixelEncoding::Rgb8 => ExtendedColorType::Rgb8,
-        _ => ExtendedColorType::L8,
+    let layout = match info.encoding {
+        PixelEncoding::Rgb8 => Layout::Rgb,
+        _ => Layout::Luma,
     };
     // Packed rows: drop any stride padding first.
     let pixels = &payload[FRAME_INFO_LEN..info.payload_len()];
@@ -73,21 +73,14 @@ pub fn encode(
             .into()
     };
     let mut data = Vec::with_capacity(packed.len() / 4);
+    let (w32, h32) = (w as u32, h as u32);
     let format = match codec {
         ImageCodec::Jpeg(q) => {
-            image::codecs::jpeg::JpegEncoder::new_with_quality(&mut data, q.clamp(1, 100))
-                .write_image(&packed, w as u32, h as u32, colour)
-                .map_err(image_err)?;
+            gazeflow_imgcodec::jpeg(&packed, w32, h32, layout, q, &mut data).map_err(image_err)?;
             "jpeg"
         }
         ImageCodec::Png | ImageCodec::Raw => {
-            image::codecs::png::PngEncoder::new_with_quality(
-                &mut data,
-                image::codecs::png::CompressionType::Fast,
-                image::codecs::png::FilterType::Sub,
-            )
-            .write_image(&packed, w as u32, h as u32, colour)
-            .map_err(image_err)?;
+            gazeflow_imgcodec::png(&packed, w32, h32, layout, &mut data).map_err(image_err)?;
             "png"
         }
     };

@@ -6,7 +6,7 @@
 
 use gazeflow_graph::remote::Codec;
 use gazeflow_msg::{FrameInfo, Header, MessageKind, PixelEncoding, FRAME_INFO_LEN, HEADER_LEN};
-use image::{ExtendedColorType, ImageDecoder, ImageEncoder};
+use image::ImageDecoder;
 use std::io::{Read, Write};
 
 /// Why a wire message cannot be turned back into the message it was.
@@ -49,12 +49,12 @@ fn packed_image(payload: &[u8]) -> Option<(FrameInfo, &[u8])> {
         .then(|| (info, &payload[FRAME_INFO_LEN..info.payload_len()]))
 }
 
-fn color(enc: PixelEncoding) -> ExtendedColorType {
+fn layout(enc: PixelEncoding) -> gazeflow_imgcodec::Layout {
     // BGR is packed as if it were RGB: the decoder undoes exactly what the encoder did, so
     // the bytes come back in the order they left (no channel swap, no extra copy).
     match enc {
-        PixelEncoding::Mono8 => ExtendedColorType::L8,
-        _ => ExtendedColorType::Rgb8,
+        PixelEncoding::Mono8 => gazeflow_imgcodec::Layout::Luma,
+        _ => gazeflow_imgcodec::Layout::Rgb,
     }
 }
 
@@ -95,8 +95,8 @@ pub fn encode(codec: Codec, message: &[u8]) -> Result<(Codec, Vec<u8>), CodecErr
                 return encode(Codec::Raw, message);
             };
             out.extend_from_slice(&payload[..FRAME_INFO_LEN]);
-            image::codecs::jpeg::JpegEncoder::new_with_quality(&mut out, quality)
-                .write_image(pixels, info.width, info.height, color(info.encoding))
+            let layout = layout(info.encoding);
+            gazeflow_imgcodec::jpeg(pixels, info.width, info.height, layout, quality, &mut out)
                 .map_err(|e| CodecError::Encode {
                     codec: "jpeg",
                     reason: e.to_string(),
@@ -107,16 +107,13 @@ pub fn encode(codec: Codec, message: &[u8]) -> Result<(Codec, Vec<u8>), CodecErr
                 return encode(Codec::Raw, message);
             };
             out.extend_from_slice(&payload[..FRAME_INFO_LEN]);
-            image::codecs::png::PngEncoder::new_with_quality(
-                &mut out,
-                image::codecs::png::CompressionType::Fast,
-                image::codecs::png::FilterType::Sub,
-            )
-            .write_image(pixels, info.width, info.height, color(info.encoding))
-            .map_err(|e| CodecError::Encode {
-                codec: "png",
-                reason: e.to_string(),
-            })?;
+            let layout = layout(info.encoding);
+            gazeflow_imgcodec::png(pixels, info.width, info.height, layout, &mut out).map_err(
+                |e| CodecError::Encode {
+                    codec: "png",
+                    reason: e.to_string(),
+                },
+            )?;
         }
     }
     Ok((codec, out))
