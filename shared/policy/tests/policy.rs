@@ -15,8 +15,16 @@ fn cpu() -> Device {
     Device::flex()
 }
 
+/// The backend's random generator is one per process: tests that draw from it (initialising a
+/// model) take turns, so the seeded one sees the same numbers whatever runs beside it.
+fn rng_turn() -> std::sync::MutexGuard<'static, ()> {
+    static TURN: std::sync::Mutex<()> = std::sync::Mutex::new(());
+    TURN.lock().unwrap_or_else(|e| e.into_inner())
+}
+
 #[test]
 fn the_paper_preset_has_the_reference_resnet18_and_its_head() {
+    let _turn = rng_turn();
     let d = cpu();
     let cfg = PolicyConfig::paper(MarkSource::Recorded);
     let model = PolicyModel::new(&cfg, &d);
@@ -33,6 +41,7 @@ fn the_paper_preset_has_the_reference_resnet18_and_its_head() {
 
 #[test]
 fn both_presets_map_a_batch_to_two_outputs() {
+    let _turn = rng_turn();
     let d = cpu();
     for cfg in [
         PolicyConfig::small(MarkSource::None),
@@ -189,6 +198,7 @@ fn examples(n: usize, cfg: &PolicyConfig) -> Vec<Example> {
 
 #[test]
 fn a_few_steps_reduce_the_loss_on_a_fixed_batch() {
+    let _turn = rng_turn();
     let d = cpu();
     d.seed(11);
     let cfg = PolicyConfig::small(MarkSource::Recorded);
@@ -227,6 +237,7 @@ fn a_few_steps_reduce_the_loss_on_a_fixed_batch() {
 
 #[test]
 fn a_checkpoint_round_trips_and_a_broken_configuration_is_refused() {
+    let _turn = rng_turn();
     let d = cpu();
     let dir = std::env::temp_dir().join(format!("gazeflow-policy-ckpt-{}", std::process::id()));
     let cfg = PolicyConfig::small(MarkSource::Predicted);
