@@ -14,6 +14,7 @@ params:
   calibration: {type: string, default: "", doc: "fixed mode: JSON file with scene_to_car (as printed by `gazeflow gaze register --json`)"}
   display_latency_ms: {type: float, default: 0.0, doc: "time from a car frame's capture to it being on the driver's screen"}
   smoothing: {type: float, default: 0.3, doc: "homography smoothing, 0 (none) to 0.95 (heavy); a constant-velocity filter over the screen corners"}
+  extrapolate_ms: {type: float, default: 40.0, doc: "gaze up to this long after the newest registered scene frame is mapped by extrapolating the screen's motion, so a car frame's points go out about a frame earlier; 0 = wait for the next scene frame"}
   max_wait_frames: {type: int, default: 30, doc: "a car frame's points go out at the latest when this many newer frames have arrived (a backlog)"}
   stall_ms: {type: float, default: 250.0, doc: "when no gaze (or, registering, no scene frame) has arrived for this long while car frames do, frames go out without waiting for it"}
   min_inliers: {type: int, default: 24, doc: "fewer RANSAC inliers than this and the scene frame is not registered"}

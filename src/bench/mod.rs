@@ -5,6 +5,7 @@ pub mod attention;
 #[cfg(feature = "learn")]
 pub mod detector;
 pub mod foxglove;
+pub mod graph;
 pub mod heatmap;
 pub mod logger;
 #[cfg(feature = "learn")]

@@ -15,6 +15,7 @@ use std::time::Instant;
 struct Case {
     seed: u64,
     smoothing: f64,
+    extrapolate_ms: f64,
     frames: u64,
     scenes: u64,
     registered_pct: f64,
@@ -25,11 +26,15 @@ struct Case {
     max_err_px: f64,
     outside: u64,
     unregistered: u64,
+    /// Simulated time from a car frame's capture to its points going out: what the
+    /// projector waits for (the frame's display window, gaze, registration), not compute.
+    wait_p50_ms: f64,
+    wait_p99_ms: f64,
     ms_per_frame: f64,
     fps: f64,
 }
 
-fn run_case(seed: u64, frames: u64, smoothing: f64) -> Result<Case> {
+fn run_case(seed: u64, frames: u64, smoothing: f64, extrapolate_ms: f64) -> Result<Case> {
     let cfg = SimConfig {
         seed,
         ..SimConfig::default()
@@ -39,6 +44,7 @@ fn run_case(seed: u64, frames: u64, smoothing: f64) -> Result<Case> {
     let mut scene = vec![0u8; sim.scene_len()];
     let track = TrackParams {
         smoothing,
+        extrapolate_ns: (extrapolate_ms.max(0.0) * 1e6) as u64,
         ..TrackParams::default()
     };
     let mut proj = Projector::new(ProjectorParams {
@@ -61,6 +67,7 @@ fn run_case(seed: u64, frames: u64, smoothing: f64) -> Result<Case> {
         }
     };
     let mut count = 0u64;
+    let mut waits = Vec::new();
     loop {
         let due = sim.advance();
         let t_ns = sim.event_time_ns();
@@ -101,15 +108,21 @@ fn run_case(seed: u64, frames: u64, smoothing: f64) -> Result<Case> {
         let t = Instant::now();
         let out = proj.ready();
         busy += t.elapsed().as_secs_f64();
+        waits.extend(
+            out.iter()
+                .map(|f| t_ns.saturating_sub(f.capture_ns) as f64 / 1e6),
+        );
         compare(out, &truth);
     }
     compare(proj.finish(), &truth);
     errs.sort_by(f64::total_cmp);
+    waits.sort_by(f64::total_cmp);
     let st = proj.stats();
     let ms = busy * 1e3 / count.max(1) as f64;
     Ok(Case {
         seed,
         smoothing,
+        extrapolate_ms,
         frames: count,
         scenes: st.scenes,
         registered_pct: 100.0 * st.registered as f64 / st.scenes.max(1) as f64,
@@ -120,21 +133,31 @@ fn run_case(seed: u64, frames: u64, smoothing: f64) -> Result<Case> {
         max_err_px: errs.last().copied().unwrap_or(0.0),
         outside: st.outside,
         unregistered: st.unregistered,
+        wait_p50_ms: percentile(&waits, 0.5),
+        wait_p99_ms: percentile(&waits, 0.99),
         ms_per_frame: ms,
         fps: 1e3 / ms.max(1e-9),
     })
 }
 
 /// Entry point of `gazeflow bench projector`.
-pub fn main(json: bool, frames: u64, seeds: &[u64], smoothing: &[f64]) -> Result<i32> {
+pub fn main(
+    json: bool,
+    frames: u64,
+    seeds: &[u64],
+    smoothing: &[f64],
+    extrapolate_ms: &[f64],
+) -> Result<i32> {
     let mut cases = Vec::new();
     for &seed in seeds {
         for &s in smoothing {
-            let c = run_case(seed, frames, s)?;
-            if json {
-                println!("{}", serde_json::to_string(&c)?);
+            for &x in extrapolate_ms {
+                let c = run_case(seed, frames, s, x)?;
+                if json {
+                    println!("{}", serde_json::to_string(&c)?);
+                }
+                cases.push(c);
             }
-            cases.push(c);
         }
     }
     if json {
@@ -143,9 +166,10 @@ pub fn main(json: bool, frames: u64, seeds: &[u64], smoothing: &[f64]) -> Result
     println!("gaze projector on simulated drives (848x480 car, 960x540 scene view, 60 Hz gaze), one core;");
     println!("error = projected gaze vs the simulator's exact gaze in car pixels; targets: median <= 2 px, p95 <= 6 px, >= 98% registered, >= 30 fps");
     println!(
-        "{:>5} {:>6} {:>6} {:>11} {:>8} {:>11} {:>9} {:>8} {:>8} {:>8} {:>13} {:>7}",
+        "{:>5} {:>6} {:>6} {:>6} {:>11} {:>8} {:>11} {:>9} {:>8} {:>8} {:>8} {:>9} {:>9} {:>13} {:>7}",
         "seed",
         "smooth",
+        "extrap",
         "frames",
         "registered",
         "compared",
@@ -154,14 +178,17 @@ pub fn main(json: bool, frames: u64, seeds: &[u64], smoothing: &[f64]) -> Result
         "max_px",
         "outside",
         "unreg",
+        "wait_p50",
+        "wait_p99",
         "ms_per_frame",
         "fps"
     );
     for c in &cases {
         println!(
-            "{:>5} {:>6.2} {:>6} {:>10.1}% {:>8} {:>11.3} {:>9.3} {:>8.2} {:>8} {:>8} {:>13.2} {:>7.1}",
+            "{:>5} {:>6.2} {:>6.0} {:>6} {:>10.1}% {:>8} {:>11.3} {:>9.3} {:>8.2} {:>8} {:>8} {:>9.1} {:>9.1} {:>13.2} {:>7.1}",
             c.seed,
             c.smoothing,
+            c.extrapolate_ms,
             c.frames,
             c.registered_pct,
             c.compared,
@@ -170,6 +197,8 @@ pub fn main(json: bool, frames: u64, seeds: &[u64], smoothing: &[f64]) -> Result
             c.max_err_px,
             c.outside,
             c.unregistered,
+            c.wait_p50_ms,
+            c.wait_p99_ms,
             c.ms_per_frame,
             c.fps
         );

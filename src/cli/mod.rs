@@ -525,6 +525,23 @@ pub enum BenchCommand {
         #[arg(long, default_value_t = 300)]
         loop_frames: u64,
     },
+    /// Glass to command: runs a graph (the default) for a while with the shipped policy in
+    /// open loop, then per stage the latency from a car frame's capture to the stage's output
+    /// (p50, p99, max) and the share of frames it handled.
+    Graph {
+        /// One JSON object per stage.
+        #[arg(long)]
+        json: bool,
+        /// The graph to run: it needs a `camera` and a `log` node.
+        #[arg(long, default_value = "dataflow.yaml")]
+        file: PathBuf,
+        /// Simulated seconds to drive (30 frames each).
+        #[arg(long, default_value_t = 30)]
+        secs: u32,
+        /// Leave the policy out.
+        #[arg(long)]
+        no_policy: bool,
+    },
     /// Live view: publish-to-arrival latency of 848x480 frames at 30 FPS in 1 and 3 clients of
     /// the Foxglove WebSocket protocol (its own JavaScript client, run by Node.js: `npm ci
     /// --prefix tests/foxglove` first), raw and JPEG, and the bridge's CPU share.
@@ -574,6 +591,10 @@ pub enum BenchCommand {
         /// Smoothing settings to compare (0 = none), comma-separated.
         #[arg(long, value_delimiter = ',', default_values_t = vec![0.3])]
         smoothing: Vec<f64>,
+        /// How far past the newest registration gaze is extrapolated (ms; 0 = wait for the
+        /// next scene frame, the old behaviour), comma-separated.
+        #[arg(long, value_delimiter = ',', default_values_t = vec![0.0, 40.0])]
+        extrapolate_ms: Vec<f64>,
     },
     /// Recording throughput: the recorder alone on drive content (zstd, lz4, none), and the
     /// logger node behind a camera at ~300 MB/s, with its drops.

@@ -11,18 +11,20 @@ use std::collections::BTreeMap;
 use std::io::BufWriter;
 use std::path::Path;
 
+/// One topic's counts and latencies in a recording.
 #[derive(Default)]
-struct TopicStats {
+pub(crate) struct TopicStats {
     schema: String,
     kind: Option<MessageKind>,
-    count: u64,
+    /// Messages.
+    pub(crate) count: u64,
     bytes: u64,
     first_ns: u64,
     last_ns: u64,
     /// log time − publish time: the last edge, into the recorder (µs).
     edge_us: Vec<f64>,
     /// publish time − capture time of the source frame: the pipeline up to this message (ms).
-    pipeline_ms: Vec<f64>,
+    pub(crate) pipeline_ms: Vec<f64>,
     bad_headers: u64,
 }
 
@@ -97,11 +99,12 @@ impl TopicStats {
 }
 
 /// What `mcap info` found in a file.
-struct Info {
+pub(crate) struct Info {
     size: u64,
     duration_s: f64,
     has_summary: bool,
-    topics: BTreeMap<String, TopicStats>,
+    /// Per topic.
+    pub(crate) topics: BTreeMap<String, TopicStats>,
     /// Why reading stopped before the end (a file cut off by a crash).
     stopped: Option<String>,
     meta: Vec<(String, BTreeMap<String, String>)>,
@@ -109,7 +112,8 @@ struct Info {
     drops: BTreeMap<String, String>,
 }
 
-fn scan(file: &Path) -> Result<Info> {
+/// Reads every message of `file` (up to the last complete chunk of a cut-off one).
+pub(crate) fn scan(file: &Path) -> Result<Info> {
     let rec = Recording::open(file)?;
     let has_summary = rec.summary().ok().flatten().is_some();
     let mut topics: BTreeMap<String, TopicStats> = BTreeMap::new();

@@ -7,7 +7,7 @@ mod experiment;
 mod gaze;
 pub(crate) mod graph_file;
 mod inspect;
-mod mcap;
+pub(crate) mod mcap;
 mod metrics;
 #[cfg(feature = "learn")]
 mod policy;
@@ -130,6 +130,12 @@ fn bench(which: BenchCommand) -> Result<i32> {
             (frames, steps, batch),
             loop_frames,
         ),
+        BenchCommand::Graph {
+            json,
+            file,
+            secs,
+            no_policy,
+        } => crate::bench::graph::main(json, &file, secs, !no_policy),
         BenchCommand::Foxglove { json, secs } => crate::bench::foxglove::main(json, secs),
         BenchCommand::Heatmap { json, frames } => crate::bench::heatmap::main(json, frames),
         BenchCommand::Sim { json, frames, seed } => crate::bench::sim::main(json, frames, seed),
@@ -138,7 +144,8 @@ fn bench(which: BenchCommand) -> Result<i32> {
             frames,
             seeds,
             smoothing,
-        } => crate::bench::projector::main(json, frames, &seeds, &smoothing),
+            extrapolate_ms,
+        } => crate::bench::projector::main(json, frames, &seeds, &smoothing, &extrapolate_ms),
         BenchCommand::Logger {
             json,
             rounds,

@@ -1,6 +1,7 @@
 //! Gaze projector: eye-tracker gaze in scene pixels in, gaze in car pixels per car frame out.
 
 use anyhow::{bail, Context, Result};
+use gazeflow_gaze::sync::RunClock;
 use gazeflow_node::msg::{GazePoint, PixelEncoding};
 use gazeflow_node::{Event, InputMessage, Lineage, Node, Output};
 use gazeflow_projector::calibration::Calibration;
@@ -20,6 +21,7 @@ struct Params {
     calibration: String,
     display_latency_ms: f64,
     smoothing: f64,
+    extrapolate_ms: f64,
     max_wait_frames: usize,
     stall_ms: f64,
     min_inliers: usize,
@@ -45,8 +47,15 @@ fn mapping(p: &Params) -> Result<Mapping> {
                 max_rms_px: p.max_rms_px,
                 ..RegisterParams::default()
             });
+            if !(0.0..=120.0).contains(&p.extrapolate_ms) {
+                bail!(
+                    "extrapolate_ms must be in 0..=120, got {}",
+                    p.extrapolate_ms
+                );
+            }
             let track = TrackParams {
                 smoothing: p.smoothing,
+                extrapolate_ns: (p.extrapolate_ms * 1e6) as u64,
                 ..TrackParams::default()
             };
             Ok(Mapping::Register(Box::new(reg), track))
@@ -111,19 +120,92 @@ fn publish(
     Ok(())
 }
 
-fn main() -> Result<()> {
-    let mut node = Node::from_env(include_str!("../node.yaml"))?;
-    let p: Params = node.params()?;
-    let mapping = mapping(&p)?;
-    let mut out = node
-        .take_output("points")
-        .context("gaze-projector needs its `points` output")?;
-    let mut proj = Projector::new(ProjectorParams {
-        mapping,
+/// What the receive loop keeps between messages.
+struct Loop {
+    proj: Projector,
+    recorded: Option<(file_gaze::FileGaze, RunClock)>,
+    fails: FailureLog,
+    rejected: u64,
+    frame_ns: u64,
+}
+
+impl Loop {
+    fn frame(&mut self, msg: &InputMessage) {
+        match rgb_view(msg) {
+            Ok((w, h, stride, px)) => {
+                let (seq, t) = (msg.header.source_sequence, msg.header.capture_ns);
+                self.proj.car_frame(seq, t, w, h, stride, px);
+                if let Some((file, clock)) = &mut self.recorded {
+                    clock.car_frame(seq, t);
+                    file.feed_until(clock, t + self.frame_ns, &mut self.proj);
+                }
+            }
+            Err(e) => {
+                self.rejected += 1;
+                tracing::warn!("car frame {} rejected: {e}", msg.header.sequence);
+            }
+        }
+    }
+
+    fn scene(&mut self, msg: &InputMessage) {
+        match rgb_view(msg) {
+            Ok((w, h, stride, px)) => {
+                let t = match &mut self.recorded {
+                    Some((_, clock)) => {
+                        clock.scene_frame(msg.header.source_sequence, msg.header.capture_ns)
+                    }
+                    None => Some(msg.header.capture_ns),
+                };
+                let res = match t {
+                    Some(t) => self.proj.scene_frame(t, w, h, stride, px),
+                    None => Err(SceneError::NoCarFrame),
+                };
+                if let Err(e) = res {
+                    let failed = self.proj.stats().failed;
+                    self.fails.note(msg.header.sequence, &e, failed);
+                }
+            }
+            Err(e) => {
+                self.rejected += 1;
+                tracing::warn!("scene frame {} rejected: {e}", msg.header.sequence);
+            }
+        }
+    }
+
+    fn gaze(&mut self, msg: &InputMessage) {
+        match GazePoint::decode_list(msg.payload()) {
+            Ok(points) => {
+                let samples: Vec<SceneGaze> = points
+                    .iter()
+                    .map(|g| SceneGaze {
+                        stamp_ns: g.stamp_ns,
+                        x: g.x_px,
+                        y: g.y_px,
+                    })
+                    .collect();
+                self.proj.gaze(&samples);
+                if samples.is_empty() {
+                    // A blink: the tracker is alive; its clock is at least the publish time
+                    // of the car frame it was sent against.
+                    self.proj.gaze_reached(msg.header.capture_ns);
+                }
+            }
+            Err(e) => {
+                self.rejected += 1;
+                tracing::warn!("gaze message {} rejected: {e}", msg.header.sequence);
+            }
+        }
+    }
+}
+
+/// The projector and the recorded gaze (if a file replaces the gaze input) from the params.
+fn setup(node: &Node, p: &Params) -> Result<Loop> {
+    let proj = Projector::new(ProjectorParams {
+        mapping: mapping(p)?,
         display_latency_ns: (p.display_latency_ms.max(0.0) * 1e6) as u64,
         max_wait_frames: p.max_wait_frames.max(1),
     });
-    let mut recorded = file_gaze::open(&file_gaze::RunParams {
+    let recorded = file_gaze::open(&file_gaze::RunParams {
         gaze_file: &p.gaze_file,
         run_file: &p.run_file,
         sync_car_frame: p.sync_car_frame,
@@ -135,103 +217,70 @@ fn main() -> Result<()> {
     if recorded.is_none() && !node.has_input("gaze") {
         bail!("no gaze: connect the `gaze` input or set gaze_file / run_file");
     }
-    let frame_ns = (1e9 / p.car_fps.max(1e-3)) as u64;
     if proj.wants_scenes() && !node.has_input("scene") {
         bail!("mode register needs the `scene` input (the glasses' scene camera), or use mode fixed with a calibration");
     }
-    let lineage_of = |f: &FrameGaze| Lineage {
+    Ok(Loop {
+        proj,
+        recorded,
+        fails: FailureLog { shown: 0 },
+        rejected: 0,
+        frame_ns: (1e9 / p.car_fps.max(1e-3)) as u64,
+    })
+}
+
+fn lineage_of(f: &FrameGaze) -> Lineage {
+    Lineage {
         capture_ns: f.capture_ns,
         source_sequence: f.sequence,
-    };
-    let mut fails = FailureLog { shown: 0 };
-    let mut rejected = 0u64;
+    }
+}
+
+fn main() -> Result<()> {
+    let mut node = Node::from_env(include_str!("../node.yaml"))?;
+    let p: Params = node.params()?;
+    let mut out = node
+        .take_output("points")
+        .context("gaze-projector needs its `points` output")?;
+    let mut l = setup(&node, &p)?;
     let report_every = (p.report_secs > 0.0).then(|| Duration::from_secs_f64(p.report_secs));
     let mut last_report = Instant::now();
     let stall = Duration::from_secs_f64(p.stall_ms.max(1.0) / 1e3);
     let (mut last_gaze, mut last_scene) = (Instant::now(), Instant::now());
     while let Some(event) = node.recv()? {
         let Event::Input(msg) = event else { continue };
-        match &*msg.input {
-            "gaze" => last_gaze = Instant::now(),
-            "scene" => last_scene = Instant::now(),
-            _ => {}
-        }
         let is_frame = &*msg.input == "frame";
         match &*msg.input {
-            "frame" => match rgb_view(&msg) {
-                Ok((w, h, stride, px)) => {
-                    let (seq, t) = (msg.header.source_sequence, msg.header.capture_ns);
-                    proj.car_frame(seq, t, w, h, stride, px);
-                    if let Some((file, clock)) = &mut recorded {
-                        clock.car_frame(seq, t);
-                        file.feed_until(clock, t + frame_ns, &mut proj);
-                    }
+            "frame" => l.frame(&msg),
+            "scene" => {
+                last_scene = Instant::now();
+                if l.proj.wants_scenes() {
+                    l.scene(&msg);
                 }
-                Err(e) => {
-                    rejected += 1;
-                    tracing::warn!("car frame {} rejected: {e}", msg.header.sequence);
+            }
+            "gaze" => {
+                last_gaze = Instant::now();
+                if l.recorded.is_none() {
+                    l.gaze(&msg);
                 }
-            },
-            "scene" if proj.wants_scenes() => match rgb_view(&msg) {
-                Ok((w, h, stride, px)) => {
-                    let t = match &mut recorded {
-                        Some((_, clock)) => {
-                            clock.scene_frame(msg.header.source_sequence, msg.header.capture_ns)
-                        }
-                        None => Some(msg.header.capture_ns),
-                    };
-                    let res = match t {
-                        Some(t) => proj.scene_frame(t, w, h, stride, px),
-                        None => Err(SceneError::NoCarFrame),
-                    };
-                    if let Err(e) = res {
-                        fails.note(msg.header.sequence, &e, proj.stats().failed);
-                    }
-                }
-                Err(e) => {
-                    rejected += 1;
-                    tracing::warn!("scene frame {} rejected: {e}", msg.header.sequence);
-                }
-            },
-            "gaze" if recorded.is_none() => match GazePoint::decode_list(msg.payload()) {
-                Ok(points) => {
-                    let samples: Vec<SceneGaze> = points
-                        .iter()
-                        .map(|g| SceneGaze {
-                            stamp_ns: g.stamp_ns,
-                            x: g.x_px,
-                            y: g.y_px,
-                        })
-                        .collect();
-                    proj.gaze(&samples);
-                    if samples.is_empty() {
-                        // A blink: the tracker is alive; its clock is at least the publish time
-                        // of the car frame it was sent against.
-                        proj.gaze_reached(msg.header.capture_ns);
-                    }
-                }
-                Err(e) => {
-                    rejected += 1;
-                    tracing::warn!("gaze message {} rejected: {e}", msg.header.sequence);
-                }
-            },
+            }
             _ => {}
         }
         drop(msg);
-        publish(&mut out, proj.ready(), lineage_of)?;
-        let quiet = (recorded.is_none() && last_gaze.elapsed() > stall)
-            || (proj.wants_scenes() && last_scene.elapsed() > stall);
+        publish(&mut out, l.proj.ready(), lineage_of)?;
+        let quiet = (l.recorded.is_none() && last_gaze.elapsed() > stall)
+            || (l.proj.wants_scenes() && last_scene.elapsed() > stall);
         if is_frame && quiet {
-            publish(&mut out, proj.flush_stalled(), lineage_of)?;
+            publish(&mut out, l.proj.flush_stalled(), lineage_of)?;
         }
         if report_every.is_some_and(|d| last_report.elapsed() >= d) {
             last_report = Instant::now();
-            report(&proj, rejected);
+            report(&l.proj, l.rejected);
         }
     }
-    publish(&mut out, proj.finish(), lineage_of)?;
-    report(&proj, rejected);
-    if let Some((file, _)) = &recorded {
+    publish(&mut out, l.proj.finish(), lineage_of)?;
+    report(&l.proj, l.rejected);
+    if let Some((file, _)) = &l.recorded {
         tracing::info!("{}", file.summary());
     }
     Ok(())

@@ -115,10 +115,16 @@ pub enum SceneError {
     Register(#[from] RegisterError),
 }
 
+/// Car frames kept after their points went out, for scene frames that show them later (a
+/// frame goes out before the scene frame that saw it on screen once gaze is extrapolated).
+const SHOWN_KEPT: usize = 6;
+
 /// Pairs car frames, scene frames and gaze; see the module docs.
 pub struct Projector {
     params: ProjectorParams,
     slots: VecDeque<Slot>,
+    /// Car frames already handed out, newest last: (capture time, grey image).
+    shown: VecDeque<(u64, GrayImage)>,
     track: Option<Track>,
     pending: VecDeque<SceneGaze>,
     gaze_seen_ns: u64,
@@ -135,6 +141,7 @@ impl Projector {
         Self {
             params,
             slots: VecDeque::new(),
+            shown: VecDeque::new(),
             track,
             pending: VecDeque::new(),
             gaze_seen_ns: 0,
@@ -201,11 +208,17 @@ impl Projector {
             return Err(SceneError::NoCarFrame);
         };
         let shown_at = capture_ns.saturating_sub(self.params.display_latency_ns);
-        let Some(slot) = self.slots.iter().rev().find(|s| s.capture_ns <= shown_at) else {
+        let held = self
+            .slots
+            .iter()
+            .rev()
+            .map(|s| (s.capture_ns, s.gray.as_ref()));
+        let gone = self.shown.iter().rev().map(|(t, g)| (*t, Some(g)));
+        let Some((_, on_screen)) = held.chain(gone).find(|(t, _)| *t <= shown_at) else {
             self.stats.scenes_without_frame += 1;
             return Err(SceneError::NoCarFrame);
         };
-        let Some(car) = &slot.gray else {
+        let Some(car) = on_screen else {
             return Err(SceneError::NoCarFrame);
         };
         let scene = gray_from_rgb8(w, h, stride, rgb).ok_or(SceneError::BadImage(w, h))?;
@@ -270,12 +283,17 @@ impl Projector {
 
     fn collect(&mut self, all: bool) -> Vec<FrameGaze> {
         let lat = self.params.display_latency_ns;
+        let reach = self.track.as_ref().map_or(0, Track::reach_ns);
         let mut out = Vec::new();
         while let Some(first) = self.slots.front() {
             let end = self.slots.get(1).map(|s| s.capture_ns + lat);
             let forced = all || self.slots.len() > self.params.max_wait_frames;
             let complete = end.is_some_and(|end| {
-                let registered = self.track.as_ref().and_then(|t| t.newest_ns());
+                let registered = self
+                    .track
+                    .as_ref()
+                    .and_then(|t| t.newest_ns())
+                    .map(|r| r.saturating_add(reach));
                 let last_gaze = self
                     .pending
                     .iter()
@@ -297,6 +315,12 @@ impl Projector {
             let Some(mut slot) = self.slots.pop_front() else {
                 break;
             };
+            if let Some(gray) = slot.gray.take() {
+                self.shown.push_back((slot.capture_ns, gray));
+                if self.shown.len() > SHOWN_KEPT {
+                    self.shown.pop_front();
+                }
+            }
             let (cw, ch) = slot.size;
             while self.pending.front().is_some_and(|g| g.stamp_ns < end) {
                 let Some(g) = self.pending.pop_front() else {

@@ -17,6 +17,10 @@ pub struct TrackParams {
     pub max_gap_ns: u64,
     /// A registration this far (scene pixels) from the prediction restarts the filter.
     pub reset_px: f64,
+    /// Gaze up to this long after the newest registration is mapped by extrapolating the
+    /// screen's motion (the filter's velocity) instead of waiting for the next scene frame
+    /// (ns); 0 = wait. About one scene frame saves the projector a frame of latency.
+    pub extrapolate_ns: u64,
 }
 
 impl Default for TrackParams {
@@ -25,6 +29,7 @@ impl Default for TrackParams {
             smoothing: 0.3,
             max_gap_ns: 120_000_000,
             reset_px: 25.0,
+            extrapolate_ns: 40_000_000,
         }
     }
 }
@@ -137,8 +142,15 @@ impl Track {
         self.points.back().map(|p| p.0)
     }
 
-    /// The map at `t_ns`: interpolated between the registrations around it, held from the
-    /// nearest one within half the gap limit, `None` otherwise.
+    /// How long after the newest registration gaze may be mapped (see
+    /// [`TrackParams::extrapolate_ns`]).
+    pub fn reach_ns(&self) -> u64 {
+        self.params.extrapolate_ns
+    }
+
+    /// The map at `t_ns`: interpolated between the registrations around it, extrapolated
+    /// from the newest one with the screen's velocity up to `extrapolate_ns` after it, held
+    /// from the nearest one within half the gap limit, `None` otherwise.
     pub fn at(&self, t_ns: u64) -> Option<Homography> {
         if let Some(f) = self.fixed {
             return Some(f);
@@ -147,6 +159,14 @@ impl Track {
         let before = i.checked_sub(1).map(|k| self.points[k]);
         let after = self.points.get(i).copied();
         let quad = match (before, after) {
+            (Some((ta, qa)), None) if t_ns - ta <= self.params.extrapolate_ns => {
+                let dt = (t_ns - ta) as f64 * 1e-9;
+                let mut q = qa;
+                for (k, v) in self.velocity.iter().enumerate() {
+                    set(&mut q, k, coord(&qa, k) + v * dt);
+                }
+                q
+            }
             (Some((ta, qa)), Some((tb, qb))) if tb - ta <= self.params.max_gap_ns => {
                 let f = (t_ns - ta) as f64 / (tb - ta) as f64;
                 let mut q = qa;
@@ -228,6 +248,40 @@ mod tests {
         // A gap wider than the limit is not bridged.
         t.update(400_000_000, &map(0.5, 300.0));
         assert!(t.at(200_000_000).is_none());
+    }
+
+    #[test]
+    fn steady_motion_is_extrapolated_past_the_newest_registration() {
+        let params = TrackParams {
+            smoothing: 0.3,
+            ..TrackParams::default()
+        };
+        let mut t = Track::new(params, 848, 480);
+        let period = 33_333_333u64;
+        for k in 0..30u64 {
+            t.update(k * period, &map(0.5, 200.0 + 3.0 * k as f64));
+        }
+        // 20 ms after the last registration the screen has moved on by 1.8 px.
+        let last = 29 * period;
+        let h = t.at(last + 20_000_000).expect("extrapolated");
+        let (x, _) = h.inverse().expect("inv").apply(0.0, 0.0).expect("f");
+        let truth = 200.0 + 3.0 * 29.0 + 3.0 * 0.6;
+        assert!((x - truth).abs() < 0.3, "{x} vs {truth}");
+        // With no reach the map is held instead (the old behaviour): 1.8 px behind.
+        let mut held = Track::new(
+            TrackParams {
+                extrapolate_ns: 0,
+                ..params
+            },
+            848,
+            480,
+        );
+        for k in 0..30u64 {
+            held.update(k * period, &map(0.5, 200.0 + 3.0 * k as f64));
+        }
+        let h = held.at(last + 20_000_000).expect("held");
+        let (x, _) = h.inverse().expect("inv").apply(0.0, 0.0).expect("f");
+        assert!((x - (truth - 1.8)).abs() < 0.3, "{x}");
     }
 
     #[test]
