@@ -1,7 +1,7 @@
 //! Verifying sink: proves that frames arrived intact, in order, and how fast.
 
 use anyhow::{bail, Result};
-use gazeflow_node::{pattern, Event, Node};
+use gazeflow_node::{pattern, Event, InputMessage, Node};
 use serde::{Deserialize, Serialize};
 use std::io::Write;
 
@@ -49,6 +49,105 @@ struct Digest {
     xxh3: String,
 }
 
+impl Report {
+    /// Counts one frame: order, arrival, size and (with `check_content`) its pixels.
+    fn add(
+        &mut self,
+        msg: &InputMessage,
+        p: &Params,
+        by_source: bool,
+        latencies_us: &mut Vec<f64>,
+    ) {
+        let seq = msg.header.sequence;
+        match self.last_sequence {
+            Some(last) if seq > last.saturating_add(1) => {
+                self.gaps = self.gaps.saturating_add(seq - last - 1)
+            }
+            Some(last) if seq <= last => self.restarts_seen += 1,
+            _ => {}
+        }
+        self.first_sequence.get_or_insert(seq);
+        self.last_sequence = Some(seq);
+        self.frames += 1;
+        let now = gazeflow_node::msg::time::now_ns();
+        if self.first_arrival_ns == 0 {
+            self.first_arrival_ns = now;
+        }
+        self.last_arrival_ns = now;
+        self.bytes += msg.payload().len() as u64;
+        latencies_us.push(msg.transport_latency_ns() as f64 / 1e3);
+        if p.digests {
+            self.digests.push(Digest {
+                source_sequence: msg.header.source_sequence,
+                capture_ns: msg.header.capture_ns,
+                xxh3: format!("{:016x}", xxhash_rust::xxh3::xxh3_64(msg.payload())),
+            });
+        }
+        let (info, pixels) = match msg.image() {
+            Ok(x) => x,
+            Err(e) => {
+                tracing::warn!("frame {seq}: {e}");
+                self.corrupt += 1;
+                return;
+            }
+        };
+        if (p.width > 0 && info.width != p.width) || (p.height > 0 && info.height != p.height) {
+            self.wrong_size += 1;
+        }
+        if p.check_content {
+            let n = if by_source {
+                msg.header.source_sequence
+            } else {
+                seq
+            };
+            if let Some(at) = pattern::first_mismatch(pixels, info.stride as usize, n) {
+                tracing::warn!("frame {seq} differs from the pattern at byte {at}");
+                self.corrupt += 1;
+            }
+        }
+    }
+
+    /// Latency percentiles and the rate, once every frame is in.
+    fn finish(&mut self, mut latencies_us: Vec<f64>) {
+        latencies_us.sort_by(f64::total_cmp);
+        let pct = |q: f64| {
+            latencies_us
+                .get(((latencies_us.len() as f64 - 1.0) * q).round() as usize)
+                .copied()
+                .unwrap_or(0.0)
+        };
+        self.p50_us = pct(0.5);
+        self.p99_us = pct(0.99);
+        self.max_us = latencies_us.last().copied().unwrap_or(0.0);
+        let span_s = self.last_arrival_ns.saturating_sub(self.first_arrival_ns) as f64 / 1e9;
+        if self.frames >= 2 && span_s > 0.0 {
+            self.fps = (self.frames - 1) as f64 / span_s;
+        }
+    }
+
+    /// The run's verdict against the params.
+    fn verdict(&self, p: &Params) -> Result<()> {
+        if self.corrupt > 0 || self.wrong_size > 0 {
+            bail!(
+                "{} corrupt and {} wrongly sized frames",
+                self.corrupt,
+                self.wrong_size
+            );
+        }
+        if p.min_fps > 0.0 && self.fps < p.min_fps {
+            bail!(
+                "frames arrived at {:.1} fps, below min_fps {}",
+                self.fps,
+                p.min_fps
+            );
+        }
+        if p.expect_frames > 0 && self.frames != p.expect_frames {
+            bail!("expected {} frames, got {}", p.expect_frames, self.frames);
+        }
+        Ok(())
+    }
+}
+
 fn main() -> Result<()> {
     let mut node = Node::from_env(include_str!("../node.yaml"))?;
     let p: Params = node.params()?;
@@ -71,69 +170,11 @@ fn main() -> Result<()> {
                 break;
             }
         };
-        let Event::Input(msg) = event else { continue };
-        let seq = msg.header.sequence;
-        match r.last_sequence {
-            Some(last) if seq > last.saturating_add(1) => {
-                r.gaps = r.gaps.saturating_add(seq - last - 1)
-            }
-            Some(last) if seq <= last => r.restarts_seen += 1,
-            _ => {}
-        }
-        r.first_sequence.get_or_insert(seq);
-        r.last_sequence = Some(seq);
-        r.frames += 1;
-        let now = gazeflow_node::msg::time::now_ns();
-        if r.first_arrival_ns == 0 {
-            r.first_arrival_ns = now;
-        }
-        r.last_arrival_ns = now;
-        r.bytes += msg.payload().len() as u64;
-        latencies_us.push(msg.transport_latency_ns() as f64 / 1e3);
-        if p.digests {
-            r.digests.push(Digest {
-                source_sequence: msg.header.source_sequence,
-                capture_ns: msg.header.capture_ns,
-                xxh3: format!("{:016x}", xxhash_rust::xxh3::xxh3_64(msg.payload())),
-            });
-        }
-        let (info, pixels) = match msg.image() {
-            Ok(x) => x,
-            Err(e) => {
-                tracing::warn!("frame {seq}: {e}");
-                r.corrupt += 1;
-                continue;
-            }
-        };
-        if (p.width > 0 && info.width != p.width) || (p.height > 0 && info.height != p.height) {
-            r.wrong_size += 1;
-        }
-        if p.check_content {
-            let n = if by_source {
-                msg.header.source_sequence
-            } else {
-                seq
-            };
-            if let Some(at) = pattern::first_mismatch(pixels, info.stride as usize, n) {
-                tracing::warn!("frame {seq} differs from the pattern at byte {at}");
-                r.corrupt += 1;
-            }
+        if let Event::Input(msg) = event {
+            r.add(&msg, &p, by_source, &mut latencies_us);
         }
     }
-    latencies_us.sort_by(f64::total_cmp);
-    let pct = |q: f64| {
-        latencies_us
-            .get(((latencies_us.len() as f64 - 1.0) * q).round() as usize)
-            .copied()
-            .unwrap_or(0.0)
-    };
-    r.p50_us = pct(0.5);
-    r.p99_us = pct(0.99);
-    r.max_us = latencies_us.last().copied().unwrap_or(0.0);
-    let span_s = r.last_arrival_ns.saturating_sub(r.first_arrival_ns) as f64 / 1e9;
-    if r.frames >= 2 && span_s > 0.0 {
-        r.fps = (r.frames - 1) as f64 / span_s;
-    }
+    r.finish(latencies_us);
     let json = serde_json::to_string(&r)?;
     // The report file first: when the launcher was killed its log pipe is gone, and a line to
     // stdout can fail (it is not worth a panic).
@@ -144,22 +185,5 @@ fn main() -> Result<()> {
     if let Some(e) = ended {
         return Err(e.into());
     }
-    if r.corrupt > 0 || r.wrong_size > 0 {
-        bail!(
-            "{} corrupt and {} wrongly sized frames",
-            r.corrupt,
-            r.wrong_size
-        );
-    }
-    if p.min_fps > 0.0 && r.fps < p.min_fps {
-        bail!(
-            "frames arrived at {:.1} fps, below min_fps {}",
-            r.fps,
-            p.min_fps
-        );
-    }
-    if p.expect_frames > 0 && r.frames != p.expect_frames {
-        bail!("expected {} frames, got {}", p.expect_frames, r.frames);
-    }
-    Ok(())
+    r.verdict(&p)
 }

@@ -18,6 +18,7 @@ mod node;
 mod output;
 pub mod pairing;
 pub mod pattern;
+mod ports;
 mod signals;
 pub mod timing;
 

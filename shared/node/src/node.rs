@@ -6,16 +6,15 @@ use crate::event::Event;
 use crate::input::{Feed, Input};
 use crate::link::{LinkCounter, Waker};
 use crate::output::Output;
+use crate::ports::{join_launcher, open_inputs, open_outputs};
 use crate::signals;
-use crate::stats::{InputCounters, OutputCounters};
-use gazeflow_graph::runtime::{NodeConfig, ServiceSettings, CONFIG_ENV};
-use gazeflow_graph::spec::{QueuePolicy, Source};
+use crate::stats::InputCounters;
+use gazeflow_graph::runtime::{NodeConfig, CONFIG_ENV};
 use gazeflow_graph::Manifest;
-use gazeflow_msg::MessageKind;
-use gazeflow_transport::{OverflowPolicy, ServiceOptions, Session};
+use gazeflow_transport::Session;
 use serde::de::DeserializeOwned;
 use std::collections::BTreeMap;
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::Ordering;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
@@ -60,23 +59,6 @@ impl std::fmt::Debug for Node {
             .field("id", &self.config.node_id)
             .finish_non_exhaustive()
     }
-}
-
-fn service_options(s: &ServiceSettings) -> ServiceOptions {
-    ServiceOptions {
-        max_queue: s.max_queue,
-        max_readers: s.max_readers,
-        policy: if s.block {
-            OverflowPolicy::Block
-        } else {
-            OverflowPolicy::DropOldest
-        },
-    }
-}
-
-fn kind_of(name: &str) -> Result<MessageKind, NodeError> {
-    name.parse()
-        .map_err(|e: gazeflow_msg::UnknownKind| NodeError::Config(e.to_string()))
 }
 
 /// The process's logger (a node is a process): `RUST_LOG`, or `--verbose` in the node's
@@ -196,74 +178,8 @@ impl Node {
     ) -> Result<Self, NodeError> {
         let wake_fd = signals::install();
         let session = Session::open(&config.graph, &config.node_id)?;
-        let mut outputs = BTreeMap::new();
-        let mut out_counters = BTreeMap::new();
-        for (name, out) in &config.outputs {
-            let counters = Arc::new(OutputCounters::default());
-            let publisher =
-                session.publisher(&out.service, &service_options(&out.service_settings), 4096)?;
-            tracing::debug!("output `{name}` ({}) on service {}", out.kind, out.service);
-            out_counters.insert(name.clone(), counters.clone());
-            outputs.insert(
-                name.clone(),
-                Output::new(
-                    name.clone(),
-                    kind_of(&out.kind)?,
-                    config.node_id.clone(),
-                    publisher,
-                    counters,
-                ),
-            );
-        }
-        let mut inputs = Vec::new();
-        let mut in_counters = BTreeMap::new();
-        let mut closed_flags = BTreeMap::new();
-        for (name, input) in &config.inputs {
-            let counters = Arc::new(InputCounters::default());
-            in_counters.insert(name.clone(), counters.clone());
-            let feed = match (&input.source, &input.service) {
-                (Source::Timer { period_ns }, _) => {
-                    let period = Duration::from_nanos((*period_ns).max(1));
-                    Feed::Timer {
-                        period,
-                        next: Instant::now() + period,
-                    }
-                }
-                (Source::Node { .. }, Some(service)) => {
-                    let mut opts = service_options(&input.service_settings);
-                    opts.policy = match input.policy {
-                        QueuePolicy::Block => OverflowPolicy::Block,
-                        QueuePolicy::DropOldest if input.service_settings.block => {
-                            OverflowPolicy::Block
-                        }
-                        QueuePolicy::DropOldest => OverflowPolicy::DropOldest,
-                    };
-                    let sub = session.subscriber(service, &opts, input.queue_size)?;
-                    let closed = Arc::new(AtomicBool::new(false));
-                    closed_flags.insert(name.clone(), closed.clone());
-                    Feed::Shm {
-                        sub: Box::new(sub),
-                        last_sequence: Default::default(),
-                        closed,
-                        closed_reported: false,
-                    }
-                }
-                (Source::Node { .. }, None) => {
-                    return Err(NodeError::Config(format!("input `{name}` has no service")));
-                }
-            };
-            let source_node = match &input.source {
-                Source::Node { node, .. } => Some(node.as_str()),
-                Source::Timer { .. } => None,
-            };
-            inputs.push(Input::new(
-                name,
-                kind_of(&input.kind)?,
-                feed,
-                counters,
-                source_node,
-            ));
-        }
+        let (mut outputs, out_counters) = open_outputs(&session, &config)?;
+        let (mut inputs, mut in_counters, closed_flags) = open_inputs(&session, &config)?;
         let mut link_counters = BTreeMap::new();
         for name in links {
             let counters = Arc::new(InputCounters::default());
@@ -271,25 +187,13 @@ impl Node {
             link_counters.insert(name.clone(), counters);
         }
         let reporter = match &config.control {
-            Some(socket) => {
-                let attach = || {
-                    for input in &inputs {
-                        if let Feed::Shm { sub, .. } = &input.feed {
-                            if let Err(e) = sub.connect() {
-                                tracing::warn!("input `{}`: {e}", input.name);
-                            }
-                        }
-                    }
-                };
-                control::join(
-                    socket,
-                    &config.node_id,
-                    out_counters,
-                    in_counters,
-                    closed_flags,
-                    &attach,
-                )?
-            }
+            Some(socket) => join_launcher(
+                socket,
+                &config.node_id,
+                &inputs,
+                (out_counters, in_counters),
+                closed_flags,
+            )?,
             None => None,
         };
         for out in outputs.values_mut() {
