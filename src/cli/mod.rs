@@ -244,6 +244,13 @@ pub enum Command {
         #[command(subcommand)]
         which: McapCommand,
     },
+    /// Export a recording for other tools: `paper` (the paper pipeline's marked frames and
+    /// gaze coordinates CSV).
+    Export {
+        /// What to export.
+        #[command(subcommand)]
+        which: ExportCommand,
+    },
     /// Measure: `transport` (node-to-node latency), `heatmap` (attention maps), `sim` (simulator
     /// FPS), `logger` (recording MB/s and drops), `projector` (gaze projection accuracy, FPS).
     Bench {
@@ -272,6 +279,32 @@ pub enum McapCommand {
         input: std::path::PathBuf,
         /// Where to write the repaired one.
         output: std::path::PathBuf,
+    },
+}
+
+/// Exports.
+#[derive(Debug, Subcommand)]
+pub enum ExportCommand {
+    /// The paper pipeline's own outputs: `OUT/marked_frames/NNNNNN.png` (car frames with the
+    /// gaze marked) and `OUT/transformed_coords.csv` (gaze in car pixels; columns in
+    /// docs/recording.md).
+    Paper {
+        /// The recording (a simulated drive, a logged graph).
+        recording: std::path::PathBuf,
+        /// The output folder.
+        out: std::path::PathBuf,
+        /// Car frames' topic (default: the one ending in /frame).
+        #[arg(long)]
+        frames: Option<String>,
+        /// Gaze topic in car pixels (default: */points, else */gaze_truth).
+        #[arg(long)]
+        points: Option<String>,
+        /// Write every N-th marked frame (0 = none, only the CSV).
+        #[arg(long, default_value_t = 1)]
+        every: u64,
+        /// Radius of a mark in pixels.
+        #[arg(long, default_value_t = 5)]
+        radius: i32,
     },
 }
 

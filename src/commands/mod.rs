@@ -4,6 +4,7 @@
 mod detector;
 #[cfg(feature = "learn")]
 mod experiment;
+mod export;
 mod gaze;
 pub(crate) mod graph_file;
 mod inspect;
@@ -20,7 +21,7 @@ mod run_report;
 #[cfg(feature = "learn")]
 mod train_attention;
 
-use crate::cli::{BenchCommand, Cli, Command, GazeCommand, McapCommand, SimCommand};
+use crate::cli::{BenchCommand, Cli, Command, ExportCommand, GazeCommand, McapCommand, SimCommand};
 #[cfg(feature = "learn")]
 use crate::cli::{EvalCommand, ExperimentCommand, TrainCommand};
 use anyhow::Result;
@@ -55,6 +56,23 @@ pub fn dispatch(cli: Cli) -> Result<i32> {
             speed,
             topics,
         } => replay::replay_node(&recording, speed, &topics),
+        Command::Export { which } => match which {
+            ExportCommand::Paper {
+                recording,
+                out,
+                frames,
+                points,
+                every,
+                radius,
+            } => export::paper(&export::PaperArgs {
+                rec: &recording,
+                out: &out,
+                frames: frames.as_deref(),
+                points: points.as_deref(),
+                every,
+                radius: radius.clamp(1, 100),
+            }),
+        },
         Command::Mcap { which } => match which {
             McapCommand::Info { file, json } => mcap::info(&file, json),
             McapCommand::Recover { input, output } => mcap::recover(&input, &output),
