@@ -10,7 +10,7 @@ use super::data::{load_sets, Sets};
 use super::report::{table, EpochRow, Report, Setup};
 use crate::cli::TrainDetectorArgs;
 use anyhow::{bail, Context, Result};
-use gazeflow_detect::augment::AugmentParams;
+use gazeflow_detect::augment::{AugmentParams, Sample};
 use gazeflow_detect::checkpoint;
 use gazeflow_detect::train::{learning_rate, TrainParams, Trainer};
 use gazeflow_detect::{Detector, DetectorConfig};
@@ -102,18 +102,15 @@ fn start(
     })
 }
 
-/// Runs the command; exit code 0 when the run finished.
-pub fn main(args: &TrainDetectorArgs) -> Result<i32> {
-    let channel: AttentionChannel = args.attention.parse().map_err(anyhow::Error::msg)?;
-    let run = run_params(args)?;
-    let device = gazeflow_nn::backend::device(&args.backend)?;
-    let Start {
-        mut trainer,
-        cfg,
-        mut progress,
-        mut report,
-    } = start(args, channel, &run, &device)?;
-    let sets = load_sets(args, channel, cfg.input, &device)?;
+/// Logs what is about to be trained and puts it into the report's setup.
+fn describe(
+    args: &TrainDetectorArgs,
+    channel: AttentionChannel,
+    run: &RunParams,
+    cfg: &DetectorConfig,
+    sets: Sets,
+    parameters: usize,
+) -> (Vec<Sample>, Vec<Sample>, Setup) {
     let Sets {
         train,
         val,
@@ -121,7 +118,6 @@ pub fn main(args: &TrainDetectorArgs) -> Result<i32> {
         train_stats,
         val_stats,
     } = sets;
-    let parameters = trainer.model().trainable_params();
     tracing::info!(
         "{} training samples ({} objects), {} held out; {} {} ({} parameters, {}x{}, {} channels, attention {}), Mosaic {}, on {}",
         train.len(),
@@ -137,7 +133,7 @@ pub fn main(args: &TrainDetectorArgs) -> Result<i32> {
         if run.augment.mosaic { "on" } else { "off" },
         args.backend
     );
-    report.setup = Setup {
+    let setup = Setup {
         preset: args.preset.clone(),
         attention: channel.name().into(),
         attention_model: predictor_hash.map(|h| (args.attention_model.display().to_string(), h)),
@@ -152,33 +148,52 @@ pub fn main(args: &TrainDetectorArgs) -> Result<i32> {
         train: train_stats,
         val: val_stats,
     };
-    let spe = steps_per_epoch(train.len(), run.batch);
-    let b = crate::commands::run_report::epoch_bar((spe * run.epochs) as u64, progress.step as u64);
-    let started = std::time::Instant::now();
-    let mut plain = started;
-    while progress.epochs_done < run.epochs {
+    (train, val, setup)
+}
+
+/// One epoch: train (progress on the bar, or a line every 30 s without a terminal), score the
+/// averaged weights on the held-out set, print the line, save.
+struct EpochRun<'a> {
+    args: &'a TrainDetectorArgs,
+    cfg: &'a DetectorConfig,
+    run: &'a RunParams,
+    device: &'a gazeflow_nn::Device,
+    train: &'a [Sample],
+    val: &'a [Sample],
+    bar: indicatif::ProgressBar,
+}
+
+impl EpochRun<'_> {
+    fn epoch(
+        &self,
+        trainer: &mut Trainer,
+        progress: &mut Progress,
+        report: &mut Report,
+        plain: &mut std::time::Instant,
+    ) -> Result<()> {
+        let (run, b) = (self.run, &self.bar);
         let epoch_start = std::time::Instant::now();
         b.set_prefix(format!("{}/{}", progress.epochs_done + 1, run.epochs));
         let mut smooth = None::<f64>;
         let loss = train_epoch(
-            &mut trainer,
-            &train,
-            &cfg,
-            &run,
-            &device,
-            &mut progress,
+            trainer,
+            self.train,
+            self.cfg,
+            run,
+            self.device,
+            progress,
             |step, total, l| {
                 let s = smooth.map_or(l, |s| 0.9 * s + 0.1 * l);
                 smooth = Some(s);
                 b.set_position(step as u64);
                 b.set_message(format!("{s:.4}"));
                 if b.is_hidden() && plain.elapsed().as_secs() >= 30 {
-                    plain = std::time::Instant::now();
+                    *plain = std::time::Instant::now();
                     tracing::info!("step {step}/{total}  loss {s:.4}");
                 }
             },
         );
-        let val_map = score(trainer.ema(), &cfg, &val, run.batch, &device)?;
+        let spe = steps_per_epoch(self.train.len(), run.batch);
         let row = EpochRow {
             epoch: progress.epochs_done,
             loss,
@@ -188,8 +203,8 @@ pub fn main(args: &TrainDetectorArgs) -> Result<i32> {
                 spe,
                 run.epochs,
             ),
-            samples_per_s: train.len() as f64 / epoch_start.elapsed().as_secs_f64().max(1e-9),
-            val: val_map,
+            samples_per_s: self.train.len() as f64 / epoch_start.elapsed().as_secs_f64().max(1e-9),
+            val: score(trainer.ema(), self.cfg, self.val, run.batch, self.device)?,
         };
         b.suspend(|| {
             println!(
@@ -199,17 +214,20 @@ pub fn main(args: &TrainDetectorArgs) -> Result<i32> {
             )
         });
         save_epoch(
-            &trainer,
-            &cfg,
-            &RunFiles(&args.out),
-            progress,
+            trainer,
+            self.cfg,
+            &RunFiles(&self.args.out),
+            *progress,
             row,
-            &mut report,
+            report,
         )?;
         report.train_secs += epoch_start.elapsed().as_secs_f64();
-        report.save(&args.out)?;
+        report.save(&self.args.out)
     }
-    b.finish_and_clear();
+}
+
+/// The closing lines: the best epoch's table and where everything is.
+fn summary(args: &TrainDetectorArgs, report: &Report) {
     if let Some(best) = report.best() {
         println!(
             "held out, best epoch {} (best.bpk):\n{}",
@@ -224,6 +242,42 @@ pub fn main(args: &TrainDetectorArgs) -> Result<i32> {
         args.out.join("report.json").display(),
         args.out.join("curves.png").display()
     );
+}
+
+/// Runs the command; exit code 0 when the run finished.
+pub fn main(args: &TrainDetectorArgs) -> Result<i32> {
+    let channel: AttentionChannel = args.attention.parse().map_err(anyhow::Error::msg)?;
+    let run = run_params(args)?;
+    let device = gazeflow_nn::backend::device(&args.backend)?;
+    let Start {
+        mut trainer,
+        cfg,
+        mut progress,
+        mut report,
+    } = start(args, channel, &run, &device)?;
+    let sets = load_sets(args, channel, cfg.input, &device)?;
+    let parameters = trainer.model().trainable_params();
+    let (train, val, setup) = describe(args, channel, &run, &cfg, sets, parameters);
+    report.setup = setup;
+    let spe = steps_per_epoch(train.len(), run.batch);
+    let epochs = EpochRun {
+        args,
+        cfg: &cfg,
+        run: &run,
+        device: &device,
+        train: &train,
+        val: &val,
+        bar: crate::commands::run_report::epoch_bar(
+            (spe * run.epochs) as u64,
+            progress.step as u64,
+        ),
+    };
+    let mut plain = std::time::Instant::now();
+    while progress.epochs_done < run.epochs {
+        epochs.epoch(&mut trainer, &mut progress, &mut report, &mut plain)?;
+    }
+    epochs.bar.finish_and_clear();
+    summary(args, &report);
     Ok(0)
 }
 
