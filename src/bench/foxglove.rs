@@ -6,7 +6,7 @@
 
 use crate::cli::GraphArgs;
 use crate::graph_load::load_checked;
-use crate::launcher::{self, build::default_profile, rundir, server, state, RunOptions};
+use crate::launcher::{self, rundir, server, state, RunOptions};
 use anyhow::{bail, Context, Result};
 use serde::Serialize;
 use std::path::{Path, PathBuf};
@@ -108,17 +108,10 @@ fn case(dir: &Path, script: &Path, look: (usize, &str, u32), secs: u32) -> Resul
         sets: Vec::new(),
     };
     let (graph, manifests) = load_checked(&args).context("the benchmark graph does not check")?;
-    let opts = RunOptions {
-        duration: Some(Duration::from_secs(u64::from(secs) + 8)),
-        grace: Duration::from_secs(5),
-        no_build: false,
-        profile: default_profile().into(),
-        echo: false,
-        workdir: dir.to_owned(),
-        skip: Vec::new(),
-        machine: None,
-        remote_wait: 0.0,
-    };
+    let opts = RunOptions::quiet(
+        dir.to_owned(),
+        Some(Duration::from_secs(u64::from(secs) + 8)),
+    );
     let launcher = std::thread::spawn(move || launcher::run(&graph, &manifests, &opts));
     let mut pid = None;
     for _ in 0..600 {

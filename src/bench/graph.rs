@@ -8,7 +8,7 @@
 use crate::cli::GraphArgs;
 use crate::commands::mcap::scan;
 use crate::graph_load::load_checked;
-use crate::launcher::{self, build::default_profile, RunOptions};
+use crate::launcher::{self, RunOptions};
 use anyhow::{Context, Result};
 use serde::Serialize;
 use std::path::Path;
@@ -59,17 +59,10 @@ pub fn main(json: bool, file: &Path, secs: u32, policy: bool) -> Result<i32> {
     let (graph, manifests) = load_checked(&args).context(
         "the graph with the benchmark's overlay does not check (it needs nodes `camera` and `log`)",
     )?;
-    let opts = RunOptions {
-        duration: Some(Duration::from_secs(u64::from(secs) + 60)),
-        grace: Duration::from_secs(5),
-        no_build: false,
-        profile: default_profile().into(),
-        echo: false,
-        workdir: std::env::current_dir()?,
-        skip: Vec::new(),
-        machine: None,
-        remote_wait: 0.0,
-    };
+    let opts = RunOptions::quiet(
+        std::env::current_dir()?,
+        Some(Duration::from_secs(u64::from(secs) + 60)),
+    );
     launcher::run(&graph, &manifests, &opts)?;
     let mut info = scan(&rec).with_context(|| format!("the run's recording {}", rec.display()))?;
     let frames = info

@@ -4,7 +4,7 @@
 
 use crate::cli::{GraphArgs, SimRecordArgs};
 use crate::graph_load::load_checked;
-use crate::launcher::{self, build::default_profile, RunOptions};
+use crate::launcher::{self, RunOptions};
 use anyhow::{Context, Result};
 use gazeflow_heatmap::{Aggregator, HeatmapParams};
 use gazeflow_msg::{
@@ -15,7 +15,7 @@ use gazeflow_record::{Compression, RecordOptions, Recorder, Recording};
 use gazeflow_sim::{Due, Sim, SimConfig};
 use serde::Serialize;
 use std::path::Path;
-use std::time::{Duration, Instant};
+use std::time::Instant;
 
 #[derive(Serialize)]
 struct Case {
@@ -215,17 +215,7 @@ fn graph_case(
         sets: Vec::new(),
     };
     let (graph, manifests) = load_checked(&args).context("the benchmark graph does not check")?;
-    let opts = RunOptions {
-        duration: None,
-        grace: Duration::from_secs(5),
-        no_build: false,
-        profile: default_profile().into(),
-        echo: false,
-        workdir: dir.to_owned(),
-        skip: Vec::new(),
-        machine: None,
-        remote_wait: 0.0,
-    };
+    let opts = RunOptions::quiet(dir.to_owned(), None);
     launcher::run(&graph, &manifests, &opts)?;
     let rec = Recording::open(&file)?;
     let mut received = 0u64;

@@ -41,6 +41,24 @@ pub struct RunOptions {
     pub remote_wait: f64,
 }
 
+impl RunOptions {
+    /// What a benchmark runs its graph with: every node on this machine, built in the default
+    /// profile, quiet, logs under `workdir`, stopped after `duration` if it has not ended.
+    pub fn quiet(workdir: PathBuf, duration: Option<Duration>) -> Self {
+        Self {
+            duration,
+            grace: Duration::from_secs(5),
+            no_build: false,
+            profile: build::default_profile().into(),
+            echo: false,
+            workdir,
+            skip: Vec::new(),
+            machine: None,
+            remote_wait: 0.0,
+        }
+    }
+}
+
 /// Everything needed to (re)start one node.
 pub(crate) fn node_command(
     graph: &Graph,
