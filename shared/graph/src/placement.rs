@@ -176,64 +176,21 @@ pub fn plan_machine(
     machine: &str,
     start_wait_s: f64,
 ) -> Result<MachinePlan, PlanError> {
-    if !graph.machines.contains_key(machine) {
-        let names: Vec<&str> = graph.machines.keys().map(String::as_str).collect();
-        return Err(if names.is_empty() {
-            PlanError::NoMachines(machine.to_string())
-        } else {
-            PlanError::UnknownMachine {
-                machine: machine.to_string(),
-                known: names.join(", "),
-            }
-        });
-    }
+    known_machine(graph, machine)?;
     let mut local = graph.clone();
     local.name = instance_name(&graph.name, machine);
     local
         .nodes
         .retain(|n| machine_of(graph, n) == Some(machine));
     let edges = crossing_edges(graph);
-    let mut bridge = NodeSpec {
-        id: bridge_id(machine),
-        path: BRIDGE_PATH.into(),
-        args: Vec::new(),
-        env: BTreeMap::new(),
-        params: serde_json::Map::new(),
-        inputs: BTreeMap::new(),
-        outputs: Vec::new(),
-        restart: RestartPolicy {
-            mode: RestartMode::Always,
-            max_restarts: 1000,
-            backoff_ms: 200,
-            max_backoff_ms: 2000,
-        },
-        machine: Some(machine.to_string()),
-        cpus: Vec::new(),
-        locs: Default::default(),
-    };
+    let mut bridge = bridge_node(machine);
     let mut egress = Vec::new();
     let mut ingress = Vec::new();
     let mut peers: BTreeMap<String, Vec<String>> = BTreeMap::new();
     for e in &edges {
         if e.from == machine {
             let input = format!("{}.{}", e.port(), e.codec.name());
-            let (queue_size, policy) = match e.reliability {
-                Reliability::Reliable => (e.queue_size.max(2), QueuePolicy::Block),
-                Reliability::Latest => (2, QueuePolicy::DropOldest),
-            };
-            bridge.inputs.insert(
-                input.clone(),
-                InputSpec {
-                    source: Source::Node {
-                        node: e.node.clone(),
-                        output: e.output.clone(),
-                    },
-                    queue_size,
-                    queue_set: true,
-                    policy,
-                    remote: Default::default(),
-                },
-            );
+            bridge.inputs.insert(input.clone(), egress_input(e));
             let mut to: Vec<String> = e.readers.iter().map(|r| r.0.clone()).collect();
             to.sort();
             to.dedup();
@@ -290,6 +247,63 @@ pub fn plan_machine(
         local,
         bridge: Some(params),
     })
+}
+
+/// `machine` is one of the graph's, or the error names those it has.
+fn known_machine(graph: &Graph, machine: &str) -> Result<(), PlanError> {
+    if graph.machines.contains_key(machine) {
+        return Ok(());
+    }
+    let names: Vec<&str> = graph.machines.keys().map(String::as_str).collect();
+    Err(if names.is_empty() {
+        PlanError::NoMachines(machine.to_string())
+    } else {
+        PlanError::UnknownMachine {
+            machine: machine.to_string(),
+            known: names.join(", "),
+        }
+    })
+}
+
+/// The bridge node of `machine`, without ports yet: always restarted, quickly.
+fn bridge_node(machine: &str) -> NodeSpec {
+    NodeSpec {
+        id: bridge_id(machine),
+        path: BRIDGE_PATH.into(),
+        args: Vec::new(),
+        env: BTreeMap::new(),
+        params: serde_json::Map::new(),
+        inputs: BTreeMap::new(),
+        outputs: Vec::new(),
+        restart: RestartPolicy {
+            mode: RestartMode::Always,
+            max_restarts: 1000,
+            backoff_ms: 200,
+            max_backoff_ms: 2000,
+        },
+        machine: Some(machine.to_string()),
+        cpus: Vec::new(),
+        locs: Default::default(),
+    }
+}
+
+/// The bridge's input reading an edge that leaves: reliable edges keep their queue and block,
+/// latest ones hold two and drop the oldest.
+fn egress_input(e: &CrossingEdge) -> InputSpec {
+    let (queue_size, policy) = match e.reliability {
+        Reliability::Reliable => (e.queue_size.max(2), QueuePolicy::Block),
+        Reliability::Latest => (2, QueuePolicy::DropOldest),
+    };
+    InputSpec {
+        source: Source::Node {
+            node: e.node.clone(),
+            output: e.output.clone(),
+        },
+        queue_size,
+        queue_set: true,
+        policy,
+        remote: Default::default(),
+    }
 }
 
 /// The endpoints `machine` dials that reach `peer`: those whose port matches one `peer`
