@@ -84,6 +84,75 @@ pub(crate) struct Supervisor<'a> {
     control_dir: PathBuf,
 }
 
+/// The launcher's control folder, its socket (a stale one replaced) and the pid file.
+fn open_control(graph: &str) -> Result<(PathBuf, PathBuf, UnixListener)> {
+    let control_dir = rundir::control_dir(graph);
+    std::fs::create_dir_all(&control_dir)
+        .with_context(|| format!("cannot create {}", control_dir.display()))?;
+    let socket = rundir::control_socket(graph);
+    let _ = std::fs::remove_file(&socket);
+    let listener = UnixListener::bind(&socket)
+        .with_context(|| format!("cannot listen on {}", socket.display()))?;
+    std::fs::write(
+        control_dir.join("launcher.pid"),
+        std::process::id().to_string(),
+    )?;
+    Ok((control_dir, socket, listener))
+}
+
+/// One node's process record (not started yet) and its first line in the graph's view.
+fn node_proc(
+    graph: &Graph,
+    node: &gazeflow_graph::spec::NodeSpec,
+    config: &gazeflow_graph::runtime::NodeConfig,
+    workspace: Option<&std::path::Path>,
+    opts: &RunOptions,
+    log_dir: &std::path::Path,
+) -> Result<(Proc, NodeView)> {
+    let (program, args, _) = node_command(graph, workspace, &opts.profile, &node.path, &node.args);
+    let mut env = node.env.clone();
+    env.insert(CONFIG_ENV.into(), serde_json::to_string(config)?);
+    env.insert("GAZEFLOW_NODE_ID".into(), node.id.clone());
+    let log = log_dir.join(format!("{}.log", node.id));
+    let _ = std::fs::remove_file(&log);
+    let view = NodeView {
+        id: node.id.clone(),
+        pid: None,
+        status: NodeStatus::Starting,
+        restarts: 0,
+        last_exit: None,
+        outputs: BTreeMap::new(),
+        inputs: BTreeMap::new(),
+        log: log.display().to_string(),
+        note: None,
+    };
+    let cmd = NodeCommand {
+        cpus: node.cpus.clone(),
+        id: node.id.clone(),
+        program,
+        args,
+        env,
+        log,
+        // A bridge's few lines (waiting for, lost, back) are the launcher's news.
+        echo: opts.echo || is_bridge(&node.id),
+    };
+    let proc = Proc {
+        cmd,
+        child: None,
+        status: NodeStatus::Starting,
+        restarts: 0,
+        restart_at: None,
+        last_exit: None,
+        writer: None,
+        connected: false,
+        replace_requested: false,
+        policy: node.restart,
+        args: node.args.clone(),
+        bridge: is_bridge(&node.id),
+    };
+    Ok((proc, view))
+}
+
 impl<'a> Supervisor<'a> {
     pub(crate) fn start(
         graph: &'a Graph,
@@ -93,17 +162,7 @@ impl<'a> Supervisor<'a> {
         remote: Option<(&gazeflow_graph::placement::MachinePlan, &Graph)>,
     ) -> Result<Self> {
         install_signals();
-        let control_dir = rundir::control_dir(&graph.name);
-        std::fs::create_dir_all(&control_dir)
-            .with_context(|| format!("cannot create {}", control_dir.display()))?;
-        let socket = rundir::control_socket(&graph.name);
-        let _ = std::fs::remove_file(&socket);
-        let listener = UnixListener::bind(&socket)
-            .with_context(|| format!("cannot listen on {}", socket.display()))?;
-        std::fs::write(
-            control_dir.join("launcher.pid"),
-            std::process::id().to_string(),
-        )?;
+        let (control_dir, socket, listener) = open_control(&graph.name)?;
         let log_dir = rundir::log_dir(&opts.workdir, &graph.name);
         spawn::ensure_dir(&log_dir)
             .with_context(|| format!("cannot create log folder {}", log_dir.display()))?;
@@ -114,59 +173,13 @@ impl<'a> Supervisor<'a> {
         let mut procs = BTreeMap::new();
         let mut views = Vec::new();
         for node in &graph.nodes {
-            let (program, args, _) = node_command(
-                graph,
-                workspace.as_deref(),
-                &opts.profile,
-                &node.path,
-                &node.args,
-            );
             let config = configs
                 .get(&node.id)
                 .context("internal: node without plan")?;
-            let mut env = node.env.clone();
-            env.insert(CONFIG_ENV.into(), serde_json::to_string(config)?);
-            env.insert("GAZEFLOW_NODE_ID".into(), node.id.clone());
-            let log = log_dir.join(format!("{}.log", node.id));
-            let _ = std::fs::remove_file(&log);
-            views.push(NodeView {
-                id: node.id.clone(),
-                pid: None,
-                status: NodeStatus::Starting,
-                restarts: 0,
-                last_exit: None,
-                outputs: BTreeMap::new(),
-                inputs: BTreeMap::new(),
-                log: log.display().to_string(),
-                note: None,
-            });
-            let cmd = NodeCommand {
-                cpus: node.cpus.clone(),
-                id: node.id.clone(),
-                program,
-                args,
-                env,
-                log,
-                // A bridge's few lines (waiting for, lost, back) are the launcher's news.
-                echo: opts.echo || is_bridge(&node.id),
-            };
-            procs.insert(
-                node.id.clone(),
-                Proc {
-                    cmd,
-                    child: None,
-                    status: NodeStatus::Starting,
-                    restarts: 0,
-                    restart_at: None,
-                    last_exit: None,
-                    writer: None,
-                    connected: false,
-                    replace_requested: false,
-                    policy: node.restart,
-                    args: node.args.clone(),
-                    bridge: is_bridge(&node.id),
-                },
-            );
+            let (proc, view) =
+                node_proc(graph, node, config, workspace.as_deref(), opts, &log_dir)?;
+            views.push(view);
+            procs.insert(node.id.clone(), proc);
         }
         let view = Arc::new(Mutex::new(GraphView {
             graph: graph.name.clone(),
