@@ -5,7 +5,7 @@
 use crate::convert::MAX_GRAPH_NAME;
 use crate::diag::Diagnostic;
 use crate::manifest::Manifests;
-use crate::placement::{crossing_edges, instance_name, machine_of};
+use crate::placement::{crossing_edges, instance_name, machine_of, CrossingEdge};
 use crate::remote::Codec;
 use crate::spec::{Graph, Source};
 
@@ -14,6 +14,15 @@ pub fn check(graph: &Graph, manifests: &Manifests, diags: &mut Vec<Diagnostic>) 
     if graph.machines.is_empty() {
         return;
     }
+    instance_names(graph, diags);
+    codecs_fit(graph, manifests, diags);
+    let edges = crossing_edges(graph);
+    one_codec_per_machine(graph, &edges, diags);
+    machines_dial(graph, &edges, diags);
+}
+
+/// Every machine's shared-memory name (`<graph>_<machine>`) fits.
+fn instance_names(graph: &Graph, diags: &mut Vec<Diagnostic>) {
     for name in graph.machines.keys() {
         let inst = instance_name(&graph.name, name);
         if inst.len() > MAX_GRAPH_NAME {
@@ -24,6 +33,10 @@ pub fn check(graph: &Graph, manifests: &Manifests, diags: &mut Vec<Diagnostic>) 
             );
         }
     }
+}
+
+/// An image codec on an edge that crosses machines carries images.
+fn codecs_fit(graph: &Graph, manifests: &Manifests, diags: &mut Vec<Diagnostic>) {
     for reader in &graph.nodes {
         let to = machine_of(graph, reader);
         for (input, spec) in &reader.inputs {
@@ -69,7 +82,10 @@ pub fn check(graph: &Graph, manifests: &Manifests, diags: &mut Vec<Diagnostic>) 
             }
         }
     }
-    let edges = crossing_edges(graph);
+}
+
+/// One stream per output crosses to a machine: its readers there share a codec.
+fn one_codec_per_machine(graph: &Graph, edges: &[CrossingEdge], diags: &mut Vec<Diagnostic>) {
     for (i, a) in edges.iter().enumerate() {
         for b in &edges[i + 1..] {
             if a.node != b.node || a.output != b.output {
@@ -89,8 +105,12 @@ pub fn check(graph: &Graph, manifests: &Manifests, diags: &mut Vec<Diagnostic>) 
             }
         }
     }
+}
+
+/// Two machines that share edges can reach each other: one listens, the other connects.
+fn machines_dial(graph: &Graph, edges: &[CrossingEdge], diags: &mut Vec<Diagnostic>) {
     let mut pairs: Vec<(String, String)> = Vec::new();
-    for e in &edges {
+    for e in edges {
         for (m, _, _) in &e.readers {
             let pair = if e.from < *m {
                 (e.from.clone(), m.clone())
