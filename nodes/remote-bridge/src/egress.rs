@@ -9,6 +9,7 @@
 //! (8) packed messages for their sender thread and then hold the main thread, so back-pressure
 //! reaches the bridge's input queue and, through a `block` policy, the producer.
 
+use crate::links::Peers;
 use anyhow::{anyhow, Result};
 use gazeflow_graph::remote::{EgressEdge, Reliability};
 use gazeflow_remote::codec;
@@ -142,8 +143,10 @@ impl Egress {
     /// Sends what is queued (for at most `limit`), then stops the sender thread. An end sent
     /// is repeated until every receiving bridge took it (it then drops its subscriber, so the
     /// publisher stops matching), so a last message lost while the session closes cannot
-    /// leave the readers elsewhere waiting forever.
-    pub fn flush(&mut self, limit: Duration) {
+    /// leave the readers elsewhere waiting forever. Unmatched while a reader's machine is
+    /// unlinked (a link that dropped and is coming back, or zenoh closing a congested
+    /// transport) is not taken for done: the end waits up to another `limit` for it.
+    pub fn flush(&mut self, limit: Duration, peers: &Peers) {
         let deadline = Instant::now() + limit;
         let (lock, cv) = &*self.mailbox;
         while Instant::now() < deadline {
@@ -160,24 +163,43 @@ impl Egress {
         if let Some(t) = self.sender.take() {
             let _ = t.join();
         }
-        if !self.ended {
-            return;
+        if self.ended {
+            self.repeat_end(Instant::now().max(deadline) + limit, peers);
         }
+    }
+
+    /// Repeats the end until the readers took it (unmatched with their machines linked, three
+    /// looks in a row: a re-linked machine's subscriber may match a moment after its token is
+    /// back) or `deadline` passes.
+    fn repeat_end(&self, deadline: Instant, peers: &Peers) {
         let end = Attachment {
             codec: 0,
             end: true,
             link_seq: self.link_seq,
         };
-        while Instant::now() < deadline && self.matched() {
+        let readers_linked = || {
+            peers.lock().is_ok_and(|p| {
+                self.edge
+                    .to
+                    .iter()
+                    .all(|m| p.get(m).is_some_and(|peer| peer.up))
+            })
+        };
+        let mut taken = 0;
+        while Instant::now() < deadline && taken < 3 {
             std::thread::sleep(Duration::from_millis(100));
-            if !self.matched() {
-                break;
+            if self.matched() {
+                taken = 0;
+                let _ = self
+                    .publisher
+                    .put(ZBytes::from(Vec::new()))
+                    .attachment(ZBytes::from(end.to_bytes().to_vec()))
+                    .wait();
+            } else if readers_linked() {
+                taken += 1;
+            } else {
+                taken = 0;
             }
-            let _ = self
-                .publisher
-                .put(ZBytes::from(Vec::new()))
-                .attachment(ZBytes::from(end.to_bytes().to_vec()))
-                .wait();
         }
     }
 }

@@ -103,7 +103,7 @@ fn main() -> Result<()> {
         out.end();
     }
     for out in &mut outgoing {
-        out.flush(Duration::from_secs(2));
+        out.flush(Duration::from_secs(2), &peers);
     }
     drop(incoming);
     drop(node);
