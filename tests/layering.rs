@@ -235,6 +235,17 @@ fn models_share_only_the_model_plumbing() {
 }
 
 #[test]
+fn video_and_ros_decoding_depend_on_no_workspace_crate() {
+    for krate in ["gazeflow-video", "gazeflow-ros1"] {
+        assert_eq!(workspace_deps(krate), set(&[]), "{krate}");
+        assert!(!closure(krate).contains("iceoryx2"), "{krate}");
+    }
+    // One H.264 decoder: the camera source and the importer share it.
+    assert_eq!(direct_users("openh264"), set(&["gazeflow-video"]));
+    assert_eq!(direct_users("rosbag"), set(&["gazeflow-ros1"]));
+}
+
+#[test]
 fn projection_and_metrics_depend_on_no_workspace_crate() {
     for krate in ["gazeflow-projector", "gazeflow-saliency"] {
         assert_eq!(workspace_deps(krate), set(&[]), "{krate}");

@@ -2,11 +2,13 @@
 
 #[cfg(feature = "learn")]
 mod detector;
+mod import;
 #[cfg(feature = "learn")]
 mod policy;
 use clap::{Args, Parser, Subcommand, ValueEnum};
 #[cfg(feature = "learn")]
 pub use detector::{EvalDetectorArgs, ExperimentBrightnessArgs, TrainDetectorArgs};
+pub use import::{ImportCommand, ImportRunArgs};
 #[cfg(feature = "learn")]
 pub use policy::{EvalPolicyArgs, ExperimentBudgetArgs, TrainPolicyArgs};
 use std::path::PathBuf;
@@ -243,6 +245,13 @@ pub enum Command {
         /// What to do.
         #[command(subcommand)]
         which: McapCommand,
+    },
+    /// Import recordings made elsewhere: `run` (a run folder in the paper's layout: videos, VPS 19
+    /// gaze, a ROS 1 bag).
+    Import {
+        /// What to import.
+        #[command(subcommand)]
+        which: ImportCommand,
     },
     /// Export a recording for other tools: `paper` (the paper pipeline's marked frames and
     /// gaze coordinates CSV).

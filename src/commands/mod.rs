@@ -7,6 +7,7 @@ mod experiment;
 mod export;
 mod gaze;
 pub(crate) mod graph_file;
+mod import;
 mod inspect;
 pub(crate) mod mcap;
 mod metrics;
@@ -21,7 +22,9 @@ mod run_report;
 #[cfg(feature = "learn")]
 mod train_attention;
 
-use crate::cli::{BenchCommand, Cli, Command, ExportCommand, GazeCommand, McapCommand, SimCommand};
+use crate::cli::{
+    BenchCommand, Cli, Command, ExportCommand, GazeCommand, ImportCommand, McapCommand, SimCommand,
+};
 #[cfg(feature = "learn")]
 use crate::cli::{EvalCommand, ExperimentCommand, TrainCommand};
 use anyhow::Result;
@@ -56,6 +59,9 @@ pub fn dispatch(cli: Cli) -> Result<i32> {
             speed,
             topics,
         } => replay::replay_node(&recording, speed, &topics),
+        Command::Import { which } => match which {
+            ImportCommand::Run(args) => import::run(&args),
+        },
         Command::Export { which } => match which {
             ExportCommand::Paper {
                 recording,

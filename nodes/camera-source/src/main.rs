@@ -2,7 +2,6 @@
 //! loaned shared-memory frames.
 
 mod closed_loop;
-mod demux;
 mod images;
 mod pacing;
 #[cfg(any(feature = "v4l2", test))]

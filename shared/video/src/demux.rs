@@ -4,7 +4,7 @@
 //! the decoder wants start codes and the parameter sets in band, so each keyframe gets them
 //! prepended.
 
-use anyhow::{anyhow, bail, Context, Result};
+use crate::VideoError;
 use std::fs::File;
 use std::io::BufReader;
 use std::path::Path;
@@ -33,7 +33,14 @@ pub trait Demuxer {
     /// The video track.
     fn info(&self) -> TrackInfo;
     /// The next packet, or None at the end.
-    fn next_packet(&mut self) -> Result<Option<Packet>>;
+    fn next_packet(&mut self) -> Result<Option<Packet>, VideoError>;
+}
+
+fn err(path: &str, what: impl std::fmt::Display) -> VideoError {
+    VideoError::File {
+        path: path.to_string(),
+        what: what.to_string(),
+    }
 }
 
 const START: [u8; 4] = [0, 0, 0, 1];
@@ -45,8 +52,8 @@ struct AvcConfig {
 }
 
 impl AvcConfig {
-    fn parse(c: &[u8]) -> Result<Self> {
-        let bad = || anyhow!("malformed avcC record ({} bytes)", c.len());
+    fn parse(c: &[u8]) -> Result<Self, String> {
+        let bad = || format!("malformed avcC record ({} bytes)", c.len());
         if c.len() < 7 {
             return Err(bad());
         }
@@ -84,7 +91,7 @@ impl AvcConfig {
     }
 
     /// Length-prefixed NAL units to Annex B.
-    fn to_annexb(&self, sample: &[u8], keyframe: bool) -> Result<Vec<u8>> {
+    fn to_annexb(&self, sample: &[u8], keyframe: bool) -> Result<Vec<u8>, String> {
         let mut out = Vec::with_capacity(sample.len() + self.parameter_sets.len() + 16);
         if keyframe {
             out.extend_from_slice(&self.parameter_sets);
@@ -93,14 +100,14 @@ impl AvcConfig {
         while at < sample.len() {
             let len_bytes = sample
                 .get(at..at + self.length_size)
-                .context("NAL length runs past the sample")?;
+                .ok_or("NAL length runs past the sample")?;
             let len = len_bytes
                 .iter()
                 .fold(0usize, |n, &b| (n << 8) | usize::from(b));
             at += self.length_size;
             let nal = sample
                 .get(at..at + len)
-                .context("NAL unit runs past the sample")?;
+                .ok_or("NAL unit runs past the sample")?;
             if !nal.is_empty() {
                 out.extend_from_slice(&START);
                 out.extend_from_slice(nal);
@@ -112,7 +119,7 @@ impl AvcConfig {
 }
 
 /// Opens `path` by its extension.
-pub fn open(path: &Path) -> Result<Box<dyn Demuxer>> {
+pub fn open(path: &Path) -> Result<Box<dyn Demuxer>, VideoError> {
     let ext = path
         .extension()
         .and_then(|e| e.to_str())
@@ -120,14 +127,15 @@ pub fn open(path: &Path) -> Result<Box<dyn Demuxer>> {
     match ext.as_deref() {
         Some("mp4" | "m4v" | "mov") => Ok(Box::new(Mp4::open(path)?)),
         Some("mkv" | "webm") => Ok(Box::new(Mkv::open(path)?)),
-        _ => bail!(
-            "{}: video files must be .mp4 or .mkv (H.264)",
-            path.display()
-        ),
+        _ => Err(err(
+            &path.display().to_string(),
+            "video files must be .mp4 or .mkv (H.264)",
+        )),
     }
 }
 
 struct Mp4 {
+    path: String,
     reader: mp4::Mp4Reader<BufReader<File>>,
     track: u32,
     next: u32,
@@ -138,16 +146,17 @@ struct Mp4 {
 }
 
 impl Mp4 {
-    fn open(path: &Path) -> Result<Self> {
-        let file = File::open(path).with_context(|| format!("cannot open {}", path.display()))?;
-        let size = file.metadata()?.len();
+    fn open(path: &Path) -> Result<Self, VideoError> {
+        let name = path.display().to_string();
+        let file = File::open(path).map_err(|e| err(&name, format!("cannot open: {e}")))?;
+        let size = file.metadata().map_err(|e| err(&name, e))?.len();
         let reader = mp4::Mp4Reader::read_header(BufReader::new(file), size)
-            .with_context(|| format!("{} is not a readable MP4 file", path.display()))?;
+            .map_err(|e| err(&name, format!("not a readable MP4 file: {e}")))?;
         let track = reader
             .tracks()
             .values()
             .find(|t| matches!(t.media_type(), Ok(mp4::MediaType::H264)))
-            .with_context(|| format!("{} has no H.264 video track", path.display()))?;
+            .ok_or_else(|| err(&name, "no H.264 video track"))?;
         let avc1 = track
             .trak
             .mdia
@@ -156,7 +165,7 @@ impl Mp4 {
             .stsd
             .avc1
             .as_ref()
-            .context("H.264 track without an avc1 sample entry")?;
+            .ok_or_else(|| err(&name, "H.264 track without an avc1 sample entry"))?;
         let sps: Vec<Vec<u8>> = avc1
             .avcc
             .sequence_parameter_sets
@@ -180,6 +189,7 @@ impl Mp4 {
             frames: Some(u64::from(track.sample_count())),
         };
         Ok(Self {
+            path: name,
             track: track.track_id(),
             count: track.sample_count(),
             timescale: u64::from(track.timescale().max(1)),
@@ -196,16 +206,20 @@ impl Demuxer for Mp4 {
         self.info
     }
 
-    fn next_packet(&mut self) -> Result<Option<Packet>> {
+    fn next_packet(&mut self) -> Result<Option<Packet>, VideoError> {
         while self.next <= self.count {
             let id = self.next;
             self.next += 1;
-            let Some(s) = self.reader.read_sample(self.track, id)? else {
+            let sample = self.reader.read_sample(self.track, id);
+            let Some(s) = sample.map_err(|e| err(&self.path, format!("sample {id}: {e}")))? else {
                 continue;
             };
             let pts = (s.start_time as i64 + i64::from(s.rendering_offset)).max(0) as u64;
             return Ok(Some(Packet {
-                annexb: self.avc.to_annexb(&s.bytes, s.is_sync || id == 1)?,
+                annexb: self
+                    .avc
+                    .to_annexb(&s.bytes, s.is_sync || id == 1)
+                    .map_err(|e| err(&self.path, format!("sample {id}: {e}")))?,
                 pts_ns: (u128::from(pts) * 1_000_000_000 / u128::from(self.timescale)) as u64,
             }));
         }
@@ -214,6 +228,7 @@ impl Demuxer for Mp4 {
 }
 
 struct Mkv {
+    path: String,
     file: matroska_demuxer::MatroskaFile<BufReader<File>>,
     track: u64,
     scale_ns: u64,
@@ -224,23 +239,28 @@ struct Mkv {
 }
 
 impl Mkv {
-    fn open(path: &Path) -> Result<Self> {
-        let file = File::open(path).with_context(|| format!("cannot open {}", path.display()))?;
+    fn open(path: &Path) -> Result<Self, VideoError> {
+        let name = path.display().to_string();
+        let file = File::open(path).map_err(|e| err(&name, format!("cannot open: {e}")))?;
         let file = matroska_demuxer::MatroskaFile::open(BufReader::new(file))
-            .map_err(|e| anyhow!("{} is not a readable Matroska file: {e}", path.display()))?;
+            .map_err(|e| err(&name, format!("not a readable Matroska file: {e}")))?;
         let entry = file
             .tracks()
             .iter()
             .find(|t| t.codec_id() == "V_MPEG4/ISO/AVC")
-            .with_context(|| format!("{} has no H.264 video track", path.display()))?;
-        let avc = AvcConfig::parse(entry.codec_private().context("H.264 track without avcC")?)?;
+            .ok_or_else(|| err(&name, "no H.264 video track"))?;
+        let private = entry
+            .codec_private()
+            .ok_or_else(|| err(&name, "H.264 track without avcC"))?;
+        let avc = AvcConfig::parse(private).map_err(|e| err(&name, e))?;
         let (width, height) = entry
             .video()
             .map(|v| (v.pixel_width().get() as u32, v.pixel_height().get() as u32))
-            .context("video track without dimensions")?;
+            .ok_or_else(|| err(&name, "video track without dimensions"))?;
         let track = entry.track_number().get();
         let scale_ns = file.info().timestamp_scale().get();
         Ok(Self {
+            path: name,
             file,
             track,
             scale_ns,
@@ -261,12 +281,12 @@ impl Demuxer for Mkv {
         self.info
     }
 
-    fn next_packet(&mut self) -> Result<Option<Packet>> {
+    fn next_packet(&mut self) -> Result<Option<Packet>, VideoError> {
         loop {
             let more = self
                 .file
                 .next_frame(&mut self.frame)
-                .map_err(|e| anyhow!("reading Matroska frame: {e}"))?;
+                .map_err(|e| err(&self.path, format!("reading a Matroska frame: {e}")))?;
             if !more {
                 return Ok(None);
             }
@@ -276,7 +296,10 @@ impl Demuxer for Mkv {
             let key = self.first || self.frame.is_keyframe.unwrap_or(false);
             self.first = false;
             return Ok(Some(Packet {
-                annexb: self.avc.to_annexb(&self.frame.data, key)?,
+                annexb: self
+                    .avc
+                    .to_annexb(&self.frame.data, key)
+                    .map_err(|e| err(&self.path, e))?,
                 pts_ns: self.frame.timestamp.saturating_mul(self.scale_ns),
             }));
         }
