@@ -231,6 +231,7 @@ fn errors_px(points: &[GazePoint], truth: &[GazePoint]) -> Vec<f64> {
 }
 
 #[test]
+#[ignore = "needs python3 with rosbags==0.11.9; run with --include-ignored (CI does)"]
 fn a_run_folder_imports_with_the_bags_commands_and_the_projected_gaze() {
     let dir = TestDir::new("import-run");
     let d = simulate(&dir);
@@ -312,6 +313,7 @@ fn a_run_folder_imports_with_the_bags_commands_and_the_projected_gaze() {
 }
 
 #[test]
+#[ignore = "needs python3 with rosbags==0.11.9; run with --include-ignored (CI does)"]
 fn bag_frames_a_damaged_chunk_and_bad_files_are_named_and_the_rest_imports() {
     let dir = TestDir::new("import-bad");
     let d = simulate(&dir);

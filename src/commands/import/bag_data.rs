@@ -5,7 +5,7 @@ use super::sources::stamp_or;
 use anyhow::{bail, Result};
 use gazeflow_msg::DriveCommand;
 use gazeflow_ros1::bag::{Bag, Connection, Damage};
-use gazeflow_ros1::msgs::{AckermannDrive, AckermannDriveStamped, CompressedImage, Image};
+use gazeflow_ros1::msgs::{AckermannDrive, AckermannDriveStamped, CompressedImage, Header, Image};
 
 /// Where F1TENTH stacks put the command that reaches the motor, most final first (the mux
 /// output, then its teleop and navigation inputs, then the usual stand-alone topics).
@@ -134,7 +134,7 @@ pub fn read(bag: &Bag, asked_command: Option<&str>) -> Result<BagFacts> {
                     None => facts.bad_commands += 1,
                 }
             } else if facts.camera_start.is_none() {
-                let stamp = super::sources::decode_image(&c.kind, bytes).map_or(0, |(s, _)| s);
+                let stamp = Header::decode_prefix(bytes).map_or(0, |h| h.stamp_ns);
                 facts.camera_start = Some((c.topic.clone(), stamp_or(stamp, t)));
             }
             true

@@ -77,7 +77,7 @@ fn run_yaml(dir: &Path) -> PathBuf {
 /// The sections that lie in the car frames, clipped; the others are noted.
 fn sections(run: &RunFile, yaml: &Path, frames: usize, notes: &mut Notes) -> Vec<Range<usize>> {
     if run.sections.is_empty() {
-        return vec![0..frames];
+        return std::iter::once(0..frames).collect();
     }
     let mut out = Vec::new();
     for (k, s) in run.sections.iter().enumerate() {

@@ -11,6 +11,7 @@ use gazeflow_gaze::vps19::Vps19Tsv;
 use gazeflow_gaze::GazeSource;
 use gazeflow_record::ImageCodec;
 use gazeflow_ros1::bag::Bag;
+use gazeflow_ros1::msgs::Header;
 use std::path::{Path, PathBuf};
 
 fn exists(p: &Path, what: &str) -> Result<()> {
@@ -30,8 +31,8 @@ fn car_times(car: &CarSource) -> Result<Vec<u64>> {
             let mut times = Vec::new();
             bag.read(
                 |c| &c.topic == topic,
-                |c, t, bytes| {
-                    let stamp = sources::decode_image(&c.kind, bytes).map_or(0, |(s, _)| s);
+                |_, t, bytes| {
+                    let stamp = Header::decode_prefix(bytes).map_or(0, |h| h.stamp_ns);
                     times.push(sources::stamp_or(stamp, t));
                     true
                 },
@@ -152,6 +153,56 @@ fn scene_sync(
     Some((scene, gaze_shift - times[0] as i64, gaze_shift))
 }
 
+/// What the bag gave, and what it did not, for the summary.
+fn note_bag(b: &Bag, facts: &bag_data::BagFacts, notes: &mut Notes) {
+    for d in &facts.damage {
+        let (path, at, what) = (b.path().display(), d.offset, &d.what);
+        notes.add(format!(
+            "{path}: chunk at byte {at}: {what} (its messages skipped)"
+        ));
+    }
+    match &facts.command_topic {
+        None => notes.add(format!(
+            "{}: no Ackermann command topic: no labels",
+            b.path().display()
+        )),
+        Some(t) if facts.commands.is_empty() => notes.add(format!("{t}: no readable commands")),
+        Some(t) => tracing::info!("{} commands from {t}", facts.commands.len()),
+    }
+    if facts.bad_commands > 0 {
+        notes.add(format!(
+            "{} command messages did not decode",
+            facts.bad_commands
+        ));
+    }
+    let unused: Vec<String> = facts
+        .unused
+        .iter()
+        .map(|(t, k)| format!("{t} ({k})"))
+        .collect();
+    if !unused.is_empty() {
+        println!("bag topics not imported: {}", unused.join(", "));
+    }
+}
+
+/// The car video's first frame on the bag clock: the camera topic's first message, else the
+/// bag's first message, else 1 s (no bag: the run's own clock).
+fn video_start(facts: &bag_data::BagFacts, bag: Option<&Bag>) -> u64 {
+    if let Some((topic, t)) = &facts.camera_start {
+        println!("car video starts with the first {topic} message");
+        return *t;
+    }
+    match bag.and_then(Bag::time_range_ns) {
+        Some((start, _)) => {
+            println!(
+                "car video starts with the bag (no camera topic; --video-start-ns to say otherwise)"
+            );
+            start
+        }
+        None => 1_000_000_000,
+    }
+}
+
 /// Reads what every section shares.
 pub fn make(args: &ImportRunArgs, run: &RunFile, notes: &mut Notes) -> Result<Plan> {
     let codec: ImageCodec = args.codec.parse().map_err(anyhow::Error::msg)?;
@@ -161,34 +212,7 @@ pub fn make(args: &ImportRunArgs, run: &RunFile, notes: &mut Notes) -> Result<Pl
         None => bag_data::BagFacts::default(),
     };
     if let Some(b) = &bag {
-        for d in &facts.damage {
-            let (path, at, what) = (b.path().display(), d.offset, &d.what);
-            notes.add(format!(
-                "{path}: chunk at byte {at}: {what} (its messages skipped)"
-            ));
-        }
-        match &facts.command_topic {
-            None => notes.add(format!(
-                "{}: no Ackermann command topic: no labels",
-                b.path().display()
-            )),
-            Some(t) if facts.commands.is_empty() => notes.add(format!("{t}: no readable commands")),
-            Some(t) => tracing::info!("{} commands from {t}", facts.commands.len()),
-        }
-        if facts.bad_commands > 0 {
-            notes.add(format!(
-                "{} command messages did not decode",
-                facts.bad_commands
-            ));
-        }
-        let unused: Vec<String> = facts
-            .unused
-            .iter()
-            .map(|(t, k)| format!("{t} ({k})"))
-            .collect();
-        if !unused.is_empty() {
-            println!("bag topics not imported: {}", unused.join(", "));
-        }
+        note_bag(b, &facts, notes);
     }
     let car = car_source(args, run, bag.as_ref())?;
     let car_times = car_times(&car)?;
@@ -196,20 +220,7 @@ pub fn make(args: &ImportRunArgs, run: &RunFile, notes: &mut Notes) -> Result<Pl
     let epoch_ns = match (&car, args.video_start_ns) {
         (_, Some(ns)) => ns,
         (CarSource::Bag { .. }, None) => car_t0_ns,
-        (CarSource::Video(_), None) => match (
-            &facts.camera_start,
-            bag.as_ref().and_then(Bag::time_range_ns),
-        ) {
-            (Some((topic, t)), _) => {
-                println!("car video starts with the first {topic} message");
-                *t
-            }
-            (None, Some((start, _))) => {
-                println!("car video starts with the bag (no camera topic; --video-start-ns to say otherwise)");
-                start
-            }
-            (None, None) => 1_000_000_000,
-        },
+        (CarSource::Video(_), None) => video_start(&facts, bag.as_ref()),
     };
     let extra_ns = (args.sync_offset_ms * 1e6).round() as i64;
     let (scene, scene_to_car_ns, gaze) = match scene_sync(run, &car_times, extra_ns, notes) {

@@ -40,6 +40,8 @@ struct Run<'a> {
     heat: Option<Aggregator>,
     report: SectionReport,
     scene_of: Of,
+    /// Scene frames seen (each one's own number, as the glasses' camera would count).
+    scenes: u64,
 }
 
 impl Run<'_> {
@@ -87,16 +89,14 @@ impl Run<'_> {
         let _ = self
             .projector
             .scene_frame(capture_ns, p.width, p.height, stride, &p.rgb);
+        let of = Of {
+            sequence: self.scenes,
+            capture_ns,
+        };
+        self.scenes += 1;
+        self.scene_of = of;
         if !self.plan.no_scene {
-            let of = Of {
-                sequence: 0,
-                capture_ns,
-            };
-            let seq = self.w.image(Out::Scene, of, p.width, p.height, &p.rgb)?;
-            self.scene_of = Of {
-                sequence: seq,
-                capture_ns,
-            };
+            self.w.image(Out::Scene, of, p.width, p.height, &p.rgb)?;
         }
         Ok(())
     }
@@ -185,13 +185,55 @@ fn start_scene(plan: &Plan, window: (i64, i64)) -> Result<Option<Running>> {
     sources::video(path, keep).map(Some)
 }
 
+/// Feeds the three streams in car-clock order until all are spent.
+fn merge(
+    run: &mut Run<'_>,
+    car: &Running,
+    scene: Option<&Running>,
+    gaze: &[(i64, f32, f32)],
+    bar: &indicatif::ProgressBar,
+) -> Result<()> {
+    let plan = run.plan;
+    let mut gaze = gaze.iter().peekable();
+    let mut next_car = car.rx.recv().ok();
+    let mut next_scene = scene.and_then(|s| s.rx.recv().ok());
+    let mut seq = 0u64;
+    loop {
+        let tc = next_car
+            .as_ref()
+            .map(|p| p.t_ns as i64 - plan.car_t0_ns as i64);
+        let ts = next_scene
+            .as_ref()
+            .map(|p| p.t_ns as i64 + plan.scene_to_car_ns);
+        let tg = gaze.peek().map(|g| g.0);
+        let Some(t) = [tc, ts, tg].into_iter().flatten().min() else {
+            return Ok(());
+        };
+        if tc == Some(t) {
+            if let Some(p) = next_car.take() {
+                run.car(&p, seq)?;
+                seq += 1;
+                bar.inc(1);
+            }
+            next_car = car.rx.recv().ok();
+        } else if ts == Some(t) {
+            if let Some(p) = next_scene.take() {
+                run.scene(&p)?;
+            }
+            next_scene = scene.and_then(|s| s.rx.recv().ok());
+        } else if let Some(&(t, x, y)) = gaze.next() {
+            run.gaze(t, x, y)?;
+        }
+    }
+}
+
 /// Imports car frames `frames` into `out`; `bar` counts frames.
 pub fn import(
     plan: &Plan,
     frames: Range<usize>,
     out: &Path,
     bar: &indicatif::ProgressBar,
-    facts: BTreeMap<String, String>,
+    mut facts: BTreeMap<String, String>,
 ) -> Result<SectionReport> {
     let rel = |i: usize| plan.car_times[i] as i64 - plan.car_t0_ns as i64;
     let window = (
@@ -218,41 +260,13 @@ pub fn import(
             sequence: 0,
             capture_ns: 0,
         },
+        scenes: 0,
     };
     let car = start_car(plan, frames.clone())?;
     let scene = start_scene(plan, window)?;
     let g0 = plan.gaze.partition_point(|g| g.0 < window.0);
     let g1 = plan.gaze.partition_point(|g| g.0 <= window.1);
-    let mut gaze = plan.gaze[g0..g1].iter().peekable();
-    let mut next_car = car.rx.recv().ok();
-    let mut next_scene = scene.as_ref().and_then(|s| s.rx.recv().ok());
-    let mut seq = 0u64;
-    loop {
-        let tc = next_car
-            .as_ref()
-            .map(|p| p.t_ns as i64 - plan.car_t0_ns as i64);
-        let ts = next_scene
-            .as_ref()
-            .map(|p| p.t_ns as i64 + plan.scene_to_car_ns);
-        let tg = gaze.peek().map(|g| g.0);
-        let first = [tc, ts, tg].into_iter().flatten().min();
-        let Some(t) = first else { break };
-        if tc == Some(t) {
-            if let Some(p) = next_car.take() {
-                run.car(&p, seq)?;
-                seq += 1;
-                bar.inc(1);
-            }
-            next_car = car.rx.recv().ok();
-        } else if ts == Some(t) {
-            if let Some(p) = next_scene.take() {
-                run.scene(&p)?;
-            }
-            next_scene = scene.as_ref().and_then(|s| s.rx.recv().ok());
-        } else if let Some(&(t, x, y)) = gaze.next() {
-            run.gaze(t, x, y)?;
-        }
-    }
+    merge(&mut run, &car, scene.as_ref(), &plan.gaze[g0..g1], bar)?;
     for fg in run.projector.finish() {
         run.emit(fg)?;
     }
@@ -262,16 +276,14 @@ pub fn import(
     }
     run.report.stats = run.projector.stats();
     run.report.counts = run.w.counts();
-    let mut facts = facts;
-    facts.insert("frames".into(), run.report.frames.to_string());
-    facts.insert(
-        "frames_with_gaze".into(),
-        run.report.frames_with_gaze.to_string(),
-    );
-    facts.insert(
-        "frames_with_command".into(),
-        run.report.frames_with_command.to_string(),
-    );
+    let r = &run.report;
+    for (k, v) in [
+        ("frames", r.frames),
+        ("frames_with_gaze", r.frames_with_gaze),
+        ("frames_with_command", r.frames_with_command),
+    ] {
+        facts.insert(k.into(), v.to_string());
+    }
     let report = run.report.clone();
     run.w.finish(facts)?;
     Ok(report)
