@@ -34,12 +34,87 @@ struct Case {
     fps: f64,
 }
 
+/// One simulated drive through the projector: errors against the truth, waits, busy time.
+struct Drive {
+    sim: Sim,
+    cfg: SimConfig,
+    proj: Projector,
+    truth: HashMap<u64, (f32, f32)>,
+    errs: Vec<f64>,
+    waits: Vec<f64>,
+    busy: f64,
+    frames: u64,
+}
+
+impl Drive {
+    fn compare(&mut self, out: Vec<gazeflow_projector::project::FrameGaze>) {
+        for f in out {
+            for p in f.points {
+                if let Some(&(x, y)) = self.truth.get(&p.stamp_ns) {
+                    self.errs.push(((p.x - x) as f64).hypot((p.y - y) as f64));
+                }
+            }
+        }
+    }
+
+    /// Feeds one simulator event; false at the end of the drive.
+    fn step(&mut self, frame: &mut [u8], scene: &mut [u8], frames: u64) -> bool {
+        let due = self.sim.advance();
+        let t_ns = self.sim.event_time_ns();
+        let (fw, fh) = (self.cfg.width, self.cfg.height);
+        let (sw, sh) = (self.cfg.scene_width, self.cfg.scene_height);
+        match due {
+            Due::Frame if self.frames >= frames => return false,
+            Due::Frame => {
+                self.sim.render_frame(frame);
+                let t = Instant::now();
+                self.proj
+                    .car_frame(self.frames, t_ns, fw, fh, fw as usize * 3, frame);
+                self.busy += t.elapsed().as_secs_f64();
+                self.frames += 1;
+            }
+            Due::Scene => {
+                self.sim.render_scene(scene);
+                let t = Instant::now();
+                let _ = self.proj.scene_frame(t_ns, sw, sh, sw as usize * 3, scene);
+                self.busy += t.elapsed().as_secs_f64();
+            }
+            Due::Gaze => {
+                let g = self.sim.gaze();
+                let t = Instant::now();
+                match (g.scene_px, g.car_px) {
+                    (Some(s), Some(c)) => {
+                        self.truth.insert(t_ns, (c.x, c.y));
+                        let sample = SceneGaze {
+                            stamp_ns: t_ns,
+                            x: s.x,
+                            y: s.y,
+                        };
+                        self.proj.gaze(&[sample]);
+                    }
+                    _ => self.proj.gaze_reached(t_ns),
+                }
+                self.busy += t.elapsed().as_secs_f64();
+            }
+        }
+        let t = Instant::now();
+        let out = self.proj.ready();
+        self.busy += t.elapsed().as_secs_f64();
+        let waits = out
+            .iter()
+            .map(|f| t_ns.saturating_sub(f.capture_ns) as f64 / 1e6);
+        self.waits.extend(waits);
+        self.compare(out);
+        true
+    }
+}
+
 fn run_case(seed: u64, frames: u64, smoothing: f64, extrapolate_ms: f64) -> Result<Case> {
     let cfg = SimConfig {
         seed,
         ..SimConfig::default()
     };
-    let mut sim = Sim::new(cfg.clone())?;
+    let sim = Sim::new(cfg.clone())?;
     let mut frame = vec![0u8; sim.frame_len()];
     let mut scene = vec![0u8; sim.scene_len()];
     let track = TrackParams {
@@ -47,94 +122,44 @@ fn run_case(seed: u64, frames: u64, smoothing: f64, extrapolate_ms: f64) -> Resu
         extrapolate_ns: (extrapolate_ms.max(0.0) * 1e6) as u64,
         ..TrackParams::default()
     };
-    let mut proj = Projector::new(ProjectorParams {
+    let proj = Projector::new(ProjectorParams {
         mapping: Mapping::Register(Box::default(), track),
         ..ProjectorParams::default()
     });
-    let mut truth: HashMap<u64, (f32, f32)> = HashMap::new();
-    let mut errs = Vec::new();
-    let mut busy = 0.0;
-    let (fw, fh) = (cfg.width, cfg.height);
-    let (sw, sh) = (cfg.scene_width, cfg.scene_height);
-    let mut compare = |out: Vec<gazeflow_projector::project::FrameGaze>,
-                       truth: &HashMap<u64, (f32, f32)>| {
-        for f in out {
-            for p in f.points {
-                if let Some(&(x, y)) = truth.get(&p.stamp_ns) {
-                    errs.push(((p.x - x) as f64).hypot((p.y - y) as f64));
-                }
-            }
-        }
+    let mut d = Drive {
+        sim,
+        cfg,
+        proj,
+        truth: HashMap::new(),
+        errs: Vec::new(),
+        waits: Vec::new(),
+        busy: 0.0,
+        frames: 0,
     };
-    let mut count = 0u64;
-    let mut waits = Vec::new();
-    loop {
-        let due = sim.advance();
-        let t_ns = sim.event_time_ns();
-        match due {
-            Due::Frame => {
-                if count >= frames {
-                    break;
-                }
-                sim.render_frame(&mut frame);
-                let t = Instant::now();
-                proj.car_frame(count, t_ns, fw, fh, fw as usize * 3, &frame);
-                busy += t.elapsed().as_secs_f64();
-                count += 1;
-            }
-            Due::Scene => {
-                sim.render_scene(&mut scene);
-                let t = Instant::now();
-                let _ = proj.scene_frame(t_ns, sw, sh, sw as usize * 3, &scene);
-                busy += t.elapsed().as_secs_f64();
-            }
-            Due::Gaze => {
-                let g = sim.gaze();
-                let t = Instant::now();
-                match (g.scene_px, g.car_px) {
-                    (Some(s), Some(c)) => {
-                        truth.insert(t_ns, (c.x, c.y));
-                        proj.gaze(&[SceneGaze {
-                            stamp_ns: t_ns,
-                            x: s.x,
-                            y: s.y,
-                        }]);
-                    }
-                    _ => proj.gaze_reached(t_ns),
-                }
-                busy += t.elapsed().as_secs_f64();
-            }
-        }
-        let t = Instant::now();
-        let out = proj.ready();
-        busy += t.elapsed().as_secs_f64();
-        waits.extend(
-            out.iter()
-                .map(|f| t_ns.saturating_sub(f.capture_ns) as f64 / 1e6),
-        );
-        compare(out, &truth);
-    }
-    compare(proj.finish(), &truth);
-    errs.sort_by(f64::total_cmp);
-    waits.sort_by(f64::total_cmp);
-    let st = proj.stats();
-    let ms = busy * 1e3 / count.max(1) as f64;
+    while d.step(&mut frame, &mut scene, frames) {}
+    let rest = d.proj.finish();
+    d.compare(rest);
+    d.errs.sort_by(f64::total_cmp);
+    d.waits.sort_by(f64::total_cmp);
+    let st = d.proj.stats();
+    let ms = d.busy * 1e3 / d.frames.max(1) as f64;
+    let (errs, waits) = (&d.errs, &d.waits);
     Ok(Case {
         seed,
         smoothing,
         extrapolate_ms,
-        frames: count,
+        frames: d.frames,
         scenes: st.scenes,
         registered_pct: 100.0 * st.registered as f64 / st.scenes.max(1) as f64,
         gaze_samples: st.gaze,
         compared: errs.len(),
-        median_err_px: percentile(&errs, 0.5),
-        p95_err_px: percentile(&errs, 0.95),
+        median_err_px: percentile(errs, 0.5),
+        p95_err_px: percentile(errs, 0.95),
         max_err_px: errs.last().copied().unwrap_or(0.0),
         outside: st.outside,
         unregistered: st.unregistered,
-        wait_p50_ms: percentile(&waits, 0.5),
-        wait_p99_ms: percentile(&waits, 0.99),
+        wait_p50_ms: percentile(waits, 0.5),
+        wait_p99_ms: percentile(waits, 0.99),
         ms_per_frame: ms,
         fps: 1e3 / ms.max(1e-9),
     })

@@ -62,43 +62,17 @@ pub fn dispatch(cli: Cli) -> Result<i32> {
         Command::Import { which } => match which {
             ImportCommand::Run(args) => import::run(&args),
         },
-        Command::Export { which } => match which {
-            ExportCommand::Paper {
-                recording,
-                out,
-                frames,
-                points,
-                every,
-                radius,
-            } => export::paper(&export::PaperArgs {
-                rec: &recording,
-                out: &out,
-                frames: frames.as_deref(),
-                points: points.as_deref(),
-                every,
-                radius: radius.clamp(1, 100),
-            }),
-        },
+        Command::Export { which } => export(which),
         Command::Mcap { which } => match which {
             McapCommand::Info { file, json } => mcap::info(&file, json),
             McapCommand::Recover { input, output } => mcap::recover(&input, &output),
         },
         #[cfg(feature = "learn")]
-        Command::Train { which } => match which {
-            TrainCommand::Attention(args) => train_attention::attention(&args),
-            TrainCommand::Detector(args) => detector::train::main(&args),
-            TrainCommand::Policy(args) => policy::train::main(&args),
-        },
+        Command::Train { which } => train(which),
         #[cfg(feature = "learn")]
-        Command::Eval { which } => match which {
-            EvalCommand::Detector(args) => detector::eval::main(&args),
-            EvalCommand::Policy(args) => policy::eval::main(&args),
-        },
+        Command::Eval { which } => eval(which),
         #[cfg(feature = "learn")]
-        Command::Experiment { which } => match which {
-            ExperimentCommand::Brightness(args) => experiment::brightness(&args),
-            ExperimentCommand::Budget(args) => experiment::budget::budget(&args),
-        },
+        Command::Experiment { which } => experiment(which),
         Command::Metrics {
             pred,
             gt,
@@ -112,6 +86,55 @@ pub fn dispatch(cli: Cli) -> Result<i32> {
             SimCommand::Record(args) => crate::drive::record(&args),
         },
         Command::Bench { which } => bench(which),
+    }
+}
+
+/// `gazeflow export WHAT`.
+fn export(which: ExportCommand) -> Result<i32> {
+    match which {
+        ExportCommand::Paper {
+            recording,
+            out,
+            frames,
+            points,
+            every,
+            radius,
+        } => export::paper(&export::PaperArgs {
+            rec: &recording,
+            out: &out,
+            frames: frames.as_deref(),
+            points: points.as_deref(),
+            every,
+            radius: radius.clamp(1, 100),
+        }),
+    }
+}
+
+#[cfg(feature = "learn")]
+/// `gazeflow train MODEL`.
+fn train(which: TrainCommand) -> Result<i32> {
+    match which {
+        TrainCommand::Attention(args) => train_attention::attention(&args),
+        TrainCommand::Detector(args) => detector::train::main(&args),
+        TrainCommand::Policy(args) => policy::train::main(&args),
+    }
+}
+
+#[cfg(feature = "learn")]
+/// `gazeflow eval MODEL`.
+fn eval(which: EvalCommand) -> Result<i32> {
+    match which {
+        EvalCommand::Detector(args) => detector::eval::main(&args),
+        EvalCommand::Policy(args) => policy::eval::main(&args),
+    }
+}
+
+#[cfg(feature = "learn")]
+/// `gazeflow experiment NAME`.
+fn experiment(which: ExperimentCommand) -> Result<i32> {
+    match which {
+        ExperimentCommand::Brightness(args) => experiment::brightness(&args),
+        ExperimentCommand::Budget(args) => experiment::budget::budget(&args),
     }
 }
 

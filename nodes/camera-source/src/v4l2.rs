@@ -28,13 +28,8 @@ fn monotonic_to_epoch_ns() -> i128 {
     i128::from(now_ns()) - mono
 }
 
-/// Streams frames until `frames` went out or stop is requested.
-pub fn run(node: &mut Node, p: &Params) -> Result<()> {
-    let path = if p.path.is_empty() {
-        "/dev/video0"
-    } else {
-        p.path.as_str()
-    };
+/// Opens the camera and sets the asked-for size, pixel format and rate; the format it took.
+fn open(path: &str, p: &Params) -> Result<(Device, v4l::Format)> {
     let dev = Device::with_path(path).with_context(|| format!("cannot open camera {path}"))?;
     let want = if p.fourcc == "MJPG" {
         FourCC::new(b"MJPG")
@@ -70,8 +65,50 @@ pub fn run(node: &mut Node, p: &Params) -> Result<()> {
         p.width,
         p.height
     );
+    Ok((dev, fmt))
+}
+
+/// Converts one captured buffer (YUYV or MJPG) into the loaned frame; the inner error is a bad
+/// frame (dropped and counted), the outer one a failed send.
+fn send(
+    out: &mut gazeflow_node::Output,
+    fmt: &v4l::Format,
+    lineage: Lineage,
+    data: &[u8],
+) -> Result<Result<()>> {
     let (w, h) = (fmt.width as usize, fmt.height as usize);
     let info = FrameInfo::packed(fmt.width, fmt.height, PixelEncoding::Rgb8);
+    if fmt.fourcc == FourCC::new(b"YUYV") {
+        if data.len() < fmt.stride as usize * h {
+            return Ok(Err(anyhow::anyhow!(
+                "short YUYV frame of {} bytes",
+                data.len()
+            )));
+        }
+        Ok(out.try_send_image(info, lineage, |px| -> Result<()> {
+            yuyv_to_rgb(data, fmt.stride as usize, w, h, px);
+            Ok(())
+        })?)
+    } else {
+        Ok(out.try_send_image(info, lineage, |px| -> Result<()> {
+            let dec = JpegDecoder::new(std::io::Cursor::new(data))?;
+            if dec.dimensions() != (fmt.width, fmt.height) {
+                bail!("MJPG frame of {:?}", dec.dimensions());
+            }
+            dec.read_image(px)?;
+            Ok(())
+        })?)
+    }
+}
+
+/// Streams frames until `frames` went out or stop is requested.
+pub fn run(node: &mut Node, p: &Params) -> Result<()> {
+    let path = if p.path.is_empty() {
+        "/dev/video0"
+    } else {
+        p.path.as_str()
+    };
+    let (dev, fmt) = open(path, p)?;
     let mut out = node
         .take_output("frame")
         .context("camera-source needs its `frame` output")?;
@@ -90,29 +127,7 @@ pub fn run(node: &mut Node, p: &Params) -> Result<()> {
             source_sequence: out.next_sequence(),
         };
         let data = &buf[..(meta.bytesused as usize).min(buf.len())];
-        let sent = if fmt.fourcc == FourCC::new(b"YUYV") {
-            if data.len() < fmt.stride as usize * h {
-                Ok(Err(anyhow::anyhow!(
-                    "short YUYV frame of {} bytes",
-                    data.len()
-                )))
-            } else {
-                out.try_send_image(info, lineage, |px| {
-                    yuyv_to_rgb(data, fmt.stride as usize, w, h, px);
-                    Ok(())
-                })
-            }
-        } else {
-            out.try_send_image(info, lineage, |px| -> Result<()> {
-                let dec = JpegDecoder::new(std::io::Cursor::new(data))?;
-                if dec.dimensions() != (fmt.width, fmt.height) {
-                    bail!("MJPG frame of {:?}", dec.dimensions());
-                }
-                dec.read_image(px)?;
-                Ok(())
-            })
-        }?;
-        if let Err(e) = sent {
+        if let Err(e) = send(&mut out, &fmt, lineage, data)? {
             bad += 1;
             tracing::warn!("{path}: dropped a bad frame: {e:#}");
         }

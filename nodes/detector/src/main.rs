@@ -160,12 +160,8 @@ fn take(
     }
 }
 
-fn main() -> Result<()> {
-    let mut node = Node::from_env(include_str!("../node.yaml"))?;
-    let p: Params = node.params()?;
-    if !(p.attention_wait_ms.is_finite() && p.attention_wait_ms >= 0.0) {
-        bail!("attention_wait_ms must be 0 or more");
-    }
+/// Loads the model named by the params; whether it takes the map as a 4th channel.
+fn load(node: &Node, p: &Params) -> Result<(FrameDetector, bool)> {
     let dev = gazeflow_nn::backend::device(&p.backend)?;
     let (model, cfg) = gazeflow_detect::checkpoint::load(Path::new(&p.model), &dev)
         .with_context(|| format!("detector model {}", p.model))?;
@@ -191,11 +187,21 @@ fn main() -> Result<()> {
         iou_threshold: p.iou_threshold,
         ..DecodeOptions::INFERENCE
     };
+    Ok((FrameDetector::new(model, cfg, dev, opts), four))
+}
+
+fn main() -> Result<()> {
+    let mut node = Node::from_env(include_str!("../node.yaml"))?;
+    let p: Params = node.params()?;
+    if !(p.attention_wait_ms.is_finite() && p.attention_wait_ms >= 0.0) {
+        bail!("attention_wait_ms must be 0 or more");
+    }
+    let (detector, four) = load(&node, &p)?;
     let out = node
         .take_output("detections")
         .context("detector needs its `detections` output")?;
     let mut runner = Runner {
-        detector: FrameDetector::new(model, cfg, dev, opts),
+        detector,
         out,
         stats: Stats::default(),
     };

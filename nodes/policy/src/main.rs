@@ -166,13 +166,8 @@ fn take(msg: &InputMessage, stats: &mut Stats, w: &mut Waiting) {
     }
 }
 
-fn main() -> Result<()> {
-    let mut node = Node::from_env(include_str!("../node.yaml"))?;
-    let p: Params = node.params()?;
-    if !(p.points_wait_ms.is_finite() && p.points_wait_ms >= 0.0) {
-        bail!("points_wait_ms must be 0 or more");
-    }
-    let limits = Limits::new(p.max_steering_rad, p.max_speed_mps)?;
+/// Loads the policy named by the params; whether it takes attention marks.
+fn load(node: &Node, p: &Params) -> Result<(Policy, bool)> {
     let dev = gazeflow_nn::backend::device(&p.backend)?;
     let policy = Policy::load(Path::new(&p.model), &dev)
         .with_context(|| format!("policy model {}", p.model))?;
@@ -195,6 +190,17 @@ fn main() -> Result<()> {
         p.max_steering_rad,
         p.max_speed_mps
     );
+    Ok((policy, marks))
+}
+
+fn main() -> Result<()> {
+    let mut node = Node::from_env(include_str!("../node.yaml"))?;
+    let p: Params = node.params()?;
+    if !(p.points_wait_ms.is_finite() && p.points_wait_ms >= 0.0) {
+        bail!("points_wait_ms must be 0 or more");
+    }
+    let limits = Limits::new(p.max_steering_rad, p.max_speed_mps)?;
+    let (policy, marks) = load(&node, &p)?;
     let out = node
         .take_output("command")
         .context("policy needs its `command` output")?;

@@ -57,6 +57,29 @@ fn main() -> Result<()> {
         inc.output = Some(node.take_output(&inc.edge.output)?);
         inc.counter = node.link_counter(&inc.edge.output);
     }
+    pump(&mut node, &mut incoming, &mut outgoing, &queue, &peers)?;
+    // The graph here is stopping: its streams end for the readers elsewhere too.
+    for out in &mut outgoing {
+        out.end();
+    }
+    for out in &mut outgoing {
+        out.flush(Duration::from_secs(2), &peers);
+    }
+    drop(incoming);
+    drop(node);
+    let _ = gazeflow_remote::zenoh::Wait::wait(session.close());
+    Ok(())
+}
+
+/// Moves samples both ways until the graph here stops: this machine's outputs to zenoh, the
+/// peers' samples into loans; errors are logged at most once a second.
+fn pump(
+    node: &mut Node,
+    incoming: &mut [ingress::Ingress],
+    outgoing: &mut [egress::Egress],
+    queue: &ingress::Queue,
+    peers: &links::Peers,
+) -> Result<()> {
     let mut last_note = Instant::now() - Duration::from_secs(1);
     let mut last_error = Instant::now() - Duration::from_secs(2);
     let mut report = |e: anyhow::Error| {
@@ -66,9 +89,8 @@ fn main() -> Result<()> {
         }
     };
     while !node.should_stop() {
-        let inputs_done = node.is_finished();
-        let event = if inputs_done {
-            ingress::wait(&queue, Duration::from_millis(100));
+        let event = if node.is_finished() {
+            ingress::wait(queue, Duration::from_millis(100));
             None
         } else {
             node.recv_timeout(Duration::from_millis(100))?
@@ -88,26 +110,16 @@ fn main() -> Result<()> {
             }
             _ => {}
         }
-        for (i, sample) in ingress::take_all(&queue) {
+        for (i, sample) in ingress::take_all(queue) {
             if let Err(e) = incoming[i].handle(&sample) {
                 report(e);
             }
         }
         if last_note.elapsed() > Duration::from_millis(500) {
-            node.set_note(Some(links::summary(&peers)));
+            node.set_note(Some(links::summary(peers)));
             last_note = Instant::now();
         }
     }
-    // The graph here is stopping: its streams end for the readers elsewhere too.
-    for out in &mut outgoing {
-        out.end();
-    }
-    for out in &mut outgoing {
-        out.flush(Duration::from_secs(2), &peers);
-    }
-    drop(incoming);
-    drop(node);
-    let _ = gazeflow_remote::zenoh::Wait::wait(session.close());
     Ok(())
 }
 

@@ -110,54 +110,113 @@ pub fn for_each_frame(
     read_frames(path, Some(heatmap), each)
 }
 
+/// Frames waiting until the streams that follow them (gaze comes up to a few frames late) have
+/// moved past their sequence number, and the attention target's running state.
+struct Pending<F> {
+    frames: BTreeMap<u64, FrameSample>,
+    /// Gaze that came before its frame.
+    early_gaze: BTreeMap<u64, Vec<(f32, f32)>>,
+    heatmap: Option<HeatmapParams>,
+    agg: Option<Aggregator>,
+    count: usize,
+    each: F,
+}
+
+impl<F: FnMut(FrameSample)> Pending<F> {
+    fn frame(&mut self, mut sample: FrameSample) {
+        sample.gaze = self.early_gaze.remove(&sample.sequence).unwrap_or_default();
+        self.frames.insert(sample.sequence, sample);
+    }
+
+    fn gaze(&mut self, seq: u64, points: impl Iterator<Item = (f32, f32)>) {
+        match self.frames.get_mut(&seq) {
+            Some(p) => p.gaze.extend(points),
+            None => self.early_gaze.entry(seq).or_default().extend(points),
+        }
+    }
+
+    /// Hands out every frame before `upto`, with its target.
+    fn flush(&mut self, upto: u64) {
+        while self
+            .frames
+            .first_key_value()
+            .is_some_and(|(&s, _)| s < upto)
+        {
+            let Some((_, mut p)) = self.frames.pop_first() else {
+                break;
+            };
+            // Only gaze inside the frame counts (the projector drops the rest the same way).
+            let (w, h) = (p.width as f32, p.height as f32);
+            p.gaze
+                .retain(|&(x, y)| x >= 0.0 && y >= 0.0 && x < w && y < h);
+            if let Some(heatmap) = self.heatmap {
+                let a = self
+                    .agg
+                    .get_or_insert_with(|| Aggregator::new(p.width, p.height, heatmap));
+                if a.width() != p.width || a.height() != p.height {
+                    *a = Aggregator::new(p.width, p.height, heatmap);
+                }
+                a.update(&p.gaze);
+                let mut map = vec![0u8; p.width * p.height];
+                a.write_mono8(&mut map);
+                p.attention = map;
+            }
+            self.count += 1;
+            (self.each)(p);
+        }
+    }
+}
+
+/// A recorded RGB8 frame as a sample (packed rows), `None` for other encodings.
+fn frame_sample(header: &gazeflow_msg::Header, payload: &[u8]) -> Option<FrameSample> {
+    let info = FrameInfo::parse(payload).ok()?;
+    if info.encoding != PixelEncoding::Rgb8 {
+        return None;
+    }
+    let (w, h) = (info.width as usize, info.height as usize);
+    let px = &payload[gazeflow_msg::FRAME_INFO_LEN..];
+    let mut rgb = Vec::with_capacity(w * h * 3);
+    for y in 0..h {
+        let start = y * info.stride as usize;
+        rgb.extend_from_slice(&px[start..start + w * 3]);
+    }
+    Some(FrameSample {
+        sequence: header.source_sequence,
+        capture_ns: header.capture_ns,
+        width: w,
+        height: h,
+        rgb,
+        gaze: Vec::new(),
+        attention: Vec::new(),
+        labels: Vec::new(),
+        command: None,
+    })
+}
+
 /// As [`for_each_frame`], with the attention target made only when `heatmap` is given (it is
 /// the costly part of reading; a reader that does not use it leaves `attention` empty).
 pub fn read_frames(
     path: &Path,
     heatmap: Option<HeatmapParams>,
-    mut each: impl FnMut(FrameSample),
+    each: impl FnMut(FrameSample),
 ) -> Result<usize, DatasetError> {
     let rec = Recording::open(path)?;
     let t = topics(&rec)?;
+    let is_gaze = |name: &str| t.gaze.as_ref().is_some_and(|(g, _)| g == name);
     let wanted = |name: &str| {
         name == t.frame
-            || t.gaze.as_ref().is_some_and(|(g, _)| g == name)
+            || is_gaze(name)
             || t.labels.as_deref() == Some(name)
             || t.expert.as_deref() == Some(name)
     };
-    // Frames wait until the streams that follow them (gaze comes up to a few frames late) have
-    // moved past their sequence number.
-    let mut pending: BTreeMap<u64, FrameSample> = BTreeMap::new();
-    let mut extra_gaze: BTreeMap<u64, Vec<(f32, f32)>> = BTreeMap::new();
-    let mut agg: Option<Aggregator> = None;
-    let mut count = 0;
-    let mut flush =
-        |pending: &mut BTreeMap<u64, FrameSample>, upto: u64, agg: &mut Option<Aggregator>| {
-            while let Some((&seq, _)) = pending.first_key_value() {
-                if seq >= upto {
-                    break;
-                }
-                let Some((_, mut p)) = pending.pop_first() else {
-                    break;
-                };
-                // Only gaze inside the frame counts (the projector drops the rest the same way).
-                let (w, h) = (p.width as f32, p.height as f32);
-                p.gaze
-                    .retain(|&(x, y)| x >= 0.0 && y >= 0.0 && x < w && y < h);
-                if let Some(heatmap) = heatmap {
-                    let a = agg.get_or_insert_with(|| Aggregator::new(p.width, p.height, heatmap));
-                    if a.width() != p.width || a.height() != p.height {
-                        *a = Aggregator::new(p.width, p.height, heatmap);
-                    }
-                    a.update(&p.gaze);
-                    let mut map = vec![0u8; p.width * p.height];
-                    a.write_mono8(&mut map);
-                    p.attention = map;
-                }
-                count += 1;
-                each(p);
-            }
-        };
+    let mut pending = Pending {
+        frames: BTreeMap::new(),
+        early_gaze: BTreeMap::new(),
+        heatmap,
+        agg: None,
+        count: 0,
+        each,
+    };
     const LAG: u64 = 8;
     let mut newest = 0u64;
     for r in rec.samples(wanted)? {
@@ -165,55 +224,29 @@ pub fn read_frames(
         let seq = r.sample.header.source_sequence;
         let payload = &r.sample.payload;
         if r.topic == t.frame {
-            let Ok(info) = FrameInfo::parse(payload) else {
-                continue;
-            };
-            if info.encoding != PixelEncoding::Rgb8 {
-                continue;
+            if let Some(sample) = frame_sample(&r.sample.header, payload) {
+                pending.frame(sample);
+                newest = newest.max(seq);
             }
-            let (w, h) = (info.width as usize, info.height as usize);
-            let px = &payload[gazeflow_msg::FRAME_INFO_LEN..];
-            let mut rgb = Vec::with_capacity(w * h * 3);
-            for y in 0..h {
-                let start = y * info.stride as usize;
-                rgb.extend_from_slice(&px[start..start + w * 3]);
-            }
-            let gaze = extra_gaze.remove(&seq).unwrap_or_default();
-            pending.insert(
-                seq,
-                FrameSample {
-                    sequence: seq,
-                    capture_ns: r.sample.header.capture_ns,
-                    width: w,
-                    height: h,
-                    rgb,
-                    gaze,
-                    attention: Vec::new(),
-                    labels: Vec::new(),
-                    command: None,
-                },
-            );
-            newest = newest.max(seq);
-        } else if t.gaze.as_ref().is_some_and(|(g, _)| *g == r.topic) {
-            let Ok(points) = GazePoint::decode_list(payload) else {
-                continue;
-            };
-            let pts = points.iter().map(|p| (p.x_px, p.y_px));
-            match pending.get_mut(&seq) {
-                Some(p) => p.gaze.extend(pts),
-                None => extra_gaze.entry(seq).or_default().extend(pts),
+        } else if is_gaze(&r.topic) {
+            if let Ok(points) = GazePoint::decode_list(payload) {
+                pending.gaze(seq, points.iter().map(|p| (p.x_px, p.y_px)));
             }
         } else if t.labels.as_deref() == Some(&r.topic) {
-            if let (Ok(d), Some(p)) = (Detection::decode_list(payload), pending.get_mut(&seq)) {
+            if let (Ok(d), Some(p)) = (
+                Detection::decode_list(payload),
+                pending.frames.get_mut(&seq),
+            ) {
                 p.labels = d;
             }
         } else if t.expert.as_deref() == Some(&r.topic) {
-            if let (Ok(c), Some(p)) = (DriveCommand::decode(payload), pending.get_mut(&seq)) {
+            if let (Ok(c), Some(p)) = (DriveCommand::decode(payload), pending.frames.get_mut(&seq))
+            {
                 p.command = Some(c);
             }
         }
-        flush(&mut pending, newest.saturating_sub(LAG), &mut agg);
+        pending.flush(newest.saturating_sub(LAG));
     }
-    flush(&mut pending, u64::MAX, &mut agg);
-    Ok(count)
+    pending.flush(u64::MAX);
+    Ok(pending.count)
 }

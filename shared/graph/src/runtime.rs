@@ -2,8 +2,8 @@
 //! `GAZEFLOW_NODE_CONFIG` (JSON), computed from the whole graph so that every participant of a
 //! shared-memory service agrees on its settings.
 
-use crate::manifest::Manifests;
-use crate::spec::{Graph, QueuePolicy, Source};
+use crate::manifest::{Manifest, Manifests};
+use crate::spec::{Graph, InputSpec, NodeSpec, QueuePolicy, Source};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::path::PathBuf;
@@ -90,6 +90,80 @@ pub fn service_settings(graph: &Graph, node: &str, output: &str) -> ServiceSetti
     s
 }
 
+/// The outputs of `node`: those its manifest declares and those the graph wires.
+fn outputs_of(
+    graph: &Graph,
+    node: &NodeSpec,
+    manifest: Option<&Manifest>,
+) -> BTreeMap<String, OutputConfig> {
+    let mut names: Vec<String> = manifest
+        .map(|m| m.outputs.keys().cloned().collect())
+        .unwrap_or_default();
+    names.extend(node.outputs.iter().cloned());
+    names.sort();
+    names.dedup();
+    names
+        .into_iter()
+        .map(|name| {
+            let kind = manifest
+                .and_then(|m| m.outputs.get(&name))
+                .map(|p| p.kind.clone())
+                .unwrap_or_else(|| "bytes".into());
+            let cfg = OutputConfig {
+                service: service_name(&node.id, &name),
+                kind,
+                service_settings: service_settings(graph, &node.id, &name),
+            };
+            (name, cfg)
+        })
+        .collect()
+}
+
+/// One input's settings. An input the node does not declare (a recorder's) takes the kind its
+/// source sends, so the node learns what it records.
+fn input_config(
+    graph: &Graph,
+    manifests: &Manifests,
+    manifest: Option<&Manifest>,
+    name: &str,
+    input: &InputSpec,
+) -> InputConfig {
+    let source_kind = || match &input.source {
+        Source::Node { node: src, output } => manifests
+            .get(src)
+            .and_then(|m| m.outputs.get(output))
+            .map(|p| p.kind.clone()),
+        Source::Timer { .. } => Some("tick".into()),
+    };
+    let kind = manifest
+        .and_then(|m| m.inputs.get(name))
+        .map(|p| p.kind.clone())
+        .or_else(source_kind)
+        .unwrap_or_else(|| "bytes".into());
+    let (service, settings) = match &input.source {
+        Source::Node { node: src, output } => (
+            Some(service_name(src, output)),
+            service_settings(graph, src, output),
+        ),
+        Source::Timer { .. } => (
+            None,
+            ServiceSettings {
+                max_queue: 1,
+                max_readers: 1,
+                block: false,
+            },
+        ),
+    };
+    InputConfig {
+        source: input.source.clone(),
+        service,
+        kind,
+        queue_size: input.queue_size,
+        policy: input.policy,
+        service_settings: settings,
+    }
+}
+
 /// Computes every node's config. Nodes missing from `manifests` get only what the graph says.
 pub fn plan(
     graph: &Graph,
@@ -99,67 +173,11 @@ pub fn plan(
     let mut out = BTreeMap::new();
     for node in &graph.nodes {
         let manifest = manifests.get(&node.id);
-        let mut outputs = BTreeMap::new();
-        let mut names: Vec<String> = manifest
-            .map(|m| m.outputs.keys().cloned().collect())
-            .unwrap_or_default();
-        names.extend(node.outputs.iter().cloned());
-        names.sort();
-        names.dedup();
-        for name in names {
-            let kind = manifest
-                .and_then(|m| m.outputs.get(&name))
-                .map(|p| p.kind.clone())
-                .unwrap_or_else(|| "bytes".into());
-            outputs.insert(
-                name.clone(),
-                OutputConfig {
-                    service: service_name(&node.id, &name),
-                    kind,
-                    service_settings: service_settings(graph, &node.id, &name),
-                },
-            );
-        }
         let inputs = node
             .inputs
             .iter()
             .map(|(name, input)| {
-                // An input the node does not declare (a recorder's) takes the kind its source
-                // sends, so the node learns what it records.
-                let source_kind = || match &input.source {
-                    Source::Node { node: src, output } => manifests
-                        .get(src)
-                        .and_then(|m| m.outputs.get(output))
-                        .map(|p| p.kind.clone()),
-                    Source::Timer { .. } => Some("tick".into()),
-                };
-                let kind = manifest
-                    .and_then(|m| m.inputs.get(name))
-                    .map(|p| p.kind.clone())
-                    .or_else(source_kind)
-                    .unwrap_or_else(|| "bytes".into());
-                let (service, settings) = match &input.source {
-                    Source::Node { node: src, output } => (
-                        Some(service_name(src, output)),
-                        service_settings(graph, src, output),
-                    ),
-                    Source::Timer { .. } => (
-                        None,
-                        ServiceSettings {
-                            max_queue: 1,
-                            max_readers: 1,
-                            block: false,
-                        },
-                    ),
-                };
-                let cfg = InputConfig {
-                    source: input.source.clone(),
-                    service,
-                    kind,
-                    queue_size: input.queue_size,
-                    policy: input.policy,
-                    service_settings: settings,
-                };
+                let cfg = input_config(graph, manifests, manifest, name, input);
                 (name.clone(), cfg)
             })
             .collect();
@@ -174,7 +192,7 @@ pub fn plan(
                 node_id: node.id.clone(),
                 params,
                 inputs,
-                outputs,
+                outputs: outputs_of(graph, node, manifest),
                 control: control.clone(),
             },
         );

@@ -63,6 +63,70 @@ pub fn scale_brightness(px: &mut [u8], factor: f32) {
     }
 }
 
+/// The attention model `opts` asks for, after checking the recording can give samples at all.
+fn check<'a>(path: &Path, opts: &ReadOptions<'a>) -> Result<Option<&'a MapPredictor>, LearnError> {
+    let unusable = |what: &str| LearnError::Unusable {
+        path: path.display().to_string(),
+        what: what.to_string(),
+    };
+    let topics = gazeflow_dataset::topics(&gazeflow_record::Recording::open(path)?)?;
+    if topics.labels.is_none() {
+        return Err(unusable(
+            "no */labels topic: detection needs the simulator's boxes (`gazeflow sim record` writes camera/labels)",
+        ));
+    }
+    match (opts.channel, opts.predictor) {
+        (AttentionChannel::Predicted, None) => {
+            Err(unusable("predicted attention needs an attention model"))
+        }
+        (AttentionChannel::Predicted, Some(p)) => Ok(Some(p)),
+        _ => Ok(None),
+    }
+}
+
+/// The attention channel of one (perturbed) frame.
+fn attention_of(
+    f: &mut gazeflow_dataset::FrameSample,
+    channel: AttentionChannel,
+    predictor: Option<&MapPredictor>,
+    cache: Option<&mut MapCache>,
+) -> Result<Option<Vec<u8>>, LearnError> {
+    let size = [f.width, f.height];
+    Ok(match (channel, predictor, cache) {
+        (AttentionChannel::None, _, _) => None,
+        (AttentionChannel::Recorded, _, _) => Some(std::mem::take(&mut f.attention)),
+        (_, Some(p), Some(c)) => Some(
+            c.get_or_predict(p, f.sequence, f.capture_ns, &f.rgb, size)?
+                .to_vec(),
+        ),
+        (_, Some(p), None) => Some(p.predict(&f.rgb, f.width, f.height)?),
+        _ => None,
+    })
+}
+
+/// A frame, its map and its boxes as a detector sample fitted to `input`.
+fn labelled(
+    f: &gazeflow_dataset::FrameSample,
+    map: Option<&[u8]>,
+    input: [usize; 2],
+) -> Result<Sample, LearnError> {
+    let mut s = frame_sample(&f.rgb, f.width, f.height, f.width * 3, map)?;
+    s.objects = f
+        .labels
+        .iter()
+        .map(|d| {
+            let b = BBox {
+                x0: d.x_px,
+                y0: d.y_px,
+                x1: d.x_px + d.width_px,
+                y1: d.y_px + d.height_px,
+            };
+            (d.class_id as usize, b)
+        })
+        .collect();
+    Ok(fit(&s, input))
+}
+
 /// The samples of `path` (see the module documentation); `on_frame` is called for every frame
 /// read, for progress.
 pub fn read_samples(
@@ -70,32 +134,13 @@ pub fn read_samples(
     opts: &ReadOptions,
     on_frame: &mut dyn FnMut(),
 ) -> Result<(Vec<Sample>, RecordingStats), LearnError> {
-    let shown = path.display().to_string();
-    let unusable = |what: String| LearnError::Unusable {
-        path: shown.clone(),
-        what,
-    };
-    let topics = gazeflow_dataset::topics(&gazeflow_record::Recording::open(path)?)?;
-    if topics.labels.is_none() {
-        return Err(unusable(
-            "no */labels topic: detection needs the simulator's boxes (`gazeflow sim record` writes camera/labels)".into(),
-        ));
-    }
-    let predictor = match (opts.channel, opts.predictor) {
-        (AttentionChannel::Predicted, None) => {
-            return Err(unusable(
-                "predicted attention needs an attention model".into(),
-            ))
-        }
-        (AttentionChannel::Predicted, Some(p)) => Some(p),
-        _ => None,
-    };
+    let predictor = check(path, opts)?;
     // Maps of the frames as recorded are cached; perturbed frames get fresh ones.
     let mut cache = predictor
         .filter(|_| opts.brightness == 1.0)
         .map(|p| MapCache::open(path, p.hash()));
     let mut stats = RecordingStats {
-        path: shown.clone(),
+        path: path.display().to_string(),
         ..RecordingStats::default()
     };
     let mut samples = Vec::new();
@@ -112,48 +157,16 @@ pub fn read_samples(
             return;
         }
         scale_brightness(&mut f.rgb, opts.brightness);
-        let size = [f.width, f.height];
-        let map: Option<Vec<u8>> = match (opts.channel, predictor, cache.as_mut()) {
-            (AttentionChannel::None, _, _) => None,
-            (AttentionChannel::Recorded, _, _) => Some(std::mem::take(&mut f.attention)),
-            (_, Some(p), Some(c)) => c
-                .get_or_predict(p, f.sequence, f.capture_ns, &f.rgb, size)
-                .map(<[u8]>::to_vec)
-                .map_err(|e| failure = Some(e))
-                .ok(),
-            (_, Some(p), None) => p
-                .predict(&f.rgb, f.width, f.height)
-                .map_err(|e| failure = Some(e))
-                .ok(),
-            _ => None,
-        };
-        if failure.is_some() {
-            return;
-        }
-        let mut s = match frame_sample(&f.rgb, f.width, f.height, f.width * 3, map.as_deref()) {
-            Ok(s) => s,
-            Err(e) => {
-                failure = Some(e.into());
-                return;
+        let sample = attention_of(&mut f, opts.channel, predictor, cache.as_mut())
+            .and_then(|map| labelled(&f, map.as_deref(), opts.input));
+        match sample {
+            Ok(s) => {
+                stats.objects += s.objects.len();
+                stats.empty += usize::from(s.objects.is_empty());
+                samples.push(s);
             }
-        };
-        s.objects = f
-            .labels
-            .iter()
-            .map(|d| {
-                let b = BBox {
-                    x0: d.x_px,
-                    y0: d.y_px,
-                    x1: d.x_px + d.width_px,
-                    y1: d.y_px + d.height_px,
-                };
-                (d.class_id as usize, b)
-            })
-            .collect();
-        let s = fit(&s, opts.input);
-        stats.objects += s.objects.len();
-        stats.empty += usize::from(s.objects.is_empty());
-        samples.push(s);
+            Err(e) => failure = Some(e),
+        }
     })?;
     if let Some(e) = failure {
         return Err(e);

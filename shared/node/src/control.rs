@@ -140,31 +140,19 @@ pub type ClosedFlags = BTreeMap<String, Arc<AtomicBool>>;
 /// How long a finishing node waits for its readers to drain what it sent.
 const DRAIN_TIMEOUT: Duration = Duration::from_secs(10);
 
-/// Connects, says hello, attaches the inputs on `connect` (calling `attach`), waits for `go`,
-/// then keeps reporting in a background thread.
-pub fn join(
-    socket: &Path,
+/// Reads the launcher's lines until `go`, attaching the inputs on `connect`; false when a stop
+/// was requested first.
+fn wait_for_go(
+    reader: &mut BufReader<UnixStream>,
+    writer: &mut UnixStream,
     node: &str,
-    outputs: BTreeMap<String, Arc<OutputCounters>>,
-    inputs: BTreeMap<String, Arc<InputCounters>>,
-    closed: ClosedFlags,
+    closed: &ClosedFlags,
     attach: &dyn Fn(),
-) -> Result<Option<Arc<Reporter>>, NodeError> {
-    let fail = |e: std::io::Error| NodeError::Control(format!("{}: {e}", socket.display()));
-    let stream = UnixStream::connect(socket).map_err(fail)?;
-    let mut writer = stream.try_clone().map_err(fail)?;
-    send(
-        &mut writer,
-        &NodeToLauncher::Hello {
-            node: node.to_string(),
-            pid: std::process::id(),
-        },
-    )
-    .map_err(fail)?;
-    let mut reader = BufReader::new(stream);
+    fail: &dyn Fn(std::io::Error) -> NodeError,
+) -> Result<bool, NodeError> {
     loop {
         if signals::stop_requested() {
-            return Ok(None);
+            return Ok(false);
         }
         let mut line = String::new();
         reader
@@ -180,16 +168,13 @@ pub fn join(
             Ok(_) => match serde_json::from_str::<LauncherToNode>(&line) {
                 Ok(LauncherToNode::Connect) => {
                     attach();
-                    send(
-                        &mut writer,
-                        &NodeToLauncher::Connected {
-                            node: node.to_string(),
-                        },
-                    )
-                    .map_err(fail)?;
+                    let connected = NodeToLauncher::Connected {
+                        node: node.to_string(),
+                    };
+                    send(writer, &connected).map_err(fail)?;
                 }
-                Ok(LauncherToNode::Go) => break,
-                Ok(LauncherToNode::Closed { input }) => mark_closed(&closed, &input),
+                Ok(LauncherToNode::Go) => return Ok(true),
+                Ok(LauncherToNode::Closed { input }) => mark_closed(closed, &input),
                 Ok(LauncherToNode::Drained) => {}
                 Err(e) => tracing::warn!("ignoring bad control message: {e}"),
             },
@@ -201,21 +186,20 @@ pub fn join(
             Err(e) => return Err(fail(e)),
         }
     }
-    let _ = reader.get_mut().set_read_timeout(None);
-    let drained = Arc::new(AtomicBool::new(false));
-    let reporter = Arc::new(Reporter {
-        node: node.to_string(),
-        writer: Mutex::new(writer),
-        outputs,
-        inputs,
-        drained: drained.clone(),
-        note: Mutex::new(None),
-    });
-    let periodic = reporter.clone();
+}
+
+/// The two threads of a started node: counters every 500 ms, and the launcher's later lines
+/// (an input's writer finished, everything sent was drained).
+fn spawn_threads(
+    reporter: Arc<Reporter>,
+    mut reader: BufReader<UnixStream>,
+    closed: ClosedFlags,
+    drained: Arc<AtomicBool>,
+) -> Result<(), NodeError> {
     std::thread::Builder::new()
         .name("gazeflow-stats".into())
         .spawn(move || {
-            while periodic.report() {
+            while reporter.report() {
                 std::thread::sleep(Duration::from_millis(500));
             }
         })
@@ -234,6 +218,42 @@ pub fn join(
             }
         })
         .map_err(|e| NodeError::Control(e.to_string()))?;
+    Ok(())
+}
+
+/// Connects, says hello, attaches the inputs on `connect` (calling `attach`), waits for `go`,
+/// then keeps reporting in a background thread.
+pub fn join(
+    socket: &Path,
+    node: &str,
+    outputs: BTreeMap<String, Arc<OutputCounters>>,
+    inputs: BTreeMap<String, Arc<InputCounters>>,
+    closed: ClosedFlags,
+    attach: &dyn Fn(),
+) -> Result<Option<Arc<Reporter>>, NodeError> {
+    let fail = |e: std::io::Error| NodeError::Control(format!("{}: {e}", socket.display()));
+    let stream = UnixStream::connect(socket).map_err(fail)?;
+    let mut writer = stream.try_clone().map_err(fail)?;
+    let hello = NodeToLauncher::Hello {
+        node: node.to_string(),
+        pid: std::process::id(),
+    };
+    send(&mut writer, &hello).map_err(fail)?;
+    let mut reader = BufReader::new(stream);
+    if !wait_for_go(&mut reader, &mut writer, node, &closed, attach, &fail)? {
+        return Ok(None);
+    }
+    let _ = reader.get_mut().set_read_timeout(None);
+    let drained = Arc::new(AtomicBool::new(false));
+    let reporter = Arc::new(Reporter {
+        node: node.to_string(),
+        writer: Mutex::new(writer),
+        outputs,
+        inputs,
+        drained: drained.clone(),
+        note: Mutex::new(None),
+    });
+    spawn_threads(reporter.clone(), reader, closed, drained)?;
     Ok(Some(reporter))
 }
 

@@ -40,23 +40,27 @@ fn x_of(c: usize, s: usize, n: usize) -> f64 {
     c as f64 - 0.3 * f64::from(u8::from(n > 1)) + step * s as f64
 }
 
+/// Every finite (series, category, mean, |sd|) of `fig` inside its categories.
+fn finite_points(fig: &Grouped) -> Vec<(usize, usize, f64, f64)> {
+    fig.series
+        .iter()
+        .enumerate()
+        .flat_map(|(s, ser)| {
+            ser.values.iter().enumerate().filter_map(move |(c, v)| {
+                let (m, sd) = (*v)?;
+                (m.is_finite() && sd.is_finite()).then_some((s, c, m, sd.abs()))
+            })
+        })
+        .filter(|&(_, c, _, _)| c < fig.categories.len())
+        .collect()
+}
+
 /// Draws `fig`.
 pub fn render_grouped(fig: &Grouped, size: (u32, u32)) -> Result<image::RgbImage, PlotError> {
     let font = font();
     draw_image(size, |root| {
         root.fill(&WHITE).map_err(draw_err)?;
-        let points: Vec<(usize, usize, f64, f64)> = fig
-            .series
-            .iter()
-            .enumerate()
-            .flat_map(|(s, ser)| {
-                ser.values.iter().enumerate().filter_map(move |(c, v)| {
-                    let (m, sd) = (*v)?;
-                    (m.is_finite() && sd.is_finite()).then_some((s, c, m, sd.abs()))
-                })
-            })
-            .filter(|&(_, c, _, _)| c < fig.categories.len())
-            .collect();
+        let points = finite_points(fig);
         let top = points.iter().map(|p| p.2 + p.3).fold(0.0f64, f64::max);
         let bottom = points.iter().map(|p| p.2 - p.3).fold(0.0f64, f64::min);
         let n_cat = fig.categories.len().max(1);

@@ -109,6 +109,35 @@ impl Expert {
     /// The command for the car's current state: a Stanley controller tracking the centre line
     /// shifted round the obstacles ahead.
     pub fn command(&mut self, track: &Track, car: &Vehicle, obstacles: &[Obstacle]) -> Command {
+        let (speed_cap, avoid) = self.avoid(track, car, obstacles);
+        let offset_at = |s: f32| offset_at(track, &avoid, s);
+        let front = car.pos + car.forward() * WHEELBASE;
+        let (s_front, lateral_front) = track.locate(front, Some(car.s + WHEELBASE));
+        let off = offset_at(s_front);
+        let slope = (offset_at(s_front + 0.1) - off) / 0.1;
+        self.planned_offset = offset_at(s_front + 1.0);
+        let path_heading = track.tangent(s_front).to_angle() + slope.atan();
+        let heading_error = wrap_angle(path_heading - car.yaw);
+        let cross = lateral_front - off;
+        let steer = heading_error + (-2.5 * cross).atan2(car.speed + 0.4);
+        let kappa = (0..10)
+            .map(|k| track.curvature(car.s + k as f32 * 0.25).abs())
+            .fold(0.0f32, f32::max);
+        let curve_speed = (self.style.max_lateral_accel / kappa.max(1e-3)).sqrt();
+        Command {
+            steering_rad: steer.clamp(-MAX_STEER, MAX_STEER),
+            speed_mps: speed_cap.min(curve_speed).max(0.0),
+        }
+    }
+
+    /// The speed cap the obstacles ahead allow and, farthest first, where to pass each:
+    /// (its arc length, the wanted lateral offset there).
+    fn avoid(
+        &mut self,
+        track: &Track,
+        car: &Vehicle,
+        obstacles: &[Obstacle],
+    ) -> (f32, Vec<(f32, f32)>) {
         let limit = track.half_width - 0.22;
         let mut speed_cap = self.style.max_speed;
         let mut avoid = Vec::new();
@@ -176,42 +205,29 @@ impl Expert {
             avoid.push((ahead, o.s, reference));
         }
         avoid.sort_by(|a, b| b.0.total_cmp(&a.0));
-        let avoid: Vec<(f32, f32)> = avoid.into_iter().map(|(_, s, w)| (s, w)).collect();
-        let offset_at = |s: f32| {
-            // Farthest first, so the nearest obstacle has the last word: a slalom, not a
-            // compromise that hits both.
-            let mut off: f32 = 0.0;
-            for &(so, wanted) in &avoid {
-                let d = ahead_distance(track, s, so);
-                let w = if d > 0.7 {
-                    1.0 - smoothstep((d - 0.7) / 2.0)
-                } else if d < -0.5 {
-                    1.0 - smoothstep((-0.5 - d) / 0.7)
-                } else {
-                    1.0
-                };
-                off += (wanted - off) * w;
-            }
-            off
-        };
-        let front = car.pos + car.forward() * WHEELBASE;
-        let (s_front, lateral_front) = track.locate(front, Some(car.s + WHEELBASE));
-        let off = offset_at(s_front);
-        let slope = (offset_at(s_front + 0.1) - off) / 0.1;
-        self.planned_offset = offset_at(s_front + 1.0);
-        let path_heading = track.tangent(s_front).to_angle() + slope.atan();
-        let heading_error = wrap_angle(path_heading - car.yaw);
-        let cross = lateral_front - off;
-        let steer = heading_error + (-2.5 * cross).atan2(car.speed + 0.4);
-        let kappa = (0..10)
-            .map(|k| track.curvature(car.s + k as f32 * 0.25).abs())
-            .fold(0.0f32, f32::max);
-        let curve_speed = (self.style.max_lateral_accel / kappa.max(1e-3)).sqrt();
-        Command {
-            steering_rad: steer.clamp(-MAX_STEER, MAX_STEER),
-            speed_mps: speed_cap.min(curve_speed).max(0.0),
-        }
+        (
+            speed_cap,
+            avoid.into_iter().map(|(_, s, w)| (s, w)).collect(),
+        )
     }
+}
+
+/// The path's lateral offset at arc length `s`, blending the passes farthest first, so the
+/// nearest obstacle has the last word: a slalom, not a compromise that hits both.
+fn offset_at(track: &Track, avoid: &[(f32, f32)], s: f32) -> f32 {
+    let mut off: f32 = 0.0;
+    for &(so, wanted) in avoid {
+        let d = ahead_distance(track, s, so);
+        let w = if d > 0.7 {
+            1.0 - smoothstep((d - 0.7) / 2.0)
+        } else if d < -0.5 {
+            1.0 - smoothstep((-0.5 - d) / 0.7)
+        } else {
+            1.0
+        };
+        off += (wanted - off) * w;
+    }
+    off
 }
 
 fn smoothstep(x: f32) -> f32 {

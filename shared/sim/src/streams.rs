@@ -125,6 +125,95 @@ pub struct DriveCounts {
     pub gaze_samples: u64,
 }
 
+/// What a drive keeps between events.
+struct DriveState {
+    frame_info: FrameInfo,
+    scene_info: FrameInfo,
+    epoch_ns: u64,
+    counts: DriveCounts,
+    /// The newest car frame.
+    shown: FrameRef,
+    /// The newest scene frame: gaze in scene pixels belongs to it (its lineage and timestamp
+    /// are that image's, so a viewer pairs them), gaze in car pixels to the car frame.
+    scene: Option<FrameRef>,
+}
+
+impl DriveState {
+    fn frame<S: Sink>(&mut self, sim: &mut Sim, sink: &mut S) -> Result<(), S::Error> {
+        let steering = sink.steer(self.counts.frames)?;
+        sim.steer(steering);
+        let of = FrameRef {
+            capture_ns: self.epoch_ns + sim.event_time_ns(),
+            sequence: self.counts.frames,
+        };
+        let mut truth = None;
+        sink.image(Stream::Frame, self.frame_info, of, &mut |px| {
+            truth = Some(sim.render_frame(px));
+        })?;
+        self.counts.frames += 1;
+        self.shown = of;
+        let Some(truth) = truth else {
+            return Ok(());
+        };
+        if sink.wants(Stream::Labels) {
+            let dets = detections(&truth.labels);
+            sink.message(Stream::Labels, &Detection::encode_list(&dets), of)?;
+        }
+        if sink.wants(Stream::Expert) {
+            let cmd = DriveCommand {
+                steering_rad: truth.command.steering_rad,
+                speed_mps: truth.command.speed_mps,
+            };
+            sink.message(Stream::Expert, &cmd.encode(), of)?;
+        }
+        Ok(())
+    }
+
+    /// The glasses are a camera of their own: a scene frame carries its own capture time and
+    /// number; which car frame it shows is the projector's job to work out (the one on screen
+    /// at that time).
+    fn scene<S: Sink>(&mut self, sim: &mut Sim, sink: &mut S) -> Result<(), S::Error> {
+        let own = FrameRef {
+            capture_ns: self.epoch_ns + sim.event_time_ns(),
+            sequence: self.counts.scenes + self.counts.scenes_skipped,
+        };
+        self.scene = Some(own);
+        if sink.wants(Stream::Scene) {
+            sink.image(Stream::Scene, self.scene_info, own, &mut |px| {
+                sim.render_scene(px);
+            })?;
+            self.counts.scenes += 1;
+        } else {
+            self.counts.scenes_skipped += 1;
+        }
+        Ok(())
+    }
+
+    fn gaze<S: Sink>(&mut self, sim: &mut Sim, sink: &mut S) -> Result<(), S::Error> {
+        let g = sim.gaze();
+        self.counts.gaze_samples += 1;
+        let stamp_ns = self.epoch_ns + g.time_ns;
+        let scene_of = self.scene.unwrap_or(self.shown);
+        for (stream, point, of) in [
+            (Stream::Gaze, g.scene_px, scene_of),
+            (Stream::GazeTruth, g.car_px, self.shown),
+        ] {
+            if sink.wants(stream) {
+                let points: Vec<GazePoint> = point
+                    .map(|v| GazePoint {
+                        x_px: v.x,
+                        y_px: v.y,
+                        stamp_ns,
+                    })
+                    .into_iter()
+                    .collect();
+                sink.message(stream, &GazePoint::encode_list(&points), of)?;
+            }
+        }
+        Ok(())
+    }
+}
+
 /// Runs the drive until `frames` car frames went out (0 = until the sink says stop), with
 /// capture times `epoch_ns` + simulated time.
 pub fn drive<S: Sink>(
@@ -134,89 +223,25 @@ pub fn drive<S: Sink>(
     epoch_ns: u64,
 ) -> Result<DriveCounts, S::Error> {
     let cfg = sim.config().clone();
-    let frame_info = FrameInfo::packed(cfg.width, cfg.height, PixelEncoding::Rgb8);
-    let scene_info = FrameInfo::packed(cfg.scene_width, cfg.scene_height, PixelEncoding::Rgb8);
-    let mut counts = DriveCounts::default();
-    let mut shown = FrameRef::default();
-    // The newest scene frame: gaze in scene pixels belongs to it (its lineage and timestamp
-    // are that image's, so a viewer pairs them), gaze in car pixels to the car frame.
-    let mut scene: Option<FrameRef> = None;
+    let mut st = DriveState {
+        frame_info: FrameInfo::packed(cfg.width, cfg.height, PixelEncoding::Rgb8),
+        scene_info: FrameInfo::packed(cfg.scene_width, cfg.scene_height, PixelEncoding::Rgb8),
+        epoch_ns,
+        counts: DriveCounts::default(),
+        shown: FrameRef::default(),
+        scene: None,
+    };
     loop {
         let due = sim.advance();
         if !sink.before(sim.event_time_ns()) {
             break;
         }
         match due {
-            Due::Frame => {
-                if frames > 0 && counts.frames >= frames {
-                    break;
-                }
-                let steering = sink.steer(counts.frames)?;
-                sim.steer(steering);
-                let of = FrameRef {
-                    capture_ns: epoch_ns + sim.event_time_ns(),
-                    sequence: counts.frames,
-                };
-                let mut truth = None;
-                sink.image(Stream::Frame, frame_info, of, &mut |px| {
-                    truth = Some(sim.render_frame(px));
-                })?;
-                counts.frames += 1;
-                shown = of;
-                let Some(truth) = truth else { continue };
-                if sink.wants(Stream::Labels) {
-                    let dets = detections(&truth.labels);
-                    sink.message(Stream::Labels, &Detection::encode_list(&dets), of)?;
-                }
-                if sink.wants(Stream::Expert) {
-                    let cmd = DriveCommand {
-                        steering_rad: truth.command.steering_rad,
-                        speed_mps: truth.command.speed_mps,
-                    };
-                    sink.message(Stream::Expert, &cmd.encode(), of)?;
-                }
-            }
-            Due::Scene => {
-                // The glasses are a camera of their own: a scene frame carries its own
-                // capture time and number; which car frame it shows is the projector's
-                // job to work out (the one on screen at that time).
-                let own = FrameRef {
-                    capture_ns: epoch_ns + sim.event_time_ns(),
-                    sequence: counts.scenes + counts.scenes_skipped,
-                };
-                scene = Some(own);
-                if sink.wants(Stream::Scene) {
-                    sink.image(Stream::Scene, scene_info, own, &mut |px| {
-                        sim.render_scene(px);
-                    })?;
-                    counts.scenes += 1;
-                } else {
-                    counts.scenes_skipped += 1;
-                }
-            }
-            Due::Gaze => {
-                let g = sim.gaze();
-                counts.gaze_samples += 1;
-                let stamp_ns = epoch_ns + g.time_ns;
-                let scene_of = scene.unwrap_or(shown);
-                for (stream, point, of) in [
-                    (Stream::Gaze, g.scene_px, scene_of),
-                    (Stream::GazeTruth, g.car_px, shown),
-                ] {
-                    if sink.wants(stream) {
-                        let points: Vec<GazePoint> = point
-                            .map(|v| GazePoint {
-                                x_px: v.x,
-                                y_px: v.y,
-                                stamp_ns,
-                            })
-                            .into_iter()
-                            .collect();
-                        sink.message(stream, &GazePoint::encode_list(&points), of)?;
-                    }
-                }
-            }
+            Due::Frame if frames > 0 && st.counts.frames >= frames => break,
+            Due::Frame => st.frame(sim, sink)?,
+            Due::Scene => st.scene(sim, sink)?,
+            Due::Gaze => st.gaze(sim, sink)?,
         }
     }
-    Ok(counts)
+    Ok(st.counts)
 }

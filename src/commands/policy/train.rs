@@ -155,6 +155,27 @@ fn save_epoch(
     Ok(())
 }
 
+/// What a finished run printed: the best held-out epoch, the last epochs' MSE, the files.
+fn print_summary(args: &TrainPolicyArgs, report: &Report) {
+    if let Some(best) = report.best() {
+        println!(
+            "held out, best epoch {} (best.bpk): MSE {:.4}, steering {:.5} rad², speed {:.4} (m/s)²",
+            best.epoch, best.val.mse, best.val.steering_mse, best.val.speed_mse
+        );
+    }
+    let k = args.epochs.min(10);
+    if let Some((mean, sd)) = report.last_epochs_mse(k) {
+        println!("held-out MSE over the last {k} epochs: {mean:.4} ± {sd:.4}");
+    }
+    println!(
+        "checkpoints {} (best), {} (last); report {}, curves {}",
+        args.out.join("best.bpk").display(),
+        args.out.join("last.bpk").display(),
+        args.out.join("report.json").display(),
+        args.out.join("curves.png").display()
+    );
+}
+
 /// Runs the command; exit code 0 when the run finished.
 pub fn main(args: &TrainPolicyArgs) -> Result<i32> {
     let marks: MarkSource = args.marks.parse().map_err(anyhow::Error::msg)?;
@@ -224,22 +245,6 @@ pub fn main(args: &TrainPolicyArgs) -> Result<i32> {
         val: sets.val_stats.clone(),
     };
     let report = run(&spec, cfg, &sets, setup)?;
-    if let Some(best) = report.best() {
-        println!(
-            "held out, best epoch {} (best.bpk): MSE {:.4}, steering {:.5} rad², speed {:.4} (m/s)²",
-            best.epoch, best.val.mse, best.val.steering_mse, best.val.speed_mse
-        );
-    }
-    let k = args.epochs.min(10);
-    if let Some((mean, sd)) = report.last_epochs_mse(k) {
-        println!("held-out MSE over the last {k} epochs: {mean:.4} ± {sd:.4}");
-    }
-    println!(
-        "checkpoints {} (best), {} (last); report {}, curves {}",
-        args.out.join("best.bpk").display(),
-        args.out.join("last.bpk").display(),
-        args.out.join("report.json").display(),
-        args.out.join("curves.png").display()
-    );
+    print_summary(args, &report);
     Ok(0)
 }
