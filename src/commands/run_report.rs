@@ -19,6 +19,17 @@ pub fn save(
     Ok(())
 }
 
+/// The last line of a finished training run: where its checkpoints, report and curves are.
+pub fn print_files(out: &Path) {
+    println!(
+        "checkpoints {} (best), {} (last); report {}, curves {}",
+        out.join("best.bpk").display(),
+        out.join("last.bpk").display(),
+        out.join("report.json").display(),
+        out.join("curves.png").display()
+    );
+}
+
 /// The progress bar of a training run's steps ("epoch E/N [====] steps loss ETA"), at `at` of
 /// `total` steps (a resumed run starts where it stopped).
 pub fn epoch_bar(total: u64, at: u64) -> indicatif::ProgressBar {

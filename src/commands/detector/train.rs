@@ -235,13 +235,7 @@ fn summary(args: &TrainDetectorArgs, report: &Report) {
             table(&best.val)
         );
     }
-    println!(
-        "checkpoints {} (best), {} (last); report {}, curves {}",
-        args.out.join("best.bpk").display(),
-        args.out.join("last.bpk").display(),
-        args.out.join("report.json").display(),
-        args.out.join("curves.png").display()
-    );
+    crate::commands::run_report::print_files(&args.out);
 }
 
 /// Runs the command; exit code 0 when the run finished.

@@ -167,13 +167,7 @@ fn print_summary(args: &TrainPolicyArgs, report: &Report) {
     if let Some((mean, sd)) = report.last_epochs_mse(k) {
         println!("held-out MSE over the last {k} epochs: {mean:.4} ± {sd:.4}");
     }
-    println!(
-        "checkpoints {} (best), {} (last); report {}, curves {}",
-        args.out.join("best.bpk").display(),
-        args.out.join("last.bpk").display(),
-        args.out.join("report.json").display(),
-        args.out.join("curves.png").display()
-    );
+    crate::commands::run_report::print_files(&args.out);
 }
 
 /// Runs the command; exit code 0 when the run finished.
