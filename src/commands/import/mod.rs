@@ -82,7 +82,15 @@ fn sections(run: &RunFile, yaml: &Path, frames: usize, notes: &mut Notes) -> Vec
     let mut out = Vec::new();
     for (k, s) in run.sections.iter().enumerate() {
         let clipped = s.start..s.end.min(frames);
-        if clipped.is_empty() {
+        if s.is_empty() {
+            notes.add(format!(
+                "{}: section {} (frames {}..{}) is empty (stop must be after start): skipped",
+                yaml.display(),
+                k + 1,
+                s.start,
+                s.end
+            ));
+        } else if clipped.is_empty() {
             notes.add(format!(
                 "{}: section {} (frames {}..{}) is outside the car frames (0..{frames}): skipped",
                 yaml.display(),

@@ -216,7 +216,9 @@ pub fn make(args: &ImportRunArgs, run: &RunFile, notes: &mut Notes) -> Result<Pl
     }
     let car = car_source(args, run, bag.as_ref())?;
     let car_times = car_times(&car)?;
-    let car_t0_ns = car_times[0];
+    let Some(&car_t0_ns) = car_times.first() else {
+        bail!("the car frames' source has no frames ({car:?})");
+    };
     let epoch_ns = match (&car, args.video_start_ns) {
         (_, Some(ns)) => ns,
         (CarSource::Bag { .. }, None) => car_t0_ns,
