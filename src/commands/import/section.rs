@@ -29,8 +29,6 @@ pub struct SectionReport {
     pub frames_with_command: u64,
     /// Projector counters.
     pub stats: gazeflow_projector::project::ProjectorStats,
-    /// Messages per topic.
-    pub counts: Vec<(String, u64)>,
 }
 
 struct Run<'a> {
@@ -275,7 +273,6 @@ pub fn import(
         s.join()?;
     }
     run.report.stats = run.projector.stats();
-    run.report.counts = run.w.counts();
     let r = &run.report;
     for (k, v) in [
         ("frames", r.frames),

@@ -144,17 +144,6 @@ impl Writer {
         self.put(Out::Expert, of, n).map(|_| ())
     }
 
-    /// Messages written per topic.
-    pub fn counts(&self) -> Vec<(String, u64)> {
-        self.topics
-            .iter()
-            .map(|(o, _, n)| {
-                let (node, output, _) = o.topic();
-                (format!("{node}/{output}"), *n)
-            })
-            .collect()
-    }
-
     /// Writes the facts of the import as metadata `gazeflow.import` and closes the file.
     pub fn finish(mut self, facts: BTreeMap<String, String>) -> Result<()> {
         self.rec.metadata("gazeflow.import", facts)?;
