@@ -246,6 +246,16 @@ fn video_and_ros_decoding_depend_on_no_workspace_crate() {
 }
 
 #[test]
+fn ros_1_over_the_network_is_one_crate_and_off_by_default() {
+    assert_eq!(direct_users("roslibrust_ros1"), set(&["gazeflow-roslink"]));
+    assert_eq!(workspace_deps("gazeflow-roslink"), set(&[]));
+    // Its users take it behind their `ros` features: a default build links no ROS client,
+    // HTTP stack or OpenSSL.
+    assert_eq!(linkers("roslibrust_ros1"), set(&["gazeflow-roslink"]));
+    assert_eq!(linkers("openssl-sys"), set(&["gazeflow-roslink"]));
+}
+
+#[test]
 fn projection_and_metrics_depend_on_no_workspace_crate() {
     for krate in ["gazeflow-projector", "gazeflow-saliency"] {
         assert_eq!(workspace_deps(krate), set(&[]), "{krate}");

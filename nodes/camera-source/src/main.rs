@@ -7,6 +7,8 @@ mod pacing;
 #[cfg(any(feature = "v4l2", test))]
 mod pixels;
 mod replay;
+#[cfg(feature = "ros")]
+mod ros;
 mod sim_source;
 #[cfg(feature = "v4l2")]
 mod v4l2;
@@ -38,6 +40,8 @@ pub struct Params {
     tint: Vec<f32>,
     lighting_jitter: f32,
     fourcc: String,
+    #[cfg_attr(not(feature = "ros"), allow(dead_code))]
+    master_uri: String,
     actuation_delay_frames: u64,
     command_timeout_ms: f64,
 }
@@ -69,6 +73,12 @@ fn main() -> Result<()> {
         "v4l2" => bail!(
             "this camera-source was built without V4L2: cargo build --release -p camera-source --features v4l2"
         ),
-        other => bail!("unknown backend `{other}` (sim, images, video, mcap, v4l2)"),
+        #[cfg(feature = "ros")]
+        "ros" => ros::run(&mut node, &p),
+        #[cfg(not(feature = "ros"))]
+        "ros" => bail!(
+            "this camera-source was built without ROS: export GAZEFLOW_FEATURES=camera-source/ros and build the launcher with --features $GAZEFLOW_FEATURES (needs libssl-dev, pkg-config)"
+        ),
+        other => bail!("unknown backend `{other}` (sim, images, video, mcap, v4l2, ros)"),
     }
 }

@@ -66,10 +66,13 @@ impl<'a> Reader<'a> {
 
     /// A `string`.
     pub fn string(&mut self, what: &'static str) -> Result<String, Ros1Error> {
+        self.str(what).map(str::to_string)
+    }
+
+    /// A `string`, borrowed.
+    pub fn str(&mut self, what: &'static str) -> Result<&'a str, Ros1Error> {
         let raw = self.bytes(what)?;
-        std::str::from_utf8(raw)
-            .map(str::to_string)
-            .map_err(|_| Ros1Error::Utf8 { what })
+        std::str::from_utf8(raw).map_err(|_| Ros1Error::Utf8 { what })
     }
 
     /// Fails when bytes are left: a message of another type would otherwise decode as garbage.

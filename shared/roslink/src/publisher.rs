@@ -188,6 +188,38 @@ mod tests {
     }
 
     #[test]
+    fn without_a_master_sends_never_block_and_close_returns() {
+        // Port 1 on loopback: nothing listens, every attempt is refused at once.
+        let cfg = crate::Config::new("http://127.0.0.1:1", "gazeflow_test", "/nav").expect("cfg");
+        let link = super::PublisherLink::start(
+            cfg,
+            AckermannDriveStamped::TYPE,
+            AckermannDriveStamped::DEFINITION,
+        )
+        .expect("start");
+        for _ in 0..100 {
+            link.publish(AckermannDriveStamped::default().encode());
+        }
+        // Every message is discarded (no master) or refused (queue full), none kept back.
+        let waited = std::time::Instant::now();
+        while link.status().dropped() < 100 && waited.elapsed().as_secs() < 10 {
+            std::thread::sleep(std::time::Duration::from_millis(20));
+        }
+        assert_eq!(link.status().dropped(), 100);
+        assert!(!link.status().registered());
+        assert_eq!(link.status().messages(), 0);
+        assert!(
+            link.summary().contains("not registered, retrying"),
+            "{}",
+            link.summary()
+        );
+        let started = std::time::Instant::now();
+        link.close();
+        // A hang would never return; the bound only keeps a broken build from waiting forever.
+        assert!(started.elapsed() < std::time::Duration::from_secs(10));
+    }
+
+    #[test]
     fn bodies_go_out_behind_their_length() {
         assert_eq!(super::framed(&[7, 8, 9]), vec![3, 0, 0, 0, 7, 8, 9]);
     }
