@@ -64,34 +64,56 @@ pub fn run(node: &mut Node, p: &Params) -> Result<()> {
     Ok(())
 }
 
+/// One received message, of either image type.
+enum Picture<'a> {
+    Raw(ImageRef<'a>),
+    Compressed(CompressedImageRef<'a>),
+}
+
+impl Picture<'_> {
+    fn header(&self) -> &Header {
+        match self {
+            Picture::Raw(m) => &m.header,
+            Picture::Compressed(m) => &m.header,
+        }
+    }
+
+    fn size(&self) -> Result<(u32, u32), gazeflow_ros1::Ros1Error> {
+        match self {
+            Picture::Raw(m) => m.rgb8_size(),
+            Picture::Compressed(m) => m.rgb8_size(),
+        }
+    }
+
+    fn write_rgb8(&self, px: &mut [u8]) -> Result<(), gazeflow_ros1::Ros1Error> {
+        match self {
+            Picture::Raw(m) => m.write_rgb8(px),
+            Picture::Compressed(m) => m.write_rgb8(px),
+        }
+    }
+}
+
 /// Decodes one message into a loaned frame; the inner error is a bad message (dropped and
 /// counted), the outer one a failed send.
 fn send(out: &mut Output, body: &[u8], compressed: bool) -> Result<Result<()>> {
-    if compressed {
-        let msg = match CompressedImageRef::decode(body) {
-            Ok(m) => m,
-            Err(e) => return Ok(Err(e.into())),
-        };
-        let (w, h) = match checked(msg.rgb8_size()) {
-            Ok(size) => size,
-            Err(e) => return Ok(Err(e)),
-        };
-        let lineage = lineage(&msg.header, out);
-        let info = FrameInfo::packed(w, h, PixelEncoding::Rgb8);
-        Ok(out.try_send_image(info, lineage, |px| msg.write_rgb8(px).map_err(Into::into))?)
+    let decoded = if compressed {
+        CompressedImageRef::decode(body).map(Picture::Compressed)
     } else {
-        let msg = match ImageRef::decode(body) {
-            Ok(m) => m,
-            Err(e) => return Ok(Err(e.into())),
-        };
-        let (w, h) = match checked(msg.rgb8_size()) {
-            Ok(size) => size,
-            Err(e) => return Ok(Err(e)),
-        };
-        let lineage = lineage(&msg.header, out);
-        let info = FrameInfo::packed(w, h, PixelEncoding::Rgb8);
-        Ok(out.try_send_image(info, lineage, |px| msg.write_rgb8(px).map_err(Into::into))?)
-    }
+        ImageRef::decode(body).map(Picture::Raw)
+    };
+    let picture = match decoded {
+        Ok(p) => p,
+        Err(e) => return Ok(Err(e.into())),
+    };
+    let (w, h) = match checked(picture.size()) {
+        Ok(size) => size,
+        Err(e) => return Ok(Err(e)),
+    };
+    let lineage = lineage(picture.header(), out);
+    let info = FrameInfo::packed(w, h, PixelEncoding::Rgb8);
+    Ok(out.try_send_image(info, lineage, |px| {
+        picture.write_rgb8(px).map_err(Into::into)
+    })?)
 }
 
 /// A message's picture size, refused when larger than [`MAX_PIXELS`].
