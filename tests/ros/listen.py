@@ -1,6 +1,7 @@
 """Subscribes to a topic with rospy.AnyMsg, as any ROS 1 node would, and writes one JSON line
-per message: the type and md5 of the connection as rospy received them, and the fields of an
-ackermann_msgs/AckermannDriveStamped read from the raw bytes with struct (an independent reader).
+per message: the type and md5 of the connection as rospy received them, the fields of an
+ackermann_msgs/AckermannDriveStamped read from the raw bytes with struct (an independent reader),
+and when the callback ran (for latency: BENCHMARKS.md, ROS 1).
 
 usage: listen.py TOPIC OUT.jsonl NODE_NAME   (runs until killed; OUT.jsonl.ready once subscribed)
 """
@@ -8,6 +9,7 @@ usage: listen.py TOPIC OUT.jsonl NODE_NAME   (runs until killed; OUT.jsonl.ready
 import json
 import struct
 import sys
+import time
 
 import rospy
 
@@ -17,6 +19,7 @@ def main():
     out = open(out_path, "w", buffering=1)
 
     def got(msg):
+        recv_ns = time.time_ns()
         b = msg._buff
         seq, secs, nsecs, n = struct.unpack_from("<IIII", b, 0)
         frame_id = b[16 : 16 + n].decode()
@@ -31,6 +34,7 @@ def main():
             "steering": steering,
             "speed": speed,
             "bytes": len(b),
+            "recv_ns": recv_ns,
         }
         out.write(json.dumps(row) + "\n")
 
