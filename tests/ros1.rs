@@ -211,6 +211,18 @@ impl Drop for Launcher {
     }
 }
 
+/// tests/ros/publish_images.py: one batch of frames on both camera topics, to its end.
+fn camera_driver(dir: &Path, port: u16, first_sec: u64, name: &str) {
+    let (first, count) = (first_sec.to_string(), BATCH.to_string());
+    let driver = Py::start(
+        dir,
+        port,
+        "publish_images.py",
+        &[CAMERA_TOPIC, &first, &count, name],
+    );
+    driver.wait_success(Duration::from_secs(90), name, dir, name);
+}
+
 fn wait_until(limit: Duration, what: &str, mut ok: impl FnMut() -> bool) {
     let start = Instant::now();
     while !ok() {
@@ -369,23 +381,7 @@ fn the_car_stack_and_the_graph_talk_ros1_through_a_master_that_restarts() {
         "listener a's first commands",
         || a.rows().len() >= 20,
     );
-    Py::start(
-        &dir.path,
-        port,
-        "publish_images.py",
-        &[
-            CAMERA_TOPIC,
-            &FIRST_BATCH.to_string(),
-            &BATCH.to_string(),
-            "driver_1",
-        ],
-    )
-    .wait_success(
-        Duration::from_secs(90),
-        "the first camera driver",
-        &dir.path,
-        "driver_1",
-    );
+    camera_driver(&dir.path, port, FIRST_BATCH, "driver_1");
 
     // The master goes away: the connection made through it keeps carrying commands.
     core.kill();
@@ -406,23 +402,7 @@ fn the_car_stack_and_the_graph_talk_ros1_through_a_master_that_restarts() {
         "a subscriber after the restart",
         || b.rows().len() >= 10,
     );
-    Py::start(
-        &dir.path,
-        port,
-        "publish_images.py",
-        &[
-            CAMERA_TOPIC,
-            &SECOND_BATCH.to_string(),
-            &BATCH.to_string(),
-            "driver_2",
-        ],
-    )
-    .wait_success(
-        Duration::from_secs(90),
-        "the camera driver after the restart",
-        &dir.path,
-        "driver_2",
-    );
+    camera_driver(&dir.path, port, SECOND_BATCH, "driver_2");
 
     let out = launcher.stop();
     let t = text(&out);
