@@ -5,7 +5,7 @@
 use anyhow::{Context, Result};
 use crossbeam_channel::{bounded, Receiver};
 use gazeflow_ros1::bag::Bag;
-use gazeflow_ros1::msgs::{CompressedImage, Image};
+use gazeflow_ros1::msgs::{CompressedImage, CompressedImageRef, Image, ImageRef};
 use std::path::PathBuf;
 use std::thread::JoinHandle;
 
@@ -145,10 +145,11 @@ pub fn bag_images(bag: PathBuf, topic: String, keep: Filter) -> Result<Running> 
 /// Header stamp and pixels of an Image or CompressedImage message.
 pub fn decode_image(kind: &str, bytes: &[u8]) -> Result<(u64, gazeflow_ros1::pixels::Rgb8)> {
     if kind == Image::TYPE {
-        let m = Image::decode(bytes)?;
+        // Borrowed: the pixels are copied once, into the RGB8 picture.
+        let m = ImageRef::decode(bytes)?;
         Ok((m.header.stamp_ns, m.to_rgb8()?))
     } else if kind == CompressedImage::TYPE {
-        let m = CompressedImage::decode(bytes)?;
+        let m = CompressedImageRef::decode(bytes)?;
         Ok((m.header.stamp_ns, m.to_rgb8()?))
     } else {
         anyhow::bail!("{kind} is not an image type (sensor_msgs/Image or CompressedImage)")
