@@ -75,16 +75,11 @@ pub struct MapPredictor {
 impl MapPredictor {
     /// Loads the checkpoint `path` (`.bpk` with its `.json`) onto `device`.
     pub fn load(path: &Path, device: &gazeflow_nn::Device) -> Result<Self, LearnError> {
-        let record = read(path)?;
-        // A safetensors import has no configuration file beside it.
-        let config = std::fs::read(gazeflow_nn::checkpoint::config_path(path)).unwrap_or_default();
-        let mut h = xxhash_rust::xxh3::Xxh3::new();
-        h.update(&record);
-        h.update(&config);
+        let hash = model_hash(path)?;
         let (model, cfg): (_, ModelConfig) = checkpoint::load(path, None, device)?;
         Ok(Self {
             predictor: Predictor::new(model, cfg, device.clone()),
-            hash: format!("{:016x}", h.digest()),
+            hash,
             path: path.to_owned(),
         })
     }
@@ -106,6 +101,18 @@ impl MapPredictor {
             .predict(rgb, width, height, width * 3, &mut map)?;
         Ok(map)
     }
+}
+
+/// The xxh3 (hex) of an attention checkpoint's record and configuration: names its map caches
+/// and tells which model a result was made with, without loading the model.
+pub fn model_hash(path: &Path) -> Result<String, LearnError> {
+    let record = read(path)?;
+    // A safetensors import has no configuration file beside it.
+    let config = std::fs::read(gazeflow_nn::checkpoint::config_path(path)).unwrap_or_default();
+    let mut h = xxhash_rust::xxh3::Xxh3::new();
+    h.update(&record);
+    h.update(&config);
+    Ok(format!("{:016x}", h.digest()))
 }
 
 fn read(path: &Path) -> Result<Vec<u8>, LearnError> {

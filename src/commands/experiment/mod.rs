@@ -27,6 +27,8 @@ pub fn brightness(args: &ExperimentBrightnessArgs) -> Result<i32> {
     std::fs::create_dir_all(out.join("cells"))
         .with_context(|| format!("cannot create {}", out.display()))?;
     let (train, val) = drives(&scale, &out.join("drives"))?;
+    let attention_hash = gazeflow_learn::attention_maps::model_hash(&args.attention_model)
+        .with_context(|| format!("the attention model {}", args.attention_model.display()))?;
     // Seed-major, so that a partly run experiment already compares every model.
     let cells: Vec<(Variant, u64)> = scale
         .seeds
@@ -39,7 +41,10 @@ pub fn brightness(args: &ExperimentBrightnessArgs) -> Result<i32> {
             .join("cells")
             .join(format!("{}-seed{seed}.json", variant.id));
         if file.exists() {
-            continue;
+            if made_with(&file, variant, &attention_hash)? {
+                continue;
+            }
+            set_aside(&out, &file)?;
         }
         if args.cells.is_some_and(|n| ran >= n) {
             break;
@@ -52,7 +57,15 @@ pub fn brightness(args: &ExperimentBrightnessArgs) -> Result<i32> {
             variant.attention,
             if variant.mosaic { "on" } else { "off" }
         );
-        let cell = run_cell(&scale, variant, *seed, &train, &val, &out, args)?;
+        let plan = Plan {
+            scale: &scale,
+            train: &train,
+            val: &val,
+            out: &out,
+            args,
+            attention_hash: &attention_hash,
+        };
+        let cell = run_cell(&plan, variant, *seed)?;
         let text = serde_json::to_string_pretty(&cell)?;
         std::fs::write(&file, text).with_context(|| format!("cannot write {}", file.display()))?;
         tracing::info!("   {}", file.display());
@@ -70,6 +83,40 @@ pub fn brightness(args: &ExperimentBrightnessArgs) -> Result<i32> {
         );
     }
     Ok(0)
+}
+
+/// Whether the done cell in `file` still stands: a cell with predicted maps stands only if they
+/// came from the current attention model (a retrained model makes its old cells stale).
+fn made_with(file: &Path, variant: &Variant, attention_hash: &str) -> Result<bool> {
+    if variant.attention != "predicted" {
+        return Ok(true);
+    }
+    let cell: Cell = serde_json::from_str(&std::fs::read_to_string(file)?)
+        .with_context(|| format!("{}: not a cell", file.display()))?;
+    Ok(cell.attention_hash.as_deref() == Some(attention_hash))
+}
+
+/// Moves a stale cell to `OUT/superseded/attention-HASH/cells/` (kept, with a table of its own,
+/// so the earlier model's results stay comparable), to be run again with the current model.
+fn set_aside(out: &Path, file: &Path) -> Result<()> {
+    let cell: Cell = serde_json::from_str(&std::fs::read_to_string(file)?)
+        .with_context(|| format!("{}: not a cell", file.display()))?;
+    let old = cell.attention_hash.as_deref().unwrap_or("unknown");
+    let dir = out.join("superseded").join(format!("attention-{old}"));
+    let cells = dir.join("cells");
+    std::fs::create_dir_all(&cells)
+        .with_context(|| format!("cannot create {}", cells.display()))?;
+    let name = file.file_name().context("a cell file has a name")?;
+    std::fs::rename(file, cells.join(name))
+        .with_context(|| format!("cannot move {} to {}", file.display(), cells.display()))?;
+    tracing::warn!(
+        "{}: made with another attention model ({old}); set aside in {}, running it again",
+        file.display(),
+        dir.display()
+    );
+    let scale = Scale::named(&cell.scale)?;
+    results::write(&dir, &scale, &results::load_cells(&cells)?)?;
+    Ok(())
 }
 
 /// The scale's training and held-out drives, recorded into `dir` unless already there.
@@ -120,17 +167,33 @@ pub fn record_drives(
     Ok((train, val))
 }
 
+/// What every cell of one command shares.
+struct Plan<'a> {
+    scale: &'a Scale,
+    train: &'a [PathBuf],
+    val: &'a [PathBuf],
+    out: &'a Path,
+    args: &'a ExperimentBrightnessArgs,
+    attention_hash: &'a str,
+}
+
 /// Trains (or finishes training) one cell's model and evaluates it at every brightness.
-fn run_cell(
-    scale: &Scale,
-    variant: &Variant,
-    seed: u64,
-    train: &[PathBuf],
-    val: &[PathBuf],
-    out: &Path,
-    args: &ExperimentBrightnessArgs,
-) -> Result<Cell> {
-    let run = out.join("runs").join(format!("{}-seed{seed}", variant.id));
+fn run_cell(plan: &Plan, variant: &Variant, seed: u64) -> Result<Cell> {
+    let Plan {
+        scale,
+        train,
+        val,
+        out,
+        args,
+        attention_hash,
+    } = plan;
+    let predicted = variant.attention == "predicted";
+    // A run with predicted maps resumes only with the same attention model's maps.
+    let run = out.join("runs").join(if predicted {
+        format!("{}-seed{seed}-attention-{attention_hash}", variant.id)
+    } else {
+        format!("{}-seed{seed}", variant.id)
+    });
     let started = std::time::Instant::now();
     let t = TrainDetectorArgs {
         recordings: train.to_vec(),
@@ -175,10 +238,8 @@ fn run_cell(
         variant: variant.id.into(),
         seed,
         scale: scale.name.into(),
-        attention_model: variant
-            .attention
-            .eq("predicted")
-            .then(|| args.attention_model.display().to_string()),
+        attention_model: predicted.then(|| args.attention_model.display().to_string()),
+        attention_hash: predicted.then(|| attention_hash.to_string()),
         seconds: started.elapsed().as_secs_f64(),
         scores,
     })

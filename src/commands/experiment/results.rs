@@ -22,6 +22,10 @@ pub struct Cell {
     pub scale: String,
     /// The attention model of predicted maps.
     pub attention_model: Option<String>,
+    /// Its hash (`gazeflow_learn::attention_maps::model_hash`): a cell made with another
+    /// attention model than the current one is set aside and run again.
+    #[serde(default)]
+    pub attention_hash: Option<String>,
     /// Seconds it took (training and evaluation).
     pub seconds: f64,
     /// Its score at each brightness.
@@ -154,6 +158,25 @@ fn markdown(scale: &Scale, rows: &[Row], cells: usize) -> String {
     t
 }
 
+/// The attention models behind the cells' predicted maps, as a line under the table.
+fn attention_models(cells: &[Cell]) -> String {
+    let mut models: Vec<String> = cells
+        .iter()
+        .filter_map(|c| {
+            let path = c.attention_model.as_deref()?;
+            let hash = c.attention_hash.as_deref().unwrap_or("hash not recorded");
+            Some(format!("`{path}` ({hash})"))
+        })
+        .collect();
+    models.sort();
+    models.dedup();
+    if models.is_empty() {
+        String::new()
+    } else {
+        format!("\nPredicted maps by {}.\n", models.join(", "))
+    }
+}
+
 /// Writes `results.json`, `results.md` and `figure.png` into `out`; returns the table.
 pub fn write(out: &Path, scale: &Scale, cells: &[Cell]) -> Result<String> {
     let rows = rows(cells);
@@ -167,7 +190,8 @@ pub fn write(out: &Path, scale: &Scale, cells: &[Cell]) -> Result<String> {
         serde_json::to_string_pretty(&json)?,
     )
     .with_context(|| format!("cannot write {}", out.join("results.json").display()))?;
-    let md = markdown(scale, &rows, cells.len());
+    let mut md = markdown(scale, &rows, cells.len());
+    md += &attention_models(cells);
     std::fs::write(out.join("results.md"), &md)
         .with_context(|| format!("cannot write {}", out.join("results.md").display()))?;
     let fig = Grouped {
