@@ -4,13 +4,26 @@ use anyhow::{bail, Context, Result};
 use std::path::Path;
 use std::process::Command;
 
-/// The `cargo` arguments that build every binary of the workspace, the launcher's own included.
-///
-/// The package set must be the whole workspace: cargo unifies features over the packages it
-/// builds, and `cargo run` (every package is a default member) and `cargo test --workspace`
-/// resolve over all of them. Leaving the `gazeflow` package out would compile burn and zenoh a
-/// second time with another feature set; with it, they are fresh and only node crates build.
+/// The `cargo` arguments that build every binary of the workspace, the launcher's own included
+/// (the benchmarks that start graphs of their own).
 pub const NODE_BUILD_ARGS: &[&str] = &["build", "--workspace", "--bins"];
+
+/// The `cargo` arguments that build the binaries `bins` and nothing else.
+///
+/// `--bin`, never `-p`: without `-p` cargo selects the default members (every package of the
+/// workspace) and unifies dependency features over all of them, exactly as `cargo run` and
+/// `cargo test --workspace` do, so burn and iceoryx2 stay on the same artefacts; `--bin` then
+/// compiles only what these binaries link (a graph without a remote bridge compiles no zenoh,
+/// which is half of the first run's node build). `-p` per graph would resolve features over
+/// that graph's packages alone and compile burn a second time.
+pub fn build_args(bins: &[String]) -> Vec<String> {
+    let mut args = vec!["build".to_string()];
+    for b in bins {
+        args.push("--bin".into());
+        args.push(b.clone());
+    }
+    args
+}
 
 /// The environment variable naming extra cargo features for the node binaries (e.g.
 /// `gazeflow-nn/wgpu` for the GPU backend). Build the CLI with the same `--features`, or burn
@@ -63,13 +76,9 @@ pub fn default_profile() -> &'static str {
     }
 }
 
-/// Builds the workspace's node binaries so that `crates` are up to date (cargo itself skips
-/// what is fresh).
-///
-/// Always every node binary, never `-p` per graph: cargo unifies dependency features over the
-/// packages it builds, so each graph's own subset would compile iceoryx2 and burn again with
-/// another feature set. One fixed set keeps every graph, and a node swapped in at run time,
-/// on the same artefacts.
+/// Builds the graph's workspace binaries `crates` (cargo itself skips what is fresh), with the
+/// features of the whole workspace (see [`build_args`]), so every graph, and a node swapped in
+/// at run time, stays on the same artefacts.
 pub fn build(workspace: &Path, crates: &[String], profile: &str) -> Result<()> {
     if crates.is_empty() {
         return Ok(());
@@ -77,7 +86,7 @@ pub fn build(workspace: &Path, crates: &[String], profile: &str) -> Result<()> {
     let mut cmd = cargo_command();
     // Not `--quiet`: a first build takes minutes, and cargo's progress is what the user watches.
     cmd.current_dir(workspace)
-        .args(NODE_BUILD_ARGS)
+        .args(build_args(crates))
         .args(feature_args());
     if profile == "release" {
         cmd.arg("--release");
@@ -92,6 +101,19 @@ pub fn build(workspace: &Path, crates: &[String], profile: &str) -> Result<()> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_graph_builds_its_own_binaries_with_the_workspaces_features() {
+        let bins = ["logger".to_string(), "camera-source".to_string()];
+        assert_eq!(
+            build_args(&bins),
+            ["build", "--bin", "logger", "--bin", "camera-source"]
+        );
+        // Selecting packages would change the feature set and compile burn again.
+        for a in build_args(&bins) {
+            assert!(!["-p", "--package", "--workspace", "--exclude"].contains(&a.as_str()));
+        }
+    }
 
     #[test]
     fn nested_cargo_gets_none_of_the_running_packages_variables() {
