@@ -35,16 +35,22 @@ pub fn brightness(args: &ExperimentBrightnessArgs) -> Result<i32> {
         .iter()
         .flat_map(|&s| VARIANTS.iter().map(move |v| (*v, s)))
         .collect();
+    let cell_file = |variant: &Variant, seed: u64| {
+        out.join("cells")
+            .join(format!("{}-seed{seed}.json", variant.id))
+    };
+    // Every stale cell first, so that no table mixes two attention models.
+    for (variant, seed) in &cells {
+        let file = cell_file(variant, *seed);
+        if file.exists() && !made_with(&file, variant, &attention_hash)? {
+            set_aside(&out, &file)?;
+        }
+    }
     let mut ran = 0usize;
     for (i, (variant, seed)) in cells.iter().enumerate() {
-        let file = out
-            .join("cells")
-            .join(format!("{}-seed{seed}.json", variant.id));
+        let file = cell_file(variant, *seed);
         if file.exists() {
-            if made_with(&file, variant, &attention_hash)? {
-                continue;
-            }
-            set_aside(&out, &file)?;
+            continue;
         }
         if args.cells.is_some_and(|n| ran >= n) {
             break;
