@@ -73,7 +73,8 @@ fn dev_dependencies_change_no_feature_of_a_normal_dependency() {
 
 #[test]
 fn the_launcher_builds_the_package_set_cargo_run_resolves() {
-    // `cargo run` resolves over the default members; the launcher over `--workspace`.
+    // `cargo run` and the launcher's `cargo build --bin ...` resolve over the default members,
+    // the tests' build over `--workspace`: the default members must be every package.
     let manifest = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/Cargo.toml"))
         .expect("read Cargo.toml");
     let members = manifest

@@ -73,9 +73,9 @@ fn nodes_built() {
         }
         let status = cmd
             .current_dir(workspace())
-            // The launcher's own arguments (src/launcher/build.rs), so its build finds these
-            // binaries fresh; the dev-dependency check in tests/layering.rs keeps them sharing
-            // every dependency with the test build itself.
+            // Every binary, with the features the launcher's `--bin` build resolves too (over
+            // every package: tests/build_once.rs), so its build finds these binaries fresh;
+            // the dev-dependency check keeps them sharing every dependency with the test build.
             .args(["build", "--workspace", "--bins", "--quiet"])
             .args(features())
             .status()
