@@ -42,10 +42,22 @@ pub fn brightness(args: &ExperimentBrightnessArgs) -> Result<i32> {
     // Every stale cell first, so that no table mixes two attention models.
     for (variant, seed) in &cells {
         let file = cell_file(variant, *seed);
-        if file.exists() && !made_with(&file, variant, &attention_hash)? {
-            set_aside(&out, &file)?;
+        if !file.exists() || variant.attention != "predicted" {
+            continue;
+        }
+        let cell = read_cell(&file)?;
+        if cell.attention_hash.as_deref() != Some(attention_hash.as_str()) {
+            set_aside(&out, &file, &cell)?;
         }
     }
+    let plan = Plan {
+        scale: &scale,
+        train: &train,
+        val: &val,
+        out: &out,
+        args,
+        attention_hash: &attention_hash,
+    };
     let mut ran = 0usize;
     for (i, (variant, seed)) in cells.iter().enumerate() {
         let file = cell_file(variant, *seed);
@@ -63,14 +75,6 @@ pub fn brightness(args: &ExperimentBrightnessArgs) -> Result<i32> {
             variant.attention,
             if variant.mosaic { "on" } else { "off" }
         );
-        let plan = Plan {
-            scale: &scale,
-            train: &train,
-            val: &val,
-            out: &out,
-            args,
-            attention_hash: &attention_hash,
-        };
         let cell = run_cell(&plan, variant, *seed)?;
         let text = serde_json::to_string_pretty(&cell)?;
         std::fs::write(&file, text).with_context(|| format!("cannot write {}", file.display()))?;
@@ -91,22 +95,16 @@ pub fn brightness(args: &ExperimentBrightnessArgs) -> Result<i32> {
     Ok(0)
 }
 
-/// Whether the done cell in `file` still stands: a cell with predicted maps stands only if they
-/// came from the current attention model (a retrained model makes its old cells stale).
-fn made_with(file: &Path, variant: &Variant, attention_hash: &str) -> Result<bool> {
-    if variant.attention != "predicted" {
-        return Ok(true);
-    }
-    let cell: Cell = serde_json::from_str(&std::fs::read_to_string(file)?)
-        .with_context(|| format!("{}: not a cell", file.display()))?;
-    Ok(cell.attention_hash.as_deref() == Some(attention_hash))
+/// A done cell's result file.
+fn read_cell(file: &Path) -> Result<Cell> {
+    serde_json::from_str(&std::fs::read_to_string(file)?)
+        .with_context(|| format!("{}: not a cell", file.display()))
 }
 
-/// Moves a stale cell to `OUT/superseded/attention-HASH/cells/` (kept, with a table of its own,
-/// so the earlier model's results stay comparable), to be run again with the current model.
-fn set_aside(out: &Path, file: &Path) -> Result<()> {
-    let cell: Cell = serde_json::from_str(&std::fs::read_to_string(file)?)
-        .with_context(|| format!("{}: not a cell", file.display()))?;
+/// Moves a stale cell (its predicted maps came from another attention model than the current
+/// one) to `OUT/superseded/attention-HASH/cells/`, kept with a table of its own so the earlier
+/// model's results stay comparable, to be run again with the current model.
+fn set_aside(out: &Path, file: &Path, cell: &Cell) -> Result<()> {
     let old = cell.attention_hash.as_deref().unwrap_or("unknown");
     let dir = out.join("superseded").join(format!("attention-{old}"));
     let cells = dir.join("cells");
