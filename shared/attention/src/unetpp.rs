@@ -6,11 +6,11 @@ use crate::scse::Scse;
 use burn::module::Module;
 use burn::nn::conv::{Conv2d, Conv2dConfig};
 use burn::nn::{BatchNorm, BatchNormConfig, Initializer, PaddingConfig2d};
-use burn::tensor::activation::relu;
 use burn::tensor::module::interpolate;
 use burn::tensor::ops::{InterpolateMode, InterpolateOptions};
 use burn::tensor::{Device, Tensor};
-use gazeflow_nn::fold::{conv_bn, fold};
+use gazeflow_nn::conv3x3::Activation;
+use gazeflow_nn::fold::{conv_bn_act, fold};
 
 /// A 3x3 convolution without bias, batch norm and ReLU (smp's `Conv2dReLU`).
 #[derive(Module, Debug)]
@@ -38,7 +38,7 @@ impl ConvBnRelu {
     }
 
     fn forward(&self, x: Tensor<4>) -> Tensor<4> {
-        relu(conv_bn(&self.conv, self.bn.as_ref(), x))
+        conv_bn_act(&self.conv, self.bn.as_ref(), x, Activation::Relu)
     }
 
     fn fold(&mut self) {

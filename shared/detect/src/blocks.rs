@@ -5,9 +5,9 @@ use burn::module::Module;
 use burn::nn::conv::{Conv2d, Conv2dConfig};
 use burn::nn::pool::{MaxPool2d, MaxPool2dConfig};
 use burn::nn::{BatchNorm, BatchNormConfig, PaddingConfig2d};
-use burn::tensor::activation::leaky_relu;
 use burn::tensor::{Device, Tensor};
-use gazeflow_nn::fold::{conv_bn, fold};
+use gazeflow_nn::conv3x3::Activation;
+use gazeflow_nn::fold::{conv_bn_act, fold};
 
 /// Convolution (`k` x `k`, padding `k/2`, no bias) + batch norm + LeakyReLU(0.1).
 #[derive(Module, Debug)]
@@ -39,7 +39,7 @@ impl Conv {
 
     /// Applies the block.
     pub fn forward(&self, x: Tensor<4>) -> Tensor<4> {
-        leaky_relu(conv_bn(&self.conv, self.bn.as_ref(), x), 0.1)
+        conv_bn_act(&self.conv, self.bn.as_ref(), x, Activation::Leaky(0.1))
     }
 
     /// The inference form: the batch norm folded into the convolution.

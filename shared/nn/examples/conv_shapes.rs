@@ -7,6 +7,7 @@ use burn::module::Module;
 use burn::nn::conv::Conv2dConfig;
 use burn::nn::PaddingConfig2d;
 use burn::tensor::{Device, Distribution, Tensor};
+use gazeflow_nn::conv3x3::Activation;
 use gazeflow_nn::resnet::{Depth, ResNet};
 use std::time::Instant;
 
@@ -71,6 +72,16 @@ fn encoder(name: &str, width: usize, (w, h): (usize, usize), runs: usize) {
     }
 }
 
+/// Mean milliseconds of `runs` runs of `run` (its result read back), after one warm-up run.
+fn mean_ms(run: &dyn Fn() -> Tensor<4>, runs: usize) -> f64 {
+    run().into_data();
+    let t = Instant::now();
+    for _ in 0..runs {
+        run().into_data();
+    }
+    t.elapsed().as_secs_f64() * 1e3 / runs as f64
+}
+
 /// A named way to compute the stem.
 type Way<'a> = (&'static str, Box<dyn Fn() -> Tensor<4> + 'a>);
 
@@ -112,18 +123,53 @@ fn stem_ways((w, h): (usize, usize), runs: usize) {
         ),
     ];
     for (name, run) in &ways {
-        run().into_data();
-        let t = Instant::now();
-        for _ in 0..runs {
-            run().into_data();
-        }
-        let ms = t.elapsed().as_secs_f64() * 1e3 / runs as f64;
+        let ms = mean_ms(run, runs);
         let dims = run().dims();
         println!("stem {w}x{h} {name:<26} {ms:9.3} ms  out {dims:?}");
     }
 }
 
+/// 3x3 stride-1 convolutions of the attention model's U-Net++ decoder (and the encoder's
+/// stride-1 blocks), through burn's `conv2d` and through `gazeflow_nn::conv3x3`.
+const DECODER: [(usize, usize, usize, usize); 8] = [
+    (80, 16, 48, 112),
+    (16, 16, 48, 112),
+    (48, 16, 48, 112),
+    (96, 32, 24, 56),
+    (32, 32, 24, 56),
+    (24, 8, 96, 224),
+    (8, 8, 96, 224),
+    (192, 64, 12, 28),
+];
+
+fn decoder_3x3(runs: usize) {
+    let device = Device::flex();
+    for (i, o, h, w) in DECODER {
+        let conv = Conv2dConfig::new([i, o], [3, 3])
+            .with_padding(PaddingConfig2d::Explicit(1, 1, 1, 1))
+            .init(&device);
+        let x = Tensor::<4>::random([1, i, h, w], Distribution::Normal(0.0, 1.0), &device);
+        let gflop = (h * w * o * i * 9 * 2) as f64 / 1e9;
+        let ways: [Way; 2] = [
+            ("burn conv2d", Box::new(|| conv.forward(x.clone()))),
+            (
+                "conv3x3",
+                Box::new(|| gazeflow_nn::conv3x3::forward(&conv, x.clone(), Activation::Identity)),
+            ),
+        ];
+        for (name, run) in &ways {
+            let ms = mean_ms(run, runs);
+            let rate = gflop / (ms / 1e3);
+            println!("3x3 {i:>3}->{o:<3} {w:>3}x{h:<3} {name:<12} {ms:9.3} ms {rate:7.2} GFLOP/s");
+        }
+    }
+}
+
 fn main() {
+    if std::env::args().any(|a| a == "--decoder") {
+        decoder_3x3(30);
+        return;
+    }
     println!(
         "{:<28} {:<7} {:<5} {:<7} {:>12} {:>15}",
         "layer", "ch", "k/s", "input", "time", "rate"

@@ -5,6 +5,7 @@
 //! - [`backend`]: the burn device by name (flex on the CPU; wgpu on a GPU with the `wgpu`
 //!   feature);
 //! - [`checkpoint`]: a burn record with the model's configuration beside it as JSON;
+//! - [`conv3x3`]: the CPU's inference path for 3x3 convolutions (a gemm per tap, no im2col);
 //! - [`fold`]: batch norm folded into the convolution before it, the inference form;
 //! - [`params`]: parameter counts as papers give them;
 //! - [`resnet`]: the ResNet encoder (torchvision's layout) of the attention model and the policy;
@@ -15,6 +16,7 @@
 pub mod augment;
 pub mod backend;
 pub mod checkpoint;
+pub mod conv3x3;
 pub mod fold;
 pub mod params;
 pub mod pytorch;

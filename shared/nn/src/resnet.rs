@@ -10,7 +10,8 @@ use burn::nn::{BatchNorm, BatchNormConfig, Initializer, PaddingConfig2d};
 use burn::tensor::activation::relu;
 use burn::tensor::{Device, Tensor};
 
-use crate::fold::{conv_bn, fold};
+use crate::conv3x3::Activation;
+use crate::fold::{conv_bn, conv_bn_act, fold};
 use crate::stem::SpaceToDepth;
 
 /// Per-channel mean of ImageNet RGB (0..1): the input normalisation torchvision's and smp's
@@ -98,7 +99,7 @@ impl BasicBlock {
     }
 
     fn forward(&self, x: Tensor<4>) -> Tensor<4> {
-        let y = relu(conv_bn(&self.conv1, self.bn1.as_ref(), x.clone()));
+        let y = conv_bn_act(&self.conv1, self.bn1.as_ref(), x.clone(), Activation::Relu);
         let y = conv_bn(&self.conv2, self.bn2.as_ref(), y);
         let shortcut = match &self.downsample {
             Some(d) => conv_bn(&d.conv, d.bn.as_ref(), x),
@@ -175,7 +176,7 @@ impl ResNet {
             Some(s2d) => s2d.arrange(x),
             None => x,
         };
-        let f1 = relu(conv_bn(&self.conv1, self.bn1.as_ref(), x));
+        let f1 = conv_bn_act(&self.conv1, self.bn1.as_ref(), x, Activation::Relu);
         let f2 = run(&self.layer1, self.maxpool.forward(f1.clone()));
         let f3 = run(&self.layer2, f2.clone());
         let f4 = run(&self.layer3, f3.clone());
