@@ -18,30 +18,80 @@ pub fn frame_to_input(
     stride: usize,
     plan: &Plan,
 ) -> Option<Vec<f32>> {
-    if stride < w * 3 || rgb.len() < stride * h.saturating_sub(1) + w * 3 || plan.crop.0 != w {
+    let short = rgb.len() < stride * h.saturating_sub(1) + w * 3;
+    if stride < w * 3 || short || plan.crop.0 != w || plan.top + plan.crop.1 > h {
         return None;
     }
-    let (cw, ch) = plan.crop;
     let (sw, sh) = plan.scaled;
     let (pw, ph) = plan.padded;
     let mut out = vec![0.0f32; 3 * pw * ph];
-    for c in 0..3 {
-        let mut plane = vec![0.0f32; cw * ch];
-        for y in 0..ch {
-            let row = &rgb[(plan.top + y) * stride..];
-            for x in 0..cw {
-                plane[y * cw + x] = row[x * 3 + c] as f32 / 255.0;
-            }
-        }
-        let scaled = resize_plane(&plane, cw, ch, sw, sh);
+    for (c, scaled) in scaled_planes(rgb, stride, 3, plan).iter().enumerate() {
         let dst = &mut out[c * pw * ph..(c + 1) * pw * ph];
         for y in 0..sh {
             for x in 0..sw {
-                dst[y * pw + x] = (scaled[y * sw + x] - MEAN[c]) / STD[c];
+                dst[y * pw + x] = (scaled[y * sw + x] / 255.0 - MEAN[c]) / STD[c];
             }
         }
     }
     Some(out)
+}
+
+/// Each channel of the crop of an interleaved 8-bit image (`stride` bytes per row) scaled to
+/// `plan.scaled`, in 0..255: the one scaling of model inputs, for inference and for training
+/// examples alike.
+fn scaled_planes(px: &[u8], stride: usize, channels: usize, plan: &Plan) -> Vec<Vec<f32>> {
+    let (cw, ch) = plan.crop;
+    let (sw, sh) = plan.scaled;
+    if sw > 0 && sh > 0 && cw % sw == 0 && ch % sh == 0 {
+        return box_planes(px, stride, channels, plan, (cw / sw, ch / sh));
+    }
+    (0..channels)
+        .map(|c| {
+            let mut plane = vec![0.0f32; cw * ch];
+            for y in 0..ch {
+                let row = &px[(plan.top + y) * stride..];
+                for x in 0..cw {
+                    plane[y * cw + x] = f32::from(row[x * channels + c]);
+                }
+            }
+            resize_plane(&plane, cw, ch, sw, sh)
+        })
+        .collect()
+}
+
+/// [`scaled_planes`] for a crop `kx` x `ky` times the scaled size: the mean of each block
+/// (what `resize_plane`'s area average is at such a factor, bit for bit when the factors are
+/// powers of two, as the small preset's 4), summed in integers straight from the 8-bit rows.
+/// The general path's float plane of the whole crop per channel was most of the input's cost.
+fn box_planes(
+    px: &[u8],
+    stride: usize,
+    channels: usize,
+    plan: &Plan,
+    (kx, ky): (usize, usize),
+) -> Vec<Vec<f32>> {
+    let (cw, _) = plan.crop;
+    let (sw, sh) = plan.scaled;
+    let mut planes = vec![vec![0.0f32; sw * sh]; channels];
+    let mut sums = vec![0u32; cw * channels];
+    let norm = 1.0 / (kx * ky) as f32;
+    for y in 0..sh {
+        sums.fill(0);
+        for r in 0..ky {
+            let start = (plan.top + y * ky + r) * stride;
+            let row = &px[start..start + cw * channels];
+            for (s, &v) in sums.iter_mut().zip(row) {
+                *s += u32::from(v);
+            }
+        }
+        for (x, block) in sums.chunks_exact(kx * channels).enumerate() {
+            for (c, plane) in planes.iter_mut().enumerate() {
+                let total: u32 = block.iter().skip(c).step_by(channels).sum();
+                plane[y * sw + x] = total as f32 * norm;
+            }
+        }
+    }
+    planes
 }
 
 /// A target or predicted map of the full frame (`w` x `h`, values 0..1) cut to the model's
@@ -72,18 +122,12 @@ pub fn crop_scale_u8(
     if px.len() < w * h * channels || plan.crop.0 != w || plan.top + plan.crop.1 > h {
         return None;
     }
-    let (cw, ch) = plan.crop;
     let (sw, sh) = plan.scaled;
     let mut out = vec![0u8; sw * sh * channels];
-    for c in 0..channels {
-        let mut plane = vec![0.0f32; cw * ch];
-        for y in 0..ch {
-            let row = &px[(plan.top + y) * w * channels..];
-            for x in 0..cw {
-                plane[y * cw + x] = row[x * channels + c] as f32;
-            }
-        }
-        let scaled = resize_plane(&plane, cw, ch, sw, sh);
+    for (c, scaled) in scaled_planes(px, w * channels, channels, plan)
+        .iter()
+        .enumerate()
+    {
         for (i, v) in scaled.iter().enumerate() {
             out[i * channels + c] = v.round().clamp(0.0, 255.0) as u8;
         }
@@ -148,6 +192,39 @@ mod tests {
         assert!(map[..160 * 848].iter().all(|&v| v == 0));
         assert!(map[160 * 848..].iter().all(|&v| v == 255));
         assert!(frame_to_input(&rgb[..100], 848, 480, 848 * 3, &plan).is_none());
+    }
+
+    #[test]
+    fn the_block_mean_is_the_area_average() {
+        let mut rng = gazeflow_nn::augment::seeded(7);
+        // The small preset's factor 4 and 2 (bit for bit), and 5, where 1/5 rounds.
+        for (w, scale, tolerance) in [(848, 0.25, 0.0), (848, 0.5, 0.0), (900, 0.2, 1e-3)] {
+            let h = 480;
+            let px: Vec<u8> = (0..w * h * 3)
+                .map(|_| gazeflow_nn::augment::below(&mut rng, 256) as u8)
+                .collect();
+            let plan = InputGeometry {
+                scale,
+                ..InputGeometry::PAPER
+            }
+            .plan(w, h);
+            let (cw, ch) = plan.crop;
+            let (sw, sh) = plan.scaled;
+            assert_eq!((cw % sw, ch % sh), (0, 0), "an integer factor at {scale}");
+            let fast = box_planes(&px, w * 3, 3, &plan, (cw / sw, ch / sh));
+            for (c, fast) in fast.iter().enumerate() {
+                let plane: Vec<f32> = (0..cw * ch)
+                    .map(|i| f32::from(px[(plan.top * w + i) * 3 + c]))
+                    .collect();
+                let general = resize_plane(&plane, cw, ch, sw, sh);
+                let diff = fast
+                    .iter()
+                    .zip(&general)
+                    .map(|(a, b)| (a - b).abs())
+                    .fold(0.0f32, f32::max);
+                assert!(diff <= tolerance, "scale {scale}, channel {c}: {diff}");
+            }
+        }
     }
 
     #[test]
