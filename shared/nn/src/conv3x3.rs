@@ -106,7 +106,7 @@ pub fn conv3x3(
     let (pw, plane) = shape.padded();
     let pixels = h * pw;
     let mut out = vec![0.0f32; n * cout * h * w];
-    SCRATCH.with_borrow_mut(|(padded, acc)| {
+    let mut run = |(padded, acc): &mut (Vec<f32>, Vec<f32>)| {
         // Two floats of slack: the last tap's view of the last channel reaches 2 past the
         // plane. `pad` zeroes the borders and the slack.
         padded.resize(cin * plane + 2, 0.0);
@@ -121,6 +121,12 @@ pub fn conv3x3(
             (padded, &mut acc[..cout * pixels]),
             &mut out,
         );
+    };
+    // A thread that waits inside a rayon pool may run another task meanwhile, which may be
+    // another convolution on this thread: it gets buffers of its own.
+    SCRATCH.with(|scratch| match scratch.try_borrow_mut() {
+        Ok(mut buffers) => run(&mut buffers),
+        Err(_) => run(&mut (Vec::new(), Vec::new())),
     });
     out
 }
@@ -133,7 +139,31 @@ thread_local! {
     };
 }
 
-/// [`conv3x3`] with its scratch buffers.
+/// The accumulator's pointer, shared by the threads that write disjoint blocks of it.
+#[derive(Clone, Copy)]
+struct Accumulator(*mut f32);
+
+// SAFETY: the blocks of `convolve` write disjoint rows of the accumulator, which outlives them.
+unsafe impl Send for Accumulator {}
+unsafe impl Sync for Accumulator {}
+
+impl Accumulator {
+    /// The pointer (a method, so closures capture the whole `Send` wrapper, not the field).
+    fn at(self, offset: usize) -> *mut f32 {
+        // SAFETY: callers stay inside the accumulator (see `convolve`).
+        unsafe { self.0.add(offset) }
+    }
+}
+
+/// Pixels per block: [`BLOCK`], or fewer so that every thread of the pool gets one (a multiple
+/// of gemm's 16-row kernel).
+fn block_size(pixels: usize, threads: usize) -> usize {
+    BLOCK.min(pixels.div_ceil(threads.max(1)).next_multiple_of(16))
+}
+
+/// [`conv3x3`] with its scratch buffers. The pixel blocks are independent: with more than one
+/// thread in the pool they run in parallel, each a serial gemm (gemm's own threading splits
+/// these small products worse).
 fn convolve(
     x: &[f32],
     weight: &[f32],
@@ -143,23 +173,25 @@ fn convolve(
     (padded, acc): (&mut [f32], &mut [f32]),
     out: &mut [f32],
 ) {
+    use rayon::prelude::*;
     let Shape {
         cin, cout, h, w, ..
     } = shape;
     let (pw, plane) = shape.padded();
     let pixels = h * pw;
     assert!(padded.len() > cin * plane + 1 && acc.len() == cout * pixels);
-    let threads = match rayon::current_num_threads() {
-        0 | 1 => gemm::Parallelism::None,
-        n => gemm::Parallelism::Rayon(n),
-    };
+    let threads = rayon::current_num_threads();
+    let block = block_size(pixels, threads);
+    let blocks = pixels.div_ceil(block);
     for (img, out_img) in x
         .chunks_exact(cin * h * w)
         .zip(out.chunks_exact_mut(cout * h * w))
     {
-        pad(img, padded, shape);
-        for start in (0..pixels).step_by(BLOCK) {
-            let len = BLOCK.min(pixels - start);
+        pad(img, padded, shape, threads > 1);
+        let (src, dst) = (&*padded, Accumulator(acc.as_mut_ptr()));
+        let one = |b: usize| {
+            let start = b * block;
+            let len = block.min(pixels - start);
             for tap in 0..9 {
                 let offset = (tap / 3) * pw + tap % 3 + start;
                 // SAFETY: lhs reads rows start..start+len (stride 1) of columns 0..cin (stride
@@ -167,17 +199,18 @@ fn convolve(
                 // = cin*plane + 1 < padded.len(). rhs reads weight[o*cin*9 + c*9 + tap] for
                 // o < cout, c < cin, inside `weight` (length checked by conv3x3). dst writes rows
                 // start..start+len of columns 0..cout (stride pixels) of `acc`, length
-                // cout*pixels (asserted above). None alias: three separate allocations.
+                // cout*pixels (asserted above): blocks write disjoint rows. None alias the
+                // others: three separate allocations.
                 unsafe {
                     gemm::gemm(
                         len,
                         cout,
                         cin,
-                        acc.as_mut_ptr().add(start),
+                        dst.at(start),
                         pixels as isize,
                         1,
                         tap > 0,
-                        padded.as_ptr().add(offset),
+                        src.as_ptr().add(offset),
                         plane as isize,
                         1,
                         weight.as_ptr().add(tap),
@@ -188,24 +221,30 @@ fn convolve(
                         false,
                         false,
                         false,
-                        threads,
+                        gemm::Parallelism::None,
                     );
                 }
             }
+        };
+        if threads > 1 && blocks > 1 {
+            (0..blocks).into_par_iter().for_each(one);
+        } else {
+            (0..blocks).for_each(one);
         }
-        finish(acc, bias, out_img, shape, act);
+        finish(acc, bias, (out_img, shape), act, threads > 1);
     }
 }
 
 /// One image's channels copied into the middle of one-pixel-wider planes, the borders (and
 /// whatever follows the last plane) zeroed: the buffer is reused, only its borders are
-/// written here besides the copy.
-fn pad(img: &[f32], padded: &mut [f32], shape: Shape) {
+/// written here besides the copy. One channel a task when `parallel`.
+fn pad(img: &[f32], padded: &mut [f32], shape: Shape, parallel: bool) {
+    use rayon::prelude::*;
     let (pw, plane) = shape.padded();
     let (h, w) = (shape.h, shape.w);
     let (planes, rest) = padded.split_at_mut(shape.cin * plane);
     rest.fill(0.0);
-    for (src, dst) in img.chunks_exact(h * w).zip(planes.chunks_exact_mut(plane)) {
+    let channel = |(src, dst): (&[f32], &mut [f32])| {
         let (top, below) = dst.split_at_mut(pw);
         let (rows, bottom) = below.split_at_mut(h * pw);
         top.fill(0.0);
@@ -215,25 +254,47 @@ fn pad(img: &[f32], padded: &mut [f32], shape: Shape) {
             dst_row[1..=w].copy_from_slice(row);
             dst_row[w + 1] = 0.0;
         }
+    };
+    if parallel {
+        let pairs = img
+            .par_chunks_exact(h * w)
+            .zip(planes.par_chunks_exact_mut(plane));
+        pairs.for_each(channel);
+    } else {
+        img.chunks_exact(h * w)
+            .zip(planes.chunks_exact_mut(plane))
+            .for_each(channel);
     }
 }
 
 /// The accumulated products on the padded width to the output: the two extra columns dropped,
-/// bias added, `act` applied.
-fn finish(acc: &[f32], bias: Option<&[f32]>, out: &mut [f32], shape: Shape, act: Activation) {
+/// bias added, `act` applied. One channel a task when `parallel`.
+fn finish(
+    acc: &[f32],
+    bias: Option<&[f32]>,
+    (out, shape): (&mut [f32], Shape),
+    act: Activation,
+    parallel: bool,
+) {
+    use rayon::prelude::*;
     let (pw, _) = shape.padded();
     let (h, w) = (shape.h, shape.w);
-    for (o, (src, dst)) in acc
-        .chunks_exact(h * pw)
-        .zip(out.chunks_exact_mut(h * w))
-        .enumerate()
-    {
+    let channel = |(o, (src, dst)): (usize, (&[f32], &mut [f32]))| {
         let b = bias.map_or(0.0, |b| b[o]);
         for (src_row, dst_row) in src.chunks_exact(pw).zip(dst.chunks_exact_mut(w)) {
             for (d, s) in dst_row.iter_mut().zip(src_row) {
                 *d = act.apply(s + b);
             }
         }
+    };
+    if parallel {
+        let pairs = acc
+            .par_chunks_exact(h * pw)
+            .zip(out.par_chunks_exact_mut(h * w));
+        pairs.enumerate().for_each(channel);
+    } else {
+        let pairs = acc.chunks_exact(h * pw).zip(out.chunks_exact_mut(h * w));
+        pairs.enumerate().for_each(channel);
     }
 }
 
@@ -326,6 +387,25 @@ mod tests {
         let pool = rayon::ThreadPoolBuilder::new().num_threads(2).build();
         pool.expect("a pool of two threads")
             .install(check_against_burn);
+    }
+
+    #[test]
+    fn convolutions_inside_parallel_tasks_each_get_buffers() {
+        use rayon::prelude::*;
+        // A thread waiting inside one convolution's blocks may run another task's convolution.
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(2).build();
+        pool.expect("a pool of two threads").install(|| {
+            (0..4).into_par_iter().for_each(|_| check_against_burn());
+        });
+    }
+
+    #[test]
+    fn every_thread_gets_a_block() {
+        assert_eq!(block_size(100_000, 1), BLOCK);
+        assert_eq!(block_size(360, 2), 192);
+        assert_eq!(block_size(56, 2), 32);
+        assert_eq!(block_size(1, 4), 16);
+        assert_eq!(block_size(5000, 2), BLOCK);
     }
 
     #[test]
