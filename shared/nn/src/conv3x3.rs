@@ -155,14 +155,52 @@ impl Accumulator {
     }
 }
 
-/// Pixels per block: [`BLOCK`], or fewer so that every thread of the pool gets one (a multiple
-/// of gemm's 16-row kernel).
-fn block_size(pixels: usize, threads: usize) -> usize {
-    BLOCK.min(pixels.div_ceil(threads.max(1)).next_multiple_of(16))
+/// Pixels below which a block is not split further for more threads: its output channels are
+/// split instead, so that no two threads pack the same weights.
+const MIN_BLOCK: usize = 256;
+
+/// How one image's products are cut into tasks: blocks of pixels and, where there are fewer
+/// blocks than threads, groups of output channels.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+struct Split {
+    /// Pixels per block (the last may have fewer).
+    block: usize,
+    /// Blocks of pixels.
+    blocks: usize,
+    /// Output channels per group (the last may have fewer).
+    group: usize,
+    /// Groups of output channels.
+    groups: usize,
 }
 
-/// [`conv3x3`] with its scratch buffers. The pixel blocks are independent: with more than one
-/// thread in the pool they run in parallel, each a serial gemm (gemm's own threading splits
+impl Split {
+    /// Blocks of at most [`BLOCK`] pixels, as even as the pool's threads want them (a multiple
+    /// of gemm's 16-row kernel) down to [`MIN_BLOCK`]; below it, one block and the output
+    /// channels split among the threads.
+    fn new(pixels: usize, cout: usize, threads: usize) -> Self {
+        let threads = threads.max(1);
+        let even = pixels.div_ceil(threads).next_multiple_of(16);
+        let (block, groups) = if threads == 1 || even >= MIN_BLOCK {
+            (BLOCK.min(even), 1)
+        } else {
+            let block = BLOCK.min(pixels.next_multiple_of(16));
+            (
+                block,
+                threads.div_ceil(pixels.div_ceil(block)).min(cout.max(1)),
+            )
+        };
+        let group = cout.div_ceil(groups).max(1);
+        Self {
+            block,
+            blocks: pixels.div_ceil(block),
+            group,
+            groups: cout.div_ceil(group),
+        }
+    }
+}
+
+/// [`conv3x3`] with its scratch buffers. The tasks of [`Split`] are independent: with more than
+/// one thread in the pool they run in parallel, each a serial gemm (gemm's own threading splits
 /// these small products worse).
 fn convolve(
     x: &[f32],
@@ -181,39 +219,41 @@ fn convolve(
     let pixels = h * pw;
     assert!(padded.len() > cin * plane + 1 && acc.len() == cout * pixels);
     let threads = rayon::current_num_threads();
-    let block = block_size(pixels, threads);
-    let blocks = pixels.div_ceil(block);
+    let split = Split::new(pixels, cout, threads);
+    let tasks = split.blocks * split.groups;
     for (img, out_img) in x
         .chunks_exact(cin * h * w)
         .zip(out.chunks_exact_mut(cout * h * w))
     {
         pad(img, padded, shape, threads > 1);
         let (src, dst) = (&*padded, Accumulator(acc.as_mut_ptr()));
-        let one = |b: usize| {
-            let start = b * block;
-            let len = block.min(pixels - start);
+        let one = |task: usize| {
+            let start = (task / split.groups) * split.block;
+            let len = split.block.min(pixels - start);
+            let first = (task % split.groups) * split.group;
+            let n = split.group.min(cout - first);
             for tap in 0..9 {
                 let offset = (tap / 3) * pw + tap % 3 + start;
                 // SAFETY: lhs reads rows start..start+len (stride 1) of columns 0..cin (stride
                 // plane) from `offset`: at most (cin-1)*plane + 2*pw + 2 + pixels - 1
                 // = cin*plane + 1 < padded.len(). rhs reads weight[o*cin*9 + c*9 + tap] for
-                // o < cout, c < cin, inside `weight` (length checked by conv3x3). dst writes rows
-                // start..start+len of columns 0..cout (stride pixels) of `acc`, length
-                // cout*pixels (asserted above): blocks write disjoint rows. None alias the
-                // others: three separate allocations.
+                // first <= o < first+n <= cout, c < cin, inside `weight` (length checked by
+                // conv3x3). dst writes rows start..start+len of columns first..first+n (stride
+                // pixels) of `acc`, length cout*pixels (asserted above): tasks write disjoint
+                // rectangles. None alias the others: three separate allocations.
                 unsafe {
                     gemm::gemm(
                         len,
-                        cout,
+                        n,
                         cin,
-                        dst.at(start),
+                        dst.at(first * pixels + start),
                         pixels as isize,
                         1,
                         tap > 0,
                         src.as_ptr().add(offset),
                         plane as isize,
                         1,
-                        weight.as_ptr().add(tap),
+                        weight.as_ptr().add(first * cin * 9 + tap),
                         (cin * 9) as isize,
                         9,
                         1.0,
@@ -226,10 +266,10 @@ fn convolve(
                 }
             }
         };
-        if threads > 1 && blocks > 1 {
-            (0..blocks).into_par_iter().for_each(one);
+        if threads > 1 && tasks > 1 {
+            (0..tasks).into_par_iter().for_each(one);
         } else {
-            (0..blocks).for_each(one);
+            (0..tasks).for_each(one);
         }
         finish(acc, bias, (out_img, shape), act, threads > 1);
     }
@@ -400,12 +440,22 @@ mod tests {
     }
 
     #[test]
-    fn every_thread_gets_a_block() {
-        assert_eq!(block_size(100_000, 1), BLOCK);
-        assert_eq!(block_size(360, 2), 192);
-        assert_eq!(block_size(56, 2), 32);
-        assert_eq!(block_size(1, 4), 16);
-        assert_eq!(block_size(5000, 2), BLOCK);
+    fn every_thread_gets_a_task() {
+        let split = |pixels, cout, threads| {
+            let s = Split::new(pixels, cout, threads);
+            (s.block, s.blocks, s.group, s.groups)
+        };
+        // One thread: blocks of BLOCK, every channel.
+        assert_eq!(split(100_000, 8, 1), (BLOCK, 98, 8, 1));
+        assert_eq!(split(360, 64, 1), (368, 1, 64, 1));
+        // Large images: even blocks of pixels.
+        assert_eq!(split(5000, 16, 2), (BLOCK, 5, 16, 1));
+        assert_eq!(split(1392, 32, 2), (704, 2, 32, 1));
+        // Small ones: one block, the channels halved (the last group may be smaller).
+        assert_eq!(split(72, 512, 2), (80, 1, 256, 2));
+        assert_eq!(split(56, 5, 2), (64, 1, 3, 2));
+        // Never an empty group.
+        assert_eq!(split(3, 1, 4), (16, 1, 1, 1));
     }
 
     #[test]
