@@ -14,6 +14,9 @@ use clap::Parser;
 const LAUNCHER_MODULES: &[&str] = &["gazeflow::launcher", "gazeflow::commands::run"];
 
 fn main() {
+    // Benchmarks, training and evaluation run models in this process.
+    #[cfg(feature = "learn")]
+    gazeflow_nn::alloc::keep_freed_memory();
     let cli = cli::Cli::parse();
     gazeflow_log::init(
         gazeflow_log::Who::Cli {

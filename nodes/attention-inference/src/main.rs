@@ -56,6 +56,7 @@ fn newest(node: &mut Node, first: InputMessage, stats: &mut Stats) -> Result<Inp
 }
 
 fn main() -> Result<()> {
+    gazeflow_nn::alloc::keep_freed_memory();
     let mut node = Node::from_env(include_str!("../node.yaml"))?;
     let p: Params = node.params()?;
     let dev = gazeflow_attention::backend::device(&p.backend).map_err(anyhow::Error::msg)?;

@@ -194,6 +194,7 @@ fn load(node: &Node, p: &Params) -> Result<(Policy, bool)> {
 }
 
 fn main() -> Result<()> {
+    gazeflow_nn::alloc::keep_freed_memory();
     let mut node = Node::from_env(include_str!("../node.yaml"))?;
     let p: Params = node.params()?;
     if !(p.points_wait_ms.is_finite() && p.points_wait_ms >= 0.0) {

@@ -9,7 +9,7 @@ use burn::nn::{BatchNorm, BatchNormConfig, Initializer, PaddingConfig2d};
 use burn::tensor::module::interpolate;
 use burn::tensor::ops::{InterpolateMode, InterpolateOptions};
 use burn::tensor::{Device, Tensor};
-use gazeflow_nn::conv3x3::Activation;
+use gazeflow_nn::conv::Activation;
 use gazeflow_nn::fold::{conv_bn_act, fold};
 
 /// A 3x3 convolution without bias, batch norm and ReLU (smp's `Conv2dReLU`).

@@ -6,7 +6,7 @@ use burn::nn::conv::{Conv2d, Conv2dConfig};
 use burn::nn::pool::{MaxPool2d, MaxPool2dConfig};
 use burn::nn::{BatchNorm, BatchNormConfig, PaddingConfig2d};
 use burn::tensor::{Device, Tensor};
-use gazeflow_nn::conv3x3::Activation;
+use gazeflow_nn::conv::Activation;
 use gazeflow_nn::fold::{conv_bn_act, fold};
 
 /// Convolution (`k` x `k`, padding `k/2`, no bias) + batch norm + LeakyReLU(0.1).
@@ -160,7 +160,7 @@ impl SppCsp {
             .pools
             .iter()
             .rev()
-            .map(|p| p.forward(r.clone()))
+            .map(|p| gazeflow_nn::pool::max_pool(p, r.clone()))
             .collect();
         parts.push(r);
         let pooled = self.pooled.forward(Tensor::cat(parts, 1));

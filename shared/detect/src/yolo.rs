@@ -12,6 +12,7 @@ use burn::nn::pool::MaxPool2d;
 use burn::tensor::module::interpolate;
 use burn::tensor::ops::{InterpolateMode, InterpolateOptions};
 use burn::tensor::{Device, Distribution, Tensor, TensorData};
+use gazeflow_nn::pool::max_pool;
 use gazeflow_nn::stem::SpaceToDepth;
 
 /// One detection level's head: `x + implicit_add`, a 1x1 convolution with bias to
@@ -137,9 +138,9 @@ impl Backbone {
         let x = self
             .stage1
             .forward(self.stem2.forward(self.stem1.forward(x)));
-        let p3 = self.stage2.forward(self.pool.forward(x));
-        let p4 = self.stage3.forward(self.pool.forward(p3.clone()));
-        let p5 = self.stage4.forward(self.pool.forward(p4.clone()));
+        let p3 = self.stage2.forward(max_pool(&self.pool, x));
+        let p4 = self.stage3.forward(max_pool(&self.pool, p3.clone()));
+        let p5 = self.stage4.forward(max_pool(&self.pool, p4.clone()));
         [p3, p4, p5]
     }
 }

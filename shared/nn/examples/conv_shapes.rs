@@ -7,7 +7,7 @@ use burn::module::Module;
 use burn::nn::conv::Conv2dConfig;
 use burn::nn::PaddingConfig2d;
 use burn::tensor::{Device, Distribution, Tensor};
-use gazeflow_nn::conv3x3::Activation;
+use gazeflow_nn::conv::Activation;
 use gazeflow_nn::resnet::{Depth, ResNet};
 use std::time::Instant;
 
@@ -129,45 +129,111 @@ fn stem_ways((w, h): (usize, usize), runs: usize) {
     }
 }
 
-/// 3x3 stride-1 convolutions of the attention model's U-Net++ decoder (and the encoder's
-/// stride-1 blocks), through burn's `conv2d` and through `gazeflow_nn::conv3x3`.
-const DECODER: [(usize, usize, usize, usize); 8] = [
-    (80, 16, 48, 112),
-    (16, 16, 48, 112),
-    (48, 16, 48, 112),
-    (96, 32, 24, 56),
-    (32, 32, 24, 56),
-    (24, 8, 96, 224),
-    (8, 8, 96, 224),
-    (192, 64, 12, 28),
+/// Convolutions on `gazeflow_nn::conv`'s path (input channels, output channels, input height,
+/// width, kernel, stride): the attention model's U-Net++ decoder (3x3 stride 1), then the
+/// detector's (tiny, 640x384) and the paper policy's (320x180) 1x1 and stride-2 layers.
+const PATH: [(usize, usize, usize, usize, usize, usize); 18] = [
+    (80, 16, 48, 112, 3, 1),
+    (16, 16, 48, 112, 3, 1),
+    (48, 16, 48, 112, 3, 1),
+    (96, 32, 24, 56, 3, 1),
+    (32, 32, 24, 56, 3, 1),
+    (24, 8, 96, 224, 3, 1),
+    (8, 8, 96, 224, 3, 1),
+    (192, 64, 12, 28, 3, 1),
+    (4, 32, 384, 640, 3, 2),
+    (32, 64, 192, 320, 3, 2),
+    (64, 32, 96, 160, 1, 1),
+    (128, 64, 96, 160, 1, 1),
+    (256, 128, 48, 80, 1, 1),
+    (64, 128, 48, 80, 3, 2),
+    (64, 128, 45, 80, 3, 2),
+    (64, 128, 45, 80, 1, 2),
+    (256, 512, 12, 20, 3, 2),
+    (256, 512, 12, 20, 1, 2),
 ];
 
-fn decoder_3x3(runs: usize) {
+/// Each of [`PATH`] through burn's `conv2d` and through `gazeflow_nn::conv`, the two in turn
+/// for `rounds` rounds of `runs` (a noisy machine moves both alike); the fastest round each.
+fn path_shapes(runs: usize, rounds: usize) {
     let device = Device::flex();
-    for (i, o, h, w) in DECODER {
-        let conv = Conv2dConfig::new([i, o], [3, 3])
-            .with_padding(PaddingConfig2d::Explicit(1, 1, 1, 1))
+    for (i, o, h, w, k, s) in PATH {
+        let p = k / 2;
+        let conv = Conv2dConfig::new([i, o], [k, k])
+            .with_stride([s, s])
+            .with_padding(PaddingConfig2d::Explicit(p, p, p, p))
             .init(&device);
         let x = Tensor::<4>::random([1, i, h, w], Distribution::Normal(0.0, 1.0), &device);
-        let gflop = (h * w * o * i * 9 * 2) as f64 / 1e9;
+        let [.., oh, ow] = conv.forward(x.clone()).dims();
+        let gflop = (oh * ow * o * i * k * k * 2) as f64 / 1e9;
         let ways: [Way; 2] = [
             ("burn conv2d", Box::new(|| conv.forward(x.clone()))),
             (
-                "conv3x3",
-                Box::new(|| gazeflow_nn::conv3x3::forward(&conv, x.clone(), Activation::Identity)),
+                "gazeflow conv",
+                Box::new(|| gazeflow_nn::conv::forward(&conv, x.clone(), Activation::Identity)),
             ),
         ];
-        for (name, run) in &ways {
-            let ms = mean_ms(run, runs);
+        let mut best = [f64::INFINITY; 2];
+        for _ in 0..rounds {
+            for (b, (_, run)) in best.iter_mut().zip(&ways) {
+                *b = b.min(mean_ms(run, runs));
+            }
+        }
+        for ((name, _), ms) in ways.iter().zip(best) {
             let rate = gflop / (ms / 1e3);
-            println!("3x3 {i:>3}->{o:<3} {w:>3}x{h:<3} {name:<12} {ms:9.3} ms {rate:7.2} GFLOP/s");
+            println!("{k}x{k}/{s} {i:>3}->{o:<3} {w:>3}x{h:<3} {name:<14} {ms:9.3} ms {rate:7.2} GFLOP/s");
+        }
+    }
+}
+
+/// Max pools of the models (channels, input height, width, kernel, stride, padding): the
+/// ResNet stem's (policy paper, attention small), the detector tiny's downsampling and SPP.
+const POOLS: [(usize, usize, usize, usize, usize, usize); 6] = [
+    (64, 90, 160, 3, 2, 1),
+    (16, 48, 112, 3, 2, 1),
+    (64, 96, 160, 2, 2, 0),
+    (256, 12, 20, 5, 1, 2),
+    (256, 12, 20, 9, 1, 4),
+    (256, 12, 20, 13, 1, 6),
+];
+
+/// Each of [`POOLS`] through burn's `MaxPool2d` and through `gazeflow_nn::pool`, in turn for
+/// `rounds` rounds of `runs`; the fastest round each.
+fn pools(runs: usize, rounds: usize) {
+    use burn::nn::pool::MaxPool2dConfig;
+    let device = Device::flex();
+    for (c, h, w, k, s, p) in POOLS {
+        let pool = MaxPool2dConfig::new([k, k])
+            .with_strides([s, s])
+            .with_padding(PaddingConfig2d::Explicit(p, p, p, p))
+            .init();
+        let x = Tensor::<4>::random([1, c, h, w], Distribution::Normal(0.0, 1.0), &device);
+        let ways: [Way; 2] = [
+            ("burn max_pool2d", Box::new(|| pool.forward(x.clone()))),
+            (
+                "gazeflow pool",
+                Box::new(|| gazeflow_nn::pool::max_pool(&pool, x.clone())),
+            ),
+        ];
+        let mut best = [f64::INFINITY; 2];
+        for _ in 0..rounds {
+            for (b, (_, run)) in best.iter_mut().zip(&ways) {
+                *b = b.min(mean_ms(run, runs));
+            }
+        }
+        for ((name, _), ms) in ways.iter().zip(best) {
+            println!("pool {k}x{k}/{s} {c:>3} ch {w:>3}x{h:<3} {name:<16} {ms:9.3} ms");
         }
     }
 }
 
 fn main() {
-    if std::env::args().any(|a| a == "--decoder") {
-        decoder_3x3(30);
+    if std::env::args().any(|a| a == "--pool") {
+        pools(10, 5);
+        return;
+    }
+    if std::env::args().any(|a| a == "--path") {
+        path_shapes(10, 5);
         return;
     }
     println!(

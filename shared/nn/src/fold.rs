@@ -6,20 +6,20 @@
 //! norms as `Option<BatchNorm>`: `Some` as trained (and as stored: record paths do not change),
 //! `None` once folded into the convolution, so training and checkpoints see one structure.
 
-use crate::conv3x3::{self, Activation};
+use crate::conv::{self, Activation};
 use burn::module::Param;
 use burn::nn::conv::Conv2d;
 use burn::nn::BatchNorm;
 use burn::tensor::Tensor;
 
 /// `bn(conv(x))`, or `conv(x)` once the norm is folded into the convolution (then through
-/// [`crate::conv3x3`] where that applies).
+/// [`crate::conv`] where that applies).
 pub fn conv_bn(conv: &Conv2d, bn: Option<&BatchNorm>, x: Tensor<4>) -> Tensor<4> {
     conv_bn_act(conv, bn, x, Activation::Identity)
 }
 
 /// `act(conv_bn(conv, bn, x))`, the activation fused into the convolution's last pass where
-/// [`crate::conv3x3`] applies.
+/// [`crate::conv`] applies.
 pub fn conv_bn_act(
     conv: &Conv2d,
     bn: Option<&BatchNorm>,
@@ -28,7 +28,7 @@ pub fn conv_bn_act(
 ) -> Tensor<4> {
     match bn {
         Some(bn) => act.on(bn.forward(conv.forward(x))),
-        None => conv3x3::forward(conv, x, act),
+        None => conv::forward(conv, x, act),
     }
 }
 

@@ -10,7 +10,7 @@ use burn::nn::{BatchNorm, BatchNormConfig, Initializer, PaddingConfig2d};
 use burn::tensor::activation::relu;
 use burn::tensor::{Device, Tensor};
 
-use crate::conv3x3::Activation;
+use crate::conv::Activation;
 use crate::fold::{conv_bn, conv_bn_act, fold};
 use crate::stem::SpaceToDepth;
 
@@ -177,7 +177,10 @@ impl ResNet {
             None => x,
         };
         let f1 = conv_bn_act(&self.conv1, self.bn1.as_ref(), x, Activation::Relu);
-        let f2 = run(&self.layer1, self.maxpool.forward(f1.clone()));
+        let f2 = run(
+            &self.layer1,
+            crate::pool::max_pool(&self.maxpool, f1.clone()),
+        );
         let f3 = run(&self.layer2, f2.clone());
         let f4 = run(&self.layer3, f3.clone());
         let f5 = run(&self.layer4, f4.clone());

@@ -1,0 +1,234 @@
+//! The CPU's inference path for most convolutions of every model here: 3x3 with padding 1 at
+//! stride 1 or 2, and 1x1 at stride 2 (a ResNet stage's projection). burn's CPU backend runs a
+//! convolution as a tiled im2col (nine copies of the input for a 3x3, each tile's buffer
+//! allocated and zeroed, from an NHWC copy of the input, its copy loop scalar) then a gemm,
+//! then a scatter of each tile's result: at these channel counts the copies cost about as much
+//! as the products (docs/performance.md). Here the input is laid out once (padded; at stride 2
+//! split into its pixel phases) and each tap is one accumulating gemm (the `gemm` crate burn
+//! links) that reads the layout in place through a shifted view: no im2col, no layout change,
+//! NCHW in and out, bias and activation fused into the last pass.
+//! - [`geometry`]: where each tap reads;
+//! - `products`: the gemm calls, cut into tasks for rayon's threads.
+
+pub mod geometry;
+mod products;
+
+pub use geometry::Shape;
+pub use products::convolution;
+
+use burn::nn::conv::Conv2d;
+use burn::nn::PaddingConfig2d;
+use burn::tensor::{Device, Tensor, TensorData};
+
+/// The activation applied in the convolution's last pass, so it costs no pass of its own.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Activation {
+    /// None: the convolution's output as it is.
+    Identity,
+    /// max(x, 0).
+    Relu,
+    /// x for x >= 0, slope * x below (YOLO's LeakyReLU, slope 0.1).
+    Leaky(f32),
+}
+
+impl Activation {
+    /// The activation of a tensor, as burn computes it.
+    pub fn on(self, y: Tensor<4>) -> Tensor<4> {
+        match self {
+            Self::Identity => y,
+            Self::Relu => burn::tensor::activation::relu(y),
+            Self::Leaky(slope) => burn::tensor::activation::leaky_relu(y, f64::from(slope)),
+        }
+    }
+
+    /// The activation of one value.
+    #[inline]
+    pub fn apply(self, v: f32) -> f32 {
+        match self {
+            Self::Identity => v,
+            Self::Relu => v.max(0.0),
+            Self::Leaky(slope) => {
+                if v >= 0.0 {
+                    v
+                } else {
+                    slope * v
+                }
+            }
+        }
+    }
+}
+
+/// `act(conv(x))`, through [`convolution`] where it applies (see [`applies`]); burn's own
+/// convolution and activation everywhere else (training, the GPU, other shapes). The input is
+/// taken by value so that its buffer is read where it lies (burn copies a tensor's data out
+/// only when something else holds it too).
+pub fn forward(conv: &Conv2d, x: Tensor<4>, act: Activation) -> Tensor<4> {
+    if !applies(conv, &x) {
+        return act.on(conv.forward(x));
+    }
+    let [cout, cin, kernel, _] = conv.weight.dims();
+    let [n, _, h, w] = x.dims();
+    let stride = conv.stride[0];
+    let device = x.device();
+    let data = x.into_data();
+    let weight = conv.weight.val().into_data();
+    let bias = conv.bias.as_ref().map(|b| b.val().into_data());
+    let slices = (
+        data.as_slice::<f32>(),
+        weight.as_slice::<f32>(),
+        bias.as_ref().map(|b| b.as_slice::<f32>()).transpose(),
+    );
+    let (Ok(x), Ok(weight), Ok(bias)) = slices else {
+        // Not f32 (a half-precision model): burn's convolution, on the data as it was.
+        return act.on(conv.forward(Tensor::from_data(data, &device)));
+    };
+    let shape = Shape {
+        n,
+        cin,
+        cout,
+        h,
+        w,
+        kernel,
+        stride,
+    };
+    let (oh, ow) = shape.out();
+    let out = convolution(x, weight, bias, shape, act);
+    Tensor::from_data(TensorData::new(out, [n, cout, oh, ow]), &device)
+}
+
+/// Whether [`forward`] takes the fast path for `conv` on `x`: a square kernel and stride that
+/// [`Shape::supported`] takes, the same stride both ways, padding `kernel / 2` on every side,
+/// ungrouped and undilated, f32 data on burn's CPU backend (flex) outside autodiff.
+pub fn applies(conv: &Conv2d, x: &Tensor<4>) -> bool {
+    let [_, cin, kh, kw] = conv.weight.dims();
+    let [n, c, h, w] = x.dims();
+    let [sy, sx] = conv.stride;
+    let pad = kh / 2;
+    let padded = match conv.padding {
+        PaddingConfig2d::Explicit(t, l, b, r) => [t, l, b, r] == [pad; 4],
+        PaddingConfig2d::Valid => pad == 0,
+        PaddingConfig2d::Same => pad == 0 || sy == 1,
+    };
+    let plain = conv.dilation == [1, 1] && conv.groups == 1 && sy == sx;
+    let device = x.device();
+    kh == kw
+        && Shape::supported(kh, sy)
+        && padded
+        && plain
+        && c == cin
+        && n * h * w > 0
+        && !device.is_autodiff()
+        && device == Device::flex()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use burn::nn::conv::Conv2dConfig;
+    use burn::tensor::Distribution;
+
+    /// Every kernel and stride the path takes, as a burn convolution with padding `k / 2`.
+    fn convs(cin: usize, cout: usize) -> Vec<Conv2d> {
+        let device = Device::flex();
+        let mut all = Vec::new();
+        for (k, s) in [(3, 1), (3, 2), (1, 2)] {
+            let p = k / 2;
+            let conv = Conv2dConfig::new([cin, cout], [k, k])
+                .with_stride([s, s])
+                .with_padding(PaddingConfig2d::Explicit(p, p, p, p))
+                .init(&device);
+            all.push(conv);
+        }
+        // A ResNet projection as burn's default padding makes it (none).
+        let projection = Conv2dConfig::new([cin, cout], [1, 1]).with_stride([2, 2]);
+        all.push(projection.init(&device));
+        all
+    }
+
+    /// burn's convolution and activation against the fast path, for each shape in turn on the
+    /// calling thread (the largest first, so the smaller ones reuse its dirty scratch buffers).
+    fn check_against_burn() {
+        let device = Device::flex();
+        // More pixels than a block; one channel and one pixel; odd sizes, a batch of two.
+        for (cin, cout, h, w, n) in [(16, 24, 40, 37, 1), (1, 1, 1, 1, 1), (3, 5, 7, 6, 2)] {
+            let x = Tensor::<4>::random([n, cin, h, w], Distribution::Normal(0.0, 1.0), &device);
+            for conv in convs(cin, cout) {
+                for act in [
+                    Activation::Identity,
+                    Activation::Relu,
+                    Activation::Leaky(0.1),
+                ] {
+                    let want = act.on(conv.forward(x.clone()));
+                    let case = format!(
+                        "{cin}->{cout} {w}x{h} k{:?} s{:?} {act:?}",
+                        conv.kernel_size, conv.stride
+                    );
+                    assert!(applies(&conv, &x), "{case}");
+                    let got = forward(&conv, x.clone(), act);
+                    assert_eq!(got.dims(), want.dims(), "{case}");
+                    let size = want.clone().abs().max().into_scalar::<f32>();
+                    let diff = (got - want).abs().max().into_scalar::<f32>();
+                    assert!(diff <= 1e-5 * size.max(1.0), "{case}: {diff}");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn computes_what_burn_computes() {
+        check_against_burn();
+    }
+
+    #[test]
+    fn computes_what_burn_computes_on_two_threads() {
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(2).build();
+        pool.expect("a pool of two threads")
+            .install(check_against_burn);
+    }
+
+    #[test]
+    fn convolutions_inside_parallel_tasks_each_get_buffers() {
+        use rayon::prelude::*;
+        // A thread waiting inside one convolution's blocks may run another task's convolution.
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(2).build();
+        pool.expect("a pool of two threads").install(|| {
+            (0..4).into_par_iter().for_each(|_| check_against_burn());
+        });
+    }
+
+    #[test]
+    fn other_convolutions_are_left_to_burn() {
+        let device = Device::flex();
+        let x = Tensor::<4>::random([1, 4, 9, 9], Distribution::Normal(0.0, 1.0), &device);
+        let config = |k: usize| Conv2dConfig::new([4, 4], [k, k]);
+        let rejected = [
+            config(3).init(&device),                     // unpadded 3x3
+            config(3).with_stride([3, 3]).init(&device), // stride 3
+            config(1).with_stride([1, 2]).init(&device), // unequal strides
+            config(5)
+                .with_padding(PaddingConfig2d::Explicit(2, 2, 2, 2))
+                .init(&device),
+            config(3)
+                .with_padding(PaddingConfig2d::Explicit(1, 1, 1, 1))
+                .with_dilation([2, 2])
+                .init(&device),
+            config(3)
+                .with_padding(PaddingConfig2d::Explicit(1, 1, 1, 1))
+                .with_groups(2)
+                .init(&device),
+        ];
+        for conv in rejected {
+            assert!(!applies(&conv, &x), "{:?}", conv.kernel_size);
+            // burn's answer all the same.
+            let want = conv.forward(x.clone());
+            let got = forward(&conv, x.clone(), Activation::Identity);
+            assert_eq!((got - want).abs().max().into_scalar::<f32>(), 0.0);
+        }
+        let training = device.autodiff();
+        let trained = Conv2dConfig::new([4, 4], [3, 3])
+            .with_padding(PaddingConfig2d::Explicit(1, 1, 1, 1))
+            .init(&training);
+        let xa = Tensor::<4>::random([1, 4, 9, 9], Distribution::Normal(0.0, 1.0), &training);
+        assert!(!applies(&trained, &xa));
+    }
+}

@@ -1,0 +1,279 @@
+//! The products of a laid-out input ([`super::geometry`]) with the weights: per tap one
+//! accumulating gemm (the `gemm` crate burn links) over the tap's view, cut into tasks for the
+//! threads of rayon's pool, then one pass that drops the laid-out width's extra columns, adds
+//! the bias and applies the activation.
+
+use super::geometry::{Layout, Shape};
+use super::Activation;
+
+/// Output pixels of one block of gemm calls: the block's accumulations stay in cache
+/// (64 channels x 1024 pixels = 256 KiB).
+const BLOCK: usize = 1024;
+
+/// Pixels below which a block is not split further for more threads: its output channels are
+/// split instead, so that no two threads pack the same weights.
+const MIN_BLOCK: usize = 256;
+
+/// `x` (`[n, cin, h, w]`, NCHW) convolved with `weight` (`[cout, cin, k, k]`, burn's and
+/// PyTorch's layout) at `shape`'s stride with zero padding `k / 2`, plus `bias`, then `act`, in
+/// one pass. Panics if the slices do not match `shape` or the kernel and stride are not
+/// [`Shape::supported`] (programming errors: the callers take all from tensors of that shape).
+pub fn convolution(
+    x: &[f32],
+    weight: &[f32],
+    bias: Option<&[f32]>,
+    shape: Shape,
+    act: Activation,
+) -> Vec<f32> {
+    let Shape {
+        n,
+        cin,
+        cout,
+        h,
+        w,
+        kernel,
+        stride,
+    } = shape;
+    assert!(Shape::supported(kernel, stride), "unsupported {shape:?}");
+    assert!(n * cin * cout * h * w > 0, "empty {shape:?}");
+    assert_eq!(x.len(), n * cin * h * w, "input does not match {shape:?}");
+    let taps = kernel * kernel;
+    assert_eq!(
+        weight.len(),
+        cout * cin * taps,
+        "weight does not match {shape:?}"
+    );
+    if let Some(b) = bias {
+        assert_eq!(b.len(), cout, "bias does not match {shape:?}");
+    }
+    let lay = shape.layout();
+    let (oh, ow) = shape.out();
+    let mut out = vec![0.0f32; n * cout * oh * ow];
+    let mut run = |(laid, acc): &mut (Vec<f32>, Vec<f32>)| {
+        laid.resize(lay.extent(cin, kernel, stride), 0.0);
+        // Never read before the first tap writes it.
+        acc.resize(cout * lay.pixels(), 0.0);
+        let parts = Parts { weight, bias, act };
+        convolve(
+            x,
+            parts,
+            shape,
+            (laid, &mut acc[..cout * lay.pixels()]),
+            &mut out,
+        );
+    };
+    // A thread that waits inside a rayon pool may run another task meanwhile, which may be
+    // another convolution on this thread: it gets buffers of its own.
+    SCRATCH.with(|scratch| match scratch.try_borrow_mut() {
+        Ok(mut buffers) => run(&mut buffers),
+        Err(_) => run(&mut (Vec::new(), Vec::new())),
+    });
+    out
+}
+
+thread_local! {
+    /// The laid-out input and the accumulator, kept between calls: a model's convolutions run
+    /// one after another on a thread, and fresh buffers of this size cost page faults.
+    static SCRATCH: std::cell::RefCell<(Vec<f32>, Vec<f32>)> = const {
+        std::cell::RefCell::new((Vec::new(), Vec::new()))
+    };
+}
+
+/// What a convolution applies besides its input.
+#[derive(Clone, Copy)]
+struct Parts<'a> {
+    weight: &'a [f32],
+    bias: Option<&'a [f32]>,
+    act: Activation,
+}
+
+/// The accumulator's pointer, shared by the threads that write disjoint blocks of it.
+#[derive(Clone, Copy)]
+struct Accumulator(*mut f32);
+
+// SAFETY: the tasks of `convolve` write disjoint rectangles of the accumulator, which outlives
+// them.
+unsafe impl Send for Accumulator {}
+unsafe impl Sync for Accumulator {}
+
+impl Accumulator {
+    /// The pointer (a method, so closures capture the whole `Send` wrapper, not the field).
+    fn at(self, offset: usize) -> *mut f32 {
+        // SAFETY: callers stay inside the accumulator (see `convolve`).
+        unsafe { self.0.add(offset) }
+    }
+}
+
+/// How one image's products are cut into tasks: blocks of pixels and, where there are fewer
+/// blocks than threads, groups of output channels.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) struct Split {
+    /// Pixels per block (the last may have fewer).
+    pub block: usize,
+    /// Blocks of pixels.
+    pub blocks: usize,
+    /// Output channels per group (the last may have fewer).
+    pub group: usize,
+    /// Groups of output channels.
+    pub groups: usize,
+}
+
+impl Split {
+    /// Blocks of at most [`BLOCK`] pixels, as even as the pool's threads want them (a multiple
+    /// of gemm's 16-row kernel) down to [`MIN_BLOCK`]; below it, one block and the output
+    /// channels split among the threads.
+    pub fn new(pixels: usize, cout: usize, threads: usize) -> Self {
+        let threads = threads.max(1);
+        let even = pixels.div_ceil(threads).next_multiple_of(16);
+        let (block, groups) = if threads == 1 || even >= MIN_BLOCK {
+            (BLOCK.min(even), 1)
+        } else {
+            let block = BLOCK.min(pixels.next_multiple_of(16));
+            let groups = threads.div_ceil(pixels.div_ceil(block));
+            (block, groups.min(cout.max(1)))
+        };
+        let group = cout.div_ceil(groups).max(1);
+        Self {
+            block,
+            blocks: pixels.div_ceil(block),
+            group,
+            groups: cout.div_ceil(group),
+        }
+    }
+}
+
+/// [`convolution`] with its scratch buffers. The tasks of [`Split`] are independent: with more
+/// than one thread in the pool they run in parallel, each a serial gemm (gemm's own threading
+/// splits these small products worse).
+fn convolve(
+    x: &[f32],
+    parts: Parts,
+    shape: Shape,
+    (laid, acc): (&mut [f32], &mut [f32]),
+    out: &mut [f32],
+) {
+    use rayon::prelude::*;
+    let Shape {
+        cin,
+        cout,
+        h,
+        w,
+        kernel,
+        stride,
+        ..
+    } = shape;
+    let lay = shape.layout();
+    let pixels = lay.pixels();
+    assert_eq!(acc.len(), cout * pixels);
+    let threads = rayon::current_num_threads();
+    let split = Split::new(pixels, cout, threads);
+    let tasks = split.blocks * split.groups;
+    let (oh, ow) = shape.out();
+    for (img, out_img) in x
+        .chunks_exact(cin * h * w)
+        .zip(out.chunks_exact_mut(cout * oh * ow))
+    {
+        lay.arrange(img, laid, shape, threads > 1);
+        let src = &*laid;
+        // Every read of every task lies inside `src`, checked once here.
+        assert!(src.len() >= lay.extent(cin, kernel, stride));
+        let dst = Accumulator(acc.as_mut_ptr());
+        let one = |task: usize| {
+            let start = (task / split.groups) * split.block;
+            let len = split.block.min(pixels - start);
+            let first = (task % split.groups) * split.group;
+            let n = split.group.min(cout - first);
+            let taps = kernel * kernel;
+            for tap in 0..taps {
+                let offset = lay.tap_offset(stride, tap / kernel, tap % kernel) + start;
+                // SAFETY: lhs reads rows start..start+len (stride 1) of columns 0..cin (stride
+                // channel_stride) from `offset`: at most the extent asserted above, since
+                // start + len <= pixels. rhs reads weight[o*cin*taps + c*taps + tap] for
+                // first <= o < first+n <= cout, c < cin, inside `weight` (length checked by
+                // `convolution`). dst writes rows start..start+len of columns first..first+n
+                // (stride pixels) of `acc`, length cout*pixels (asserted above): tasks write
+                // disjoint rectangles. The accumulator is its own allocation; the input and
+                // weights are only read.
+                unsafe {
+                    gemm::gemm(
+                        len,
+                        n,
+                        cin,
+                        dst.at(first * pixels + start),
+                        pixels as isize,
+                        1,
+                        tap > 0,
+                        src.as_ptr().add(offset),
+                        lay.channel_stride() as isize,
+                        1,
+                        parts.weight.as_ptr().add(first * cin * taps + tap),
+                        (cin * taps) as isize,
+                        taps as isize,
+                        1.0,
+                        1.0,
+                        false,
+                        false,
+                        false,
+                        gemm::Parallelism::None,
+                    );
+                }
+            }
+        };
+        if threads > 1 && tasks > 1 {
+            (0..tasks).into_par_iter().for_each(one);
+        } else {
+            (0..tasks).for_each(one);
+        }
+        finish(acc, parts, (out_img, lay, ow), threads > 1);
+    }
+}
+
+/// The accumulated products on the laid-out width to the output: the extra columns dropped,
+/// bias added, the activation applied. One channel a task when `parallel`.
+fn finish(acc: &[f32], parts: Parts, (out, lay, ow): (&mut [f32], Layout, usize), parallel: bool) {
+    use rayon::prelude::*;
+    let width = lay.width;
+    let channel = |(o, (src, dst)): (usize, (&[f32], &mut [f32]))| {
+        let b = parts.bias.map_or(0.0, |b| b[o]);
+        for (src_row, dst_row) in src.chunks_exact(width).zip(dst.chunks_exact_mut(ow)) {
+            for (d, s) in dst_row.iter_mut().zip(src_row) {
+                *d = parts.act.apply(s + b);
+            }
+        }
+    };
+    if parallel {
+        let pairs = acc
+            .par_chunks_exact(lay.pixels())
+            .zip(out.par_chunks_exact_mut(lay.rows * ow));
+        pairs.enumerate().for_each(channel);
+    } else {
+        let pairs = acc
+            .chunks_exact(lay.pixels())
+            .zip(out.chunks_exact_mut(lay.rows * ow));
+        pairs.enumerate().for_each(channel);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_thread_gets_a_task() {
+        let split = |pixels, cout, threads| {
+            let s = Split::new(pixels, cout, threads);
+            (s.block, s.blocks, s.group, s.groups)
+        };
+        // One thread: blocks of BLOCK, every channel.
+        assert_eq!(split(100_000, 8, 1), (BLOCK, 98, 8, 1));
+        assert_eq!(split(360, 64, 1), (368, 1, 64, 1));
+        // Large images: even blocks of pixels.
+        assert_eq!(split(5000, 16, 2), (BLOCK, 5, 16, 1));
+        assert_eq!(split(1392, 32, 2), (704, 2, 32, 1));
+        // Small ones: one block, the channels halved (the last group may be smaller).
+        assert_eq!(split(72, 512, 2), (80, 1, 256, 2));
+        assert_eq!(split(56, 5, 2), (64, 1, 3, 2));
+        // Never an empty group.
+        assert_eq!(split(3, 1, 4), (16, 1, 1, 1));
+    }
+}
