@@ -130,35 +130,39 @@ fn stem_ways((w, h): (usize, usize), runs: usize) {
 }
 
 /// Convolutions on `gazeflow_nn::conv`'s path (input channels, output channels, input height,
-/// width, kernel, stride): the attention model's U-Net++ decoder (3x3 stride 1), then the
-/// detector's (tiny, 640x384) and the paper policy's (320x180) 1x1 and stride-2 layers.
-const PATH: [(usize, usize, usize, usize, usize, usize); 18] = [
-    (80, 16, 48, 112, 3, 1),
-    (16, 16, 48, 112, 3, 1),
-    (48, 16, 48, 112, 3, 1),
-    (96, 32, 24, 56, 3, 1),
-    (32, 32, 24, 56, 3, 1),
-    (24, 8, 96, 224, 3, 1),
-    (8, 8, 96, 224, 3, 1),
-    (192, 64, 12, 28, 3, 1),
-    (4, 32, 384, 640, 3, 2),
-    (32, 64, 192, 320, 3, 2),
-    (64, 32, 96, 160, 1, 1),
-    (128, 64, 96, 160, 1, 1),
-    (256, 128, 48, 80, 1, 1),
-    (64, 128, 48, 80, 3, 2),
-    (64, 128, 45, 80, 3, 2),
-    (64, 128, 45, 80, 1, 2),
-    (256, 512, 12, 20, 3, 2),
-    (256, 512, 12, 20, 1, 2),
+/// width, kernel, stride, padding): the attention model's U-Net++ decoder (3x3 stride 1), the
+/// detector's (tiny, 640x384) and the paper policy's (320x180) 1x1 and stride-2 layers, and the
+/// rewritten stems (4x4 on the space-to-depth input of the policy's and the attention model's
+/// 7x7, 2x2 on that of a 3x3 stride-2 stem).
+const PATH: [(usize, usize, usize, usize, usize, usize, usize); 21] = [
+    (80, 16, 48, 112, 3, 1, 1),
+    (16, 16, 48, 112, 3, 1, 1),
+    (48, 16, 48, 112, 3, 1, 1),
+    (96, 32, 24, 56, 3, 1, 1),
+    (32, 32, 24, 56, 3, 1, 1),
+    (24, 8, 96, 224, 3, 1, 1),
+    (8, 8, 96, 224, 3, 1, 1),
+    (192, 64, 12, 28, 3, 1, 1),
+    (4, 32, 384, 640, 3, 2, 1),
+    (32, 64, 192, 320, 3, 2, 1),
+    (64, 32, 96, 160, 1, 1, 0),
+    (128, 64, 96, 160, 1, 1, 0),
+    (256, 128, 48, 80, 1, 1, 0),
+    (64, 128, 48, 80, 3, 2, 1),
+    (64, 128, 45, 80, 3, 2, 1),
+    (64, 128, 45, 80, 1, 2, 0),
+    (256, 512, 12, 20, 3, 2, 1),
+    (256, 512, 12, 20, 1, 2, 0),
+    (12, 64, 93, 163, 4, 1, 0),
+    (12, 16, 51, 115, 4, 1, 0),
+    (16, 32, 193, 321, 2, 1, 0),
 ];
 
 /// Each of [`PATH`] through burn's `conv2d` and through `gazeflow_nn::conv`, the two in turn
 /// for `rounds` rounds of `runs` (a noisy machine moves both alike); the fastest round each.
 fn path_shapes(runs: usize, rounds: usize) {
     let device = Device::flex();
-    for (i, o, h, w, k, s) in PATH {
-        let p = k / 2;
+    for (i, o, h, w, k, s, p) in PATH {
         let conv = Conv2dConfig::new([i, o], [k, k])
             .with_stride([s, s])
             .with_padding(PaddingConfig2d::Explicit(p, p, p, p))
@@ -228,6 +232,8 @@ fn pools(runs: usize, rounds: usize) {
 }
 
 fn main() {
+    // As every process that runs models (gazeflow_nn::alloc).
+    gazeflow_nn::alloc::keep_freed_memory();
     if std::env::args().any(|a| a == "--pool") {
         pools(10, 5);
         return;

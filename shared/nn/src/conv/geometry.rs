@@ -22,23 +22,29 @@ pub struct Shape {
     pub h: usize,
     /// Input width.
     pub w: usize,
-    /// Kernel size, square; the padding is `kernel / 2` on every side.
+    /// Kernel size, square.
     pub kernel: usize,
     /// Stride, the same both ways.
     pub stride: usize,
+    /// Zero padding, the same on every side.
+    pub pad: usize,
 }
 
 impl Shape {
-    /// Whether the path handles this kernel and stride: 3x3 at stride 1 or 2, 1x1 at stride 2.
-    /// A 1x1 at stride 1 is one matrix product over the input as it lies, which burn's CPU
-    /// backend already makes at full speed (`examples/conv_shapes.rs --path`).
-    pub fn supported(kernel: usize, stride: usize) -> bool {
-        matches!((kernel, stride), (3, 1) | (3, 2) | (1, 2))
+    /// Whether the path handles this kernel, stride and padding: kernels up to 7 at stride 1
+    /// or 2, padded by at most half the kernel, except a 1x1 at stride 1: that is one matrix
+    /// product over the input as it lies, which burn's CPU backend already makes at full speed
+    /// (`examples/conv_shapes.rs --path`).
+    pub fn supported(kernel: usize, stride: usize, pad: usize) -> bool {
+        (1..=7).contains(&kernel)
+            && matches!(stride, 1 | 2)
+            && 2 * pad <= kernel
+            && (kernel, stride) != (1, 1)
     }
 
     /// Output height and width.
     pub fn out(&self) -> (usize, usize) {
-        let size = |s: usize| (s + 2 * (self.kernel / 2) - self.kernel) / self.stride + 1;
+        let size = |s: usize| (s + 2 * self.pad - self.kernel) / self.stride + 1;
         (size(self.h), size(self.w))
     }
 
@@ -136,7 +142,7 @@ impl Layout {
         shape: Shape,
         (a, b): (usize, usize),
     ) {
-        let (s, pad) = (shape.stride, shape.kernel / 2);
+        let (s, pad) = (shape.stride, shape.pad);
         for (i, row) in plane.chunks_exact_mut(self.width).enumerate() {
             let Some(y) = (s * i + a).checked_sub(pad).filter(|&y| y < h) else {
                 row.fill(0.0);
@@ -184,14 +190,29 @@ mod tests {
         assert_eq!(shape(7, 6, 3, 2).out(), (4, 3));
         assert_eq!(shape(7, 6, 1, 2).out(), (4, 3));
         assert_eq!(shape(1, 1, 3, 2).out(), (1, 1));
+        let stem = Shape {
+            pad: 0,
+            ..shape(93, 163, 4, 1)
+        };
+        assert_eq!(stem.out(), (90, 160));
     }
 
     #[test]
     fn every_tap_reads_the_pixel_it_should() {
         // Input pixel values encode their position (channel * 1000 + y * 50 + x + 1), so each
         // laid-out read can be checked against the convolution's definition.
-        for (h, w, kernel, stride) in [(7, 6, 3, 1), (7, 6, 3, 2), (6, 9, 3, 2), (5, 4, 1, 2)] {
-            let s = shape(h, w, kernel, stride);
+        let cases = [
+            (7, 6, 3, 1, 1),
+            (7, 6, 3, 2, 1),
+            (6, 9, 3, 2, 1),
+            (5, 4, 1, 2, 0),
+        ];
+        let more = [(7, 8, 4, 1, 0), (9, 7, 5, 2, 2), (6, 6, 2, 1, 0)];
+        for (h, w, kernel, stride, pad) in cases.into_iter().chain(more) {
+            let s = Shape {
+                pad,
+                ..shape(h, w, kernel, stride)
+            };
             let img: Vec<f32> = (0..s.cin * h * w)
                 .map(|i| ((i / (h * w)) * 1000 + (i % (h * w)) / w * 50 + i % w + 1) as f32)
                 .collect();
@@ -199,7 +220,6 @@ mod tests {
             let mut buf = vec![f32::NAN; lay.extent(s.cin, kernel, stride) + 3];
             lay.arrange(&img, &mut buf, s, false);
             let (oh, ow) = s.out();
-            let pad = kernel / 2;
             for c in 0..s.cin {
                 for (dy, dx) in (0..kernel).flat_map(|dy| (0..kernel).map(move |dx| (dy, dx))) {
                     for (y, x) in (0..oh).flat_map(|y| (0..ow).map(move |x| (y, x))) {

@@ -63,12 +63,11 @@ impl Activation {
 /// taken by value so that its buffer is read where it lies (burn copies a tensor's data out
 /// only when something else holds it too).
 pub fn forward(conv: &Conv2d, x: Tensor<4>, act: Activation) -> Tensor<4> {
-    if !applies(conv, &x) {
+    let Some((kernel, stride, pad)) = taken(conv, &x) else {
         return act.on(conv.forward(x));
-    }
-    let [cout, cin, kernel, _] = conv.weight.dims();
+    };
+    let [cout, cin, _, _] = conv.weight.dims();
     let [n, _, h, w] = x.dims();
-    let stride = conv.stride[0];
     let device = x.device();
     let data = x.into_data();
     let weight = conv.weight.val().into_data();
@@ -82,6 +81,7 @@ pub fn forward(conv: &Conv2d, x: Tensor<4>, act: Activation) -> Tensor<4> {
         // Not f32 (a half-precision model): burn's convolution, on the data as it was.
         return act.on(conv.forward(Tensor::from_data(data, &device)));
     };
+    let (n, cin, cout, h, w) = (n, cin, cout, h, w);
     let shape = Shape {
         n,
         cin,
@@ -90,35 +90,36 @@ pub fn forward(conv: &Conv2d, x: Tensor<4>, act: Activation) -> Tensor<4> {
         w,
         kernel,
         stride,
+        pad,
     };
     let (oh, ow) = shape.out();
     let out = convolution(x, weight, bias, shape, act);
     Tensor::from_data(TensorData::new(out, [n, cout, oh, ow]), &device)
 }
 
-/// Whether [`forward`] takes the fast path for `conv` on `x`: a square kernel and stride that
-/// [`Shape::supported`] takes, the same stride both ways, padding `kernel / 2` on every side,
-/// ungrouped and undilated, f32 data on burn's CPU backend (flex) outside autodiff.
+/// Whether [`forward`] takes the fast path for `conv` on `x`: a square kernel, the same stride
+/// both ways and the same padding on every side that [`Shape::supported`] takes, ungrouped and
+/// undilated, f32 data on burn's CPU backend (flex) outside autodiff.
 pub fn applies(conv: &Conv2d, x: &Tensor<4>) -> bool {
+    taken(conv, x).is_some()
+}
+
+/// Kernel, stride and padding of a convolution the fast path takes.
+fn taken(conv: &Conv2d, x: &Tensor<4>) -> Option<(usize, usize, usize)> {
     let [_, cin, kh, kw] = conv.weight.dims();
     let [n, c, h, w] = x.dims();
     let [sy, sx] = conv.stride;
-    let pad = kh / 2;
-    let padded = match conv.padding {
-        PaddingConfig2d::Explicit(t, l, b, r) => [t, l, b, r] == [pad; 4],
-        PaddingConfig2d::Valid => pad == 0,
-        PaddingConfig2d::Same => pad == 0 || sy == 1,
+    let pad = match conv.padding {
+        PaddingConfig2d::Explicit(t, l, b, r) if [l, b, r] == [t; 3] => t,
+        PaddingConfig2d::Valid => 0,
+        PaddingConfig2d::Same if sy == 1 && kh % 2 == 1 => kh / 2,
+        _ => return None,
     };
-    let plain = conv.dilation == [1, 1] && conv.groups == 1 && sy == sx;
+    let plain = conv.dilation == [1, 1] && conv.groups == 1 && kh == kw && sy == sx;
+    let fits = h + 2 * pad >= kh && w + 2 * pad >= kh && n > 0 && c == cin;
     let device = x.device();
-    kh == kw
-        && Shape::supported(kh, sy)
-        && padded
-        && plain
-        && c == cin
-        && n * h * w > 0
-        && !device.is_autodiff()
-        && device == Device::flex()
+    let cpu = !device.is_autodiff() && device == Device::flex();
+    (plain && fits && cpu && Shape::supported(kh, sy, pad)).then_some((kh, sy, pad))
 }
 
 #[cfg(test)]
@@ -127,12 +128,20 @@ mod tests {
     use burn::nn::conv::Conv2dConfig;
     use burn::tensor::Distribution;
 
-    /// Every kernel and stride the path takes, as a burn convolution with padding `k / 2`.
+    /// The kernels, strides and paddings of the models (3x3 at stride 1 and 2, the ResNet
+    /// projections, the rewritten stems: 4x4 and 2x2 unpadded) and a 5x5 at stride 2, as burn
+    /// convolutions.
     fn convs(cin: usize, cout: usize) -> Vec<Conv2d> {
         let device = Device::flex();
         let mut all = Vec::new();
-        for (k, s) in [(3, 1), (3, 2), (1, 2)] {
-            let p = k / 2;
+        for (k, s, p) in [
+            (3, 1, 1),
+            (3, 2, 1),
+            (1, 2, 0),
+            (4, 1, 0),
+            (2, 1, 0),
+            (5, 2, 2),
+        ] {
             let conv = Conv2dConfig::new([cin, cout], [k, k])
                 .with_stride([s, s])
                 .with_padding(PaddingConfig2d::Explicit(p, p, p, p))
@@ -153,6 +162,16 @@ mod tests {
         for (cin, cout, h, w, n) in [(16, 24, 40, 37, 1), (1, 1, 1, 1, 1), (3, 5, 7, 6, 2)] {
             let x = Tensor::<4>::random([n, cin, h, w], Distribution::Normal(0.0, 1.0), &device);
             for conv in convs(cin, cout) {
+                let [k, _] = conv.kernel_size;
+                let p = match conv.padding {
+                    PaddingConfig2d::Explicit(p, ..) => p,
+                    _ => 0,
+                };
+                if h.min(w) + 2 * p < k {
+                    // Smaller than the kernel: no output (burn refuses it too).
+                    assert!(!applies(&conv, &x));
+                    continue;
+                }
                 for act in [
                     Activation::Identity,
                     Activation::Relu,
@@ -202,11 +221,17 @@ mod tests {
         let x = Tensor::<4>::random([1, 4, 9, 9], Distribution::Normal(0.0, 1.0), &device);
         let config = |k: usize| Conv2dConfig::new([4, 4], [k, k]);
         let rejected = [
-            config(3).init(&device),                     // unpadded 3x3
+            config(9)
+                .with_padding(PaddingConfig2d::Explicit(4, 4, 4, 4))
+                .init(&device),
             config(3).with_stride([3, 3]).init(&device), // stride 3
             config(1).with_stride([1, 2]).init(&device), // unequal strides
-            config(5)
+            config(1).init(&device),                     // 1x1 at stride 1: burn's
+            config(3)
                 .with_padding(PaddingConfig2d::Explicit(2, 2, 2, 2))
+                .init(&device),
+            config(3)
+                .with_padding(PaddingConfig2d::Explicit(1, 0, 1, 0))
                 .init(&device),
             config(3)
                 .with_padding(PaddingConfig2d::Explicit(1, 1, 1, 1))

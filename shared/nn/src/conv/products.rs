@@ -33,8 +33,12 @@ pub fn convolution(
         w,
         kernel,
         stride,
+        pad,
     } = shape;
-    assert!(Shape::supported(kernel, stride), "unsupported {shape:?}");
+    assert!(
+        Shape::supported(kernel, stride, pad),
+        "unsupported {shape:?}"
+    );
     assert!(n * cin * cout * h * w > 0, "empty {shape:?}");
     assert_eq!(x.len(), n * cin * h * w, "input does not match {shape:?}");
     let taps = kernel * kernel;
@@ -119,16 +123,17 @@ pub(crate) struct Split {
 }
 
 impl Split {
-    /// Blocks of at most [`BLOCK`] pixels, as even as the pool's threads want them (a multiple
-    /// of gemm's 16-row kernel) down to [`MIN_BLOCK`]; below it, one block and the output
-    /// channels split among the threads.
-    pub fn new(pixels: usize, cout: usize, threads: usize) -> Self {
+    /// Blocks of at most `most` pixels (at most [`BLOCK`]), as even as the pool's threads want
+    /// them (a multiple of gemm's 16-row kernel) down to [`MIN_BLOCK`]; below it, one block and
+    /// the output channels split among the threads.
+    pub fn new(pixels: usize, cout: usize, threads: usize, most: usize) -> Self {
         let threads = threads.max(1);
+        let most = most.clamp(16, BLOCK);
         let even = pixels.div_ceil(threads).next_multiple_of(16);
-        let (block, groups) = if threads == 1 || even >= MIN_BLOCK {
-            (BLOCK.min(even), 1)
+        let (block, groups) = if threads == 1 || even >= MIN_BLOCK.min(most) {
+            (most.min(even), 1)
         } else {
-            let block = BLOCK.min(pixels.next_multiple_of(16));
+            let block = most.min(pixels.next_multiple_of(16));
             let groups = threads.div_ceil(pixels.div_ceil(block));
             (block, groups.min(cout.max(1)))
         };
@@ -141,6 +146,16 @@ impl Split {
         }
     }
 }
+
+/// Input channels times taps up to which a task stacks its taps' views into one panel and
+/// makes one product of that depth ([`Task::stacked`]); above it, one product per tap
+/// ([`Task::per_tap`]). Few input channels make each per-tap product shallow (a 4-channel
+/// 3x3 is nine products of depth 4, each a pass over the accumulator); many make the panel
+/// large.
+const STACK_DEPTH: usize = 288;
+
+/// Floats of a stacked panel: blocks shrink so that one stays in a core's L2 cache.
+const PANEL: usize = 64 * 1024;
 
 /// [`convolution`] with its scratch buffers. The tasks of [`Split`] are independent: with more
 /// than one thread in the pool they run in parallel, each a serial gemm (gemm's own threading
@@ -166,7 +181,14 @@ fn convolve(
     let pixels = lay.pixels();
     assert_eq!(acc.len(), cout * pixels);
     let threads = rayon::current_num_threads();
-    let split = Split::new(pixels, cout, threads);
+    let depth = cin * kernel * kernel;
+    let stacked = kernel > 1 && depth <= STACK_DEPTH;
+    let most = if stacked {
+        (PANEL / depth).max(16)
+    } else {
+        BLOCK
+    };
+    let split = Split::new(pixels, cout, threads, most);
     let tasks = split.blocks * split.groups;
     let (oh, ow) = shape.out();
     for (img, out_img) in x
@@ -179,44 +201,11 @@ fn convolve(
         assert!(src.len() >= lay.extent(cin, kernel, stride));
         let dst = Accumulator(acc.as_mut_ptr());
         let one = |task: usize| {
-            let start = (task / split.groups) * split.block;
-            let len = split.block.min(pixels - start);
-            let first = (task % split.groups) * split.group;
-            let n = split.group.min(cout - first);
-            let taps = kernel * kernel;
-            for tap in 0..taps {
-                let offset = lay.tap_offset(stride, tap / kernel, tap % kernel) + start;
-                // SAFETY: lhs reads rows start..start+len (stride 1) of columns 0..cin (stride
-                // channel_stride) from `offset`: at most the extent asserted above, since
-                // start + len <= pixels. rhs reads weight[o*cin*taps + c*taps + tap] for
-                // first <= o < first+n <= cout, c < cin, inside `weight` (length checked by
-                // `convolution`). dst writes rows start..start+len of columns first..first+n
-                // (stride pixels) of `acc`, length cout*pixels (asserted above): tasks write
-                // disjoint rectangles. The accumulator is its own allocation; the input and
-                // weights are only read.
-                unsafe {
-                    gemm::gemm(
-                        len,
-                        n,
-                        cin,
-                        dst.at(first * pixels + start),
-                        pixels as isize,
-                        1,
-                        tap > 0,
-                        src.as_ptr().add(offset),
-                        lay.channel_stride() as isize,
-                        1,
-                        parts.weight.as_ptr().add(first * cin * taps + tap),
-                        (cin * taps) as isize,
-                        taps as isize,
-                        1.0,
-                        1.0,
-                        false,
-                        false,
-                        false,
-                        gemm::Parallelism::None,
-                    );
-                }
+            let t = Task::new(task, split, shape, lay);
+            if stacked {
+                t.stacked(src, parts.weight, dst);
+            } else {
+                t.per_tap(src, parts.weight, dst);
             }
         };
         if threads > 1 && tasks > 1 {
@@ -226,6 +215,128 @@ fn convolve(
         }
         finish(acc, parts, (out_img, lay, ow), threads > 1);
     }
+}
+
+/// One task's rectangle of the accumulator: pixels `start..start + len` of output channels
+/// `first..first + n`.
+struct Task {
+    start: usize,
+    len: usize,
+    first: usize,
+    n: usize,
+    shape: Shape,
+    lay: Layout,
+}
+
+impl Task {
+    fn new(task: usize, split: Split, shape: Shape, lay: Layout) -> Self {
+        let start = (task / split.groups) * split.block;
+        let first = (task % split.groups) * split.group;
+        Self {
+            start,
+            len: split.block.min(lay.pixels() - start),
+            first,
+            n: split.group.min(shape.cout - first),
+            shape,
+            lay,
+        }
+    }
+
+    /// Where tap `tap` of channel `c` reads this task's first pixel in `src`.
+    fn view(&self, c: usize, tap: usize) -> usize {
+        let k = self.shape.kernel;
+        let at = self.lay.tap_offset(self.shape.stride, tap / k, tap % k);
+        c * self.lay.channel_stride() + at + self.start
+    }
+
+    /// One accumulating product per tap over the tap's view, read in place.
+    fn per_tap(&self, src: &[f32], weight: &[f32], dst: Accumulator) {
+        let (cin, taps) = (self.shape.cin, self.shape.kernel * self.shape.kernel);
+        let pixels = self.lay.pixels();
+        for tap in 0..taps {
+            // SAFETY: lhs reads rows start..start+len (stride 1) of columns 0..cin (stride
+            // channel_stride) from `view(0, tap)`: inside the extent `convolve` asserted, since
+            // start + len <= pixels. rhs reads weight[o*cin*taps + c*taps + tap] for
+            // first <= o < first+n <= cout, c < cin, inside `weight` (length checked by
+            // `convolution`). dst writes rows start..start+len of columns first..first+n
+            // (stride pixels) of the accumulator, length cout*pixels (asserted by `convolve`):
+            // tasks write disjoint rectangles. The accumulator is its own allocation; the input
+            // and weights are only read.
+            unsafe {
+                gemm::gemm(
+                    self.len,
+                    self.n,
+                    cin,
+                    dst.at(self.first * pixels + self.start),
+                    pixels as isize,
+                    1,
+                    tap > 0,
+                    src.as_ptr().add(self.view(0, tap)),
+                    self.lay.channel_stride() as isize,
+                    1,
+                    weight.as_ptr().add(self.first * cin * taps + tap),
+                    (cin * taps) as isize,
+                    taps as isize,
+                    1.0,
+                    1.0,
+                    false,
+                    false,
+                    false,
+                    gemm::Parallelism::None,
+                );
+            }
+        }
+    }
+
+    /// Every tap's view of every channel copied into one panel (column `c * taps + tap`, the
+    /// weights' own order), then one product of depth `cin * taps`.
+    fn stacked(&self, src: &[f32], weight: &[f32], dst: Accumulator) {
+        let depth = self.shape.cin * self.shape.kernel * self.shape.kernel;
+        let taps = self.shape.kernel * self.shape.kernel;
+        let pixels = self.lay.pixels();
+        let product = |panel: &mut Vec<f32>| {
+            panel.resize(depth * self.len, 0.0);
+            for (col, column) in panel.chunks_exact_mut(self.len).enumerate() {
+                let at = self.view(col / taps, col % taps);
+                column.copy_from_slice(&src[at..at + self.len]);
+            }
+            // SAFETY: lhs is the panel, len x depth, column stride len, its own allocation.
+            // rhs reads weight[o*depth + k] for first <= o < first+n <= cout, k < depth,
+            // inside `weight`. dst as in `per_tap`: this task's disjoint rectangle.
+            unsafe {
+                gemm::gemm(
+                    self.len,
+                    self.n,
+                    depth,
+                    dst.at(self.first * pixels + self.start),
+                    pixels as isize,
+                    1,
+                    false,
+                    panel.as_ptr(),
+                    self.len as isize,
+                    1,
+                    weight.as_ptr().add(self.first * depth),
+                    depth as isize,
+                    1,
+                    1.0,
+                    1.0,
+                    false,
+                    false,
+                    false,
+                    gemm::Parallelism::None,
+                );
+            }
+        };
+        STACK.with(|panel| match panel.try_borrow_mut() {
+            Ok(mut panel) => product(&mut panel),
+            Err(_) => product(&mut Vec::new()),
+        });
+    }
+}
+
+thread_local! {
+    /// A task's stacked panel, kept between tasks on a thread.
+    static STACK: std::cell::RefCell<Vec<f32>> = const { std::cell::RefCell::new(Vec::new()) };
 }
 
 /// The accumulated products on the laid-out width to the output: the extra columns dropped,
@@ -261,7 +372,7 @@ mod tests {
     #[test]
     fn every_thread_gets_a_task() {
         let split = |pixels, cout, threads| {
-            let s = Split::new(pixels, cout, threads);
+            let s = Split::new(pixels, cout, threads, BLOCK);
             (s.block, s.blocks, s.group, s.groups)
         };
         // One thread: blocks of BLOCK, every channel.
@@ -275,5 +386,8 @@ mod tests {
         assert_eq!(split(56, 5, 2), (64, 1, 3, 2));
         // Never an empty group.
         assert_eq!(split(3, 1, 4), (16, 1, 1, 1));
+        // Smaller blocks where a stacked panel asks for them.
+        let s = Split::new(5000, 16, 2, 227);
+        assert_eq!((s.block, s.blocks, s.groups), (227, 23, 1));
     }
 }
