@@ -3,7 +3,8 @@
 //! stride-2 convolution on 3 channels becomes a 4x4 stride-1 convolution on 12, the same sums in
 //! another order. burn's CPU backend sends convolutions with at most 4 input and 16 output
 //! channels to a direct per-plane path that runs a 7x7 stride-2 kernel at a third of the speed
-//! of its im2col + gemm path (docs/performance.md); with 12 channels the stem takes the fast path.
+//! of its im2col + gemm path (docs/performance.md); with 12 channels the stem takes the fast path,
+//! and at inference [`crate::conv`]'s stacked taps (one product of depth 12 x 16).
 
 use burn::module::Param;
 use burn::nn::conv::{Conv2d, Conv2dConfig};
