@@ -171,7 +171,7 @@ mod tests {
     use super::*;
 
     fn shape(h: usize, w: usize, kernel: usize, stride: usize) -> Shape {
-        let (n, cin, cout) = (1, 2, 1);
+        let (n, cin, cout, pad) = (1, 2, 1, kernel / 2);
         Shape {
             n,
             cin,
@@ -180,6 +180,7 @@ mod tests {
             w,
             kernel,
             stride,
+            pad,
         }
     }
 

@@ -81,7 +81,6 @@ pub fn forward(conv: &Conv2d, x: Tensor<4>, act: Activation) -> Tensor<4> {
         // Not f32 (a half-precision model): burn's convolution, on the data as it was.
         return act.on(conv.forward(Tensor::from_data(data, &device)));
     };
-    let (n, cin, cout, h, w) = (n, cin, cout, h, w);
     let shape = Shape {
         n,
         cin,
