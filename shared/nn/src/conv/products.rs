@@ -249,10 +249,51 @@ impl Task {
         c * self.lay.channel_stride() + at + self.start
     }
 
+    /// This task's rectangle of `dst` set to (or, with `accumulate`, increased by) the
+    /// product of `lhs` (`len` pixels down, unit stride, by `depth` columns `lhs_cs` apart)
+    /// and the weights at `rhs` (output channel `o` of this task, column `k`: `rhs[o * depth *
+    /// step + k * step]`), on the calling thread.
+    ///
+    /// # Safety
+    /// `lhs` must be readable for `len` floats in each of its `depth` columns, `rhs` for the
+    /// `n x depth` weights at that spacing, and this task's rectangle of `dst` writable by this
+    /// task alone.
+    unsafe fn product(
+        &self,
+        (dst, accumulate): (Accumulator, bool),
+        (lhs, lhs_cs): (*const f32, usize),
+        (rhs, depth, step): (*const f32, usize, usize),
+    ) {
+        let pixels = self.lay.pixels();
+        // SAFETY: the caller's contract; dst's rectangle starts at column `first`, row `start`.
+        unsafe {
+            gemm::gemm(
+                self.len,
+                self.n,
+                depth,
+                dst.at(self.first * pixels + self.start),
+                pixels as isize,
+                1,
+                accumulate,
+                lhs,
+                lhs_cs as isize,
+                1,
+                rhs,
+                (depth * step) as isize,
+                step as isize,
+                1.0,
+                1.0,
+                false,
+                false,
+                false,
+                gemm::Parallelism::None,
+            );
+        }
+    }
+
     /// One accumulating product per tap over the tap's view, read in place.
     fn per_tap(&self, src: &[f32], weight: &[f32], dst: Accumulator) {
         let (cin, taps) = (self.shape.cin, self.shape.kernel * self.shape.kernel);
-        let pixels = self.lay.pixels();
         for tap in 0..taps {
             // SAFETY: lhs reads rows start..start+len (stride 1) of columns 0..cin (stride
             // channel_stride) from `view(0, tap)`: inside the extent `convolve` asserted, since
@@ -263,26 +304,17 @@ impl Task {
             // tasks write disjoint rectangles. The accumulator is its own allocation; the input
             // and weights are only read.
             unsafe {
-                gemm::gemm(
-                    self.len,
-                    self.n,
-                    cin,
-                    dst.at(self.first * pixels + self.start),
-                    pixels as isize,
-                    1,
-                    tap > 0,
-                    src.as_ptr().add(self.view(0, tap)),
-                    self.lay.channel_stride() as isize,
-                    1,
-                    weight.as_ptr().add(self.first * cin * taps + tap),
-                    (cin * taps) as isize,
-                    taps as isize,
-                    1.0,
-                    1.0,
-                    false,
-                    false,
-                    false,
-                    gemm::Parallelism::None,
+                self.product(
+                    (dst, tap > 0),
+                    (
+                        src.as_ptr().add(self.view(0, tap)),
+                        self.lay.channel_stride(),
+                    ),
+                    (
+                        weight.as_ptr().add(self.first * cin * taps + tap),
+                        cin,
+                        taps,
+                    ),
                 );
             }
         }
@@ -293,7 +325,6 @@ impl Task {
     fn stacked(&self, src: &[f32], weight: &[f32], dst: Accumulator) {
         let depth = self.shape.cin * self.shape.kernel * self.shape.kernel;
         let taps = self.shape.kernel * self.shape.kernel;
-        let pixels = self.lay.pixels();
         let product = |panel: &mut Vec<f32>| {
             panel.resize(depth * self.len, 0.0);
             for (col, column) in panel.chunks_exact_mut(self.len).enumerate() {
@@ -304,26 +335,10 @@ impl Task {
             // rhs reads weight[o*depth + k] for first <= o < first+n <= cout, k < depth,
             // inside `weight`. dst as in `per_tap`: this task's disjoint rectangle.
             unsafe {
-                gemm::gemm(
-                    self.len,
-                    self.n,
-                    depth,
-                    dst.at(self.first * pixels + self.start),
-                    pixels as isize,
-                    1,
-                    false,
-                    panel.as_ptr(),
-                    self.len as isize,
-                    1,
-                    weight.as_ptr().add(self.first * depth),
-                    depth as isize,
-                    1,
-                    1.0,
-                    1.0,
-                    false,
-                    false,
-                    false,
-                    gemm::Parallelism::None,
+                self.product(
+                    (dst, false),
+                    (panel.as_ptr(), self.len),
+                    (weight.as_ptr().add(self.first * depth), depth, 1),
                 );
             }
         };
