@@ -1,12 +1,14 @@
-//! The CPU's inference path for most convolutions of every model here: 3x3 with padding 1 at
-//! stride 1 or 2, and 1x1 at stride 2 (a ResNet stage's projection). burn's CPU backend runs a
-//! convolution as a tiled im2col (nine copies of the input for a 3x3, each tile's buffer
-//! allocated and zeroed, from an NHWC copy of the input, its copy loop scalar) then a gemm,
-//! then a scatter of each tile's result: at these channel counts the copies cost about as much
-//! as the products (docs/performance.md). Here the input is laid out once (padded; at stride 2
-//! split into its pixel phases) and each tap is one accumulating gemm (the `gemm` crate burn
-//! links) that reads the layout in place through a shifted view: no im2col, no layout change,
-//! NCHW in and out, bias and activation fused into the last pass.
+//! The CPU's inference path for every convolution of the models but their 1x1s at stride 1:
+//! 3x3 with padding 1 at stride 1 or 2, 1x1 at stride 2 (a ResNet stage's projection), and the
+//! rewritten stems (4x4 and 2x2 unpadded, see [`crate::stem`]); any square kernel up to 7. burn's
+//! CPU backend runs a convolution as a tiled im2col (nine copies of the input for a 3x3, each
+//! tile's buffer allocated and zeroed, from an NHWC copy of the input, its copy loop scalar)
+//! then a gemm, then a scatter of each tile's result: at these channel counts the copies cost
+//! about as much as the products (docs/performance.md). Here the input is laid out once
+//! (padded; at stride 2 split into its pixel phases) and each tap reads the layout in place
+//! through a shifted view: one accumulating gemm (the `gemm` crate burn links) per tap, or, for
+//! few input channels, the taps' views stacked into one panel and one deeper product. NCHW in
+//! and out, bias and activation fused into the last pass.
 //! - [`geometry`]: where each tap reads;
 //! - `products`: the gemm calls, cut into tasks for rayon's threads.
 
