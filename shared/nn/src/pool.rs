@@ -84,7 +84,7 @@ impl Window {
 fn pooled(src: &[f32], (planes, h, w): (usize, usize, usize), window: Window) -> Vec<f32> {
     use rayon::prelude::*;
     let (oh, ow) = window.out(h, w);
-    let mut out = vec![0.0f32; planes * oh * ow];
+    let mut out = vec![f32::NEG_INFINITY; planes * oh * ow];
     let one = |(plane, dst): (&[f32], &mut [f32])| {
         let mut rows = vec![f32::NEG_INFINITY; h * ow];
         // Along rows: every input row to its output columns.
@@ -101,8 +101,7 @@ fn pooled(src: &[f32], (planes, h, w): (usize, usize, usize), window: Window) ->
                 }
             }
         }
-        // Along columns: the row maxima to the output rows.
-        dst.fill(f32::NEG_INFINITY);
+        // Along columns: the row maxima to the output rows (`dst` starts at minus infinity).
         for (oy, dst_row) in dst.chunks_exact_mut(ow).enumerate() {
             for dy in 0..window.kernel {
                 if !window.inside(dy, h, oh).contains(&oy) {
