@@ -7,6 +7,7 @@
 //!   feature);
 //! - [`checkpoint`]: a burn record with the model's configuration beside it as JSON;
 //! - [`conv`]: the CPU's inference path for 1x1 and 3x3 convolutions (a gemm per tap, no im2col);
+//! - [`host`]: tensors' buffers borrowed on the CPU backend, for those two paths;
 //! - [`fold`]: batch norm folded into the convolution before it, the inference form;
 //! - [`params`]: parameter counts as papers give them;
 //! - [`pool`]: the CPU's inference path for max pooling (two passes of row-wise maxima);
@@ -21,6 +22,7 @@ pub mod backend;
 pub mod checkpoint;
 pub mod conv;
 pub mod fold;
+pub mod host;
 pub mod params;
 pub mod pool;
 pub mod pytorch;

@@ -6,26 +6,27 @@
 //! taken in two passes, along rows then along columns, each a run of element-wise maxima over
 //! whole rows that the compiler vectorises.
 
+use crate::host::{self, Host};
 use burn::nn::pool::MaxPool2d;
 use burn::nn::PaddingConfig2d;
-use burn::tensor::{Device, Tensor, TensorData};
+use burn::tensor::{Device, Tensor};
 
 /// `pool(x)`, through the two-pass path where [`applies`] says so, burn's pool elsewhere
-/// (training, the GPU, other configurations). The input is taken by value so that its buffer
-/// is read where it lies.
+/// (training, the GPU, other configurations). The input's buffer is read where it lies
+/// ([`crate::host`]).
 pub fn max_pool(pool: &MaxPool2d, x: Tensor<4>) -> Tensor<4> {
     let Some(window) = Window::of(pool, &x) else {
         return pool.forward(x);
     };
     let [n, c, h, w] = x.dims();
     let device = x.device();
-    let data = x.into_data();
-    let Ok(src) = data.as_slice::<f32>() else {
-        return pool.forward(Tensor::from_data(data, &device));
+    let Some(src) = Host::of(&x) else {
+        return pool.forward(x);
     };
+    drop(x);
     let (oh, ow) = window.out(h, w);
-    let out = pooled(src, (n * c, h, w), window);
-    Tensor::from_data(TensorData::new(out, [n, c, oh, ow]), &device)
+    let out = pooled(src.values(), (n * c, h, w), window);
+    host::tensor(out, [n, c, oh, ow], &device)
 }
 
 /// Whether [`max_pool`] takes the two-pass path for `pool` on `x`: a square kernel, the same

@@ -8,6 +8,10 @@
 //! `(dy, dx)` reads phase `(dy % 2, dx % 2)` shifted by `(dy / 2, dx / 2)`: the same fixed
 //! offset on the phase's width (a 1x1 kernel reads phase (0, 0) alone).
 
+/// Input channels times taps up to which the products stack the taps ([`Shape::stacks`]);
+/// above it a panel would outgrow a core's L2 cache at useful block sizes.
+pub(crate) const STACK_DEPTH: usize = 288;
+
 /// The shape of one convolution's input and output, checked against the data before any
 /// pointer is formed.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -40,6 +44,14 @@ impl Shape {
             && matches!(stride, 1 | 2)
             && 2 * pad <= kernel
             && (kernel, stride) != (1, 1)
+    }
+
+    /// Whether the products stack the taps' views of every input channel into one panel and
+    /// make one product of depth `cin * k * k` (few input channels: per tap, each product would
+    /// be shallow, a pass over the accumulator for a few columns), rather than one product per
+    /// tap. A 1x1 kernel has one tap either way.
+    pub fn stacks(&self) -> bool {
+        self.kernel > 1 && self.cin * self.kernel * self.kernel <= STACK_DEPTH
     }
 
     /// Output height and width.

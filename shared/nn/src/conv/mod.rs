@@ -10,17 +10,21 @@
 //! few input channels, the taps' views stacked into one panel and one deeper product. NCHW in
 //! and out, bias and activation fused into the last pass.
 //! - [`geometry`]: where each tap reads;
+//! - [`weights`]: the weights in the order the products read, arranged once per buffer;
 //! - `products`: the gemm calls, cut into tasks for rayon's threads.
 
 pub mod geometry;
 mod products;
+pub mod weights;
 
 pub use geometry::Shape;
 pub use products::convolution;
+pub use weights::Weights;
 
+use crate::host::{self, Host};
 use burn::nn::conv::Conv2d;
 use burn::nn::PaddingConfig2d;
-use burn::tensor::{Device, Tensor, TensorData};
+use burn::tensor::{Device, Tensor};
 
 /// The activation applied in the convolution's last pass, so it costs no pass of its own.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -61,9 +65,8 @@ impl Activation {
 }
 
 /// `act(conv(x))`, through [`convolution`] where it applies (see [`applies`]); burn's own
-/// convolution and activation everywhere else (training, the GPU, other shapes). The input is
-/// taken by value so that its buffer is read where it lies (burn copies a tensor's data out
-/// only when something else holds it too).
+/// convolution and activation everywhere else (training, the GPU, other shapes). The input's
+/// and the weights' buffers are read where they lie ([`crate::host`]).
 pub fn forward(conv: &Conv2d, x: Tensor<4>, act: Activation) -> Tensor<4> {
     let Some((kernel, stride, pad)) = taken(conv, &x) else {
         return act.on(conv.forward(x));
@@ -71,18 +74,17 @@ pub fn forward(conv: &Conv2d, x: Tensor<4>, act: Activation) -> Tensor<4> {
     let [cout, cin, _, _] = conv.weight.dims();
     let [n, _, h, w] = x.dims();
     let device = x.device();
-    let data = x.into_data();
-    let weight = conv.weight.val().into_data();
-    let bias = conv.bias.as_ref().map(|b| b.val().into_data());
-    let slices = (
-        data.as_slice::<f32>(),
-        weight.as_slice::<f32>(),
-        bias.as_ref().map(|b| b.as_slice::<f32>()).transpose(),
-    );
-    let (Ok(x), Ok(weight), Ok(bias)) = slices else {
-        // Not f32 (a half-precision model): burn's convolution, on the data as it was.
-        return act.on(conv.forward(Tensor::from_data(data, &device)));
+    let input = Host::of(&x);
+    let weight = Host::of(&conv.weight.val());
+    let bias = match &conv.bias {
+        None => Some(None),
+        Some(b) => Host::of(&b.val()).map(Some),
     };
+    let (Some(input), Some(weight), Some(bias)) = (input, weight, bias) else {
+        // Not f32 (a half-precision model): burn's convolution.
+        return act.on(conv.forward(x));
+    };
+    drop(x);
     let shape = Shape {
         n,
         cin,
@@ -94,8 +96,14 @@ pub fn forward(conv: &Conv2d, x: Tensor<4>, act: Activation) -> Tensor<4> {
         pad,
     };
     let (oh, ow) = shape.out();
-    let out = convolution(x, weight, bias, shape, act);
-    Tensor::from_data(TensorData::new(out, [n, cout, oh, ow]), &device)
+    let bias = bias.as_ref().map(Host::values);
+    let arranged = weights::arranged(&weight, &shape);
+    let weight = match &arranged {
+        Some(tap_major) => Weights::TapMajor(tap_major),
+        None => Weights::Burn(weight.values()),
+    };
+    let out = convolution(input.values(), weight, bias, shape, act);
+    host::tensor(out, [n, cout, oh, ow], &device)
 }
 
 /// Whether [`forward`] takes the fast path for `conv` on `x`: a square kernel, the same stride
@@ -159,8 +167,15 @@ mod tests {
     /// calling thread (the largest first, so the smaller ones reuse its dirty scratch buffers).
     fn check_against_burn() {
         let device = Device::flex();
-        // More pixels than a block; one channel and one pixel; odd sizes, a batch of two.
-        for (cin, cout, h, w, n) in [(16, 24, 40, 37, 1), (1, 1, 1, 1, 1), (3, 5, 7, 6, 2)] {
+        // More pixels than a block; one channel and one pixel; odd sizes, a batch of two;
+        // enough channels for one product per tap (tap-major weights) rather than stacked taps.
+        let cases = [
+            (16, 24, 40, 37, 1),
+            (1, 1, 1, 1, 1),
+            (3, 5, 7, 6, 2),
+            (40, 12, 9, 11, 1),
+        ];
+        for (cin, cout, h, w, n) in cases {
             let x = Tensor::<4>::random([n, cin, h, w], Distribution::Normal(0.0, 1.0), &device);
             for conv in convs(cin, cout) {
                 let [k, _] = conv.kernel_size;
@@ -214,6 +229,25 @@ mod tests {
         pool.expect("a pool of two threads").install(|| {
             (0..4).into_par_iter().for_each(|_| check_against_burn());
         });
+    }
+
+    #[test]
+    fn new_weights_are_used_at_once() {
+        use burn::module::Param;
+        let device = Device::flex();
+        let mut conv = Conv2dConfig::new([40, 8], [3, 3])
+            .with_padding(PaddingConfig2d::Explicit(1, 1, 1, 1))
+            .init(&device);
+        let x = Tensor::<4>::random([1, 40, 6, 7], Distribution::Normal(0.0, 1.0), &device);
+        assert!(applies(&conv, &x));
+        for round in 0..3 {
+            let got = forward(&conv, x.clone(), Activation::Identity);
+            let want = conv.forward(x.clone());
+            let diff = (got - want).abs().max().into_scalar::<f32>();
+            assert!(diff <= 1e-4, "round {round}: {diff}");
+            // Other values for the next round (a trained or reloaded model's).
+            conv.weight = Param::from_tensor(conv.weight.val() * -1.5 + 0.25);
+        }
     }
 
     #[test]

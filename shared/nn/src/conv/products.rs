@@ -3,7 +3,8 @@
 //! threads of rayon's pool, then one pass that drops the laid-out width's extra columns, adds
 //! the bias and applies the activation.
 
-use super::geometry::{Layout, Shape};
+use super::geometry::{Layout, Shape, STACK_DEPTH};
+use super::weights::Weights;
 use super::Activation;
 
 /// Output pixels of one block of gemm calls: the block's accumulations stay in cache
@@ -14,13 +15,14 @@ const BLOCK: usize = 1024;
 /// split instead, so that no two threads pack the same weights.
 const MIN_BLOCK: usize = 256;
 
-/// `x` (`[n, cin, h, w]`, NCHW) convolved with `weight` (`[cout, cin, k, k]`, burn's and
-/// PyTorch's layout) at `shape`'s stride with zero padding `k / 2`, plus `bias`, then `act`, in
-/// one pass. Panics if the slices do not match `shape` or the kernel and stride are not
-/// [`Shape::supported`] (programming errors: the callers take all from tensors of that shape).
+/// `x` (`[n, cin, h, w]`, NCHW) convolved with `weight` at `shape`'s stride and zero padding,
+/// plus `bias`, then `act`, in one pass. Panics if the slices do not match `shape`, the kernel
+/// and stride are not [`Shape::supported`], or the weights are tap-major for a shape that
+/// [stacks](Shape::stacks) (programming errors: the callers take all from tensors of that
+/// shape).
 pub fn convolution(
     x: &[f32],
-    weight: &[f32],
+    weight: Weights,
     bias: Option<&[f32]>,
     shape: Shape,
     act: Activation,
@@ -43,9 +45,13 @@ pub fn convolution(
     assert_eq!(x.len(), n * cin * h * w, "input does not match {shape:?}");
     let taps = kernel * kernel;
     assert_eq!(
-        weight.len(),
+        weight.values().len(),
         cout * cin * taps,
         "weight does not match {shape:?}"
+    );
+    assert!(
+        !(shape.stacks() && matches!(weight, Weights::TapMajor(_))),
+        "tap-major weights for the stacked {shape:?}"
     );
     if let Some(b) = bias {
         assert_eq!(b.len(), cout, "bias does not match {shape:?}");
@@ -86,7 +92,7 @@ thread_local! {
 /// What a convolution applies besides its input.
 #[derive(Clone, Copy)]
 struct Parts<'a> {
-    weight: &'a [f32],
+    weight: Weights<'a>,
     bias: Option<&'a [f32]>,
     act: Activation,
 }
@@ -147,13 +153,6 @@ impl Split {
     }
 }
 
-/// Input channels times taps up to which a task stacks its taps' views into one panel and
-/// makes one product of that depth ([`Task::stacked`]); above it, one product per tap
-/// ([`Task::per_tap`]). Few input channels make each per-tap product shallow (a 4-channel
-/// 3x3 is nine products of depth 4, each a pass over the accumulator); many make the panel
-/// large.
-const STACK_DEPTH: usize = 288;
-
 /// Floats of a stacked panel: blocks shrink so that one stays in a core's L2 cache.
 const PANEL: usize = 64 * 1024;
 
@@ -182,7 +181,8 @@ fn convolve(
     assert_eq!(acc.len(), cout * pixels);
     let threads = rayon::current_num_threads();
     let depth = cin * kernel * kernel;
-    let stacked = kernel > 1 && depth <= STACK_DEPTH;
+    let stacked = shape.stacks();
+    debug_assert!(!stacked || depth <= STACK_DEPTH);
     let most = if stacked {
         (PANEL / depth).max(16)
     } else {
@@ -202,10 +202,9 @@ fn convolve(
         let dst = Accumulator(acc.as_mut_ptr());
         let one = |task: usize| {
             let t = Task::new(task, split, shape, lay);
-            if stacked {
-                t.stacked(src, parts.weight, dst);
-            } else {
-                t.per_tap(src, parts.weight, dst);
+            match parts.weight {
+                Weights::Burn(weight) if stacked => t.stacked(src, weight, dst),
+                weight => t.per_tap(src, weight, dst),
             }
         };
         if threads > 1 && tasks > 1 {
@@ -292,14 +291,15 @@ impl Task {
     }
 
     /// One accumulating product per tap over the tap's view, read in place.
-    fn per_tap(&self, src: &[f32], weight: &[f32], dst: Accumulator) {
+    fn per_tap(&self, src: &[f32], weight: Weights, dst: Accumulator) {
         let (cin, taps) = (self.shape.cin, self.shape.kernel * self.shape.kernel);
         for tap in 0..taps {
+            let (at, step) = weight.tap(&self.shape, self.first, tap);
             // SAFETY: lhs reads rows start..start+len (stride 1) of columns 0..cin (stride
             // channel_stride) from `view(0, tap)`: inside the extent `convolve` asserted, since
-            // start + len <= pixels. rhs reads weight[o*cin*taps + c*taps + tap] for
-            // first <= o < first+n <= cout, c < cin, inside `weight` (length checked by
-            // `convolution`). dst writes rows start..start+len of columns first..first+n
+            // start + len <= pixels. rhs reads weight[at + (o - first)*cin*step + c*step] for
+            // first <= o < first+n <= cout, c < cin: in either order that is the weight of
+            // (o, c, tap) (`Weights::tap`), inside `weight` (length checked by `convolution`). dst writes rows start..start+len of columns first..first+n
             // (stride pixels) of the accumulator, length cout*pixels (asserted by `convolve`):
             // tasks write disjoint rectangles. The accumulator is its own allocation; the input
             // and weights are only read.
@@ -310,11 +310,7 @@ impl Task {
                         src.as_ptr().add(self.view(0, tap)),
                         self.lay.channel_stride(),
                     ),
-                    (
-                        weight.as_ptr().add(self.first * cin * taps + tap),
-                        cin,
-                        taps,
-                    ),
+                    (weight.values().as_ptr().add(at), cin, step),
                 );
             }
         }
