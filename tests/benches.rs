@@ -14,13 +14,14 @@ fn json_rows(out: &std::process::Output) -> Vec<serde_json::Value> {
         .collect()
 }
 
+/// A camera at 320x240, the projector and the logger, named `NAME` (graphs running at once
+/// need names of their own).
+const SMALL_GRAPH: &str = "name: NAME\nnodes:\n  - id: camera\n    path: camera-source\n    params: {width: 320, height: 240, scene_width: 320, scene_height: 180}\n  - id: projector\n    path: gaze-projector\n    inputs:\n      frame: {source: camera/frame, queue_size: 8}\n      scene: {source: camera/scene, queue_size: 8}\n      gaze: camera/gaze\n  - id: log\n    path: logger\n    inputs:\n      frame: camera/frame\n      points: projector/points\n";
+
 #[test]
 fn bench_graph_reports_every_stage_of_a_graph() {
     let dir = TestDir::new("bench-graph");
-    let file = dir.write(
-        "g.yaml",
-        "name: bench_graph_test\nnodes:\n  - id: camera\n    path: camera-source\n    params: {width: 320, height: 240, scene_width: 320, scene_height: 180}\n  - id: projector\n    path: gaze-projector\n    inputs:\n      frame: {source: camera/frame, queue_size: 8}\n      scene: {source: camera/scene, queue_size: 8}\n      gaze: camera/gaze\n  - id: log\n    path: logger\n    inputs:\n      frame: camera/frame\n      points: projector/points\n",
-    );
+    let file = dir.write("g.yaml", &SMALL_GRAPH.replace("NAME", "bench_graph_test"));
     let out = run_with_timeout(
         gazeflow(
             &dir.path,
@@ -53,6 +54,38 @@ fn bench_graph_reports_every_stage_of_a_graph() {
         points["p99_ms"].as_f64().unwrap_or(-1.0),
     );
     assert!(p50 > 0.0 && p99 >= p50, "{points}");
+}
+
+#[test]
+fn bench_graph_starts_the_binaries_that_are_there_with_no_build() {
+    let dir = TestDir::new("bench-graph-no-build");
+    let file = dir.write("g.yaml", &SMALL_GRAPH.replace("NAME", "bench_graph_no_build"));
+    let file = file.to_str().expect("utf8");
+    let bench = |extra: &[&str]| {
+        let mut args = vec![
+            "bench",
+            "graph",
+            "--file",
+            file,
+            "--secs",
+            "1",
+            "--no-policy",
+        ];
+        args.extend_from_slice(extra);
+        let mut cmd = gazeflow(&dir.path, &args);
+        // A cargo that always fails: only a run that does not build can succeed.
+        cmd.env("CARGO", "false");
+        run_with_timeout(cmd, Duration::from_secs(240))
+    };
+    let built = bench(&["--json"]);
+    assert!(!built.status.success(), "{}", text(&built));
+    let rows = json_rows(&bench(&["--json", "--no-build"]));
+    let frames = rows.iter().find(|r| r["stage"] == "camera/frame");
+    assert_eq!(
+        frames.map(|r| r["messages"].clone()),
+        Some(30.into()),
+        "{rows:?}"
+    );
 }
 
 #[test]

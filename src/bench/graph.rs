@@ -43,8 +43,9 @@ fn quantile(sorted: &[f64], q: f64) -> f64 {
     super::percentile(sorted, q)
 }
 
-/// `gazeflow bench graph`.
-pub fn main(json: bool, file: &Path, secs: u32, policy: bool) -> Result<i32> {
+/// `gazeflow bench graph`: with the policy node or without, building the nodes first or
+/// starting the binaries that are there.
+pub fn main(json: bool, file: &Path, secs: u32, (policy, build): (bool, bool)) -> Result<i32> {
     let dir = std::env::current_dir()?.join(".gazeflow/bench");
     std::fs::create_dir_all(&dir).with_context(|| format!("cannot create {}", dir.display()))?;
     let rec = dir.join("bench-graph.mcap");
@@ -59,10 +60,11 @@ pub fn main(json: bool, file: &Path, secs: u32, policy: bool) -> Result<i32> {
     let (graph, manifests) = load_checked(&args).context(
         "the graph with the benchmark's overlay does not check (it needs nodes `camera` and `log`)",
     )?;
-    let opts = RunOptions::quiet(
+    let mut opts = RunOptions::quiet(
         std::env::current_dir()?,
         Some(Duration::from_secs(u64::from(secs) + 60)),
     );
+    opts.no_build = !build;
     launcher::run(&graph, &manifests, &opts)?;
     let mut info = scan(&rec).with_context(|| format!("the run's recording {}", rec.display()))?;
     let frames = info

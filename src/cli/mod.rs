@@ -583,6 +583,10 @@ pub enum BenchCommand {
         /// Leave the policy out.
         #[arg(long)]
         no_policy: bool,
+        /// Do not run cargo; start the node binaries that are there (to compare two builds'
+        /// binaries in turn).
+        #[arg(long)]
+        no_build: bool,
     },
     /// Live view: publish-to-arrival latency of 848x480 frames at 30 FPS in 1 and 3 clients of
     /// the Foxglove WebSocket protocol (its own JavaScript client, run by Node.js: `npm ci
