@@ -59,7 +59,10 @@ fn bench_graph_reports_every_stage_of_a_graph() {
 #[test]
 fn bench_graph_starts_the_binaries_that_are_there_with_no_build() {
     let dir = TestDir::new("bench-graph-no-build");
-    let file = dir.write("g.yaml", &SMALL_GRAPH.replace("NAME", "bench_graph_no_build"));
+    let file = dir.write(
+        "g.yaml",
+        &SMALL_GRAPH.replace("NAME", "bench_graph_no_build"),
+    );
     let file = file.to_str().expect("utf8");
     let bench = |extra: &[&str]| {
         let mut args = vec![

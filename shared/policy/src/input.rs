@@ -3,8 +3,8 @@
 //! attention points drawn into it, and the ImageNet normalisation the ResNet expects.
 
 use crate::config::MarkStyle;
-use fast_image_resize::{images::Image, images::ImageRef, FilterType, PixelType};
-use fast_image_resize::{ResizeAlg, ResizeOptions, Resizer};
+use fast_image_resize::images::{TypedImage, TypedImageRef};
+use fast_image_resize::{pixels::U8x3, FilterType, ResizeAlg, ResizeOptions, Resizer};
 use gazeflow_nn::resnet::{MEAN, STD};
 
 /// Why a frame cannot be the policy's input.
@@ -64,13 +64,17 @@ pub fn scale_frame(
         u32::try_from(width).map_err(|e| resize(&e))?,
         u32::try_from(height).map_err(|e| resize(&e))?,
     );
-    let src = ImageRef::new(w32, h32, &packed, PixelType::U8x3).map_err(|e| resize(&e))?;
-    let mut dst = Image::new(input[0] as u32, input[1] as u32, PixelType::U8x3);
+    // The typed resize: `Resizer::resize` dispatches over every pixel type at run time, and
+    // its code for all thirteen is compiled into each crate that calls it.
+    let src = TypedImageRef::<U8x3>::from_buffer(w32, h32, &packed).map_err(|e| resize(&e))?;
+    let mut out = vec![0u8; input[0] * input[1] * 3];
+    let (dw, dh) = (input[0] as u32, input[1] as u32);
+    let mut dst = TypedImage::<U8x3>::from_buffer(dw, dh, &mut out).map_err(|e| resize(&e))?;
     let opts = ResizeOptions::new().resize_alg(ResizeAlg::Convolution(FilterType::Bilinear));
     Resizer::new()
-        .resize(&src, &mut dst, &opts)
+        .resize_typed(&src, &mut dst, &opts)
         .map_err(|e| resize(&e))?;
-    Ok(dst.into_vec())
+    Ok(out)
 }
 
 /// Frame pixels to input pixels.

@@ -211,18 +211,22 @@ pub fn gray_from_rgb8(w: u32, h: u32, stride: usize, rgb: &[u8]) -> Option<GrayI
 
 /// `img` resized to `w` x `h` with a bilinear (triangle) filter: antialiased when shrinking.
 pub fn resize(img: &GrayImage, w: u32, h: u32) -> GrayImage {
-    use fast_image_resize::{images::Image, images::ImageRef, FilterType, PixelType};
-    use fast_image_resize::{ResizeAlg, ResizeOptions, Resizer};
+    use fast_image_resize::images::{TypedImage, TypedImageRef};
+    use fast_image_resize::{pixels::U8, FilterType, ResizeAlg, ResizeOptions, Resizer};
     let fallback = || image::imageops::resize(img, w, h, image::imageops::FilterType::Triangle);
-    let Ok(src) = ImageRef::new(img.width(), img.height(), img.as_raw(), PixelType::U8) else {
+    // The typed resize: `Resizer::resize` compiles its code for all thirteen pixel types here.
+    let Ok(src) = TypedImageRef::<U8>::from_buffer(img.width(), img.height(), img.as_raw()) else {
         return fallback();
     };
-    let mut dst = Image::new(w, h, PixelType::U8);
+    let mut out = vec![0u8; w as usize * h as usize];
+    let Ok(mut dst) = TypedImage::<U8>::from_buffer(w, h, &mut out) else {
+        return fallback();
+    };
     let opts = ResizeOptions::new().resize_alg(ResizeAlg::Convolution(FilterType::Bilinear));
-    if Resizer::new().resize(&src, &mut dst, &opts).is_err() {
+    if Resizer::new().resize_typed(&src, &mut dst, &opts).is_err() {
         return fallback();
     }
-    GrayImage::from_raw(w, h, dst.into_vec()).unwrap_or_else(fallback)
+    GrayImage::from_raw(w, h, out).unwrap_or_else(fallback)
 }
 
 /// A gray image the size of `roi` whose pixel `(i, j)` shows `src` at `map(roi.x0 + i + 0.5,
