@@ -3,8 +3,9 @@
 //! the logger would have written for the same settings.
 
 use anyhow::{bail, Context, Result};
-use fast_image_resize::{images::Image, images::ImageRef, PixelType};
-use fast_image_resize::{ResizeAlg, ResizeOptions, Resizer};
+use fast_image_resize::images::{TypedImage, TypedImageRef};
+use fast_image_resize::pixels::{U8x3, U8};
+use fast_image_resize::{PixelTrait, ResizeAlg, ResizeOptions, Resizer};
 use gazeflow_msg::{Detection, FrameInfo, GazePoint, Header, MessageKind, PixelEncoding};
 use gazeflow_record::{codec, ImageCodec};
 
@@ -81,9 +82,9 @@ impl Look {
     /// An 8-bit frame (rgb8, bgr8, mono8) at 1/downscale of its size, area-averaged.
     fn shrink_frame(&mut self, payload: &[u8]) -> Result<bool> {
         let info = FrameInfo::read_from(payload)?;
-        let pixel = match info.encoding {
-            PixelEncoding::Rgb8 | PixelEncoding::Bgr8 => PixelType::U8x3,
-            PixelEncoding::Mono8 => PixelType::U8,
+        let three = match info.encoding {
+            PixelEncoding::Rgb8 | PixelEncoding::Bgr8 => true,
+            PixelEncoding::Mono8 => false,
             PixelEncoding::Mono16 | PixelEncoding::Mono32f => return Ok(false),
         };
         let bpp = info.encoding.bytes_per_pixel();
@@ -107,21 +108,40 @@ impl Look {
                     .collect(),
             )
         };
-        let src = ImageRef::new(info.width, info.height, &packed, pixel)
-            .context("frame for downscaling")?;
-        let mut dst = Image::new(nw, nh, pixel);
-        let opts = ResizeOptions::new()
-            .resize_alg(ResizeAlg::Convolution(fast_image_resize::FilterType::Box));
-        self.resizer
-            .resize(&src, &mut dst, &opts)
-            .context("downscaling a frame")?;
+        let mut out = vec![0u8; nw as usize * nh as usize * bpp];
+        let (from, to) = (
+            (info.width, info.height, &packed[..]),
+            (nw, nh, &mut out[..]),
+        );
+        if three {
+            area_average::<U8x3>(&mut self.resizer, from, to)?;
+        } else {
+            area_average::<U8>(&mut self.resizer, from, to)?;
+        }
         let out_info = FrameInfo::packed(nw, nh, info.encoding);
         self.scaled.clear();
         self.scaled.resize(gazeflow_msg::FRAME_INFO_LEN, 0);
         out_info.write_to(&mut self.scaled[..gazeflow_msg::FRAME_INFO_LEN]);
-        self.scaled.extend_from_slice(dst.buffer());
+        self.scaled.extend_from_slice(&out);
         Ok(true)
     }
+}
+
+/// `from` (width, height, packed pixels of `P`) shrunk into `to`, each output pixel the mean
+/// of the input pixels it covers. Typed, so only `P`'s resizing code is compiled
+/// (`Resizer::resize` compiles it for all thirteen pixel types: a minute of this binary's build).
+fn area_average<P: PixelTrait>(
+    resizer: &mut Resizer,
+    (w, h, src): (u32, u32, &[u8]),
+    (nw, nh, dst): (u32, u32, &mut [u8]),
+) -> Result<()> {
+    let src = TypedImageRef::<P>::from_buffer(w, h, src).context("frame for downscaling")?;
+    let mut dst = TypedImage::<P>::from_buffer(nw, nh, dst).context("downscaled frame")?;
+    let opts =
+        ResizeOptions::new().resize_alg(ResizeAlg::Convolution(fast_image_resize::FilterType::Box));
+    resizer
+        .resize_typed(&src, &mut dst, &opts)
+        .context("downscaling a frame")
 }
 
 #[cfg(test)]
