@@ -12,7 +12,7 @@ mod node_keys;
 mod remote_keys;
 mod source;
 
-pub use source::parse_source;
+pub use source::{parse_source, SourceError};
 
 const TOP_KEYS: &[&str] = &["name", "description", "machines", "nodes"];
 const NODE_KEYS: &[&str] = &[

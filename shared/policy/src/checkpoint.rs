@@ -15,11 +15,11 @@ pub fn save(model: &PolicyModel, cfg: &PolicyConfig, path: &Path) -> Result<(), 
 /// Reads a policy and its configuration.
 pub fn load(path: &Path, device: &Device) -> Result<(PolicyModel, PolicyConfig), CheckpointError> {
     let cfg: PolicyConfig = gazeflow_nn::checkpoint::load_config(path)?;
-    cfg.check().map_err(|reason| CheckpointError::Config {
+    cfg.check().map_err(|e| CheckpointError::Config {
         path: gazeflow_nn::checkpoint::config_path(path)
             .display()
             .to_string(),
-        reason,
+        reason: e.0,
     })?;
     gazeflow_nn::checkpoint::load(path, |c: &PolicyConfig| PolicyModel::new(c, device))
 }

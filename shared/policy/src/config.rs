@@ -30,18 +30,23 @@ impl MarkSource {
 }
 
 impl std::str::FromStr for MarkSource {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, String> {
+    type Err = ConfigError;
+    fn from_str(s: &str) -> Result<Self, ConfigError> {
         match s {
             "none" => Ok(MarkSource::None),
             "recorded" => Ok(MarkSource::Recorded),
             "predicted" => Ok(MarkSource::Predicted),
-            other => Err(format!(
+            other => Err(ConfigError(format!(
                 "unknown marks `{other}` (none, recorded, predicted)"
-            )),
+            ))),
         }
     }
 }
+
+/// Why a configuration (or a setting of one) cannot be used: the reason, for the user.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("{0}")]
+pub struct ConfigError(pub String);
 
 /// How an attention point is drawn: an opaque filled disc of `radius` input pixels in `rgb`
 /// (magenta by default: a colour the simulated and indoor scenes hardly contain, so the mark
@@ -172,7 +177,11 @@ impl PolicyConfig {
     }
 
     /// Whether the configuration can build a network.
-    pub fn check(&self) -> Result<(), String> {
+    pub fn check(&self) -> Result<(), ConfigError> {
+        self.reason().map_err(ConfigError)
+    }
+
+    fn reason(&self) -> Result<(), String> {
         let [w, h] = self.input;
         if !(32..=4096).contains(&w) || !(32..=4096).contains(&h) {
             return Err(format!("input {w}x{h} must be 32..4096 each way"));

@@ -18,6 +18,6 @@ pub mod predict;
 pub mod train;
 
 pub use burn::tensor::Device;
-pub use config::{MarkSource, PolicyConfig};
+pub use config::{ConfigError, MarkSource, PolicyConfig};
 pub use model::PolicyModel;
 pub use predict::Policy;

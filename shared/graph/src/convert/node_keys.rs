@@ -255,7 +255,7 @@ impl Converter {
                         at,
                         format!("input `{name}`: `{text}` is not a valid source"),
                     )
-                    .help(help),
+                    .help(help.0),
                 );
                 return None;
             }

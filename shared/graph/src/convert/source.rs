@@ -3,9 +3,18 @@
 
 use crate::spec::{Source, MAX_TIMER_NS, MIN_TIMER_NS};
 
-/// Parses `node/output` or a built-in timer `gazeflow/timer/UNIT/N` (`dora/timer/...` too);
-/// the error is a hint for the user.
-pub fn parse_source(text: &str) -> Result<Source, String> {
+/// Why a source does not parse: a hint for the user, which the graph's diagnostics show under
+/// the line and key.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("{0}")]
+pub struct SourceError(pub String);
+
+/// Parses `node/output` or a built-in timer `gazeflow/timer/UNIT/N` (`dora/timer/...` too).
+pub fn parse_source(text: &str) -> Result<Source, SourceError> {
+    parse(text).map_err(SourceError)
+}
+
+fn parse(text: &str) -> Result<Source, String> {
     let parts: Vec<&str> = text.split('/').collect();
     match parts.as_slice() {
         [ns, "timer", unit, value] if *ns == "gazeflow" || *ns == "dora" => {
