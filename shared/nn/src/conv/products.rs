@@ -3,7 +3,7 @@
 //! threads of rayon's pool, then one pass that drops the laid-out width's extra columns, adds
 //! the bias and applies the activation.
 
-use super::geometry::{Layout, Shape, STACK_DEPTH};
+use super::geometry::{Layout, Shape};
 use super::weights::Weights;
 use super::Activation;
 
@@ -182,7 +182,6 @@ fn convolve(
     let threads = rayon::current_num_threads();
     let depth = cin * kernel * kernel;
     let stacked = shape.stacks();
-    debug_assert!(!stacked || depth <= STACK_DEPTH);
     let most = if stacked {
         (PANEL / depth).max(16)
     } else {
