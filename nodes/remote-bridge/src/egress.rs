@@ -164,13 +164,14 @@ impl Egress {
             let _ = t.join();
         }
         if self.ended {
-            self.repeat_end(Instant::now().max(deadline) + limit, peers);
+            self.repeat_end(Instant::now().max(deadline) + limit + SETTLED, peers);
         }
     }
 
-    /// Repeats the end until the readers took it (unmatched with their machines linked, three
-    /// looks in a row: a re-linked machine's subscriber may match a moment after its token is
-    /// back) or `deadline` passes.
+    /// Repeats the end until the readers took it (unmatched with their machines linked for at
+    /// least [`SETTLED`], three looks in a row: a re-linked machine's subscriber may match a
+    /// while after its token is back, and each side sees the link back at its own time) or
+    /// `deadline` passes.
     fn repeat_end(&self, deadline: Instant, peers: &Peers) {
         let end = Attachment {
             codec: 0,
@@ -178,12 +179,9 @@ impl Egress {
             link_seq: self.link_seq,
         };
         let readers_linked = || {
-            peers.lock().is_ok_and(|p| {
-                self.edge
-                    .to
-                    .iter()
-                    .all(|m| p.get(m).is_some_and(|peer| peer.up))
-            })
+            peers
+                .lock()
+                .is_ok_and(|p| self.edge.to.iter().all(|m| p.get(m).is_some_and(settled)))
         };
         let mut taken = 0;
         while Instant::now() < deadline && taken < 3 {
@@ -202,6 +200,16 @@ impl Egress {
             }
         }
     }
+}
+
+/// How long a reader's machine must have been linked before its missing subscriber is taken
+/// to mean it took the end: under load the other side saw a link back seconds after this one
+/// did, and the end sent meanwhile was lost with the transport (the link-flap test hung).
+const SETTLED: Duration = Duration::from_secs(2);
+
+/// Whether `peer` is linked and has been for [`SETTLED`].
+fn settled(peer: &crate::links::Peer) -> bool {
+    peer.up && peer.since.is_some_and(|t| t.elapsed() >= SETTLED)
 }
 
 fn send_loop(publisher: &Publisher<'static>, mailbox: &Shared, key: &str) {
