@@ -5,6 +5,7 @@ use crate::cli::SimRecordArgs;
 use anyhow::{bail, Context, Result};
 use gazeflow_msg::{time::now_ns, FrameInfo, Header, FRAME_INFO_LEN};
 use gazeflow_record::{Compression, RecordError, RecordOptions, Recorder, TopicId};
+use gazeflow_sim::lighting::Lighting;
 use gazeflow_sim::streams::{drive, FrameRef, Sink, Stream};
 use gazeflow_sim::world::ObstacleCounts;
 use gazeflow_sim::{Sim, SimConfig};
@@ -93,6 +94,14 @@ pub fn write_drive(args: &SimRecordArgs) -> Result<String> {
         obstacles: ObstacleCounts {
             boxes: args.boxes,
             cars: args.cars,
+        },
+        lighting: Lighting {
+            jitter: if args.fixed_lighting {
+                0.0
+            } else {
+                Lighting::default().jitter
+            },
+            ..Lighting::default()
         },
         ..SimConfig::default()
     };

@@ -64,6 +64,7 @@ fn the_ci_scale_writes_its_cells_table_and_figures_and_resumes() {
         "results.json",
         "results.md",
         "figure.png",
+        "figure-outputs.png",
         "figure-drive.png",
     ] {
         assert!(out.join(f).exists(), "{f} missing");
@@ -72,5 +73,23 @@ fn the_ci_scale_writes_its_cells_table_and_figures_and_resumes() {
     assert!(
         md.contains("| Agent+Att | 0.05 |") && md.contains("| Agent-Att | 1 |"),
         "{md}"
+    );
+    assert!(
+        md.contains("steering MSE (rad²)") && md.contains("paired by seed"),
+        "{md}"
+    );
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("results.json")).expect("json"))
+            .expect("json");
+    // Both agents at every budget, so a paired difference of each measure at each budget.
+    let diffs = json["diffs"].as_array().expect("diffs");
+    assert_eq!(diffs.len(), 5 * 5, "{json}");
+    let speed = diffs
+        .iter()
+        .find(|d| d["measure"] == "speed_mse" && d["budget"] == 0.05)
+        .expect("speed at 0.05");
+    assert!(
+        speed["diff"]["mean"].as_f64().is_some_and(f64::is_finite),
+        "{speed}"
     );
 }

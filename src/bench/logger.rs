@@ -292,6 +292,7 @@ pub fn main(json: bool, rounds: usize, drive_frames: u64, dir: Option<&Path>) ->
         cars: 2,
         epoch_ns: None,
         node: "cam".into(),
+        fixed_lighting: false,
     })?;
     for (c, threads) in [("zstd", 0), ("zstd", 1)] {
         cases.push(graph_case(&Source::Drive(&drive), 0, c, threads, &dir)?);

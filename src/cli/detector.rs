@@ -30,6 +30,11 @@ pub struct TrainDetectorArgs {
     /// Turn Mosaic off (the paper's ablation).
     #[arg(long)]
     pub no_mosaic: bool,
+    /// Magnitude of the HSV value (brightness) gain of the augmentation: each sample's
+    /// brightness times 1 ± this (YOLOv7's 0.4); 0 turns it off, so the detector sees only the
+    /// recordings' own lighting.
+    #[arg(long, default_value_t = 0.4)]
+    pub hsv_value: f32,
     /// Passes over the training samples.
     #[arg(long, default_value_t = 100)]
     pub epochs: usize,
@@ -92,10 +97,17 @@ pub struct EvalDetectorArgs {
 /// Options of `gazeflow experiment brightness`.
 #[derive(Debug, clap::Args)]
 pub struct ExperimentBrightnessArgs {
-    /// ci (minutes, every file, no result), cpu (a 2-core machine, cell by cell over a few
-    /// sessions) or paper (YOLOv7-tiny at 640x384, 300 epochs: a GPU).
-    #[arg(long, default_value = "cpu")]
+    /// ci (minutes, every file, no result), cpu (the first 2-core scale: 10 epochs, three
+    /// seeds, the paper's regime), cpu2 (epochs from a validation curve, five seeds, the
+    /// oracle arm and both regimes, four test drives) or paper (YOLOv7-tiny at 640x384, 300
+    /// epochs: a GPU).
+    #[arg(long, default_value = "cpu2")]
     pub scale: String,
+    /// Run only this regime's cells: paper (YOLOv7's HSV value gain and the simulator's
+    /// per-drive lighting, as the paper trained) or ood (both off, so every brightness but
+    /// 100 % lies outside training); default: every regime of the scale.
+    #[arg(long)]
+    pub regime: Option<String>,
     /// The experiment folder (drives, runs, cells, results); default
     /// experiments/brightness-SCALE.
     #[arg(long)]

@@ -489,6 +489,10 @@ pub struct SimRecordArgs {
     /// Topic prefix (the node id the recording stands in for).
     #[arg(long, default_value = "camera")]
     pub node: String,
+    /// One lighting for the drive: the simulator's per-drive exposure and tint variation
+    /// (±15 %) off, so the frames are as painted.
+    #[arg(long)]
+    pub fixed_lighting: bool,
 }
 
 /// Benchmarks.

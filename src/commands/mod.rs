@@ -133,7 +133,7 @@ fn eval(which: EvalCommand) -> Result<i32> {
 /// `gazeflow experiment NAME`.
 fn experiment(which: ExperimentCommand) -> Result<i32> {
     match which {
-        ExperimentCommand::Brightness(args) => experiment::brightness(&args),
+        ExperimentCommand::Brightness(args) => experiment::brightness::main(&args),
         ExperimentCommand::Budget(args) => experiment::budget::budget(&args),
     }
 }

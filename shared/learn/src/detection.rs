@@ -34,6 +34,9 @@ pub struct ReadOptions<'a> {
     pub brightness: f32,
     /// The detector input (`[width, height]`) samples are fitted to.
     pub input: [usize; 2],
+    /// Predict the attention map from the frame as recorded, before the brightness change:
+    /// what the detector scores when its attention input does not move with the lighting.
+    pub map_of_unperturbed: bool,
 }
 
 /// What one recording gave.
@@ -137,7 +140,7 @@ pub fn read_samples(
     let predictor = check(path, opts)?;
     // Maps of the frames as recorded are cached; perturbed frames get fresh ones.
     let mut cache = predictor
-        .filter(|_| opts.brightness == 1.0)
+        .filter(|_| opts.brightness == 1.0 || opts.map_of_unperturbed)
         .map(|p| MapCache::open(path, p.hash()));
     let mut stats = RecordingStats {
         path: path.display().to_string(),
@@ -156,9 +159,15 @@ pub fn read_samples(
         if !keep {
             return;
         }
-        scale_brightness(&mut f.rgb, opts.brightness);
-        let sample = attention_of(&mut f, opts.channel, predictor, cache.as_mut())
-            .and_then(|map| labelled(&f, map.as_deref(), opts.input));
+        let map = if opts.map_of_unperturbed {
+            let map = attention_of(&mut f, opts.channel, predictor, cache.as_mut());
+            scale_brightness(&mut f.rgb, opts.brightness);
+            map
+        } else {
+            scale_brightness(&mut f.rgb, opts.brightness);
+            attention_of(&mut f, opts.channel, predictor, cache.as_mut())
+        };
+        let sample = map.and_then(|map| labelled(&f, map.as_deref(), opts.input));
         match sample {
             Ok(s) => {
                 stats.objects += s.objects.len();

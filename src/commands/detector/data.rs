@@ -82,6 +82,7 @@ pub fn load_sets(
         predictor: p.as_ref(),
         brightness: 1.0,
         input,
+        map_of_unperturbed: false,
     };
     let (train, train_stats) = read_all(&train_paths, &opts)?;
     let (val, val_stats) = read_all(&val_paths, &opts)?;

@@ -45,6 +45,8 @@ pub struct Evaluation<'a> {
     pub every: usize,
     /// Device name.
     pub backend: &'a str,
+    /// Predicted maps from the frames as recorded, not from the brightened or darkened ones.
+    pub map_of_unperturbed: bool,
 }
 
 /// Scores the checkpoint at each brightness; `each` gets every score as it is made.
@@ -80,6 +82,7 @@ pub fn evaluate(e: &Evaluation, mut each: impl FnMut(&Scored)) -> Result<Vec<Sco
             predictor: p.as_ref(),
             brightness,
             input: cfg.input,
+            map_of_unperturbed: e.map_of_unperturbed,
         };
         let (samples, stats) = read_all(e.data, &opts)?;
         if samples.is_empty() {
@@ -112,6 +115,7 @@ pub fn main(args: &EvalDetectorArgs) -> Result<i32> {
         attention_model: &attention_model,
         every: args.every,
         backend: &args.backend,
+        map_of_unperturbed: false,
     };
     evaluate(&e, |s| {
         if args.json {

@@ -2,5 +2,5 @@
 
 mod data;
 pub mod eval;
-mod report;
+pub mod report;
 pub mod train;

@@ -20,6 +20,9 @@ pub struct Setup {
     pub attention_model: Option<(String, String)>,
     /// Mosaic on.
     pub mosaic: bool,
+    /// The augmentation's HSV value gain (0.4 in reports made before it was an option).
+    #[serde(default = "default_hsv_value")]
+    pub hsv_value: f32,
     /// Epochs, batch, peak learning rate, seed.
     pub epochs: usize,
     /// Samples per step.
@@ -38,6 +41,10 @@ pub struct Setup {
     pub train: Vec<RecordingStats>,
     /// Held-out recordings.
     pub val: Vec<RecordingStats>,
+}
+
+fn default_hsv_value() -> f32 {
+    0.4
 }
 
 /// One epoch.

@@ -16,6 +16,7 @@ use gazeflow_detect::train::{learning_rate, TrainParams, Trainer};
 use gazeflow_detect::{Detector, DetectorConfig};
 use gazeflow_learn::attention_maps::AttentionChannel;
 use gazeflow_learn::detector_run::{score, steps_per_epoch, train_epoch, Progress, RunParams};
+use gazeflow_nn::augment::Hsv;
 use std::path::{Path, PathBuf};
 
 /// Files of a run folder.
@@ -42,12 +43,19 @@ fn run_params(args: &TrainDetectorArgs) -> Result<RunParams> {
     if !(args.lr > 0.0 && args.lr < 1.0) {
         bail!("--lr must be in 0..1 (got {})", args.lr);
     }
+    if !(0.0..1.0).contains(&args.hsv_value) {
+        bail!("--hsv-value must be in 0..1 (got {})", args.hsv_value);
+    }
     Ok(RunParams {
         epochs: args.epochs,
         batch: args.batch,
         seed: args.seed,
         augment: AugmentParams {
             mosaic: !args.no_mosaic,
+            hsv: Hsv {
+                v: args.hsv_value,
+                ..Hsv::default()
+            },
             ..AugmentParams::default()
         },
         recipe: TrainParams {
@@ -138,6 +146,7 @@ fn describe(
         attention: channel.name().into(),
         attention_model: predictor_hash.map(|h| (args.attention_model.display().to_string(), h)),
         mosaic: run.augment.mosaic,
+        hsv_value: run.augment.hsv.v,
         epochs: run.epochs,
         batch: run.batch,
         lr: run.recipe.lr,

@@ -85,12 +85,9 @@ pub fn budget(args: &ExperimentBudgetArgs) -> Result<i32> {
         .take(args.cells.unwrap_or(usize::MAX))
         .collect();
     if !todo.is_empty() {
-        let (train, val) = record_drives(
-            &scale.train_seeds,
-            &scale.val_seeds,
-            scale.frames,
-            &out.join("drives"),
-        )?;
+        let drives = out.join("drives");
+        let train = record_drives(&scale.train_seeds, scale.frames, false, &drives)?;
+        let val = record_drives(&scale.val_seeds, scale.frames, false, &drives)?;
         let data = read_data(&scale, &train, &val)?;
         for (seed, budget, agent) in todo {
             tracing::info!("== cell: {} at budget {budget}, seed {seed}", agent.name);
@@ -101,7 +98,7 @@ pub fn budget(args: &ExperimentBudgetArgs) -> Result<i32> {
             tracing::info!("   {}", file.display());
         }
     }
-    let done: Vec<BudgetCell> = super::results::load_json(&out.join("cells"))?;
+    let done: Vec<BudgetCell> = super::load_json(&out.join("cells"))?;
     println!("{}", results::write(&out, &scale, &done)?);
     if done.len() < cells.len() {
         println!(

@@ -1,15 +1,17 @@
 //! The budget experiment's cells (one agent, one budget, one seed) and what is made of them:
-//! `results.json`, `results.md` (mean ± standard deviation over seeds), `figure.png` (the
+//! `results.json` and `results.md` (each measure over the seeds with its 95 % t interval; the
+//! steering and speed errors apart as well as combined; Agent+Att − Agent−Att paired by seed,
+//! since both agents of a seed train on the same subset in the same order), `figure.png` (the
 //! paper's figure: budget on the x axis, the held-out MSE of the last epochs on the y axis, one
-//! series per agent) and `figure-drive.png` (metres driven in closed loop before the first
-//! off-track event).
+//! series per agent), `figure-outputs.png` (the paired differences per output) and
+//! `figure-drive.png` (metres driven in closed loop before the first off-track event).
 
 use super::scale::{Agent, BudgetScale, AGENTS, BUDGETS};
-use crate::commands::experiment::results::Stat;
 use crate::commands::policy::report::Report;
 use anyhow::{Context, Result};
 use gazeflow_learn::policy_drive::DriveResult;
 use gazeflow_plot::{save_grouped_png, Grouped, GroupedSeries};
+use gazeflow_stats::{paired, Summary};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
@@ -78,78 +80,204 @@ impl BudgetCell {
     }
 }
 
-/// One row: an agent at a budget, over the seeds.
+/// A number a cell gives.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Measure {
+    /// Held-out MSE of the last epochs, both outputs in training units (the paper's).
+    Mse,
+    /// Its steering part, rad².
+    SteeringMse,
+    /// Its speed part, (m/s)².
+    SpeedMse,
+    /// Closed loop: metres before the first off-track event.
+    BeforeOffTrackM,
+    /// Closed loop: metres along the centre line.
+    ProgressM,
+}
+
+impl Measure {
+    /// Every measure, in the tables' order.
+    pub const ALL: [Measure; 5] = [
+        Self::Mse,
+        Self::SteeringMse,
+        Self::SpeedMse,
+        Self::BeforeOffTrackM,
+        Self::ProgressM,
+    ];
+
+    /// Its name in the tables.
+    pub fn label(self) -> &'static str {
+        match self {
+            Self::Mse => "MSE (both outputs)",
+            Self::SteeringMse => "steering MSE (rad²)",
+            Self::SpeedMse => "speed MSE ((m/s)²)",
+            Self::BeforeOffTrackM => "metres before off-track",
+            Self::ProgressM => "metres along the centre line",
+        }
+    }
+
+    fn of(self, c: &BudgetCell) -> f64 {
+        match self {
+            Self::Mse => c.mse_last_k,
+            Self::SteeringMse => c.steering_mse_last_k,
+            Self::SpeedMse => c.speed_mse_last_k,
+            Self::BeforeOffTrackM => c.drive.progress_before_off_track_m,
+            Self::ProgressM => c.drive.progress_m,
+        }
+    }
+
+    /// Decimals in the tables.
+    fn digits(self) -> usize {
+        match self {
+            Self::BeforeOffTrackM | Self::ProgressM => 1,
+            _ => 4,
+        }
+    }
+}
+
+/// One measure of an agent at a budget, over the seeds.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct Row {
     /// The agent's name.
     pub agent: String,
     /// The budget.
     pub budget: f64,
-    /// Held-out MSE of the last epochs.
-    pub mse: Stat,
-    /// Closed loop: metres before the first off-track event.
-    pub before_off_track_m: Stat,
-    /// Closed loop: metres along the centre line.
-    pub progress_m: Stat,
-    /// Closed loop: off-track events, summed over seeds and drives.
-    pub off_track_events: u32,
+    /// What is measured.
+    pub measure: Measure,
+    /// Over the seeds.
+    pub value: Summary,
+}
+
+/// Agent+Att − Agent−Att at a budget, paired by seed.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct Diff {
+    /// The budget.
+    pub budget: f64,
+    /// What is measured.
+    pub measure: Measure,
+    /// The seeds' differences.
+    pub diff: Summary,
+    /// The same relative to Agent−Att's value of each seed, in per cent.
+    pub relative_percent: Option<Summary>,
+}
+
+fn cells_of<'a>(cells: &'a [BudgetCell], agent: &Agent, b: f64) -> Vec<&'a BudgetCell> {
+    let mut v: Vec<&BudgetCell> = cells
+        .iter()
+        .filter(|c| c.agent == agent.id && (c.budget - b).abs() < 1e-9)
+        .collect();
+    v.sort_by_key(|c| c.seed);
+    v
 }
 
 fn rows(cells: &[BudgetCell]) -> Vec<Row> {
     let mut rows = Vec::new();
     for a in AGENTS {
         for b in BUDGETS {
-            let mine: Vec<&BudgetCell> = cells
-                .iter()
-                .filter(|c| c.agent == a.id && (c.budget - b).abs() < 1e-9)
-                .collect();
-            let pick = |f: &dyn Fn(&BudgetCell) -> f64| -> Vec<f64> {
-                mine.iter().map(|c| f(c)).collect()
-            };
-            let (Some(mse), Some(before), Some(progress)) = (
-                Stat::of(&pick(&|c| c.mse_last_k)),
-                Stat::of(&pick(&|c| c.drive.progress_before_off_track_m)),
-                Stat::of(&pick(&|c| c.drive.progress_m)),
-            ) else {
-                continue;
-            };
-            rows.push(Row {
-                agent: a.name.into(),
-                budget: b,
-                mse,
-                before_off_track_m: before,
-                progress_m: progress,
-                off_track_events: mine.iter().map(|c| c.drive.off_track_events).sum(),
-            });
+            let mine = cells_of(cells, &a, b);
+            for m in Measure::ALL {
+                let v: Vec<f64> = mine.iter().map(|c| m.of(c)).collect();
+                if let Some(value) = Summary::of(&v) {
+                    rows.push(Row {
+                        agent: a.name.into(),
+                        budget: b,
+                        measure: m,
+                        value,
+                    });
+                }
+            }
         }
     }
     rows
 }
 
-fn markdown(scale: &BudgetScale, rows: &[Row], cells: usize) -> String {
+fn diffs(cells: &[BudgetCell]) -> Vec<Diff> {
+    let [att, noatt] = AGENTS;
+    let mut out = Vec::new();
+    for b in BUDGETS {
+        let with = cells_of(cells, &att, b);
+        let without = cells_of(cells, &noatt, b);
+        for m in Measure::ALL {
+            let (mut x, mut y) = (Vec::new(), Vec::new());
+            for c in &with {
+                if let Some(d) = without.iter().find(|d| d.seed == c.seed) {
+                    x.push(m.of(c));
+                    y.push(m.of(d));
+                }
+            }
+            let Some(diff) = paired(&x, &y) else {
+                continue;
+            };
+            let rel: Vec<f64> = x.iter().zip(&y).map(|(p, q)| 100.0 * (p - q) / q).collect();
+            out.push(Diff {
+                budget: b,
+                measure: m,
+                diff,
+                relative_percent: Summary::of(&rel),
+            });
+        }
+    }
+    out
+}
+
+fn markdown(scale: &BudgetScale, rows: &[Row], diffs: &[Diff], cells: usize) -> String {
     let mut t = format!(
-        "Budget experiment, scale `{}`: {cells} cells; held-out MSE of the last {} epochs and closed-loop metres before the first off-track event (mean ± std over seeds, n = seeds)\n\n| agent | budget | MSE | before off-track (m) | along centre line (m) | off-track events |\n|---|---|---|---|---|---|\n",
+        "Budget experiment, scale `{}`: {cells} cells. Held-out errors are the mean of the last {} epochs; closed-loop metres are summed over the drive tracks. Every value: mean over the seeds [95 % t interval] n = seeds.\n\n| agent | budget |",
         scale.name, scale.last_k
     );
-    for r in rows {
-        t += &format!(
-            "| {} | {} | {:.4} ± {:.4} (n={}) | {:.1} ± {:.1} | {:.1} ± {:.1} | {} |\n",
-            r.agent,
-            r.budget,
-            r.mse.mean,
-            r.mse.std,
-            r.mse.n,
-            r.before_off_track_m.mean,
-            r.before_off_track_m.std,
-            r.progress_m.mean,
-            r.progress_m.std,
-            r.off_track_events
-        );
+    for m in Measure::ALL {
+        t += &format!(" {} |", m.label());
+    }
+    t += &format!("\n|---|---|{}\n", "---|".repeat(Measure::ALL.len()));
+    for a in AGENTS {
+        for b in BUDGETS {
+            let line: Vec<String> = Measure::ALL
+                .iter()
+                .map(|&m| {
+                    rows.iter()
+                        .find(|r| r.agent == a.name && r.budget == b && r.measure == m)
+                        .map_or("–".into(), |r| {
+                            format!("{} n={}", r.value.text(m.digits()), r.value.n)
+                        })
+                })
+                .collect();
+            if line.iter().all(|c| c == "–") {
+                continue;
+            }
+            t += &format!("| {} | {b} | {} |\n", a.name, line.join(" | "));
+        }
+    }
+    t += "\nAgent+Att − Agent−Att, paired by seed (`*`: the interval excludes 0; below it, the same relative to Agent−Att):\n\n| budget |";
+    for m in Measure::ALL {
+        t += &format!(" {} |", m.label());
+    }
+    t += &format!("\n|---|{}\n", "---|".repeat(Measure::ALL.len()));
+    for b in BUDGETS {
+        let line: Vec<String> = Measure::ALL
+            .iter()
+            .map(|&m| {
+                diffs
+                    .iter()
+                    .find(|d| d.budget == b && d.measure == m)
+                    .map_or("–".into(), |d| {
+                        let star = if d.diff.sign() != 0 { " *" } else { "" };
+                        let rel = d
+                            .relative_percent
+                            .map_or(String::new(), |r| format!("<br>{} %", r.text(1)));
+                        format!("{} n={}{star}{rel}", d.diff.text(m.digits()), d.diff.n)
+                    })
+            })
+            .collect();
+        if line.iter().any(|c| c != "–") {
+            t += &format!("| {b} | {} |\n", line.join(" | "));
+        }
     }
     t
 }
 
-fn figure(rows: &[Row], title: String, y: &str, f: &dyn Fn(&Row) -> Stat) -> Grouped {
+/// Budgets on the x axis, one series per agent, `m` with its 95 % interval.
+fn figure(rows: &[Row], title: String, y: &str, m: Measure) -> Grouped {
     Grouped {
         title,
         y_label: y.into(),
@@ -162,8 +290,8 @@ fn figure(rows: &[Row], title: String, y: &str, f: &dyn Fn(&Row) -> Stat) -> Gro
                     .iter()
                     .map(|&b| {
                         rows.iter()
-                            .find(|r| r.agent == a.name && r.budget == b)
-                            .map(|r| (f(r).mean, f(r).std))
+                            .find(|r| r.agent == a.name && r.budget == b && r.measure == m)
+                            .map(|r| (r.value.mean, r.value.half_width()))
                     })
                     .collect(),
             })
@@ -171,28 +299,59 @@ fn figure(rows: &[Row], title: String, y: &str, f: &dyn Fn(&Row) -> Stat) -> Gro
     }
 }
 
-/// Writes `results.json`, `results.md`, `figure.png` and `figure-drive.png`; the table.
+/// Budgets on the x axis, the relative paired difference of each error, with its interval.
+fn outputs_figure(diffs: &[Diff], scale: &BudgetScale) -> Grouped {
+    Grouped {
+        title: format!(
+            "Agent+Att − Agent−Att, paired by seed (scale {})",
+            scale.name
+        ),
+        y_label: "difference relative to Agent−Att (%), 95 % interval".into(),
+        categories: BUDGETS.iter().map(|b| format!("{b}")).collect(),
+        series: [Measure::Mse, Measure::SteeringMse, Measure::SpeedMse]
+            .iter()
+            .map(|&m| GroupedSeries {
+                name: m.label().into(),
+                values: BUDGETS
+                    .iter()
+                    .map(|&b| {
+                        let d = diffs.iter().find(|d| d.budget == b && d.measure == m)?;
+                        d.relative_percent.map(|r| (r.mean, r.half_width()))
+                    })
+                    .collect(),
+            })
+            .collect(),
+    }
+}
+
+/// Writes `results.json`, `results.md` and the figures; the table.
 pub fn write(out: &Path, scale: &BudgetScale, cells: &[BudgetCell]) -> Result<String> {
     let rows = rows(cells);
-    let json = serde_json::json!({"scale": scale.name, "cells": cells.len(), "rows": rows});
+    let diffs = diffs(cells);
+    let json = serde_json::json!({"scale": scale.name, "cells": cells.len(), "rows": rows, "diffs": diffs});
     let path = out.join("results.json");
     std::fs::write(&path, serde_json::to_string_pretty(&json)?)
         .with_context(|| format!("cannot write {}", path.display()))?;
-    let md = markdown(scale, &rows, cells.len());
+    let md = markdown(scale, &rows, &diffs, cells.len());
     let path = out.join("results.md");
     std::fs::write(&path, &md).with_context(|| format!("cannot write {}", path.display()))?;
     let mse = figure(
         &rows,
         format!("Imitation error by training budget (scale {})", scale.name),
-        &format!("held-out MSE, last {} epochs", scale.last_k),
-        &|r| r.mse,
+        &format!("held-out MSE, last {} epochs, 95 % interval", scale.last_k),
+        Measure::Mse,
     );
     save_grouped_png(&mse, (960, 560), &out.join("figure.png"))?;
+    save_grouped_png(
+        &outputs_figure(&diffs, scale),
+        (960, 560),
+        &out.join("figure-outputs.png"),
+    )?;
     let drive = figure(
         &rows,
         format!("Closed loop by training budget (scale {})", scale.name),
-        "metres before the first off-track event",
-        &|r| r.before_off_track_m,
+        "metres before the first off-track event, 95 % interval",
+        Measure::BeforeOffTrackM,
     );
     save_grouped_png(&drive, (960, 560), &out.join("figure-drive.png"))?;
     Ok(md)

@@ -1,0 +1,164 @@
+//! Does the attention model's map move with the brightness? Once per regime and attention
+//! model: on the test drives, the map predicted from each brightened or darkened frame against
+//! the heatmap aggregator's map of the driver's recorded gaze (CC), at the gaze's fixations
+//! (NSS), and against the map of the same frame as recorded (CC to the unperturbed map: 1
+//! means the map did not move). Means per drive, then over the drives with a 95 % interval.
+
+use super::scale::{Regime, BRIGHTNESS};
+use super::Plan;
+use anyhow::{Context, Result};
+use gazeflow_heatmap::HeatmapParams;
+use gazeflow_learn::attention_maps::{MapCache, MapPredictor};
+use gazeflow_learn::detection::scale_brightness;
+use gazeflow_stats::Summary;
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+
+/// The model's maps at one brightness.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct AttentionRow {
+    /// The factor.
+    pub brightness: f32,
+    /// CC with the recorded gaze's map (over the drives' means).
+    pub cc: Summary,
+    /// NSS at the recorded fixations.
+    pub nss: Summary,
+    /// CC with the map of the same frame as recorded.
+    pub cc_to_unperturbed: Summary,
+}
+
+/// One regime's attention scores.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct AttentionScores {
+    /// The regime whose test drives these are.
+    pub regime: String,
+    /// The attention model's hash.
+    pub attention_hash: String,
+    /// Frames scored (over every drive).
+    pub frames: usize,
+    /// One row per brightness.
+    pub rows: Vec<AttentionRow>,
+}
+
+/// Sums of one drive at one brightness.
+#[derive(Default, Clone, Copy)]
+struct Sums {
+    cc: f64,
+    nss: f64,
+    nss_frames: usize,
+    moved: f64,
+    frames: usize,
+}
+
+fn as_f32(map: &[u8]) -> Vec<f32> {
+    map.iter().map(|&v| f32::from(v)).collect()
+}
+
+/// Adds one frame's scores at every brightness to `sums`.
+fn score_frame(
+    f: &gazeflow_dataset::FrameSample,
+    clean: &[u8],
+    predictor: &MapPredictor,
+    sums: &mut [Sums],
+) -> Result<()> {
+    let target = as_f32(&f.attention);
+    let clean = as_f32(clean);
+    let fixations: Vec<(usize, usize)> = f
+        .gaze
+        .iter()
+        .filter(|(x, y)| x.is_finite() && y.is_finite() && *x >= 0.0 && *y >= 0.0)
+        .map(|&(x, y)| (x as usize, y as usize))
+        .collect();
+    for (b, s) in BRIGHTNESS.iter().zip(sums.iter_mut()) {
+        let map = if *b == 1.0 {
+            clean.clone()
+        } else {
+            let mut rgb = f.rgb.clone();
+            scale_brightness(&mut rgb, *b);
+            as_f32(&predictor.predict(&rgb, f.width, f.height)?)
+        };
+        s.cc += gazeflow_saliency::cc(&map, &target);
+        s.moved += gazeflow_saliency::cc(&map, &clean);
+        if let Some(n) = gazeflow_saliency::nss(&map, f.width, &fixations) {
+            s.nss += n;
+            s.nss_frames += 1;
+        }
+        s.frames += 1;
+    }
+    Ok(())
+}
+
+/// One drive's sums per brightness.
+fn score_drive(path: &Path, every: usize, predictor: &MapPredictor) -> Result<Vec<Sums>> {
+    let mut sums = vec![Sums::default(); BRIGHTNESS.len()];
+    let mut cache = MapCache::open(path, predictor.hash());
+    let mut failure = None;
+    let mut index = 0usize;
+    gazeflow_dataset::read_frames(path, Some(HeatmapParams::default()), |f| {
+        let keep = index.is_multiple_of(every) && failure.is_none() && !f.attention.is_empty();
+        index += 1;
+        if !keep {
+            return;
+        }
+        let size = [f.width, f.height];
+        let done = cache
+            .get_or_predict(predictor, f.sequence, f.capture_ns, &f.rgb, size)
+            .map(<[u8]>::to_vec)
+            .map_err(anyhow::Error::from)
+            .and_then(|clean| score_frame(&f, &clean, predictor, &mut sums));
+        if let Err(e) = done {
+            failure = Some(e);
+        }
+    })
+    .with_context(|| format!("cannot read {}", path.display()))?;
+    if let Some(e) = failure {
+        return Err(e);
+    }
+    cache.save()?;
+    Ok(sums)
+}
+
+/// The scores of `regime`'s test drives, from `attention-REGIME.json` when it was made with
+/// the current attention model, else computed and written there.
+pub fn scores(plan: &Plan, regime: Regime) -> Result<AttentionScores> {
+    let file = plan.out.join(format!("attention-{}.json", regime.id()));
+    if let Ok(text) = std::fs::read_to_string(&file) {
+        let s: AttentionScores = serde_json::from_str(&text)
+            .with_context(|| format!("{}: not attention scores", file.display()))?;
+        if s.attention_hash == plan.attention_hash {
+            return Ok(s);
+        }
+    }
+    tracing::info!(
+        "== the attention model's maps at each brightness ({} regime)",
+        regime.id()
+    );
+    let device = gazeflow_nn::backend::device(&plan.args.backend)?;
+    let predictor = MapPredictor::load(&plan.args.attention_model, &device)?;
+    let mut per_drive = Vec::new();
+    for path in &plan.drives(regime).test {
+        per_drive.push(score_drive(path, plan.scale.test_every, &predictor)?);
+    }
+    let mean_of = |i: usize, f: &dyn Fn(&Sums) -> Option<f64>| {
+        let v: Vec<f64> = per_drive.iter().filter_map(|d| f(&d[i])).collect();
+        Summary::of(&v).context("no frame with a recorded map in the test drives")
+    };
+    let mut rows = Vec::new();
+    for (i, &brightness) in BRIGHTNESS.iter().enumerate() {
+        let per = |x: f64, n: usize| (n > 0).then(|| x / n as f64);
+        rows.push(AttentionRow {
+            brightness,
+            cc: mean_of(i, &|s| per(s.cc, s.frames))?,
+            nss: mean_of(i, &|s| per(s.nss, s.nss_frames))?,
+            cc_to_unperturbed: mean_of(i, &|s| per(s.moved, s.frames))?,
+        });
+    }
+    let s = AttentionScores {
+        regime: regime.id().into(),
+        attention_hash: plan.attention_hash.to_string(),
+        frames: per_drive.iter().map(|d| d[0].frames).sum(),
+        rows,
+    };
+    super::super::write_json(&file, &s)?;
+    Ok(s)
+}
