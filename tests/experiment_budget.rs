@@ -1,6 +1,7 @@
 //! `gazeflow experiment budget --scale ci` end to end: it records its drives, trains and drives
-//! both agents at every budget (one cell each), writes its table and both figures, and a second
-//! run finds every cell done; every cell's MSE is in the same units.
+//! both agents at every budget and the two controls (marks on a blank frame, larger marks) at
+//! one (one cell each), writes its tables and figures with paired differences per output, and a
+//! second run finds every cell done; every cell's MSE is in the same units.
 
 mod common;
 
@@ -23,11 +24,15 @@ fn the_ci_scale_writes_its_cells_table_and_figures_and_resumes() {
     first.extend(["--cells", "2"]);
     let o = run_with_timeout(gazeflow(&dir.path, &first), Duration::from_secs(900));
     assert!(o.status.success(), "{}", text(&o));
-    assert!(text(&o).contains("2 of 10 cells done"), "{}", text(&o));
+    assert!(text(&o).contains("2 of 12 cells done"), "{}", text(&o));
     let o = run_with_timeout(gazeflow(&dir.path, &args), Duration::from_secs(900));
     let t = text(&o);
     assert!(o.status.success(), "{t}");
-    assert_eq!(t.matches("== cell").count(), 8, "done cells ran again: {t}");
+    assert_eq!(
+        t.matches("== cell").count(),
+        10,
+        "done cells ran again: {t}"
+    );
     let cells: Vec<serde_json::Value> = std::fs::read_dir(out.join("cells"))
         .expect("cells")
         .filter_map(|e| e.ok())
@@ -35,12 +40,26 @@ fn the_ci_scale_writes_its_cells_table_and_figures_and_resumes() {
             serde_json::from_str(&std::fs::read_to_string(e.path()).expect("read")).expect("json")
         })
         .collect();
-    assert_eq!(cells.len(), 10, "{t}");
+    assert_eq!(cells.len(), 12, "{t}");
     for c in &cells {
         let mse = c["mse_last_k"].as_f64().expect("mse");
         assert!(mse.is_finite() && mse > 0.0, "{c}");
-        assert!(c["drive"]["frames"].as_u64() == Some(30), "{c}");
+        // The marks-only control sees blank frames: it is not driven.
+        if c["agent"] == "agent-marks-only" {
+            assert!(c["drive"].is_null(), "{c}");
+        } else {
+            assert!(c["drive"]["frames"].as_u64() == Some(30), "{c}");
+        }
     }
+    // The large marks are in the run's configuration.
+    let radius = |run: &str| {
+        let text =
+            std::fs::read_to_string(out.join("runs").join(run).join("last.json")).expect("cfg");
+        serde_json::from_str::<serde_json::Value>(&text).expect("json")["mark_style"]["radius"]
+            .as_f64()
+    };
+    assert_eq!(radius("agent-att-r8-b0.50-seed0"), Some(8.0));
+    assert_eq!(radius("agent-att-b0.50-seed0"), Some(3.0));
     // Budgets are nested fractions of one pool of 40 examples.
     let examples = |agent: &str, budget: f64| {
         cells
@@ -83,10 +102,17 @@ fn the_ci_scale_writes_its_cells_table_and_figures_and_resumes() {
             .expect("json");
     // Both agents at every budget, so a paired difference of each measure at each budget.
     let diffs = json["diffs"].as_array().expect("diffs");
-    assert_eq!(diffs.len(), 5 * 5, "{json}");
+    let main: Vec<_> = diffs
+        .iter()
+        .filter(|d| d["arm"] == "Agent+Att" && d["baseline"] == "Agent-Att")
+        .collect();
+    assert_eq!(main.len(), 5 * 5, "{json}");
+    // The marks-only control has no closed-loop measure to compare.
+    let marks_only = diffs.iter().filter(|d| d["arm"] == "Marks only").count();
+    assert_eq!(marks_only, 3, "{json}");
     let speed = diffs
         .iter()
-        .find(|d| d["measure"] == "speed_mse" && d["budget"] == 0.05)
+        .find(|d| d["measure"] == "speed_mse" && d["budget"] == 0.05 && d["arm"] == "Agent+Att")
         .expect("speed at 0.05");
     assert!(
         speed["diff"]["mean"].as_f64().is_some_and(f64::is_finite),

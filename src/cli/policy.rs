@@ -85,9 +85,10 @@ pub struct EvalPolicyArgs {
 /// Options of `gazeflow experiment budget`.
 #[derive(Debug, clap::Args)]
 pub struct ExperimentBudgetArgs {
-    /// ci (minutes, every file, no result), cpu (a 2-core machine, cell by cell over a few
-    /// sessions) or paper (16,000 samples, the paper preset, 100 epochs: a GPU).
-    #[arg(long, default_value = "cpu")]
+    /// ci (minutes, every file, no result), cpu (the first 2-core scale: 12 epochs, three
+    /// seeds), cpu2 (more epochs at small budgets, five seeds at 0.05-0.25, the marks-only and
+    /// large-mark controls) or paper (16,000 samples, the paper preset, 100 epochs: a GPU).
+    #[arg(long, default_value = "cpu2")]
     pub scale: String,
     /// The experiment folder (drives, runs, cells, results); default experiments/budget-SCALE.
     #[arg(long)]

@@ -20,7 +20,7 @@ use gazeflow_policy::examples::{budget_subset, Example};
 use gazeflow_policy::train::TrainParams;
 use gazeflow_policy::{MarkSource, Policy, PolicyConfig};
 use results::BudgetCell;
-use scale::{Agent, BudgetScale, AGENTS, BUDGETS};
+use scale::{Agent, BudgetScale};
 use std::path::{Path, PathBuf};
 
 /// Actuation delay of the closed-loop drives (frames), as in `examples/closed-loop.yaml`.
@@ -69,16 +69,7 @@ pub fn budget(args: &ExperimentBudgetArgs) -> Result<i32> {
         .unwrap_or_else(|| PathBuf::from(format!("experiments/budget-{}", scale.name)));
     std::fs::create_dir_all(out.join("cells"))
         .with_context(|| format!("cannot create {}", out.display()))?;
-    // Seed-major, then budget: a partly run experiment already compares both agents.
-    let cells: Vec<(u64, f64, Agent)> = scale
-        .seeds
-        .iter()
-        .flat_map(|&s| {
-            BUDGETS
-                .iter()
-                .flat_map(move |&b| AGENTS.iter().map(move |a| (s, b, *a)))
-        })
-        .collect();
+    let cells = scale.cells();
     let todo: Vec<_> = cells
         .iter()
         .filter(|(s, b, a)| !cell_file(&out, a, *b, *s).exists())
@@ -93,8 +84,7 @@ pub fn budget(args: &ExperimentBudgetArgs) -> Result<i32> {
             tracing::info!("== cell: {} at budget {budget}, seed {seed}", agent.name);
             let cell = run_cell(&scale, agent, *budget, *seed, &data, &out, &args.backend)?;
             let file = cell_file(&out, agent, *budget, *seed);
-            std::fs::write(&file, serde_json::to_string_pretty(&cell)?)
-                .with_context(|| format!("cannot write {}", file.display()))?;
+            super::write_json(&file, &cell)?;
             tracing::info!("   {}", file.display());
         }
     }
@@ -121,13 +111,14 @@ fn run_cell(
     backend: &str,
 ) -> Result<BudgetCell> {
     let started = std::time::Instant::now();
+    let (epochs, last_k) = scale.epochs(budget);
     let run_dir = out
         .join("runs")
         .join(format!("{}-b{budget:.2}-seed{seed}", agent.id));
     let spec = RunSpec {
         preset: scale.preset.into(),
         params: TrainParams {
-            epochs: scale.epochs,
+            epochs,
             batch: scale.batch,
             seed,
             ..TrainParams::default()
@@ -137,12 +128,22 @@ fn run_cell(
         out: run_dir.clone(),
         output: Some(data.output),
     };
-    let cfg = config(&spec, agent.marks)?;
+    let mut cfg = config(&spec, agent.marks)?;
+    if let (Some(r), false) = (agent.radius, spec.resume) {
+        cfg.mark_style.radius = r;
+    }
     let subset = budget_subset(data.pool.len(), budget, seed);
+    let seen = |e: &Example| {
+        if agent.blank_frame {
+            blank(e)
+        } else {
+            e.clone()
+        }
+    };
     let sets = Sets {
-        train: subset.iter().map(|&i| data.pool[i].clone()).collect(),
+        train: subset.iter().map(|&i| seen(&data.pool[i])).collect(),
         available: data.pool.len(),
-        val: data.val.clone(),
+        val: data.val.iter().map(seen).collect(),
         predictor_hash: None,
         train_stats: Vec::new(),
         val_stats: Vec::new(),
@@ -153,7 +154,7 @@ fn run_cell(
         budget,
         examples: sets.train.len(),
         available: sets.available,
-        epochs: scale.epochs,
+        epochs,
         batch: scale.batch,
         lr: spec.params.lr,
         seed,
@@ -162,28 +163,41 @@ fn run_cell(
         ..Setup::default()
     };
     let report = run(&spec, cfg, &sets, setup)?;
-    let device = gazeflow_nn::backend::device(backend)?;
-    let policy = Policy::load(&run_dir.join("last.bpk"), &device)?;
-    let drives = scale
-        .drive_seeds
-        .iter()
-        .map(|&s| {
-            Ok(drive_closed_loop(
-                s,
-                scale.drive_frames,
-                DRIVE_DELAY,
-                Some(&policy),
-                None,
-            )?)
-        })
-        .collect::<Result<Vec<_>>>()?;
+    // An agent trained on blank frames would see the camera's in closed loop: not driven.
+    let drive = if agent.blank_frame {
+        None
+    } else {
+        let device = gazeflow_nn::backend::device(backend)?;
+        let policy = Policy::load(&run_dir.join("last.bpk"), &device)?;
+        let drives = scale
+            .drive_seeds
+            .iter()
+            .map(|&s| {
+                Ok(drive_closed_loop(
+                    s,
+                    scale.drive_frames,
+                    DRIVE_DELAY,
+                    Some(&policy),
+                    None,
+                )?)
+            })
+            .collect::<Result<Vec<_>>>()?;
+        Some(total(&drives))
+    };
     Ok(BudgetCell::new(
-        agent,
-        budget,
-        seed,
+        (agent, budget, seed),
         scale,
+        last_k,
         &report,
-        total(&drives),
+        drive,
         started.elapsed().as_secs_f64(),
     ))
+}
+
+/// The example with its frame a uniform grey and its marks kept.
+fn blank(e: &Example) -> Example {
+    Example {
+        rgb: vec![128; e.rgb.len()],
+        ..e.clone()
+    }
 }

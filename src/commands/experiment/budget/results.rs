@@ -6,7 +6,7 @@
 //! series per agent), `figure-outputs.png` (the paired differences per output) and
 //! `figure-drive.png` (metres driven in closed loop before the first off-track event).
 
-use super::scale::{Agent, BudgetScale, AGENTS, BUDGETS};
+use super::scale::{Agent, BudgetScale, BUDGETS, PAIRS};
 use crate::commands::policy::report::Report;
 use anyhow::{Context, Result};
 use gazeflow_learn::policy_drive::DriveResult;
@@ -40,8 +40,9 @@ pub struct BudgetCell {
     pub steering_mse_last_k: f64,
     /// Mean held-out speed MSE of the last epochs, (m/s)².
     pub speed_mse_last_k: f64,
-    /// The closed-loop drives of the last epoch's weights, summed over the drive seeds.
-    pub drive: DriveResult,
+    /// The closed-loop drives of the last epoch's weights, summed over the drive seeds (none
+    /// for an agent that cannot drive: the marks-only control).
+    pub drive: Option<DriveResult>,
     /// Seconds (training and drives).
     pub seconds: f64,
 }
@@ -49,19 +50,18 @@ pub struct BudgetCell {
 impl BudgetCell {
     /// The cell of a finished run.
     pub fn new(
-        agent: &Agent,
-        budget: f64,
-        seed: u64,
+        (agent, budget, seed): (&Agent, f64, u64),
         scale: &BudgetScale,
+        last_k: usize,
         report: &Report,
-        drive: DriveResult,
+        drive: Option<DriveResult>,
         seconds: f64,
     ) -> Self {
-        let tail: Vec<_> = report.epochs.iter().rev().take(scale.last_k).collect();
+        let tail: Vec<_> = report.epochs.iter().rev().take(last_k).collect();
         let mean = |f: &dyn Fn(&crate::commands::policy::report::EpochRow) -> f64| {
             tail.iter().map(|e| f(e)).sum::<f64>() / tail.len().max(1) as f64
         };
-        let (mse, sd) = report.last_epochs_mse(scale.last_k).unwrap_or_default();
+        let (mse, sd) = report.last_epochs_mse(last_k).unwrap_or_default();
         Self {
             agent: agent.id.into(),
             budget,
@@ -117,13 +117,13 @@ impl Measure {
         }
     }
 
-    fn of(self, c: &BudgetCell) -> f64 {
+    fn of(self, c: &BudgetCell) -> Option<f64> {
         match self {
-            Self::Mse => c.mse_last_k,
-            Self::SteeringMse => c.steering_mse_last_k,
-            Self::SpeedMse => c.speed_mse_last_k,
-            Self::BeforeOffTrackM => c.drive.progress_before_off_track_m,
-            Self::ProgressM => c.drive.progress_m,
+            Self::Mse => Some(c.mse_last_k),
+            Self::SteeringMse => Some(c.steering_mse_last_k),
+            Self::SpeedMse => Some(c.speed_mse_last_k),
+            Self::BeforeOffTrackM => c.drive.as_ref().map(|d| d.progress_before_off_track_m),
+            Self::ProgressM => c.drive.as_ref().map(|d| d.progress_m),
         }
     }
 
@@ -149,16 +149,20 @@ pub struct Row {
     pub value: Summary,
 }
 
-/// Agent+Att − Agent−Att at a budget, paired by seed.
+/// An agent minus its baseline at a budget, paired by seed.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct Diff {
+    /// The agent's name.
+    pub arm: String,
+    /// The baseline's name.
+    pub baseline: String,
     /// The budget.
     pub budget: f64,
     /// What is measured.
     pub measure: Measure,
     /// The seeds' differences.
     pub diff: Summary,
-    /// The same relative to Agent−Att's value of each seed, in per cent.
+    /// The same relative to the baseline's value of each seed, in per cent.
     pub relative_percent: Option<Summary>,
 }
 
@@ -171,13 +175,13 @@ fn cells_of<'a>(cells: &'a [BudgetCell], agent: &Agent, b: f64) -> Vec<&'a Budge
     v
 }
 
-fn rows(cells: &[BudgetCell]) -> Vec<Row> {
+fn rows(agents: &[Agent], cells: &[BudgetCell]) -> Vec<Row> {
     let mut rows = Vec::new();
-    for a in AGENTS {
+    for a in agents {
         for b in BUDGETS {
-            let mine = cells_of(cells, &a, b);
+            let mine = cells_of(cells, a, b);
             for m in Measure::ALL {
-                let v: Vec<f64> = mine.iter().map(|c| m.of(c)).collect();
+                let v: Vec<f64> = mine.iter().filter_map(|c| m.of(c)).collect();
                 if let Some(value) = Summary::of(&v) {
                     rows.push(Row {
                         agent: a.name.into(),
@@ -192,54 +196,81 @@ fn rows(cells: &[BudgetCell]) -> Vec<Row> {
     rows
 }
 
+/// `arm − baseline` in `m` at `b`, over the seeds both have.
+fn diff(cells: &[BudgetCell], (arm, base): (Agent, Agent), b: f64, m: Measure) -> Option<Diff> {
+    let with = cells_of(cells, &arm, b);
+    let without = cells_of(cells, &base, b);
+    let (mut x, mut y) = (Vec::new(), Vec::new());
+    for c in &with {
+        let Some(d) = without.iter().find(|d| d.seed == c.seed) else {
+            continue;
+        };
+        if let (Some(p), Some(q)) = (m.of(c), m.of(d)) {
+            x.push(p);
+            y.push(q);
+        }
+    }
+    let diff = paired(&x, &y)?;
+    let rel: Vec<f64> = x.iter().zip(&y).map(|(p, q)| 100.0 * (p - q) / q).collect();
+    Some(Diff {
+        arm: arm.name.into(),
+        baseline: base.name.into(),
+        budget: b,
+        measure: m,
+        diff,
+        relative_percent: Summary::of(&rel),
+    })
+}
+
 fn diffs(cells: &[BudgetCell]) -> Vec<Diff> {
-    let [att, noatt] = AGENTS;
     let mut out = Vec::new();
-    for b in BUDGETS {
-        let with = cells_of(cells, &att, b);
-        let without = cells_of(cells, &noatt, b);
-        for m in Measure::ALL {
-            let (mut x, mut y) = (Vec::new(), Vec::new());
-            for c in &with {
-                if let Some(d) = without.iter().find(|d| d.seed == c.seed) {
-                    x.push(m.of(c));
-                    y.push(m.of(d));
-                }
-            }
-            let Some(diff) = paired(&x, &y) else {
-                continue;
-            };
-            let rel: Vec<f64> = x.iter().zip(&y).map(|(p, q)| 100.0 * (p - q) / q).collect();
-            out.push(Diff {
-                budget: b,
-                measure: m,
-                diff,
-                relative_percent: Summary::of(&rel),
-            });
+    for pair in PAIRS {
+        for b in BUDGETS {
+            out.extend(Measure::ALL.iter().filter_map(|&m| diff(cells, pair, b, m)));
         }
     }
     out
 }
 
-fn markdown(scale: &BudgetScale, rows: &[Row], diffs: &[Diff], cells: usize) -> String {
-    let mut t = format!(
-        "Budget experiment, scale `{}`: {cells} cells. Held-out errors are the mean of the last {} epochs; closed-loop metres are summed over the drive tracks. Every value: mean over the seeds [95 % t interval] n = seeds.\n\n| agent | budget |",
-        scale.name, scale.last_k
-    );
+fn measure_header(first: &str) -> String {
+    let mut t = format!("| {first} |");
     for m in Measure::ALL {
         t += &format!(" {} |", m.label());
     }
-    t += &format!("\n|---|---|{}\n", "---|".repeat(Measure::ALL.len()));
-    for a in AGENTS {
+    t + &format!("\n|---|---|{}\n", "---|".repeat(Measure::ALL.len()))
+}
+
+fn value_text(s: &Summary, digits: usize) -> String {
+    if s.ci95.is_some() {
+        format!("{} n={}", s.text(digits), s.n)
+    } else {
+        s.text(digits)
+    }
+}
+
+fn markdown(scale: &BudgetScale, rows: &[Row], diffs: &[Diff], cells: usize) -> String {
+    let mut t = format!(
+        "Budget experiment, scale `{}`: {cells} cells. Held-out errors are the mean of the last epochs ({}); closed-loop metres are summed over the drive tracks {:?}. Every value: mean over the seeds [95 % t interval] n = seeds.\n\n",
+        scale.name,
+        BUDGETS
+            .iter()
+            .map(|&b| {
+                let (e, k) = scale.epochs(b);
+                format!("{b}: last {k} of {e}")
+            })
+            .collect::<Vec<_>>()
+            .join(", "),
+        scale.drive_seeds
+    );
+    t += &measure_header("agent | budget");
+    for a in scale.agents() {
         for b in BUDGETS {
             let line: Vec<String> = Measure::ALL
                 .iter()
                 .map(|&m| {
                     rows.iter()
                         .find(|r| r.agent == a.name && r.budget == b && r.measure == m)
-                        .map_or("–".into(), |r| {
-                            format!("{} n={}", r.value.text(m.digits()), r.value.n)
-                        })
+                        .map_or("–".into(), |r| value_text(&r.value, m.digits()))
                 })
                 .collect();
             if line.iter().all(|c| c == "–") {
@@ -248,41 +279,50 @@ fn markdown(scale: &BudgetScale, rows: &[Row], diffs: &[Diff], cells: usize) -> 
             t += &format!("| {} | {b} | {} |\n", a.name, line.join(" | "));
         }
     }
-    t += "\nAgent+Att − Agent−Att, paired by seed (`*`: the interval excludes 0; below it, the same relative to Agent−Att):\n\n| budget |";
-    for m in Measure::ALL {
-        t += &format!(" {} |", m.label());
-    }
-    t += &format!("\n|---|{}\n", "---|".repeat(Measure::ALL.len()));
-    for b in BUDGETS {
-        let line: Vec<String> = Measure::ALL
-            .iter()
-            .map(|&m| {
-                diffs
-                    .iter()
-                    .find(|d| d.budget == b && d.measure == m)
-                    .map_or("–".into(), |d| {
-                        let star = if d.diff.sign() != 0 { " *" } else { "" };
-                        let rel = d
-                            .relative_percent
-                            .map_or(String::new(), |r| format!("<br>{} %", r.text(1)));
-                        format!("{} n={}{star}{rel}", d.diff.text(m.digits()), d.diff.n)
-                    })
-            })
-            .collect();
-        if line.iter().any(|c| c != "–") {
-            t += &format!("| {b} | {} |\n", line.join(" | "));
+    t += "\nDifferences, paired by seed (`*`: the interval excludes 0; below it, the same relative to the baseline):\n\n";
+    t += &measure_header("agent − baseline | budget");
+    for (arm, base) in PAIRS {
+        for b in BUDGETS {
+            let line: Vec<String> = Measure::ALL
+                .iter()
+                .map(|&m| {
+                    diffs
+                        .iter()
+                        .find(|d| {
+                            d.arm == arm.name
+                                && d.baseline == base.name
+                                && d.budget == b
+                                && d.measure == m
+                        })
+                        .map_or("–".into(), |d| {
+                            let star = if d.diff.sign() != 0 { " *" } else { "" };
+                            let rel = d
+                                .relative_percent
+                                .map_or(String::new(), |r| format!("<br>{} %", r.text(1)));
+                            format!("{}{star}{rel}", value_text(&d.diff, m.digits()))
+                        })
+                })
+                .collect();
+            if line.iter().any(|c| c != "–") {
+                t += &format!(
+                    "| {} − {} | {b} | {} |\n",
+                    arm.name,
+                    base.name,
+                    line.join(" | ")
+                );
+            }
         }
     }
     t
 }
 
 /// Budgets on the x axis, one series per agent, `m` with its 95 % interval.
-fn figure(rows: &[Row], title: String, y: &str, m: Measure) -> Grouped {
+fn figure(agents: &[Agent], rows: &[Row], title: String, y: &str, m: Measure) -> Grouped {
     Grouped {
         title,
         y_label: y.into(),
         categories: BUDGETS.iter().map(|b| format!("{b}")).collect(),
-        series: AGENTS
+        series: agents
             .iter()
             .map(|a| GroupedSeries {
                 name: a.name.into(),
@@ -299,14 +339,15 @@ fn figure(rows: &[Row], title: String, y: &str, m: Measure) -> Grouped {
     }
 }
 
-/// Budgets on the x axis, the relative paired difference of each error, with its interval.
+/// Budgets on the x axis, Agent+Att's relative paired difference to Agent−Att in each error.
 fn outputs_figure(diffs: &[Diff], scale: &BudgetScale) -> Grouped {
+    let (arm, base) = PAIRS[0];
     Grouped {
         title: format!(
-            "Agent+Att − Agent−Att, paired by seed (scale {})",
-            scale.name
+            "{} − {}, paired by seed (scale {})",
+            arm.name, base.name, scale.name
         ),
-        y_label: "difference relative to Agent−Att (%), 95 % interval".into(),
+        y_label: format!("difference relative to {} (%), 95 % interval", base.name),
         categories: BUDGETS.iter().map(|b| format!("{b}")).collect(),
         series: [Measure::Mse, Measure::SteeringMse, Measure::SpeedMse]
             .iter()
@@ -315,7 +356,12 @@ fn outputs_figure(diffs: &[Diff], scale: &BudgetScale) -> Grouped {
                 values: BUDGETS
                     .iter()
                     .map(|&b| {
-                        let d = diffs.iter().find(|d| d.budget == b && d.measure == m)?;
+                        let d = diffs.iter().find(|d| {
+                            d.arm == arm.name
+                                && d.baseline == base.name
+                                && d.budget == b
+                                && d.measure == m
+                        })?;
                         d.relative_percent.map(|r| (r.mean, r.half_width()))
                     })
                     .collect(),
@@ -326,19 +372,19 @@ fn outputs_figure(diffs: &[Diff], scale: &BudgetScale) -> Grouped {
 
 /// Writes `results.json`, `results.md` and the figures; the table.
 pub fn write(out: &Path, scale: &BudgetScale, cells: &[BudgetCell]) -> Result<String> {
-    let rows = rows(cells);
+    let agents = scale.agents();
+    let rows = rows(&agents, cells);
     let diffs = diffs(cells);
     let json = serde_json::json!({"scale": scale.name, "cells": cells.len(), "rows": rows, "diffs": diffs});
-    let path = out.join("results.json");
-    std::fs::write(&path, serde_json::to_string_pretty(&json)?)
-        .with_context(|| format!("cannot write {}", path.display()))?;
+    crate::commands::experiment::write_json(&out.join("results.json"), &json)?;
     let md = markdown(scale, &rows, &diffs, cells.len());
     let path = out.join("results.md");
     std::fs::write(&path, &md).with_context(|| format!("cannot write {}", path.display()))?;
     let mse = figure(
+        &agents,
         &rows,
         format!("Imitation error by training budget (scale {})", scale.name),
-        &format!("held-out MSE, last {} epochs, 95 % interval", scale.last_k),
+        "held-out MSE of the last epochs, 95 % interval",
         Measure::Mse,
     );
     save_grouped_png(&mse, (960, 560), &out.join("figure.png"))?;
@@ -348,6 +394,7 @@ pub fn write(out: &Path, scale: &BudgetScale, cells: &[BudgetCell]) -> Result<St
         &out.join("figure-outputs.png"),
     )?;
     let drive = figure(
+        &agents,
         &rows,
         format!("Closed loop by training budget (scale {})", scale.name),
         "metres before the first off-track event, 95 % interval",

@@ -1,4 +1,4 @@
-//! The budget experiment's sizes, budgets and its two agents.
+//! The budget experiment's sizes, budgets and agents.
 
 use anyhow::{bail, Result};
 use gazeflow_policy::MarkSource;
@@ -6,35 +6,88 @@ use gazeflow_policy::MarkSource;
 /// The paper's budgets: fractions of the training set.
 pub const BUDGETS: [f64; 5] = [0.05, 0.1, 0.25, 0.5, 1.0];
 
-/// One of the two agents.
-#[derive(Debug, Clone, Copy)]
+/// One agent.
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Agent {
     /// File-name id.
     pub id: &'static str,
-    /// Name in the table and figures.
+    /// Name in the tables and figures.
     pub name: &'static str,
     /// Its marks.
     pub marks: MarkSource,
+    /// The marks' disc radius in input pixels (none: the preset's).
+    pub radius: Option<f32>,
+    /// The frames blanked to a uniform grey, so only the marks carry information (a control:
+    /// how much the marks alone predict). Such an agent cannot drive the car.
+    pub blank_frame: bool,
 }
 
-/// Agent+Att (the recorded attention points marked into the frame) and Agent−Att.
-pub const AGENTS: [Agent; 2] = [
-    Agent {
-        id: "agent-att",
-        name: "Agent+Att",
-        marks: MarkSource::Recorded,
-    },
-    Agent {
-        id: "agent-noatt",
-        name: "Agent-Att",
-        marks: MarkSource::None,
-    },
+/// Agent+Att: the recorded attention points marked into the frame (the paper's).
+pub const ATT: Agent = Agent {
+    id: "agent-att",
+    name: "Agent+Att",
+    marks: MarkSource::Recorded,
+    radius: None,
+    blank_frame: false,
+};
+/// Agent−Att: the plain frame.
+pub const NOATT: Agent = Agent {
+    id: "agent-noatt",
+    name: "Agent-Att",
+    marks: MarkSource::None,
+    radius: None,
+    blank_frame: false,
+};
+/// The marks on a blank frame.
+pub const MARKS_ONLY: Agent = Agent {
+    id: "agent-marks-only",
+    name: "Marks only",
+    marks: MarkSource::Recorded,
+    radius: None,
+    blank_frame: true,
+};
+/// Agent+Att with larger marks (radius 8 instead of the small preset's 3).
+pub const ATT_LARGE: Agent = Agent {
+    id: "agent-att-r8",
+    name: "Agent+Att (r=8)",
+    marks: MarkSource::Recorded,
+    radius: Some(8.0),
+    blank_frame: false,
+};
+
+/// The comparisons the results make, `(arm, baseline)`, paired by seed.
+pub const PAIRS: [(Agent, Agent); 4] = [
+    (ATT, NOATT),
+    (MARKS_ONLY, NOATT),
+    (ATT_LARGE, NOATT),
+    (ATT_LARGE, ATT),
 ];
+
+/// An agent at some budgets, for some seeds.
+#[derive(Debug, Clone)]
+pub struct Arm {
+    /// The agent.
+    pub agent: Agent,
+    /// Its budgets.
+    pub budgets: Vec<f64>,
+    /// Its training seeds.
+    pub seeds: Vec<u64>,
+}
+
+/// How long a cell trains, and which epochs its MSE is averaged over.
+#[derive(Debug, Clone, Copy)]
+pub enum EpochRule {
+    /// The same for every budget: `(epochs, last)`.
+    Fixed(usize, usize),
+    /// More epochs at smaller budgets (every step of a small budget is a pass over few
+    /// examples), the MSE averaged over the second half, as the paper's last 50 of 100.
+    PerBudget(&'static [(f64, usize)]),
+}
 
 /// How big the experiment is.
 #[derive(Debug, Clone)]
 pub struct BudgetScale {
-    /// `ci`, `cpu` or `paper`.
+    /// `ci`, `cpu`, `cpu2` or `paper`.
     pub name: &'static str,
     /// Simulator seeds of the training drives.
     pub train_seeds: Vec<u64>,
@@ -49,24 +102,49 @@ pub struct BudgetScale {
     /// Policy preset.
     pub preset: &'static str,
     /// Epochs per cell.
-    pub epochs: usize,
-    /// The validation MSE is averaged over this many last epochs (the paper: 50).
-    pub last_k: usize,
+    pub epochs: EpochRule,
     /// Examples per step.
     pub batch: usize,
-    /// Training seeds.
-    pub seeds: Vec<u64>,
+    /// The agents, budgets and seeds.
+    pub arms: Vec<Arm>,
     /// Tracks of the closed-loop drives of every trained agent.
     pub drive_seeds: Vec<u64>,
     /// Frames of each closed-loop drive.
     pub drive_frames: u64,
 }
 
+fn both(budgets: &[f64], seeds: &[u64]) -> Vec<Arm> {
+    [ATT, NOATT]
+        .iter()
+        .map(|&agent| Arm {
+            agent,
+            budgets: budgets.to_vec(),
+            seeds: seeds.to_vec(),
+        })
+        .collect()
+}
+
+/// The cpu2 scale's arms: five seeds where the paper's effect would show (small budgets), the
+/// controls at 0.05 and 0.1, three seeds at the large budgets.
+fn cpu2_arms() -> Vec<Arm> {
+    let five: Vec<u64> = (0..5).collect();
+    let mut arms = both(&[0.05, 0.1, 0.25], &five);
+    arms.extend(both(&[0.5, 1.0], &[0, 1, 2]));
+    for agent in [MARKS_ONLY, ATT_LARGE] {
+        arms.push(Arm {
+            agent,
+            budgets: vec![0.05, 0.1],
+            seeds: five.clone(),
+        });
+    }
+    arms
+}
+
 impl BudgetScale {
     /// A scale by name.
     pub fn named(name: &str) -> Result<Self> {
         Ok(match name {
-            // Every file, in minutes: not a result.
+            // Every file and agent, in minutes: not a result.
             "ci" => Self {
                 name: "ci",
                 train_seeds: vec![411],
@@ -75,14 +153,26 @@ impl BudgetScale {
                 every: 1,
                 pool: 40,
                 preset: "small",
-                epochs: 2,
-                last_k: 2,
+                epochs: EpochRule::Fixed(2, 2),
                 batch: 8,
-                seeds: vec![0],
+                arms: {
+                    let mut a = both(&BUDGETS, &[0]);
+                    a.push(Arm {
+                        agent: MARKS_ONLY,
+                        budgets: vec![0.5],
+                        seeds: vec![0],
+                    });
+                    a.push(Arm {
+                        agent: ATT_LARGE,
+                        budgets: vec![0.5],
+                        seeds: vec![0],
+                    });
+                    a
+                },
                 drive_seeds: vec![413],
                 drive_frames: 30,
             },
-            // A 2-core machine over a few sessions: a quarter of the paper's 16,000 frames.
+            // The first 2-core scale: a quarter of the paper's 16,000 frames, 12 epochs.
             "cpu" => Self {
                 name: "cpu",
                 train_seeds: (501..=509).collect(),
@@ -91,12 +181,25 @@ impl BudgetScale {
                 every: 4,
                 pool: 4_000,
                 preset: "small",
-                epochs: 12,
-                last_k: 5,
+                epochs: EpochRule::Fixed(12, 5),
                 batch: 32,
-                seeds: vec![0, 1, 2],
+                arms: both(&BUDGETS, &[0, 1, 2]),
                 drive_seeds: vec![511, 512],
                 drive_frames: 900,
+            },
+            // The second: the same pool, more epochs at small budgets (the MSE of the last
+            // half), five seeds at 0.05-0.25, the marks-only and large-mark controls.
+            "cpu2" => Self {
+                name: "cpu2",
+                epochs: EpochRule::PerBudget(&[
+                    (0.05, 100),
+                    (0.1, 60),
+                    (0.25, 30),
+                    (0.5, 20),
+                    (1.0, 12),
+                ]),
+                arms: cpu2_arms(),
+                ..Self::named("cpu")?
             },
             // The paper's protocol, for a GPU: 16,000 samples, 100 epochs, the last 50.
             "paper" => Self {
@@ -107,14 +210,87 @@ impl BudgetScale {
                 every: 1,
                 pool: 16_000,
                 preset: "paper",
-                epochs: 100,
-                last_k: 50,
+                epochs: EpochRule::Fixed(100, 50),
                 batch: 32,
-                seeds: vec![0, 1, 2],
+                arms: {
+                    let mut a = both(&BUDGETS, &[0, 1, 2, 3, 4]);
+                    a.extend(cpu2_arms().into_iter().skip(4));
+                    a
+                },
                 drive_seeds: vec![511, 512],
                 drive_frames: 1800,
             },
-            other => bail!("unknown scale `{other}` (ci, cpu, paper)"),
+            other => bail!("unknown scale `{other}` (ci, cpu, cpu2, paper)"),
         })
+    }
+
+    /// `(epochs, last)` of a cell at `budget`: it trains `epochs` and its MSE is the mean of
+    /// the `last` epochs.
+    pub fn epochs(&self, budget: f64) -> (usize, usize) {
+        match self.epochs {
+            EpochRule::Fixed(e, k) => (e, k),
+            EpochRule::PerBudget(table) => {
+                let e = table
+                    .iter()
+                    .find(|(b, _)| (b - budget).abs() < 1e-9)
+                    .map_or(12, |&(_, e)| e);
+                (e, (e / 2).max(1))
+            }
+        }
+    }
+
+    /// Every cell, seed-major, then budget, then agent: a partly run experiment already
+    /// compares the agents of the seeds done.
+    pub fn cells(&self) -> Vec<(u64, f64, Agent)> {
+        let mut seeds: Vec<u64> = self.arms.iter().flat_map(|a| a.seeds.clone()).collect();
+        seeds.sort_unstable();
+        seeds.dedup();
+        let mut cells = Vec::new();
+        for s in seeds {
+            for b in BUDGETS {
+                for arm in &self.arms {
+                    if arm.seeds.contains(&s) && arm.budgets.iter().any(|x| (x - b).abs() < 1e-9) {
+                        cells.push((s, b, arm.agent));
+                    }
+                }
+            }
+        }
+        cells
+    }
+
+    /// The agents of the scale, in the tables' order.
+    pub fn agents(&self) -> Vec<Agent> {
+        let mut v: Vec<Agent> = Vec::new();
+        for a in &self.arms {
+            if !v.contains(&a.agent) {
+                v.push(a.agent);
+            }
+        }
+        v
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn cpu2_has_five_seeds_where_it_matters_and_longer_small_budgets() {
+        let s = BudgetScale::named("cpu2").expect("cpu2");
+        let cells = s.cells();
+        let count = |a: &Agent, b: f64| cells.iter().filter(|c| c.2 == *a && c.1 == b).count();
+        for b in [0.05, 0.1, 0.25] {
+            assert_eq!((count(&ATT, b), count(&NOATT, b)), (5, 5));
+        }
+        assert_eq!((count(&MARKS_ONLY, 0.05), count(&ATT_LARGE, 0.1)), (5, 5));
+        assert_eq!((count(&MARKS_ONLY, 0.25), count(&ATT, 1.0)), (0, 3));
+        assert_eq!(s.epochs(0.05), (100, 50));
+        assert_eq!(s.epochs(1.0), (12, 6));
+        assert_eq!(
+            BudgetScale::named("cpu").expect("cpu").epochs(0.05),
+            (12, 5)
+        );
+        assert_eq!(cells.len(), 30 + 12 + 20);
+        assert_eq!(s.agents().len(), 4);
     }
 }
