@@ -256,8 +256,8 @@ fn ros_1_over_the_network_is_one_crate_and_off_by_default() {
 }
 
 #[test]
-fn projection_and_metrics_depend_on_no_workspace_crate() {
-    for krate in ["gazeflow-projector", "gazeflow-saliency"] {
+fn projection_metrics_and_statistics_depend_on_no_workspace_crate() {
+    for krate in ["gazeflow-projector", "gazeflow-saliency", "gazeflow-stats"] {
         assert_eq!(workspace_deps(krate), set(&[]), "{krate}");
     }
 }
