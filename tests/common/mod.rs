@@ -128,24 +128,66 @@ pub fn run_with_timeout(mut cmd: Command, limit: Duration) -> Output {
     wait_output(child, limit)
 }
 
-/// Waits for `child` with a watchdog.
+/// Waits for `child` with a watchdog, reading its piped streams all the while: a child that
+/// writes more than a pipe holds (64 KiB) would otherwise block until the watchdog fired.
 pub fn wait_output(mut child: Child, limit: Duration) -> Output {
+    let reader = |stream: Option<Box<dyn std::io::Read + Send>>| {
+        std::thread::spawn(move || {
+            let mut bytes = Vec::new();
+            if let Some(mut s) = stream {
+                let _ = s.read_to_end(&mut bytes);
+            }
+            bytes
+        })
+    };
+    let stdout = reader(
+        child
+            .stdout
+            .take()
+            .map(|s| Box::new(s) as Box<dyn std::io::Read + Send>),
+    );
+    let stderr = reader(
+        child
+            .stderr
+            .take()
+            .map(|s| Box::new(s) as Box<dyn std::io::Read + Send>),
+    );
     let start = Instant::now();
-    loop {
+    let (status, timed_out) = loop {
         match child.try_wait().expect("wait") {
-            Some(_) => return child.wait_with_output().expect("output"),
+            Some(status) => break (status, false),
             None if start.elapsed() > limit => {
                 let _ = child.kill();
-                let out = child.wait_with_output().expect("output");
-                panic!(
-                    "timed out after {limit:?}\nstdout:\n{}\nstderr:\n{}",
-                    String::from_utf8_lossy(&out.stdout),
-                    String::from_utf8_lossy(&out.stderr)
-                );
+                break (child.wait().expect("wait"), true);
             }
             None => std::thread::sleep(Duration::from_millis(50)),
         }
+    };
+    // A grandchild that kept the pipes open is not waited for past the watchdog.
+    let join = |h: std::thread::JoinHandle<Vec<u8>>| {
+        let until = Instant::now() + Duration::from_secs(10);
+        while !h.is_finished() && Instant::now() < until {
+            std::thread::sleep(Duration::from_millis(20));
+        }
+        if h.is_finished() {
+            h.join().unwrap_or_default()
+        } else {
+            b"(the stream stayed open: a process the child started still holds it)".to_vec()
+        }
+    };
+    let out = Output {
+        status,
+        stdout: join(stdout),
+        stderr: join(stderr),
+    };
+    if timed_out {
+        panic!(
+            "timed out after {limit:?}\nstdout:\n{}\nstderr:\n{}",
+            String::from_utf8_lossy(&out.stdout),
+            String::from_utf8_lossy(&out.stderr)
+        );
     }
+    out
 }
 
 /// Text of both streams, for assertions and failure messages.

@@ -118,7 +118,10 @@ mod tests {
         let [lo, hi] = s.ci95.expect("interval");
         let half = 4.303 * 0.2 / 3f64.sqrt();
         assert!((lo - (0.4 - half)).abs() < 1e-3 && (hi - (0.4 + half)).abs() < 1e-3);
-        assert_eq!(s.sign(), 1);
+        // Three seeds put the t factor at 4.3: this interval crosses zero, a tighter one not.
+        assert_eq!(s.sign(), 0);
+        assert_eq!(Summary::of(&[0.40, 0.41, 0.42]).map(|s| s.sign()), Some(1));
+        assert_eq!(Summary::of(&[-0.40, -0.41, -0.42]).map(|s| s.sign()), Some(-1));
         let one = Summary::of(&[0.5]).expect("one");
         assert_eq!((one.std, one.ci95, one.half_width()), (0.0, None, 0.0));
         assert!(Summary::of(&[]).is_none() && Summary::of(&[1.0, f64::NAN]).is_none());

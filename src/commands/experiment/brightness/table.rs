@@ -161,7 +161,11 @@ pub fn markdown(
                 Measure::UnperturbedMap,
             ),
         ] {
-            t += &format!("{title}:\n\n{}\n", measure_table(scale, rows, r, m));
+            let table = measure_table(scale, rows, r, m);
+            // A header alone: no cell has the measure (cells made before it existed).
+            if table.lines().count() > 2 {
+                t += &format!("{title}:\n\n{table}\n");
+            }
         }
         t += &format!("Paired differences:\n\n{}\n", diff_table(scale, diffs, r));
         if let Some(a) = s.attention {
