@@ -43,3 +43,23 @@ pub fn epoch_bar(total: u64, at: u64) -> indicatif::ProgressBar {
     b.set_position(at);
     b
 }
+
+/// What the report tests share.
+#[cfg(test)]
+pub mod testing {
+    /// A shipped report (`models/NAME`) as read from its file, and the same read into `T` and
+    /// written back: equal when `T` keeps every key and value.
+    pub fn round_trip<T: serde::Serialize + serde::de::DeserializeOwned>(
+        name: &str,
+    ) -> (serde_json::Value, serde_json::Value) {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("models")
+            .join(name);
+        let text = std::fs::read_to_string(&path).expect("shipped report");
+        let file: serde_json::Value = serde_json::from_str(&text).expect("json");
+        let typed: T = serde_json::from_str(&text).expect("the report type reads it");
+        // Through text, as a report is written: an f32 field reads back as the file's number.
+        let back = serde_json::to_string(&typed).expect("written back");
+        (file, serde_json::from_str(&back).expect("json"))
+    }
+}

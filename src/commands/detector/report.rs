@@ -148,3 +148,22 @@ pub fn table(map: &MeanAp) -> String {
     );
     t
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_shipped_report_reads_and_writes_back_the_same_json() {
+        let (file, mut back) = crate::commands::run_report::testing::round_trip::<Report>(
+            "detector-small.report.json",
+        );
+        // Made before the HSV value gain was an option: read as the gain it trained with.
+        let setup = back["setup"].as_object_mut().expect("setup");
+        assert_eq!(
+            setup.remove("hsv_value").and_then(|v| v.as_f64()),
+            Some(0.4)
+        );
+        assert_eq!(file, back);
+    }
+}

@@ -140,3 +140,15 @@ impl Report {
         ]
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_shipped_report_reads_and_writes_back_the_same_json() {
+        let (file, back) =
+            crate::commands::run_report::testing::round_trip::<Report>("policy-small.report.json");
+        assert_eq!(file, back);
+    }
+}

@@ -138,3 +138,16 @@ pub fn table(model: &Validation, b: &HeldOut) -> String {
         row("previous map", &b.previous_map)
     )
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_shipped_report_reads_and_writes_back_the_same_json() {
+        let (file, back) = crate::commands::run_report::testing::round_trip::<Report>(
+            "attention-small.report.json",
+        );
+        assert_eq!(file, back);
+    }
+}
