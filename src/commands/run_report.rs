@@ -2,6 +2,7 @@
 //! curves of its epochs as `curves.png`, written the same way for every model.
 
 use anyhow::{Context, Result};
+use gazeflow_learn::run::RunFolder;
 use gazeflow_plot::Chart;
 use std::path::Path;
 
@@ -12,21 +13,37 @@ pub fn save(
     charts: &[Chart],
     columns: usize,
 ) -> Result<()> {
-    let path = dir.join("report.json");
+    let run = RunFolder::new(dir);
+    let path = run.report();
     std::fs::write(&path, serde_json::to_string_pretty(report)?)
         .with_context(|| format!("cannot write {}", path.display()))?;
-    gazeflow_plot::save_png(charts, columns, (520, 340), &dir.join("curves.png"))?;
+    gazeflow_plot::save_png(charts, columns, (520, 340), &run.curves())?;
     Ok(())
+}
+
+/// A report that draws its own curves: `save` writes `report.json` and `curves.png`.
+pub trait Curves: serde::Serialize + Sized {
+    /// Panels in a row of `curves.png`.
+    const COLUMNS: usize = 3;
+
+    /// The panels of `curves.png`.
+    fn charts(&self) -> Vec<Chart>;
+
+    /// Writes `DIR/report.json` and `DIR/curves.png`.
+    fn save(&self, dir: &Path) -> Result<()> {
+        save(dir, self, &self.charts(), Self::COLUMNS)
+    }
 }
 
 /// The last line of a finished training run: where its checkpoints, report and curves are.
 pub fn print_files(out: &Path) {
+    let run = RunFolder::new(out);
     println!(
         "checkpoints {} (best), {} (last); report {}, curves {}",
-        out.join("best.bpk").display(),
-        out.join("last.bpk").display(),
-        out.join("report.json").display(),
-        out.join("curves.png").display()
+        run.best().display(),
+        run.last().display(),
+        run.report().display(),
+        run.curves().display()
     );
 }
 

@@ -29,14 +29,9 @@ pub struct RunParams {
     pub recipe: TrainParams,
 }
 
-/// Where a run stands, saved after every epoch for `--resume`.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
-pub struct Progress {
-    /// Epochs finished.
-    pub epochs_done: usize,
-    /// Optimiser steps taken.
-    pub step: usize,
-}
+/// Where a run stands, saved after every epoch for `--resume` (the one definition every
+/// trainer uses).
+pub use gazeflow_nn::schedule::Progress;
 
 /// The training loss of an epoch, averaged over its steps.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]

@@ -10,13 +10,17 @@
 //! - [`policy_data`]: recorded drives as the policy's examples (frame, attention points, the
 //!   expert's command);
 //! - [`policy_drive`]: a policy driving the simulated car in closed loop, in lockstep, and
-//!   the expert's drive as the reference.
+//!   the expert's drive as the reference;
+//! - [`run`]: the run folder every trainer writes and resumes from;
+//! - [`report`]: the epochs, best epoch and time every run's report shares.
 
 pub mod attention_maps;
 pub mod detection;
 pub mod detector_run;
 pub mod policy_data;
 pub mod policy_drive;
+pub mod report;
+pub mod run;
 
 /// Why data could not be read or a model not be run.
 #[derive(Debug, thiserror::Error)]
@@ -48,6 +52,15 @@ pub enum LearnError {
     /// The detector could not run on a frame.
     #[error(transparent)]
     Infer(#[from] gazeflow_detect::infer::InferError),
+    /// A run's file is not the JSON it should be.
+    #[error("{path}: {source}")]
+    Json {
+        /// The file.
+        path: String,
+        /// What the parser said.
+        #[source]
+        source: serde_json::Error,
+    },
     /// A recording lacks what detection needs.
     #[error("{path}: {what}")]
     Unusable {

@@ -1,13 +1,12 @@
 //! A detector run's `report.json` and `curves.png`: how it was set up, every epoch's loss,
 //! learning rate and held-out mAP, and the best epoch.
 
-use anyhow::Result;
+use crate::commands::run_report::Curves;
 use gazeflow_detect::map::MeanAp;
 use gazeflow_learn::detection::RecordingStats;
 use gazeflow_learn::detector_run::EpochLoss;
 use gazeflow_plot::{Chart, Series};
 use serde::{Deserialize, Serialize};
-use std::path::Path;
 
 /// How the run was set up.
 #[derive(Debug, Clone, Default, Serialize, Deserialize)]
@@ -62,37 +61,16 @@ pub struct EpochRow {
     pub samples_per_s: f64,
 }
 
-/// The whole report.
-#[derive(Debug, Clone, Default, Serialize, Deserialize)]
-pub struct Report {
-    /// Set-up.
-    pub setup: Setup,
-    /// Epochs so far.
-    pub epochs: Vec<EpochRow>,
-    /// The epoch `best.bpk` is from (highest held-out mAP@.5:.95).
-    pub best_epoch: Option<usize>,
-    /// Seconds spent training, over every resumed part.
-    pub train_secs: f64,
+/// The whole report: the set-up and the epochs (`gazeflow_learn::report`).
+pub type Report = gazeflow_learn::report::Report<Setup, EpochRow>;
+
+impl gazeflow_learn::report::EpochRow for EpochRow {
+    fn epoch(&self) -> usize {
+        self.epoch
+    }
 }
 
-impl Report {
-    /// The report of a run folder, if it has one.
-    pub fn load(dir: &Path) -> Option<Self> {
-        let text = std::fs::read_to_string(dir.join("report.json")).ok()?;
-        serde_json::from_str(&text).ok()
-    }
-
-    /// The best epoch's row.
-    pub fn best(&self) -> Option<&EpochRow> {
-        let b = self.best_epoch?;
-        self.epochs.iter().find(|e| e.epoch == b)
-    }
-
-    /// Writes `report.json` and `curves.png` into `dir`.
-    pub fn save(&self, dir: &Path) -> Result<()> {
-        crate::commands::run_report::save(dir, self, &self.charts(), 3)
-    }
-
+impl Curves for Report {
     fn charts(&self) -> Vec<Chart> {
         let series = |name: &str, f: &dyn Fn(&EpochRow) -> f64| Series {
             name: name.into(),

@@ -9,6 +9,7 @@
 use super::data::{load_sets, Sets};
 use super::report::{table, EpochRow, Report, Setup};
 use crate::cli::TrainDetectorArgs;
+use crate::commands::run_report::Curves;
 use anyhow::{bail, Context, Result};
 use gazeflow_detect::augment::{AugmentParams, Sample};
 use gazeflow_detect::checkpoint;
@@ -16,17 +17,8 @@ use gazeflow_detect::train::{learning_rate, TrainParams, Trainer};
 use gazeflow_detect::{Detector, DetectorConfig};
 use gazeflow_learn::attention_maps::AttentionChannel;
 use gazeflow_learn::detector_run::{score, steps_per_epoch, train_epoch, Progress, RunParams};
+use gazeflow_learn::run::RunFolder;
 use gazeflow_nn::augment::Hsv;
-use std::path::{Path, PathBuf};
-
-/// Files of a run folder.
-struct RunFiles<'a>(&'a Path);
-
-impl RunFiles<'_> {
-    fn path(&self, name: &str) -> PathBuf {
-        self.0.join(name)
-    }
-}
 
 /// A run's weights, as loaded or freshly made.
 struct Start {
@@ -74,20 +66,16 @@ fn start(
     run: &RunParams,
     device: &gazeflow_nn::Device,
 ) -> Result<Start> {
-    let files = RunFiles(&args.out);
+    let files = RunFolder::new(&args.out);
     if args.resume {
         let ctx = |what: &str| format!("--resume: no {what} in {}", args.out.display());
-        let (raw, cfg) =
-            checkpoint::load(&files.path("raw.bpk"), device).with_context(|| ctx("raw.bpk"))?;
-        let (ema, _) =
-            checkpoint::load(&files.path("last.bpk"), device).with_context(|| ctx("last.bpk"))?;
-        let text = std::fs::read_to_string(files.path("progress.json"))
-            .with_context(|| ctx("progress.json"))?;
-        let progress: Progress = serde_json::from_str(&text).context("--resume: progress.json")?;
+        let (raw, cfg) = checkpoint::load(&files.raw(), device).with_context(|| ctx("raw.bpk"))?;
+        let (ema, _) = checkpoint::load(&files.last(), device).with_context(|| ctx("last.bpk"))?;
+        let progress = files.read_progress().context("--resume")?;
         let trainer = Trainer::new(raw, &cfg, &run.recipe, device).resume(
             ema,
             progress.step,
-            &files.path("optimizer.bpk"),
+            &files.optimizer(),
         )?;
         let report = Report::load(&args.out).unwrap_or_default();
         return Ok(Start {
@@ -225,7 +213,7 @@ impl EpochRun<'_> {
         save_epoch(
             trainer,
             self.cfg,
-            &RunFiles(&self.args.out),
+            &RunFolder::new(&self.args.out),
             *progress,
             row,
             report,
@@ -289,26 +277,17 @@ pub fn main(args: &TrainDetectorArgs) -> Result<i32> {
 fn save_epoch(
     trainer: &Trainer,
     cfg: &DetectorConfig,
-    files: &RunFiles,
+    files: &RunFolder,
     progress: Progress,
     row: EpochRow,
     report: &mut Report,
 ) -> Result<()> {
-    checkpoint::save(trainer.ema(), cfg, &files.path("last.bpk"))?;
-    checkpoint::save(&trainer.model(), cfg, &files.path("raw.bpk"))?;
-    trainer.save_optimizer(&files.path("optimizer.bpk"))?;
-    let path = files.path("progress.json");
-    std::fs::write(&path, serde_json::to_string_pretty(&progress)?)
-        .with_context(|| format!("cannot write {}", path.display()))?;
-    let better = report
-        .best()
-        .is_none_or(|b| row.val.map50_95 > b.val.map50_95);
-    let epoch = row.epoch;
-    report.epochs.retain(|e| e.epoch < epoch);
-    report.epochs.push(row);
-    if better {
-        report.best_epoch = Some(epoch);
-        checkpoint::save(trainer.ema(), cfg, &files.path("best.bpk"))?;
+    checkpoint::save(trainer.ema(), cfg, &files.last())?;
+    checkpoint::save(&trainer.model(), cfg, &files.raw())?;
+    trainer.save_optimizer(&files.optimizer())?;
+    files.write_progress(progress)?;
+    if report.record(row, |new, best| new.val.map50_95 > best.val.map50_95) {
+        checkpoint::save(trainer.ema(), cfg, &files.best())?;
     }
     Ok(())
 }

@@ -2,12 +2,11 @@
 //! held-out error per output and learning rate, the best epoch, and the mean held-out error of
 //! the last epochs (the paper's measure).
 
-use anyhow::Result;
+use crate::commands::run_report::Curves;
 use gazeflow_learn::policy_data::PolicyRecordingStats;
 use gazeflow_plot::{Chart, Series};
 use gazeflow_policy::train::Validation;
 use serde::{Deserialize, Serialize};
-use std::path::Path;
 
 /// How the run was set up.
 #[derive(Debug, Clone, Default, Serialize, Deserialize)]
@@ -59,34 +58,24 @@ pub struct EpochRow {
     pub examples_per_s: f64,
 }
 
-/// The whole report.
-#[derive(Debug, Clone, Default, Serialize, Deserialize)]
-pub struct Report {
-    /// Set-up.
-    pub setup: Setup,
-    /// Epochs so far.
-    pub epochs: Vec<EpochRow>,
-    /// The epoch `best.bpk` is from (lowest held-out MSE).
-    pub best_epoch: Option<usize>,
-    /// Seconds spent training, over every resumed part.
-    pub train_secs: f64,
+/// The whole report: the set-up and the epochs (`gazeflow_learn::report`).
+pub type Report = gazeflow_learn::report::Report<Setup, EpochRow>;
+
+impl gazeflow_learn::report::EpochRow for EpochRow {
+    fn epoch(&self) -> usize {
+        self.epoch
+    }
 }
 
-impl Report {
-    /// The report of a run folder, if it has one.
-    pub fn load(dir: &Path) -> Option<Self> {
-        let text = std::fs::read_to_string(dir.join("report.json")).ok()?;
-        serde_json::from_str(&text).ok()
-    }
+/// The paper's measure, read from a policy run's report.
+pub trait LastEpochs {
+    /// Mean and population standard deviation (the spread of these epochs themselves) of the
+    /// held-out MSE over the last `k` epochs.
+    fn last_epochs_mse(&self, k: usize) -> Option<(f64, f64)>;
+}
 
-    /// The best epoch's row.
-    pub fn best(&self) -> Option<&EpochRow> {
-        let b = self.best_epoch?;
-        self.epochs.iter().find(|e| e.epoch == b)
-    }
-
-    /// Mean and standard deviation of the held-out MSE over the last `k` epochs.
-    pub fn last_epochs_mse(&self, k: usize) -> Option<(f64, f64)> {
+impl LastEpochs for Report {
+    fn last_epochs_mse(&self, k: usize) -> Option<(f64, f64)> {
         let tail: Vec<f64> = self
             .epochs
             .iter()
@@ -102,12 +91,9 @@ impl Report {
         let sd = (tail.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / n).sqrt();
         Some((mean, sd))
     }
+}
 
-    /// Writes `report.json` and `curves.png` into `dir`.
-    pub fn save(&self, dir: &Path) -> Result<()> {
-        crate::commands::run_report::save(dir, self, &self.charts(), 3)
-    }
-
+impl Curves for Report {
     fn charts(&self) -> Vec<Chart> {
         let series = |name: &str, f: &dyn Fn(&EpochRow) -> f64| Series {
             name: name.into(),

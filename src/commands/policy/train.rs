@@ -6,12 +6,14 @@
 //! `report.json` and `curves.png`.
 
 use super::data::{load_sets, speed_stats, Sets, Source};
-use super::report::{EpochRow, Report, Setup};
+use super::report::{EpochRow, LastEpochs, Report, Setup};
 use crate::cli::TrainPolicyArgs;
+use crate::commands::run_report::Curves;
 use anyhow::{bail, Context, Result};
+use gazeflow_learn::run::RunFolder;
 use gazeflow_policy::checkpoint;
 use gazeflow_policy::config::{MarkSource, OutputScale, PolicyConfig};
-use gazeflow_policy::train::{Progress, TrainParams, Trainer};
+use gazeflow_policy::train::{TrainParams, Trainer};
 use gazeflow_policy::PolicyModel;
 use std::path::{Path, PathBuf};
 
@@ -36,7 +38,7 @@ pub struct RunSpec {
 /// The configuration of the run: the checkpoint's when resuming, else the preset's.
 pub fn config(spec: &RunSpec, marks: MarkSource) -> Result<PolicyConfig> {
     if spec.resume {
-        let last = spec.out.join("last.bpk");
+        let last = RunFolder::new(&spec.out).last();
         return gazeflow_nn::checkpoint::load_config(&last)
             .with_context(|| format!("--resume: no run in {}", spec.out.display()));
     }
@@ -53,12 +55,11 @@ fn start(
     device: &gazeflow_nn::Device,
 ) -> Result<(Trainer, PolicyConfig, Report)> {
     if spec.resume {
-        let (model, cfg) = checkpoint::load(&spec.out.join("last.bpk"), device)?;
-        let text = std::fs::read_to_string(spec.out.join("progress.json"))
-            .context("--resume: progress.json")?;
-        let progress: Progress = serde_json::from_str(&text).context("--resume: progress.json")?;
-        let trainer = Trainer::new(model, &cfg, &spec.params, device)
-            .resume(&spec.out.join("optimizer.bpk"), progress)?;
+        let files = RunFolder::new(&spec.out);
+        let (model, cfg) = checkpoint::load(&files.last(), device)?;
+        let progress = files.read_progress().context("--resume")?;
+        let trainer =
+            Trainer::new(model, &cfg, &spec.params, device).resume(&files.optimizer(), progress)?;
         return Ok((trainer, cfg, Report::load(&spec.out).unwrap_or_default()));
     }
     cfg.output = spec.output.unwrap_or_else(|| {
@@ -139,18 +140,12 @@ fn save_epoch(
     report: &mut Report,
 ) -> Result<()> {
     let model = trainer.model();
-    checkpoint::save(&model, cfg, &out.join("last.bpk"))?;
-    trainer.save_optimizer(&out.join("optimizer.bpk"))?;
-    let path = out.join("progress.json");
-    std::fs::write(&path, serde_json::to_string_pretty(&trainer.progress())?)
-        .with_context(|| format!("cannot write {}", path.display()))?;
-    let better = report.best().is_none_or(|b| row.val.mse < b.val.mse);
-    let epoch = row.epoch;
-    report.epochs.retain(|e| e.epoch < epoch);
-    report.epochs.push(row);
-    if better {
-        report.best_epoch = Some(epoch);
-        checkpoint::save(&model, cfg, &out.join("best.bpk"))?;
+    let files = RunFolder::new(out);
+    checkpoint::save(&model, cfg, &files.last())?;
+    trainer.save_optimizer(&files.optimizer())?;
+    files.write_progress(trainer.progress())?;
+    if report.record(row, |new, best| new.val.mse < best.val.mse) {
+        checkpoint::save(&model, cfg, &files.best())?;
     }
     Ok(())
 }

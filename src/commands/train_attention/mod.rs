@@ -7,30 +7,13 @@ mod data;
 mod report;
 
 use crate::cli::TrainAttentionArgs;
+use crate::commands::run_report::Curves;
 use anyhow::{bail, Context, Result};
 use gazeflow_attention::train::{validate, EpochReport, Example, Progress, TrainParams, Trainer};
 use gazeflow_attention::{backend, checkpoint, AttentionModel, Device, ModelConfig};
+use gazeflow_learn::run::RunFolder;
 use indicatif::{ProgressBar, ProgressStyle};
 use report::{HeldOut, Report};
-use std::path::Path;
-
-/// Files of a run folder.
-struct RunFiles<'a>(&'a Path);
-
-impl RunFiles<'_> {
-    fn last(&self) -> std::path::PathBuf {
-        self.0.join("last.bpk")
-    }
-    fn best(&self) -> std::path::PathBuf {
-        self.0.join("best.bpk")
-    }
-    fn optimizer(&self) -> std::path::PathBuf {
-        self.0.join("optimizer.bpk")
-    }
-    fn progress(&self) -> std::path::PathBuf {
-        self.0.join("progress.json")
-    }
-}
 
 /// Where a run starts: a new model (or `--init`), or the last epoch of `--resume`.
 struct Start {
@@ -45,7 +28,7 @@ struct Start {
 /// Runs the command; exit code 0 when the run finished.
 pub fn attention(args: &TrainAttentionArgs) -> Result<i32> {
     let device = backend::device(&args.backend).map_err(anyhow::Error::msg)?;
-    let files = RunFiles(&args.out);
+    let files = RunFolder::new(&args.out);
     let start = if args.resume {
         resumed(args, &files, &device)?
     } else {
@@ -121,13 +104,10 @@ pub fn attention(args: &TrainAttentionArgs) -> Result<i32> {
 }
 
 /// `--resume`: the last checkpoint, its progress and the report so far.
-fn resumed(args: &TrainAttentionArgs, files: &RunFiles, device: &Device) -> Result<Start> {
+fn resumed(args: &TrainAttentionArgs, files: &RunFolder, device: &Device) -> Result<Start> {
     let (model, cfg) = checkpoint::load(&files.last(), None, device)
         .with_context(|| format!("--resume: no run to continue in {}", args.out.display()))?;
-    let text = std::fs::read_to_string(files.progress())
-        .with_context(|| format!("--resume: {} is missing", files.progress().display()))?;
-    let progress: Progress = serde_json::from_str(&text)
-        .with_context(|| format!("--resume: {} is malformed", files.progress().display()))?;
+    let progress = files.read_progress().context("--resume")?;
     Ok(Start {
         model,
         cfg,
@@ -311,7 +291,7 @@ fn print_epoch(e: &EpochReport) {
 fn save_epoch(
     trainer: &Trainer,
     cfg: &ModelConfig,
-    files: &RunFiles,
+    files: &RunFolder,
     epoch: &EpochReport,
     report: &mut Report,
 ) -> Result<()> {
@@ -320,20 +300,9 @@ fn save_epoch(
     trainer
         .save_optimizer(&files.optimizer())
         .map_err(anyhow::Error::msg)?;
-    let text = serde_json::to_string_pretty(&trainer.progress())?;
-    std::fs::write(files.progress(), text)
-        .with_context(|| format!("cannot write {}", files.progress().display()))?;
-    report.epochs.retain(|e| e.epoch < epoch.epoch);
-    report.epochs.push(*epoch);
-    if report.best_epoch.is_none_or(|b| {
-        report
-            .epochs
-            .iter()
-            .find(|e| e.epoch == b)
-            .is_none_or(|b| epoch.val.cc > b.val.cc)
-    }) {
-        report.best_epoch = Some(epoch.epoch);
+    files.write_progress(trainer.progress())?;
+    if report.record(*epoch, |new, best| new.val.cc > best.val.cc) {
         checkpoint::save(&model, cfg, &files.best())?;
     }
-    report.save(files.0)
+    report.save(files.dir())
 }

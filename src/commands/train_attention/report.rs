@@ -3,9 +3,10 @@
 
 use super::data::Source;
 use crate::cli::TrainAttentionArgs;
-use anyhow::Result;
+use crate::commands::run_report::Curves;
 use gazeflow_attention::train::{EpochReport, Validation};
 use gazeflow_attention::ModelConfig;
+use gazeflow_learn::report::EpochLog;
 use gazeflow_plot::{Chart, Series};
 use std::path::Path;
 
@@ -27,22 +28,32 @@ pub struct Report {
     pub config: Option<ModelConfig>,
     /// Recordings and their shares.
     pub sources: Vec<Source>,
-    /// One entry per finished epoch.
-    pub epochs: Vec<EpochReport>,
-    /// The epoch with the best validation CC (the `best.bpk` checkpoint).
-    pub best_epoch: Option<usize>,
+    /// The epochs (best: the highest validation CC, the `best.bpk` checkpoint).
+    #[serde(flatten)]
+    pub log: EpochLog<EpochReport>,
     /// Baselines on the held-out examples.
     pub baselines: Option<HeldOut>,
     /// The best checkpoint on the held-out examples.
     pub held_out_model: Option<Validation>,
-    /// Seconds spent training, over all resumed parts.
-    pub train_secs: f64,
+}
+
+impl std::ops::Deref for Report {
+    type Target = EpochLog<EpochReport>;
+    fn deref(&self) -> &Self::Target {
+        &self.log
+    }
+}
+
+impl std::ops::DerefMut for Report {
+    fn deref_mut(&mut self) -> &mut Self::Target {
+        &mut self.log
+    }
 }
 
 impl Report {
     /// Reads `DIR/report.json`.
     pub fn load(dir: &Path) -> Option<Self> {
-        serde_json::from_str(&std::fs::read_to_string(dir.join("report.json")).ok()?).ok()
+        gazeflow_learn::report::load(dir)
     }
 
     /// Records the run's inputs.
@@ -54,11 +65,10 @@ impl Report {
         self.sources = sources.to_vec();
         self.config = Some(cfg.clone());
     }
+}
 
-    /// Writes `DIR/report.json` and `DIR/curves.png`.
-    pub fn save(&self, dir: &Path) -> Result<()> {
-        crate::commands::run_report::save(dir, self, &self.charts(), 2)
-    }
+impl Curves for Report {
+    const COLUMNS: usize = 2;
 
     fn charts(&self) -> Vec<Chart> {
         let series = |name: &str, f: &dyn Fn(&EpochReport) -> f64| Series {

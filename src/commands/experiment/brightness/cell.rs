@@ -84,7 +84,7 @@ pub fn train_args(
         warmup_epochs: plan.scale.warmup_epochs,
         seed,
         backend: plan.args.backend.clone(),
-        resume: run.join("progress.json").exists(),
+        resume: gazeflow_learn::run::RunFolder::new(&run).can_resume(),
         out: run,
     }
 }
@@ -103,7 +103,7 @@ pub fn run(
     let val_map50_95 = Report::load(&t.out).and_then(|r| r.epochs.last().map(|e| e.val.map50_95));
     // The last epoch's averaged weights: choosing an epoch on the test drives would tune the
     // model to the very frames it is scored on.
-    let model = t.out.join("last.bpk");
+    let model = gazeflow_learn::run::RunFolder::new(&t.out).last();
     let predicted = variant.attention == "predicted";
     let score = |map_of_unperturbed: bool| -> Result<Vec<Scored>> {
         let e = Evaluation {

@@ -71,7 +71,7 @@ pub fn epochs(plan: &Plan, regime: Regime) -> Result<(usize, Option<Curve>)> {
     );
     let mut t = super::cell::train_args(plan, regime, &YOLOV7_NO_MOSAIC, seed, max);
     t.out = plan.out.join("runs").join(format!("curve-{}", regime.id()));
-    t.resume = t.out.join("progress.json").exists();
+    t.resume = gazeflow_learn::run::RunFolder::new(&t.out).can_resume();
     crate::commands::detector::train::main(&t)?;
     let report =
         Report::load(&t.out).with_context(|| format!("no report in {}", t.out.display()))?;

@@ -124,7 +124,7 @@ fn run_cell(
             ..TrainParams::default()
         },
         backend: backend.into(),
-        resume: run_dir.join("progress.json").exists(),
+        resume: gazeflow_learn::run::RunFolder::new(&run_dir).can_resume(),
         out: run_dir.clone(),
         output: Some(data.output),
     };
@@ -168,7 +168,10 @@ fn run_cell(
         None
     } else {
         let device = gazeflow_nn::backend::device(backend)?;
-        let policy = Policy::load(&run_dir.join("last.bpk"), &device)?;
+        let policy = Policy::load(
+            &gazeflow_learn::run::RunFolder::new(&run_dir).last(),
+            &device,
+        )?;
         let drives = scale
             .drive_seeds
             .iter()

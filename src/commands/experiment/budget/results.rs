@@ -7,7 +7,7 @@
 //! `figure-drive.png` (metres driven in closed loop before the first off-track event).
 
 use super::scale::{Agent, BudgetScale, BUDGETS, PAIRS};
-use crate::commands::policy::report::Report;
+use crate::commands::policy::report::{LastEpochs, Report};
 use anyhow::{Context, Result};
 use gazeflow_learn::policy_drive::DriveResult;
 use gazeflow_plot::{save_grouped_png, Grouped, GroupedSeries};
