@@ -28,6 +28,13 @@ pub fn load_json<T: serde::de::DeserializeOwned>(dir: &Path) -> Result<Vec<T>> {
     Ok(cells)
 }
 
+/// The closing line of a partly run experiment (`scripts/run-cells.sh` reads it).
+pub fn say_remaining(done: usize, total: usize) {
+    if done < total {
+        println!("{done} of {total} cells done; run the same command again to go on");
+    }
+}
+
 /// Writes `value` as pretty JSON to `path` through a temporary file, so an interrupted write
 /// never leaves half a cell behind.
 pub fn write_json<T: serde::Serialize>(path: &Path, value: &T) -> Result<()> {

@@ -134,13 +134,7 @@ pub fn main(args: &ExperimentBrightnessArgs) -> Result<i32> {
     }
     let done: Vec<Cell> = load_json(&out.join("cells"))?;
     println!("{}", write(&plan, &done)?);
-    if done.len() < cells.len() {
-        println!(
-            "{} of {} cells done; run the same command again to go on",
-            done.len(),
-            cells.len()
-        );
-    }
+    super::say_remaining(done.len(), cells.len());
     Ok(0)
 }
 

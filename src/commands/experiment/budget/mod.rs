@@ -90,13 +90,7 @@ pub fn budget(args: &ExperimentBudgetArgs) -> Result<i32> {
     }
     let done: Vec<BudgetCell> = super::load_json(&out.join("cells"))?;
     println!("{}", results::write(&out, &scale, &done)?);
-    if done.len() < cells.len() {
-        println!(
-            "{} of {} cells done; run the same command again to go on",
-            done.len(),
-            cells.len()
-        );
-    }
+    super::say_remaining(done.len(), cells.len());
     Ok(0)
 }
 
