@@ -39,10 +39,6 @@ fn overlay(rec: &Path, policy: bool) -> String {
     text
 }
 
-fn quantile(sorted: &[f64], q: f64) -> f64 {
-    super::percentile(sorted, q)
-}
-
 /// `gazeflow bench graph`: with the policy node or without, building the nodes first or
 /// starting the binaries that are there.
 pub fn main(json: bool, file: &Path, secs: u32, (policy, build): (bool, bool)) -> Result<i32> {
@@ -81,8 +77,8 @@ pub fn main(json: bool, file: &Path, secs: u32, (policy, build): (bool, bool)) -
             messages: t.count,
             processed_pct: processed,
             skipped_pct: (100.0 - processed).max(0.0),
-            p50_ms: quantile(&t.pipeline_ms, 0.5),
-            p99_ms: quantile(&t.pipeline_ms, 0.99),
+            p50_ms: super::percentile(&t.pipeline_ms, 0.5),
+            p99_ms: super::percentile(&t.pipeline_ms, 0.99),
             max_ms: t.pipeline_ms.last().copied().unwrap_or(f64::NAN),
         });
     }

@@ -20,11 +20,5 @@ pub mod transport;
 #[cfg(feature = "learn")]
 pub use model_case::{forward_ms, print_model_cases, time_runs, ModelCase};
 
-/// Percentile `q` (0..1) of sorted values.
-pub fn percentile(sorted: &[f64], q: f64) -> f64 {
-    if sorted.is_empty() {
-        return 0.0;
-    }
-    let idx = ((sorted.len() as f64 - 1.0) * q).round() as usize;
-    sorted[idx.min(sorted.len() - 1)]
-}
+/// Percentile `q` (0..1) of sorted values: the one definition, `gazeflow_stats`'.
+pub use gazeflow_stats::quantile_sorted as percentile;

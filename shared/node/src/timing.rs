@@ -30,13 +30,8 @@ impl Latencies {
 
     /// The `q` quantile (0..1, nearest rank) of the recent samples; 0 when there are none.
     pub fn quantile(&self, q: f64) -> f64 {
-        let mut v: Vec<f64> = self.recent.iter().copied().collect();
-        if v.is_empty() {
-            return 0.0;
-        }
-        v.sort_by(f64::total_cmp);
-        let i = ((v.len() - 1) as f64 * q.clamp(0.0, 1.0)).round() as usize;
-        v[i]
+        let v: Vec<f64> = self.recent.iter().copied().collect();
+        gazeflow_stats::quantile(&v, q)
     }
 
     /// "p50 X ms, p99 Y ms".

@@ -5,6 +5,7 @@
 //!   seeds one could have drawn) and the two-sided 95 % t interval of the mean.
 //! - [`paired`]: the same of `a[i] − b[i]`, for cells that share a seed (same data subset,
 //!   order and augmentation), which removes the seed-to-seed spread the two arms share.
+//! - [`quantile`]: the p50/p99 of timings (benchmarks, a node's stats line), by nearest rank.
 //!
 //! ```
 //! let s = gazeflow_stats::Summary::of(&[0.40, 0.42, 0.44]).expect("three values");
@@ -83,6 +84,23 @@ pub fn paired(a: &[f64], b: &[f64]) -> Option<Summary> {
     Summary::of(&d)
 }
 
+/// The `q` quantile (0..1) of values sorted ascending, by nearest rank on `(n − 1) q`: the
+/// p50 and p99 of the benchmarks and of a node's timing line; 0 for no values.
+pub fn quantile_sorted(sorted: &[f64], q: f64) -> f64 {
+    if sorted.is_empty() {
+        return 0.0;
+    }
+    let i = ((sorted.len() - 1) as f64 * q.clamp(0.0, 1.0)).round() as usize;
+    sorted[i.min(sorted.len() - 1)]
+}
+
+/// The `q` quantile of values in any order (see [`quantile_sorted`]).
+pub fn quantile(values: &[f64], q: f64) -> f64 {
+    let mut v = values.to_vec();
+    v.sort_by(f64::total_cmp);
+    quantile_sorted(&v, q)
+}
+
 /// The 97.5 % quantile of Student's t with `df` degrees of freedom (the half-width factor of a
 /// two-sided 95 % interval).
 pub fn t975(df: usize) -> f64 {
@@ -121,10 +139,26 @@ mod tests {
         // Three seeds put the t factor at 4.3: this interval crosses zero, a tighter one not.
         assert_eq!(s.sign(), 0);
         assert_eq!(Summary::of(&[0.40, 0.41, 0.42]).map(|s| s.sign()), Some(1));
-        assert_eq!(Summary::of(&[-0.40, -0.41, -0.42]).map(|s| s.sign()), Some(-1));
+        assert_eq!(
+            Summary::of(&[-0.40, -0.41, -0.42]).map(|s| s.sign()),
+            Some(-1)
+        );
         let one = Summary::of(&[0.5]).expect("one");
         assert_eq!((one.std, one.ci95, one.half_width()), (0.0, None, 0.0));
         assert!(Summary::of(&[]).is_none() && Summary::of(&[1.0, f64::NAN]).is_none());
+    }
+
+    #[test]
+    fn quantiles_are_nearest_ranks() {
+        let v: Vec<f64> = (1..=101).map(f64::from).collect();
+        assert_eq!(
+            (quantile_sorted(&v, 0.5), quantile_sorted(&v, 0.99)),
+            (51.0, 100.0)
+        );
+        assert_eq!(quantile(&[3.0, 1.0, 2.0], 0.0), 1.0);
+        assert_eq!(quantile(&[3.0, 1.0, 2.0], 1.0), 3.0);
+        assert_eq!(quantile(&[3.0, 1.0, 2.0], 7.0), 3.0);
+        assert_eq!(quantile(&[], 0.5), 0.0);
     }
 
     #[test]
