@@ -24,9 +24,10 @@ fn the_ci_scale_writes_its_cells_table_and_figure_and_resumes() {
         "--attention-model",
         model.to_str().expect("utf8"),
     ];
-    // One cell first, as an interrupted run would leave it.
+    // The paper regime's curve and one cell first (a curve counts as a cell for `--cells`), as
+    // an interrupted run would leave them.
     let mut first = args.to_vec();
-    first.extend(["--cells", "1"]);
+    first.extend(["--cells", "2"]);
     let o = run_with_timeout(gazeflow(&dir.path, &first), Duration::from_secs(900));
     assert!(o.status.success(), "{}", text(&o));
     assert!(text(&o).contains("1 of 10 cells done"), "{}", text(&o));

@@ -51,6 +51,15 @@ pub fn choose(map: &[f64]) -> Option<usize> {
         .map(|i| i + 1)
 }
 
+/// Whether `regime`'s epochs are known without a run: a fixed number, or a curve already made.
+pub fn done(plan: &Plan, regime: Regime) -> bool {
+    matches!(plan.scale.epochs, Epochs::Fixed(_)) || file(plan, regime).exists()
+}
+
+fn file(plan: &Plan, regime: Regime) -> std::path::PathBuf {
+    plan.out.join(format!("curve-{}.json", regime.id()))
+}
+
 /// The epochs of `regime`'s cells: the scale's fixed number, or the curve's choice (running
 /// or finishing the curve first when it is not there yet).
 pub fn epochs(plan: &Plan, regime: Regime) -> Result<(usize, Option<Curve>)> {
@@ -58,7 +67,7 @@ pub fn epochs(plan: &Plan, regime: Regime) -> Result<(usize, Option<Curve>)> {
         Epochs::Fixed(n) => return Ok((n, None)),
         Epochs::Curve { max, seed } => (max, seed),
     };
-    let file = plan.out.join(format!("curve-{}.json", regime.id()));
+    let file = file(plan, regime);
     if let Ok(text) = std::fs::read_to_string(&file) {
         let curve: Curve = serde_json::from_str(&text)
             .with_context(|| format!("{}: not a curve", file.display()))?;

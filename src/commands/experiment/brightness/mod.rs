@@ -117,7 +117,16 @@ pub fn main(args: &ExperimentBrightnessArgs) -> Result<i32> {
         if args.cells.is_some_and(|n| ran >= n) {
             break;
         }
+        // A curve run is as long as a cell: it counts as one, so `--cells 1` ends (and
+        // `scripts/run-cells.sh` commits) once it is done.
+        let had_curve = curve::done(&plan, *regime);
         let (epochs, _) = curve::epochs(&plan, *regime)?;
+        if !had_curve {
+            ran += 1;
+            if args.cells.is_some_and(|n| ran >= n) {
+                break;
+            }
+        }
         tracing::info!(
             "== cell {}/{}: {} (attention {}, Mosaic {}), regime {}, seed {seed}, {epochs} epochs",
             i + 1,
