@@ -1,20 +1,22 @@
 //! Options of `gazeflow train detector` and `gazeflow eval detector`.
 
+use super::train::TrainArgs;
 use std::path::PathBuf;
 
 /// Options of `gazeflow train detector`.
 #[derive(Debug, clap::Args)]
+#[command(
+    mut_arg("recordings", |a| a.help("Recordings to train on, with the simulator's boxes (`camera/labels`)")),
+    mut_arg("val", |a| a.help("Held-out recordings for the per-epoch validation mAP (split by recording, never by frame); without them the last training recording is held out")),
+    mut_arg("every", |a| a.default_value("3").required(false)),
+    mut_arg("epochs", |a| a.default_value("100").required(false)),
+    mut_arg("batch", |a| a.default_value("16").required(false)),
+    mut_arg("out", |a| a.default_value("runs/detector").required(false)),
+)]
 pub struct TrainDetectorArgs {
-    /// Recordings to train on, with the simulator's boxes (`camera/labels`).
-    #[arg(required = true)]
-    pub recordings: Vec<PathBuf>,
-    /// Held-out recordings for the per-epoch validation mAP (split by recording, never by
-    /// frame); without them the last training recording is held out.
-    #[arg(long, num_args = 1..)]
-    pub val: Vec<PathBuf>,
-    /// Use one frame in N (neighbouring frames are near copies).
-    #[arg(long, default_value_t = 3)]
-    pub every: usize,
+    /// What every training run is told.
+    #[command(flatten)]
+    pub train: TrainArgs,
     /// Model: small (CPU, 320x192) or tiny (YOLOv7-tiny at 640x384, the paper-scale model).
     #[arg(long, default_value = "small")]
     pub preset: String,
@@ -35,12 +37,6 @@ pub struct TrainDetectorArgs {
     /// recordings' own lighting.
     #[arg(long, default_value_t = 0.4)]
     pub hsv_value: f32,
-    /// Passes over the training samples.
-    #[arg(long, default_value_t = 100)]
-    pub epochs: usize,
-    /// Samples per optimiser step.
-    #[arg(long, default_value_t = 16)]
-    pub batch: usize,
     /// Peak learning rate (SGD, Nesterov 0.937).
     #[arg(long, default_value_t = 1e-2)]
     pub lr: f64,
@@ -50,18 +46,6 @@ pub struct TrainDetectorArgs {
     /// Warm-up epochs (linear) before the cosine.
     #[arg(long, default_value_t = 3.0)]
     pub warmup_epochs: f64,
-    /// Seed of the initial weights, the order and the augmentation.
-    #[arg(long, default_value_t = 0)]
-    pub seed: u64,
-    /// Device: flex (CPU) or wgpu (GPU, needs the `wgpu` feature).
-    #[arg(long, default_value = "flex")]
-    pub backend: String,
-    /// The run folder.
-    #[arg(long, default_value = "runs/detector")]
-    pub out: PathBuf,
-    /// Continue the run in `--out` from its last epoch (same data and options).
-    #[arg(long)]
-    pub resume: bool,
 }
 
 /// Options of `gazeflow eval detector`.

@@ -5,6 +5,7 @@ mod detector;
 mod import;
 #[cfg(feature = "learn")]
 mod policy;
+mod train;
 use clap::{Args, Parser, Subcommand, ValueEnum};
 #[cfg(feature = "learn")]
 pub use detector::{EvalDetectorArgs, ExperimentBrightnessArgs, TrainDetectorArgs};
@@ -12,6 +13,7 @@ pub use import::{ImportCommand, ImportRunArgs};
 #[cfg(feature = "learn")]
 pub use policy::{EvalPolicyArgs, ExperimentBudgetArgs, TrainPolicyArgs};
 use std::path::PathBuf;
+pub use train::TrainArgs;
 
 /// gazeflow: a dataflow runtime for robot perception and learning.
 ///
@@ -392,21 +394,22 @@ pub enum EvalCommand {
 
 /// Options of `gazeflow train attention`.
 #[derive(Debug, clap::Args)]
+#[command(
+    mut_arg("recordings", |a| a.help("Recordings to train on (`gazeflow sim record`, or a logger's recording with `camera/frame` and gaze)")),
+    mut_arg("val", |a| a.help("Held-out recordings for validation and the report; without them the last `--val-split` of each recording's time is held out (with a 1 s gap), never random frames")),
+    mut_arg("every", |a| a.default_value("3").required(false)),
+    mut_arg("epochs", |a| a.default_value("60").required(false)),
+    mut_arg("batch", |a| a.default_value("16").required(false)),
+    mut_arg("seed", |a| a.help("Seed of shuffling and augmentation (same seed and data: same run)")),
+    mut_arg("out", |a| a.default_value("runs/attention").required(false)),
+)]
 pub struct TrainAttentionArgs {
-    /// Recordings to train on (`gazeflow sim record`, or a logger's recording with
-    /// `camera/frame` and gaze).
-    #[arg(required = true)]
-    pub recordings: Vec<std::path::PathBuf>,
-    /// Held-out recordings for validation and the report; without them the last `--val-split`
-    /// of each recording's time is held out (with a 1 s gap), never random frames.
-    #[arg(long, num_args = 1..)]
-    pub val: Vec<std::path::PathBuf>,
+    /// What every training run is told.
+    #[command(flatten)]
+    pub train: TrainArgs,
     /// Fraction of each recording's time held out when no `--val` is given.
     #[arg(long, default_value_t = 0.2)]
     pub val_split: f64,
-    /// Use one frame in N (neighbouring frames are near copies).
-    #[arg(long, default_value_t = 3)]
-    pub every: usize,
     /// Model: small (CPU real time), resnet18, resnet34 (the paper's).
     #[arg(long, default_value = "small")]
     pub preset: String,
@@ -421,12 +424,6 @@ pub struct TrainAttentionArgs {
     /// Start from these weights (a .bpk checkpoint, or an smp .safetensors for `--preset`).
     #[arg(long)]
     pub init: Option<std::path::PathBuf>,
-    /// Passes over the training examples.
-    #[arg(long, default_value_t = 60)]
-    pub epochs: usize,
-    /// Examples per optimiser step.
-    #[arg(long, default_value_t = 16)]
-    pub batch: usize,
     /// Peak learning rate (AdamW).
     #[arg(long, default_value_t = 3e-4)]
     pub lr: f64,
@@ -436,18 +433,6 @@ pub struct TrainAttentionArgs {
     /// Steps of linear warm-up before the cosine decay.
     #[arg(long, default_value_t = 50)]
     pub warmup_steps: usize,
-    /// Seed of shuffling and augmentation (same seed and data: same run).
-    #[arg(long, default_value_t = 0)]
-    pub seed: u64,
-    /// Device: flex (CPU) or wgpu (GPU, needs the `wgpu` feature).
-    #[arg(long, default_value = "flex")]
-    pub backend: String,
-    /// The run folder.
-    #[arg(long, default_value = "runs/attention")]
-    pub out: std::path::PathBuf,
-    /// Continue the run in `--out` from its last epoch (same data and options).
-    #[arg(long)]
-    pub resume: bool,
 }
 
 /// Simulator tools.

@@ -1,20 +1,23 @@
 //! Options of `gazeflow train policy`.
 
+use super::train::TrainArgs;
 use std::path::PathBuf;
 
 /// Options of `gazeflow train policy`.
 #[derive(Debug, clap::Args)]
+#[command(
+    mut_arg("recordings", |a| a.help("Recordings to train on, with the expert's commands (`camera/expert`)")),
+    mut_arg("val", |a| a.help("Held-out recordings for the per-epoch validation error (split by recording, never by frame); without them the last training recording is held out")),
+    mut_arg("every", |a| a.default_value("2").required(false)),
+    mut_arg("epochs", |a| a.default_value("30").required(false)),
+    mut_arg("batch", |a| a.default_value("32").required(false)),
+    mut_arg("seed", |a| a.help("Seed of the initial weights, the budget subset, the order and the augmentation")),
+    mut_arg("out", |a| a.default_value("runs/policy").required(false)),
+)]
 pub struct TrainPolicyArgs {
-    /// Recordings to train on, with the expert's commands (`camera/expert`).
-    #[arg(required = true)]
-    pub recordings: Vec<PathBuf>,
-    /// Held-out recordings for the per-epoch validation error (split by recording, never by
-    /// frame); without them the last training recording is held out.
-    #[arg(long, num_args = 1..)]
-    pub val: Vec<PathBuf>,
-    /// Use one frame in N.
-    #[arg(long, default_value_t = 2)]
-    pub every: usize,
+    /// What every training run is told.
+    #[command(flatten)]
+    pub train: TrainArgs,
     /// Model: small (CPU: ResNet18 at quarter width, 160x90) or paper (ResNet18, 320x180).
     #[arg(long, default_value = "small")]
     pub preset: String,
@@ -29,30 +32,12 @@ pub struct TrainPolicyArgs {
     /// are nested): the paper's training budget.
     #[arg(long, default_value_t = 1.0)]
     pub budget: f64,
-    /// Passes over the training examples.
-    #[arg(long, default_value_t = 30)]
-    pub epochs: usize,
-    /// Examples per optimiser step.
-    #[arg(long, default_value_t = 32)]
-    pub batch: usize,
     /// Peak learning rate (AdamW).
     #[arg(long, default_value_t = 1e-3)]
     pub lr: f64,
     /// AdamW weight decay.
     #[arg(long, default_value_t = 1e-4)]
     pub weight_decay: f32,
-    /// Seed of the initial weights, the budget subset, the order and the augmentation.
-    #[arg(long, default_value_t = 0)]
-    pub seed: u64,
-    /// Device: flex (CPU) or wgpu (GPU, needs the `wgpu` feature).
-    #[arg(long, default_value = "flex")]
-    pub backend: String,
-    /// The run folder.
-    #[arg(long, default_value = "runs/policy")]
-    pub out: PathBuf,
-    /// Continue the run in `--out` from its last epoch (same data and options).
-    #[arg(long)]
-    pub resume: bool,
 }
 
 /// Options of `gazeflow eval policy`.

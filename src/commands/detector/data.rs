@@ -74,10 +74,11 @@ pub fn load_sets(
     input: [usize; 2],
     device: &gazeflow_nn::Device,
 ) -> Result<Sets> {
-    let (train_paths, val_paths) = crate::commands::recordings::split(&args.recordings, &args.val)?;
+    let (train_paths, val_paths) =
+        crate::commands::recordings::split(&args.train.recordings, &args.train.val)?;
     let p = predictor(channel, &args.attention_model, device)?;
     let opts = ReadOptions {
-        every: args.every,
+        every: args.train.every,
         channel,
         predictor: p.as_ref(),
         brightness: 1.0,

@@ -29,7 +29,7 @@ struct Start {
 }
 
 fn run_params(args: &TrainDetectorArgs) -> Result<RunParams> {
-    if args.batch == 0 || args.epochs == 0 || args.every == 0 {
+    if args.train.batch == 0 || args.train.epochs == 0 || args.train.every == 0 {
         bail!("--batch, --epochs and --every must be at least 1");
     }
     if !(args.lr > 0.0 && args.lr < 1.0) {
@@ -39,9 +39,9 @@ fn run_params(args: &TrainDetectorArgs) -> Result<RunParams> {
         bail!("--hsv-value must be in 0..1 (got {})", args.hsv_value);
     }
     Ok(RunParams {
-        epochs: args.epochs,
-        batch: args.batch,
-        seed: args.seed,
+        epochs: args.train.epochs,
+        batch: args.train.batch,
+        seed: args.train.seed,
         augment: AugmentParams {
             mosaic: !args.no_mosaic,
             hsv: Hsv {
@@ -66,9 +66,9 @@ fn start(
     run: &RunParams,
     device: &gazeflow_nn::Device,
 ) -> Result<Start> {
-    let files = RunFolder::new(&args.out);
-    if args.resume {
-        let ctx = |what: &str| format!("--resume: no {what} in {}", args.out.display());
+    let files = RunFolder::new(&args.train.out);
+    if args.train.resume {
+        let ctx = |what: &str| format!("--resume: no {what} in {}", args.train.out.display());
         let (raw, cfg) = checkpoint::load(&files.raw(), device).with_context(|| ctx("raw.bpk"))?;
         let (ema, _) = checkpoint::load(&files.last(), device).with_context(|| ctx("last.bpk"))?;
         let progress = files.read_progress().context("--resume")?;
@@ -77,7 +77,7 @@ fn start(
             progress.step,
             &files.optimizer(),
         )?;
-        let report = Report::load(&args.out).unwrap_or_default();
+        let report = Report::load(&args.train.out).unwrap_or_default();
         return Ok(Start {
             trainer,
             cfg,
@@ -88,7 +88,7 @@ fn start(
     let cfg = DetectorConfig::preset(&args.preset, channel.channels(), 2)
         .with_context(|| format!("unknown preset `{}` (small, tiny)", args.preset))?;
     // The same seed gives the same initial weights.
-    device.seed(args.seed);
+    device.seed(args.train.seed);
     let model = Detector::new(&cfg, device);
     Ok(Start {
         trainer: Trainer::new(model, &cfg, &run.recipe, device),
@@ -127,7 +127,7 @@ fn describe(
         cfg.in_channels,
         channel.name(),
         if run.augment.mosaic { "on" } else { "off" },
-        args.backend
+        args.train.backend
     );
     let setup = Setup {
         preset: args.preset.clone(),
@@ -139,9 +139,9 @@ fn describe(
         batch: run.batch,
         lr: run.recipe.lr,
         seed: run.seed,
-        every: args.every,
+        every: args.train.every,
         parameters,
-        backend: args.backend.clone(),
+        backend: args.train.backend.clone(),
         train: train_stats,
         val: val_stats,
     };
@@ -213,13 +213,13 @@ impl EpochRun<'_> {
         save_epoch(
             trainer,
             self.cfg,
-            &RunFolder::new(&self.args.out),
+            &RunFolder::new(&self.args.train.out),
             *progress,
             row,
             report,
         )?;
         report.train_secs += epoch_start.elapsed().as_secs_f64();
-        report.save(&self.args.out)
+        report.save(&self.args.train.out)
     }
 }
 
@@ -232,14 +232,14 @@ fn summary(args: &TrainDetectorArgs, report: &Report) {
             table(&best.val)
         );
     }
-    crate::commands::run_report::print_files(&args.out);
+    crate::commands::run_report::print_files(&args.train.out);
 }
 
 /// Runs the command; exit code 0 when the run finished.
 pub fn main(args: &TrainDetectorArgs) -> Result<i32> {
     let channel: AttentionChannel = args.attention.parse().map_err(anyhow::Error::msg)?;
     let run = run_params(args)?;
-    let device = gazeflow_nn::backend::device(&args.backend)?;
+    let device = gazeflow_nn::backend::device(&args.train.backend)?;
     let Start {
         mut trainer,
         cfg,

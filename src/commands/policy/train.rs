@@ -158,17 +158,17 @@ fn print_summary(args: &TrainPolicyArgs, report: &Report) {
             best.epoch, best.val.mse, best.val.steering_mse, best.val.speed_mse
         );
     }
-    let k = args.epochs.min(10);
+    let k = args.train.epochs.min(10);
     if let Some((mean, sd)) = report.last_epochs_mse(k) {
         println!("held-out MSE over the last {k} epochs: {mean:.4} ± {sd:.4}");
     }
-    crate::commands::run_report::print_files(&args.out);
+    crate::commands::run_report::print_files(&args.train.out);
 }
 
 /// Runs the command; exit code 0 when the run finished.
 pub fn main(args: &TrainPolicyArgs) -> Result<i32> {
     let marks: MarkSource = args.marks.parse().map_err(anyhow::Error::msg)?;
-    if args.batch == 0 || args.epochs == 0 || args.every == 0 {
+    if args.train.batch == 0 || args.train.epochs == 0 || args.train.every == 0 {
         bail!("--batch, --epochs and --every must be at least 1");
     }
     if !(args.lr > 0.0 && args.lr < 1.0) {
@@ -177,27 +177,27 @@ pub fn main(args: &TrainPolicyArgs) -> Result<i32> {
     let spec = RunSpec {
         preset: args.preset.clone(),
         params: TrainParams {
-            epochs: args.epochs,
-            batch: args.batch,
+            epochs: args.train.epochs,
+            batch: args.train.batch,
             lr: args.lr,
             weight_decay: args.weight_decay,
-            seed: args.seed,
+            seed: args.train.seed,
             ..TrainParams::default()
         },
-        backend: args.backend.clone(),
-        out: args.out.clone(),
-        resume: args.resume,
+        backend: args.train.backend.clone(),
+        out: args.train.out.clone(),
+        resume: args.train.resume,
         output: None,
     };
     let cfg = config(&spec, marks)?;
-    let device = gazeflow_nn::backend::device(&args.backend)?;
+    let device = gazeflow_nn::backend::device(&args.train.backend)?;
     let src = Source {
-        recordings: &args.recordings,
-        val: &args.val,
-        every: args.every,
+        recordings: &args.train.recordings,
+        val: &args.train.val,
+        every: args.train.every,
         attention_model: &args.attention_model,
         budget: args.budget,
-        seed: args.seed,
+        seed: args.train.seed,
     };
     let sets = load_sets(&src, &cfg, &device)?;
     tracing::info!(
@@ -211,7 +211,7 @@ pub fn main(args: &TrainPolicyArgs) -> Result<i32> {
         cfg.marks.name(),
         cfg.input[0],
         cfg.input[1],
-        args.backend
+        args.train.backend
     );
     let setup = Setup {
         preset: args.preset.clone(),
@@ -223,13 +223,13 @@ pub fn main(args: &TrainPolicyArgs) -> Result<i32> {
         budget: args.budget,
         examples: sets.train.len(),
         available: sets.available,
-        epochs: args.epochs,
-        batch: args.batch,
+        epochs: args.train.epochs,
+        batch: args.train.batch,
         lr: args.lr,
-        seed: args.seed,
-        every: args.every,
+        seed: args.train.seed,
+        every: args.train.every,
         parameters: 0,
-        backend: args.backend.clone(),
+        backend: args.train.backend.clone(),
         train: sets.train_stats.clone(),
         val: sets.val_stats.clone(),
     };

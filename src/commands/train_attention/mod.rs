@@ -27,9 +27,9 @@ struct Start {
 
 /// Runs the command; exit code 0 when the run finished.
 pub fn attention(args: &TrainAttentionArgs) -> Result<i32> {
-    let device = backend::device(&args.backend).map_err(anyhow::Error::msg)?;
-    let files = RunFolder::new(&args.out);
-    let start = if args.resume {
+    let device = backend::device(&args.train.backend).map_err(anyhow::Error::msg)?;
+    let files = RunFolder::new(&args.train.out);
+    let start = if args.train.resume {
         resumed(args, &files, &device)?
     } else {
         fresh(args, &device)?
@@ -50,12 +50,12 @@ pub fn attention(args: &TrainAttentionArgs) -> Result<i32> {
         set.train.len(),
         val.len(),
         set.sources.iter().map(|s| s.frames).sum::<usize>(),
-        args.every,
+        args.train.every,
         args.preset,
         AttentionModel::new(&cfg, &device).trainable_params(),
         plan.padded.0,
         plan.padded.1,
-        args.backend
+        args.train.backend
     );
     let centre = baseline::centre_bias(&set.train, plan.scaled.0 * plan.scaled.1);
     if new_prior && cfg.prior.is_some() {
@@ -70,7 +70,7 @@ pub fn attention(args: &TrainAttentionArgs) -> Result<i32> {
     });
 
     let mut trainer = Trainer::new(model, &plan, &params, &device);
-    if args.resume {
+    if args.train.resume {
         trainer = trainer
             .resume(&files.optimizer(), progress)
             .map_err(|e| anyhow::anyhow!("--resume: {e}"))?;
@@ -91,28 +91,32 @@ pub fn attention(args: &TrainAttentionArgs) -> Result<i32> {
     let baselines = report.baselines.clone().unwrap_or_default();
     report.held_out_model = Some(model_scores);
     report.train_secs += started.elapsed().as_secs_f64();
-    report.save(&args.out)?;
+    report.save(&args.train.out)?;
     println!("{}", report::table(&model_scores, &baselines));
     println!(
         "checkpoint {} (best), {} (last); report {}, curves {}",
         files.best().display(),
         files.last().display(),
-        args.out.join("report.json").display(),
-        args.out.join("curves.png").display()
+        args.train.out.join("report.json").display(),
+        args.train.out.join("curves.png").display()
     );
     Ok(0)
 }
 
 /// `--resume`: the last checkpoint, its progress and the report so far.
 fn resumed(args: &TrainAttentionArgs, files: &RunFolder, device: &Device) -> Result<Start> {
-    let (model, cfg) = checkpoint::load(&files.last(), None, device)
-        .with_context(|| format!("--resume: no run to continue in {}", args.out.display()))?;
+    let (model, cfg) = checkpoint::load(&files.last(), None, device).with_context(|| {
+        format!(
+            "--resume: no run to continue in {}",
+            args.train.out.display()
+        )
+    })?;
     let progress = files.read_progress().context("--resume")?;
     Ok(Start {
         model,
         cfg,
         progress,
-        report: Report::load(&args.out).unwrap_or_default(),
+        report: Report::load(&args.train.out).unwrap_or_default(),
         new_prior: false,
     })
 }
@@ -173,15 +177,15 @@ fn fresh(args: &TrainAttentionArgs, device: &Device) -> Result<Start> {
 /// The recipe from the command line, checked.
 fn train_params(args: &TrainAttentionArgs) -> Result<TrainParams> {
     let params = TrainParams {
-        epochs: args.epochs,
-        batch: args.batch,
+        epochs: args.train.epochs,
+        batch: args.train.batch,
         lr: args.lr,
         weight_decay: args.weight_decay,
         warmup_steps: args.warmup_steps,
-        seed: args.seed,
+        seed: args.train.seed,
         ..TrainParams::default()
     };
-    if params.batch == 0 || params.epochs == 0 || args.every == 0 {
+    if params.batch == 0 || params.epochs == 0 || args.train.every == 0 {
         bail!("--batch, --epochs and --every must be at least 1");
     }
     if !(0.0..1.0).contains(&args.val_split) {
@@ -202,10 +206,10 @@ fn read_data(
             .unwrap_or_else(|_| ProgressStyle::default_spinner()),
     );
     let split = data::Split {
-        train: &args.recordings,
-        val: &args.val,
+        train: &args.train.recordings,
+        val: &args.train.val,
         val_fraction: args.val_split,
-        every: args.every,
+        every: args.train.every,
     };
     let set = data::load(&split, &plan_for, &mut || reading.inc(1))?;
     reading.finish_and_clear();
@@ -216,7 +220,7 @@ fn read_data(
             set.val.len()
         );
     }
-    let Some(plan) = frame_plan(&args.recordings, cfg) else {
+    let Some(plan) = frame_plan(&args.train.recordings, cfg) else {
         bail!("no frames in the recordings");
     };
     Ok((set, plan))

@@ -58,7 +58,7 @@ impl Report {
 
     /// Records the run's inputs.
     pub fn set_up(&mut self, args: &TrainAttentionArgs, sources: &[Source], cfg: &ModelConfig) {
-        if self.command.is_empty() || !args.resume {
+        if self.command.is_empty() || !args.train.resume {
             self.command = std::env::args().collect::<Vec<_>>().join(" ");
         }
         let _ = args;

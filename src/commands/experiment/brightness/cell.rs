@@ -3,7 +3,7 @@
 
 use super::scale::{Regime, Variant, BRIGHTNESS};
 use super::Plan;
-use crate::cli::TrainDetectorArgs;
+use crate::cli::{TrainArgs, TrainDetectorArgs};
 use crate::commands::detector::eval::{evaluate, Evaluation, Scored};
 use crate::commands::detector::report::Report;
 use anyhow::Result;
@@ -69,23 +69,25 @@ pub fn train_args(
     });
     let drives = plan.drives(regime);
     TrainDetectorArgs {
-        recordings: drives.train.clone(),
-        val: drives.val.clone(),
-        every: plan.scale.every,
+        train: TrainArgs {
+            recordings: drives.train.clone(),
+            val: drives.val.clone(),
+            every: plan.scale.every,
+            epochs,
+            batch: plan.scale.batch,
+            seed,
+            backend: plan.args.backend.clone(),
+            resume: gazeflow_learn::run::RunFolder::new(&run).can_resume(),
+            out: run,
+        },
         preset: plan.scale.preset.into(),
         attention: variant.attention.into(),
         attention_model: plan.args.attention_model.clone(),
         no_mosaic: !variant.mosaic,
         hsv_value: regime.hsv_value(),
-        epochs,
-        batch: plan.scale.batch,
         lr: 1e-2,
         weight_decay: 5e-4,
         warmup_epochs: plan.scale.warmup_epochs,
-        seed,
-        backend: plan.args.backend.clone(),
-        resume: gazeflow_learn::run::RunFolder::new(&run).can_resume(),
-        out: run,
     }
 }
 
@@ -100,10 +102,11 @@ pub fn run(
     let started = std::time::Instant::now();
     let t = train_args(plan, regime, variant, seed, epochs);
     crate::commands::detector::train::main(&t)?;
-    let val_map50_95 = Report::load(&t.out).and_then(|r| r.epochs.last().map(|e| e.val.map50_95));
+    let val_map50_95 =
+        Report::load(&t.train.out).and_then(|r| r.epochs.last().map(|e| e.val.map50_95));
     // The last epoch's averaged weights: choosing an epoch on the test drives would tune the
     // model to the very frames it is scored on.
-    let model = gazeflow_learn::run::RunFolder::new(&t.out).last();
+    let model = gazeflow_learn::run::RunFolder::new(&t.train.out).last();
     let predicted = variant.attention == "predicted";
     let score = |map_of_unperturbed: bool| -> Result<Vec<Scored>> {
         let e = Evaluation {

@@ -79,11 +79,11 @@ pub fn epochs(plan: &Plan, regime: Regime) -> Result<(usize, Option<Curve>)> {
         YOLOV7_NO_MOSAIC.name
     );
     let mut t = super::cell::train_args(plan, regime, &YOLOV7_NO_MOSAIC, seed, max);
-    t.out = plan.out.join("runs").join(format!("curve-{}", regime.id()));
-    t.resume = gazeflow_learn::run::RunFolder::new(&t.out).can_resume();
+    t.train.out = plan.out.join("runs").join(format!("curve-{}", regime.id()));
+    t.train.resume = gazeflow_learn::run::RunFolder::new(&t.train.out).can_resume();
     crate::commands::detector::train::main(&t)?;
-    let report =
-        Report::load(&t.out).with_context(|| format!("no report in {}", t.out.display()))?;
+    let report = Report::load(&t.train.out)
+        .with_context(|| format!("no report in {}", t.train.out.display()))?;
     let map50_95: Vec<f64> = report.epochs.iter().map(|e| e.val.map50_95).collect();
     let chosen = choose(&map50_95).context("the curve run has no epochs")?;
     let curve = Curve {
