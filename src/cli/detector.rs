@@ -1,6 +1,7 @@
 //! Options of `gazeflow train detector` and `gazeflow eval detector`.
 
 use super::train::TrainArgs;
+use gazeflow_learn::attention_maps::AttentionChannel;
 use std::path::PathBuf;
 
 /// Options of `gazeflow train detector`.
@@ -24,7 +25,7 @@ pub struct TrainDetectorArgs {
     /// paper's Att-YOLOv7), recorded (the heatmap aggregator's map from the recorded gaze) or
     /// none (the 3-channel YOLOv7 baseline).
     #[arg(long, default_value = "predicted")]
-    pub attention: String,
+    pub attention: AttentionChannel,
     /// The attention model for `--attention predicted` (its maps are cached beside each
     /// recording, keyed by the model file's hash).
     #[arg(long, default_value = "models/attention-small.bpk")]

@@ -5,6 +5,7 @@ mod detector;
 mod import;
 #[cfg(feature = "learn")]
 mod policy;
+#[cfg(feature = "learn")]
 mod train;
 use clap::{Args, Parser, Subcommand, ValueEnum};
 #[cfg(feature = "learn")]
@@ -13,6 +14,7 @@ pub use import::{ImportCommand, ImportRunArgs};
 #[cfg(feature = "learn")]
 pub use policy::{EvalPolicyArgs, ExperimentBudgetArgs, TrainPolicyArgs};
 use std::path::PathBuf;
+#[cfg(feature = "learn")]
 pub use train::TrainArgs;
 
 /// gazeflow: a dataflow runtime for robot perception and learning.
@@ -392,6 +394,7 @@ pub enum EvalCommand {
     Policy(EvalPolicyArgs),
 }
 
+#[cfg(feature = "learn")]
 /// Options of `gazeflow train attention`.
 #[derive(Debug, clap::Args)]
 #[command(

@@ -1,6 +1,7 @@
 //! Options of `gazeflow train policy`.
 
 use super::train::TrainArgs;
+use gazeflow_policy::MarkSource;
 use std::path::PathBuf;
 
 /// Options of `gazeflow train policy`.
@@ -24,7 +25,7 @@ pub struct TrainPolicyArgs {
     /// Attention marks drawn into the frame: recorded (the frame's gaze points: the paper's
     /// Agent+Att), predicted (peaks of the attention model's map) or none (Agent−Att).
     #[arg(long, default_value = "recorded")]
-    pub marks: String,
+    pub marks: MarkSource,
     /// The attention model for `--marks predicted` (its maps are cached beside each recording).
     #[arg(long, default_value = "models/attention-small.bpk")]
     pub attention_model: PathBuf,

@@ -237,7 +237,7 @@ fn summary(args: &TrainDetectorArgs, report: &Report) {
 
 /// Runs the command; exit code 0 when the run finished.
 pub fn main(args: &TrainDetectorArgs) -> Result<i32> {
-    let channel: AttentionChannel = args.attention.parse().map_err(anyhow::Error::msg)?;
+    let channel = args.attention;
     let run = run_params(args)?;
     let device = gazeflow_nn::backend::device(&args.train.backend)?;
     let Start {

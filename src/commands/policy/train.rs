@@ -167,7 +167,7 @@ fn print_summary(args: &TrainPolicyArgs, report: &Report) {
 
 /// Runs the command; exit code 0 when the run finished.
 pub fn main(args: &TrainPolicyArgs) -> Result<i32> {
-    let marks: MarkSource = args.marks.parse().map_err(anyhow::Error::msg)?;
+    let marks = args.marks;
     if args.train.batch == 0 || args.train.epochs == 0 || args.train.every == 0 {
         bail!("--batch, --epochs and --every must be at least 1");
     }

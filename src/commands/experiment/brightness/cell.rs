@@ -7,6 +7,7 @@ use crate::cli::{TrainArgs, TrainDetectorArgs};
 use crate::commands::detector::eval::{evaluate, Evaluation, Scored};
 use crate::commands::detector::report::Report;
 use anyhow::Result;
+use gazeflow_learn::attention_maps::AttentionChannel;
 use serde::{Deserialize, Serialize};
 
 /// One trained and evaluated model.
@@ -55,7 +56,7 @@ pub fn train_args(
     seed: u64,
     epochs: usize,
 ) -> TrainDetectorArgs {
-    let predicted = variant.attention == "predicted";
+    let predicted = variant.attention == AttentionChannel::Predicted;
     let name = format!("{}-seed{seed}", variant.id);
     let name = match regime {
         Regime::Paper => name,
@@ -81,7 +82,7 @@ pub fn train_args(
             out: run,
         },
         preset: plan.scale.preset.into(),
-        attention: variant.attention.into(),
+        attention: variant.attention,
         attention_model: plan.args.attention_model.clone(),
         no_mosaic: !variant.mosaic,
         hsv_value: regime.hsv_value(),
@@ -107,14 +108,14 @@ pub fn run(
     // The last epoch's averaged weights: choosing an epoch on the test drives would tune the
     // model to the very frames it is scored on.
     let model = gazeflow_learn::run::RunFolder::new(&t.train.out).last();
-    let predicted = variant.attention == "predicted";
+    let predicted = variant.attention == AttentionChannel::Predicted;
     let score = |map_of_unperturbed: bool| -> Result<Vec<Scored>> {
         let e = Evaluation {
             model: &model,
             data: &plan.drives(regime).test,
             brightness: &BRIGHTNESS,
             // The arm's own channel: a 4-channel checkpoint alone would be read as predicted.
-            attention: Some(variant.attention),
+            attention: Some(variant.attention.name()),
             attention_model: &plan.args.attention_model,
             every: plan.scale.test_every,
             backend: &plan.args.backend,

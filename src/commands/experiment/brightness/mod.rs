@@ -18,6 +18,7 @@ use super::{load_json, record_drives, write_json};
 use crate::cli::ExperimentBrightnessArgs;
 use anyhow::{Context, Result};
 use cell::Cell;
+use gazeflow_learn::attention_maps::AttentionChannel;
 use scale::{Regime, Scale};
 use std::path::{Path, PathBuf};
 
@@ -88,7 +89,7 @@ pub fn main(args: &ExperimentBrightnessArgs) -> Result<i32> {
     // Every stale cell first, so that no table mixes two attention models.
     for (regime, variant, seed) in &cells {
         let file = cell_file(*regime, variant, *seed);
-        if !file.exists() || variant.attention != "predicted" {
+        if !file.exists() || variant.attention != AttentionChannel::Predicted {
             continue;
         }
         let cell = read_cell(&file)?;
@@ -132,7 +133,7 @@ pub fn main(args: &ExperimentBrightnessArgs) -> Result<i32> {
             i + 1,
             cells.len(),
             variant.name,
-            variant.attention,
+            variant.attention.name(),
             if variant.mosaic { "on" } else { "off" },
             regime.id()
         );

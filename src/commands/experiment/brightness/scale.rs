@@ -1,6 +1,7 @@
 //! The experiment's sizes, its arms and its training regimes.
 
 use anyhow::{bail, Result};
+use gazeflow_learn::attention_maps::AttentionChannel;
 
 /// The paper's brightness factors (75% to 185%).
 pub const BRIGHTNESS: [f32; 6] = [0.75, 0.85, 1.0, 1.25, 1.5, 1.85];
@@ -12,8 +13,8 @@ pub struct Variant {
     pub id: &'static str,
     /// Name in the tables and figures.
     pub name: &'static str,
-    /// Attention channel: none, predicted or recorded.
-    pub attention: &'static str,
+    /// Its 4th input channel (none for the 3-channel arms).
+    pub attention: AttentionChannel,
     /// Mosaic on.
     pub mosaic: bool,
     /// The 3-channel arm this one is compared to (same Mosaic setting), for a 4-channel arm.
@@ -24,7 +25,7 @@ pub struct Variant {
 pub const YOLOV7: Variant = Variant {
     id: "yolov7",
     name: "YOLOv7",
-    attention: "none",
+    attention: AttentionChannel::None,
     mosaic: true,
     baseline: None,
 };
@@ -32,7 +33,7 @@ pub const YOLOV7: Variant = Variant {
 pub const YOLOV7_NO_MOSAIC: Variant = Variant {
     id: "yolov7-no-mosaic",
     name: "YOLOv7 w/o Mosaic",
-    attention: "none",
+    attention: AttentionChannel::None,
     mosaic: false,
     baseline: None,
 };
@@ -40,7 +41,7 @@ pub const YOLOV7_NO_MOSAIC: Variant = Variant {
 pub const ATT: Variant = Variant {
     id: "att-yolov7",
     name: "Att-YOLOv7",
-    attention: "predicted",
+    attention: AttentionChannel::Predicted,
     mosaic: true,
     baseline: Some("yolov7"),
 };
@@ -48,7 +49,7 @@ pub const ATT: Variant = Variant {
 pub const ATT_NO_MOSAIC: Variant = Variant {
     id: "att-yolov7-no-mosaic",
     name: "Att-YOLOv7 w/o Mosaic",
-    attention: "predicted",
+    attention: AttentionChannel::Predicted,
     mosaic: false,
     baseline: Some("yolov7-no-mosaic"),
 };
@@ -57,7 +58,7 @@ pub const ATT_NO_MOSAIC: Variant = Variant {
 pub const ORACLE_NO_MOSAIC: Variant = Variant {
     id: "oracle-yolov7-no-mosaic",
     name: "Oracle-Att w/o Mosaic",
-    attention: "recorded",
+    attention: AttentionChannel::Recorded,
     mosaic: false,
     baseline: Some("yolov7-no-mosaic"),
 };
@@ -288,7 +289,10 @@ mod tests {
         for v in &s.variants {
             if let Some(b) = v.baseline {
                 let b = s.variant(b).expect("baseline");
-                assert!(b.attention == "none" && b.mosaic == v.mosaic, "{v:?}");
+                assert!(
+                    b.attention == AttentionChannel::None && b.mosaic == v.mosaic,
+                    "{v:?}"
+                );
             }
         }
         assert!(s
