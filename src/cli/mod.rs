@@ -264,8 +264,10 @@ pub enum Command {
         #[command(subcommand)]
         which: ExportCommand,
     },
-    /// Measure: `transport` (node-to-node latency), `heatmap` (attention maps), `sim` (simulator
-    /// FPS), `logger` (recording MB/s and drops), `projector` (gaze projection accuracy, FPS).
+    /// Measure: `transport` (node-to-node latency), `remote` (across machines), `graph` (glass
+    /// to command), `foxglove` (the live view), `logger` (recording MB/s and drops), `sim`
+    /// (simulator FPS), `heatmap` (attention maps), `projector` (gaze projection accuracy,
+    /// FPS), and with the `learn` feature `attention`, `detector` and `policy` (model speed).
     Bench {
         /// Which benchmark.
         #[command(subcommand)]
