@@ -15,7 +15,7 @@ pub use import::{ImportCommand, ImportRunArgs};
 pub use policy::{EvalPolicyArgs, ExperimentBudgetArgs, TrainPolicyArgs};
 use std::path::PathBuf;
 #[cfg(feature = "learn")]
-pub use train::TrainArgs;
+pub use train::{more_epochs, TrainArgs};
 
 /// gazeflow: a dataflow runtime for robot perception and learning.
 ///

@@ -35,6 +35,16 @@ pub struct TrainArgs {
     /// Continue the run in `--out` from its last epoch (same data and options).
     #[arg(long)]
     pub resume: bool,
+    /// Stop after this many epochs of this invocation; the schedule still spans `--epochs`,
+    /// and `--resume` goes on where it stopped (a long run in pieces, exactly as in one).
+    #[arg(long)]
+    pub stop_after: Option<usize>,
+}
+
+/// Whether a run that started this invocation at `first` and has now done `done` epochs
+/// (of `total`) trains another.
+pub fn more_epochs(first: usize, done: usize, total: usize, stop_after: Option<usize>) -> bool {
+    done < total && stop_after.is_none_or(|n| done - first.min(done) < n)
 }
 
 #[cfg(all(test, feature = "learn"))]
@@ -75,6 +85,8 @@ mod tests {
         let t = &a.train;
         assert_eq!((t.every, t.epochs, t.batch), (3, 60, 16));
         assert_eq!((t.out.to_str(), t.val.len()), (Some("runs/attention"), 1));
+        assert!(super::more_epochs(0, 0, 2, Some(1)) && !super::more_epochs(0, 1, 2, Some(1)));
+        assert!(super::more_epochs(1, 1, 2, Some(1)) && !super::more_epochs(1, 2, 2, None));
         // The recordings stay required.
         assert!(Cli::try_parse_from(["gazeflow", "train", "policy"]).is_err());
     }

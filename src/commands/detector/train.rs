@@ -264,7 +264,13 @@ pub fn main(args: &TrainDetectorArgs) -> Result<i32> {
         ),
     };
     let mut plain = std::time::Instant::now();
-    while progress.epochs_done < run.epochs {
+    let first = progress.epochs_done;
+    while crate::cli::more_epochs(
+        first,
+        progress.epochs_done,
+        run.epochs,
+        args.train.stop_after,
+    ) {
         epochs.epoch(&mut trainer, &mut progress, &mut report, &mut plain)?;
     }
     epochs.bar.finish_and_clear();

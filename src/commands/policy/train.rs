@@ -29,6 +29,8 @@ pub struct RunSpec {
     pub out: PathBuf,
     /// Continue the run in `out`.
     pub resume: bool,
+    /// Stop after this many epochs of this invocation (`--stop-after`).
+    pub stop_after: Option<usize>,
     /// The output scaling of a new run; `None`: from its training examples' speeds. Runs that
     /// are compared with each other (the budget experiment) share one, so their held-out MSE
     /// is in the same units.
@@ -90,7 +92,13 @@ pub fn run(spec: &RunSpec, cfg: PolicyConfig, sets: &Sets, mut setup: Setup) -> 
     let total = trainer.total_steps(sets.train.len());
     let b = crate::commands::run_report::epoch_bar(total as u64, trainer.progress().step as u64);
     let mut plain = std::time::Instant::now();
-    while trainer.progress().epochs_done < p.epochs {
+    let first = trainer.progress().epochs_done;
+    while crate::cli::more_epochs(
+        first,
+        trainer.progress().epochs_done,
+        p.epochs,
+        spec.stop_after,
+    ) {
         let started = std::time::Instant::now();
         b.set_prefix(format!(
             "{}/{}",
@@ -187,6 +195,7 @@ pub fn main(args: &TrainPolicyArgs) -> Result<i32> {
         backend: args.train.backend.clone(),
         out: args.train.out.clone(),
         resume: args.train.resume,
+        stop_after: args.train.stop_after,
         output: None,
     };
     let cfg = config(&spec, marks)?;

@@ -81,7 +81,8 @@ pub fn attention(args: &TrainAttentionArgs) -> Result<i32> {
         );
     }
     let started = std::time::Instant::now();
-    train_epochs(&mut trainer, &set.train, &val, &params, |trainer, epoch| {
+    let budget = (&params, args.train.stop_after);
+    train_epochs(&mut trainer, &set.train, &val, budget, |trainer, epoch| {
         save_epoch(trainer, &cfg, &files, epoch, &mut report)
     })?;
 
@@ -139,6 +140,8 @@ fn fresh(args: &TrainAttentionArgs, device: &Device) -> Result<Start> {
         cfg.prior = None;
     }
     let mut new_prior = false;
+    // The same seed gives the same initial weights (and a new prior the same values).
+    device.seed(args.train.seed);
     let model = match &args.init {
         Some(p) => {
             let mut model = checkpoint::load(p, Some(&cfg), device)
@@ -232,7 +235,7 @@ fn train_epochs(
     trainer: &mut Trainer,
     train: &[Example],
     val: &[Example],
-    params: &TrainParams,
+    (params, stop_after): (&TrainParams, Option<usize>),
     mut after: impl FnMut(&Trainer, &EpochReport) -> Result<()>,
 ) -> Result<()> {
     let total = trainer.total_steps(train.len()) as u64;
@@ -240,7 +243,13 @@ fn train_epochs(
     let started = std::time::Instant::now();
     let mut plain = started;
     let first_step = trainer.progress().step;
-    while trainer.progress().epochs_done < params.epochs {
+    let first = trainer.progress().epochs_done;
+    while crate::cli::more_epochs(
+        first,
+        trainer.progress().epochs_done,
+        params.epochs,
+        stop_after,
+    ) {
         bar.set_prefix(format!(
             "{}/{}",
             trainer.progress().epochs_done + 1,

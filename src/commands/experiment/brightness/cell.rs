@@ -79,6 +79,7 @@ pub fn train_args(
             seed,
             backend: plan.args.backend.clone(),
             resume: gazeflow_learn::run::RunFolder::new(&run).can_resume(),
+            stop_after: None,
             out: run,
         },
         preset: plan.scale.preset.into(),

@@ -119,6 +119,7 @@ fn run_cell(
         },
         backend: backend.into(),
         resume: gazeflow_learn::run::RunFolder::new(&run_dir).can_resume(),
+        stop_after: None,
         out: run_dir.clone(),
         output: Some(data.output),
     };
