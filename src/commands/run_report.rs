@@ -2,8 +2,9 @@
 //! curves of its epochs as `curves.png`, written the same way for every model.
 
 use anyhow::{Context, Result};
+use gazeflow_learn::report::EpochRow;
 use gazeflow_learn::run::RunFolder;
-use gazeflow_plot::Chart;
+use gazeflow_plot::{Chart, Series};
 use std::path::Path;
 
 /// Writes `report` as `DIR/report.json` and `charts` (in `columns`) as `DIR/curves.png`.
@@ -32,6 +33,24 @@ pub trait Curves: serde::Serialize + Sized {
     /// Writes `DIR/report.json` and `DIR/curves.png`.
     fn save(&self, dir: &Path) -> Result<()> {
         save(dir, self, &self.charts(), Self::COLUMNS)
+    }
+}
+
+/// A panel of `curves.png`: `series` against the epoch.
+pub fn epoch_chart(title: &str, y: &str, series: Vec<Series>) -> Chart {
+    Chart {
+        title: title.into(),
+        x_label: "epoch".into(),
+        y_label: y.into(),
+        series,
+    }
+}
+
+/// One curve of a report: `f` of each row against the row's epoch.
+pub fn epoch_series<R: EpochRow>(rows: &[R], name: &str, f: impl Fn(&R) -> f64) -> Series {
+    Series {
+        name: name.into(),
+        points: rows.iter().map(|e| (e.epoch() as f64, f(e))).collect(),
     }
 }
 

@@ -1,11 +1,11 @@
 //! A detector run's `report.json` and `curves.png`: how it was set up, every epoch's loss,
 //! learning rate and held-out mAP, and the best epoch.
 
-use crate::commands::run_report::Curves;
+use crate::commands::run_report::{epoch_chart, epoch_series, Curves};
 use gazeflow_detect::map::MeanAp;
 use gazeflow_learn::detection::RecordingStats;
 use gazeflow_learn::detector_run::EpochLoss;
-use gazeflow_plot::{Chart, Series};
+use gazeflow_plot::Chart;
 use serde::{Deserialize, Serialize};
 
 /// How the run was set up.
@@ -72,16 +72,8 @@ impl gazeflow_learn::report::EpochRow for EpochRow {
 
 impl Curves for Report {
     fn charts(&self) -> Vec<Chart> {
-        let series = |name: &str, f: &dyn Fn(&EpochRow) -> f64| Series {
-            name: name.into(),
-            points: self.epochs.iter().map(|e| (e.epoch as f64, f(e))).collect(),
-        };
-        let chart = |title: &str, y: &str, s: Vec<Series>| Chart {
-            title: title.into(),
-            x_label: "epoch".into(),
-            y_label: y.into(),
-            series: s,
-        };
+        let series = |name: &str, f: &dyn Fn(&EpochRow) -> f64| epoch_series(&self.epochs, name, f);
+        let chart = epoch_chart;
         vec![
             chart(
                 "Training loss (per step)",

@@ -2,9 +2,9 @@
 //! held-out error per output and learning rate, the best epoch, and the mean held-out error of
 //! the last epochs (the paper's measure).
 
-use crate::commands::run_report::Curves;
+use crate::commands::run_report::{epoch_chart, epoch_series, Curves};
 use gazeflow_learn::policy_data::PolicyRecordingStats;
-use gazeflow_plot::{Chart, Series};
+use gazeflow_plot::Chart;
 use gazeflow_policy::train::Validation;
 use serde::{Deserialize, Serialize};
 
@@ -95,16 +95,8 @@ impl LastEpochs for Report {
 
 impl Curves for Report {
     fn charts(&self) -> Vec<Chart> {
-        let series = |name: &str, f: &dyn Fn(&EpochRow) -> f64| Series {
-            name: name.into(),
-            points: self.epochs.iter().map(|e| (e.epoch as f64, f(e))).collect(),
-        };
-        let chart = |title: &str, y: &str, s: Vec<Series>| Chart {
-            title: title.into(),
-            x_label: "epoch".into(),
-            y_label: y.into(),
-            series: s,
-        };
+        let series = |name: &str, f: &dyn Fn(&EpochRow) -> f64| epoch_series(&self.epochs, name, f);
+        let chart = epoch_chart;
         vec![
             chart(
                 "MSE (training units)",

@@ -3,7 +3,7 @@
 
 use super::data::Source;
 use crate::cli::TrainAttentionArgs;
-use crate::commands::run_report::Curves;
+use crate::commands::run_report::{epoch_chart, epoch_series, Curves};
 use gazeflow_attention::train::{EpochReport, Validation};
 use gazeflow_attention::ModelConfig;
 use gazeflow_learn::report::EpochLog;
@@ -71,10 +71,8 @@ impl Curves for Report {
     const COLUMNS: usize = 2;
 
     fn charts(&self) -> Vec<Chart> {
-        let series = |name: &str, f: &dyn Fn(&EpochReport) -> f64| Series {
-            name: name.into(),
-            points: self.epochs.iter().map(|e| (e.epoch as f64, f(e))).collect(),
-        };
+        let series =
+            |name: &str, f: &dyn Fn(&EpochReport) -> f64| epoch_series(&self.epochs, name, f);
         let flat = |name: &str, v: Option<f64>| Series {
             name: name.into(),
             points: match (v, self.epochs.first(), self.epochs.last()) {
@@ -83,12 +81,7 @@ impl Curves for Report {
             },
         };
         let b = self.baselines.as_ref();
-        let chart = |title: &str, y: &str, s: Vec<Series>| Chart {
-            title: title.into(),
-            x_label: "epoch".into(),
-            y_label: y.into(),
-            series: s,
-        };
+        let chart = epoch_chart;
         vec![
             chart(
                 "Smooth L1 loss",
