@@ -259,6 +259,9 @@ impl Trainer {
             .optim
             .load(optimizer)
             .map_err(|e| OptimizerFileError::new(optimizer, e))?;
+        // The average blends parameters by id, and the two files were loaded apart: its values
+        // go into a copy of the raw model, so both share the raw model's ids.
+        let ema = self.model.clone().load_record(ema.into_record());
         self.ema = Ema {
             model: ema.valid(),
             updates,

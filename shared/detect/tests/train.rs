@@ -75,3 +75,46 @@ fn the_schedule_warms_up_then_follows_the_cosine() {
     assert!((lr(999) - cos(9.0)).abs() < 1e-12);
     assert!(lr(999) < lr(300));
 }
+
+/// A resumed run's averaged weights keep following the raw ones: the EMA matches each raw
+/// parameter by its id, and the two files are loaded apart, so the averaged model must take the
+/// raw model's ids (it once kept its own, and every resumed run's EMA froze).
+#[test]
+fn a_resumed_run_averages_exactly_as_one_that_went_on() {
+    let d = Device::flex();
+    d.seed(11);
+    let cfg = DetectorConfig::small(3, 2);
+    let x = Tensor::random([2, 3, 192, 320], Distribution::Uniform(0.0, 1.0), &d);
+    let targets = [Target {
+        image: 0,
+        class: 1,
+        bbox: BBox::from_centre(120.0, 90.0, 40.0, 30.0),
+    }];
+    let mut a = Trainer::new(Detector::new(&cfg, &d), &cfg, &TrainParams::default(), &d);
+    for _ in 0..3 {
+        a.step(x.clone(), &targets, 0.03);
+    }
+    let dir = std::env::temp_dir().join(format!("gazeflow-ema-resume-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("dir");
+    gazeflow_detect::checkpoint::save(&a.model(), &cfg, &dir.join("raw.bpk")).expect("raw");
+    gazeflow_detect::checkpoint::save(a.ema(), &cfg, &dir.join("last.bpk")).expect("ema");
+    a.save_optimizer(&dir.join("optimizer.bpk"))
+        .expect("optimizer");
+    let (raw, _) = gazeflow_detect::checkpoint::load(&dir.join("raw.bpk"), &d).expect("raw");
+    let (ema, _) = gazeflow_detect::checkpoint::load(&dir.join("last.bpk"), &d).expect("ema");
+    let mut b = Trainer::new(raw, &cfg, &TrainParams::default(), &d)
+        .resume(ema, 3, &dir.join("optimizer.bpk"))
+        .expect("resume");
+    for _ in 0..3 {
+        a.step(x.clone(), &targets, 0.03);
+        b.step(x.clone(), &targets, 0.03);
+    }
+    let out = |t: &Trainer| t.ema().forward(x.clone())[0].clone();
+    let diff: f32 = (out(&a) - out(&b)).abs().max().into_scalar();
+    let scale: f32 = out(&a).abs().max().into_scalar();
+    assert!(
+        diff <= 1e-4 * scale.max(1.0),
+        "EMA after resume differs by {diff} (scale {scale})"
+    );
+    std::fs::remove_dir_all(&dir).expect("clean");
+}
