@@ -10,7 +10,7 @@ use gazeflow_detect::decode::DecodeOptions;
 use gazeflow_detect::infer::{fit, frame_sample, FrameDetector};
 use gazeflow_detect::train::Trainer;
 use gazeflow_detect::{Detector, DetectorConfig};
-use gazeflow_learn::detector_run::{train_epoch, Progress, RunParams};
+use gazeflow_learn::detector_run::{train_epoch, RunParams};
 use gazeflow_nn::burn::module::Module;
 use gazeflow_nn::burn::tensor::{Distribution, Tensor};
 use std::time::Instant;
@@ -107,21 +107,12 @@ pub fn main(json: bool, backend: &str, frames: usize, steps: usize, batch: usize
         let mut trainer = Trainer::new(Detector::new(&cfg, &device), &cfg, &run.recipe, &device);
         let mut ms = Vec::with_capacity(steps);
         let mut last = Instant::now();
-        let mut progress = Progress::default();
-        train_epoch(
-            &mut trainer,
-            &pool,
-            &cfg,
-            &run,
-            &device,
-            &mut progress,
-            |step, _, _| {
-                if step > 1 {
-                    ms.push(last.elapsed().as_secs_f64() * 1e3);
-                }
-                last = Instant::now();
-            },
-        );
+        train_epoch(&mut trainer, &pool, &cfg, &run, &device, |step, _, _| {
+            if step > 1 {
+                ms.push(last.elapsed().as_secs_f64() * 1e3);
+            }
+            last = Instant::now();
+        });
         cases.push(case("train_step", "small", &cfg, backend, batch, ms));
     }
     let title = format!("detector on {backend}: inference per {WIDTH}x{HEIGHT} frame (pack, letterbox, forward, decode, NMS), training step = Mosaic + forward + backward + SGD + EMA");

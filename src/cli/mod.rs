@@ -21,7 +21,7 @@ pub use import::{ImportCommand, ImportRunArgs};
 pub use policy::{EvalPolicyArgs, ExperimentBudgetArgs, TrainPolicyArgs};
 use std::path::PathBuf;
 #[cfg(feature = "learn")]
-pub use train::{more_epochs, TrainArgs};
+pub use train::TrainArgs;
 
 /// gazeflow: a dataflow runtime for robot perception and learning.
 ///

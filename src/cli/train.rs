@@ -41,12 +41,6 @@ pub struct TrainArgs {
     pub stop_after: Option<usize>,
 }
 
-/// Whether a run that started this invocation at `first` and has now done `done` epochs
-/// (of `total`) trains another.
-pub fn more_epochs(first: usize, done: usize, total: usize, stop_after: Option<usize>) -> bool {
-    done < total && stop_after.is_none_or(|n| done - first.min(done) < n)
-}
-
 #[cfg(all(test, feature = "learn"))]
 mod tests {
     use crate::cli::{Cli, Command, TrainCommand};
@@ -85,8 +79,6 @@ mod tests {
         let t = &a.train;
         assert_eq!((t.every, t.epochs, t.batch), (3, 60, 16));
         assert_eq!((t.out.to_str(), t.val.len()), (Some("runs/attention"), 1));
-        assert!(super::more_epochs(0, 0, 2, Some(1)) && !super::more_epochs(0, 1, 2, Some(1)));
-        assert!(super::more_epochs(1, 1, 2, Some(1)) && !super::more_epochs(1, 2, 2, None));
         // The recordings stay required.
         assert!(Cli::try_parse_from(["gazeflow", "train", "policy"]).is_err());
     }

@@ -7,11 +7,11 @@ use crate::config::Plan;
 pub use crate::examples::{batch, Example, TrainParams};
 use crate::model::AttentionModel;
 pub use crate::validation::{validate, ScoreSum, Validation};
-use burn::module::Module;
 use burn::nn::loss::{Reduction, SmoothL1LossConfig};
-use burn::optim::{AdamWConfig, GradientsParams};
+use burn::optim::AdamWConfig;
 use burn::tensor::Device;
-use gazeflow_nn::augment::{below, seeded};
+use gazeflow_nn::augment::seeded;
+use gazeflow_nn::optimise::{shuffled, Optimised};
 use std::path::Path;
 
 /// The learning rate at `step` of `total`: linear warm-up, then cosine down to 1% of the peak.
@@ -36,39 +36,28 @@ pub struct EpochReport {
 
 pub use gazeflow_nn::schedule::Progress;
 
-type Optim = burn::optim::ModuleOptimizer;
-
 pub use gazeflow_nn::checkpoint::OptimizerFileError;
 
-/// A training run in progress: the model on the autodiff device, AdamW's moments and the
-/// schedule position, so it can stop after any epoch and resume bit for bit (every epoch draws
-/// its order and augmentation from a generator seeded by the run's seed and the epoch).
+/// A training run in progress: the model being optimised (AdamW) and its recipe, so it can stop
+/// after any epoch and resume bit for bit (every epoch draws its order and augmentation from a
+/// generator seeded by the run's seed and the epoch).
 pub struct Trainer {
-    model: AttentionModel,
-    optim: Optim,
+    run: Optimised<AttentionModel>,
     params: TrainParams,
     plan: Plan,
-    progress: Progress,
-    device: Device,
-    ad: Device,
 }
 
 impl Trainer {
     /// Starts training `model` from its current weights.
     pub fn new(model: AttentionModel, plan: &Plan, params: &TrainParams, device: &Device) -> Self {
-        let ad = device.clone().autodiff();
         let optim = AdamWConfig::new()
             .with_weight_decay(params.weight_decay)
             .with_epsilon(1e-8)
             .init();
         Self {
-            model: model.fork(&ad).train(),
-            optim,
+            run: Optimised::new(model, optim, device),
             params: params.clone(),
             plan: *plan,
-            progress: Progress::default(),
-            device: device.clone(),
-            ad,
         }
     }
 
@@ -78,20 +67,13 @@ impl Trainer {
         optimizer: &Path,
         progress: Progress,
     ) -> Result<Self, OptimizerFileError> {
-        self.optim = self
-            .optim
-            .load(optimizer)
-            .map_err(|source| OptimizerFileError {
-                path: optimizer.display().to_string(),
-                source,
-            })?;
-        self.progress = progress;
+        self.run = self.run.resume(optimizer, progress)?;
         Ok(self)
     }
 
     /// Where the run stands.
     pub fn progress(&self) -> Progress {
-        self.progress
+        self.run.progress()
     }
 
     /// Total steps of the whole run over `n` examples.
@@ -101,15 +83,12 @@ impl Trainer {
 
     /// The model as it is now, in inference mode on the plain device.
     pub fn model(&self) -> AttentionModel {
-        self.model.valid()
+        self.run.model()
     }
 
     /// Writes AdamW's state (moments and step counts) for [`Trainer::resume`].
     pub fn save_optimizer(&self, path: &Path) -> Result<(), OptimizerFileError> {
-        self.optim.save(path).map_err(|source| OptimizerFileError {
-            path: path.display().to_string(),
-            source,
-        })
+        self.run.save_optimizer(path)
     }
 
     /// One pass over `train` (shuffled, augmented), then validation on `val`; `each_step(step,
@@ -121,7 +100,7 @@ impl Trainer {
         mut each_step: impl FnMut(usize, usize, f64),
     ) -> EpochReport {
         let started = std::time::Instant::now();
-        let epoch = self.progress.epochs_done + 1;
+        let epoch = self.run.progress().epochs_done + 1;
         let total = self.total_steps(train.len());
         let mut rng = seeded(
             self.params
@@ -129,38 +108,28 @@ impl Trainer {
                 .wrapping_mul(0x9E37_79B9_7F4A_7C15)
                 .wrapping_add(epoch as u64),
         );
-        let mut order: Vec<usize> = (0..train.len()).collect();
-        for i in (1..order.len()).rev() {
-            order.swap(i, below(&mut rng, i + 1));
-        }
+        let order = shuffled(&mut rng, train.len());
         let loss_fn = SmoothL1LossConfig::new().init();
+        let ad = self.run.autodiff_device().clone();
         let mut sum = 0.0;
         let mut lr = self.params.lr;
         for chunk in order.chunks(self.params.batch.max(1)) {
-            let (x, t) = batch(
-                train,
-                chunk,
-                &self.plan,
-                &self.params,
-                Some(&mut rng),
-                &self.ad,
-            );
-            let loss = loss_fn.forward_with_reduction(self.model.forward(x), t, Reduction::Mean);
+            let (x, t) = batch(train, chunk, &self.plan, &self.params, Some(&mut rng), &ad);
+            let out = self.run.training().forward(x);
+            let loss = loss_fn.forward_with_reduction(out, t, Reduction::Mean);
             let l: f32 = loss.clone().into_scalar();
             sum += l as f64 * chunk.len() as f64;
-            let grads = GradientsParams::from_grads(loss.backward(), &self.model);
-            lr = learning_rate(&self.params, self.progress.step, total);
-            self.model = self.optim.step(lr, self.model.clone(), grads);
-            self.progress.step += 1;
-            each_step(self.progress.step, total, l as f64);
+            lr = learning_rate(&self.params, self.run.progress().step, total);
+            self.run.step(loss, lr);
+            each_step(self.run.progress().step, total, l as f64);
         }
         let secs = started.elapsed().as_secs_f64();
-        self.progress.epochs_done = epoch;
-        let valid = self.model.valid();
+        self.run.end_epoch();
+        let valid = self.run.model();
         EpochReport {
             epoch,
             train_loss: sum / train.len().max(1) as f64,
-            val: validate(&valid, val, &self.plan, &self.params, &self.device),
+            val: validate(&valid, val, &self.plan, &self.params, self.run.device()),
             examples_per_s: train.len() as f64 / secs.max(1e-9),
             lr,
         }

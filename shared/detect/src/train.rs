@@ -14,9 +14,11 @@ use crate::loss::{loss, Loss};
 use crate::{Detector, DetectorConfig};
 use burn::module::{Module, ModuleMapper, ModuleVisitor, Param, ParamId};
 use burn::optim::momentum::MomentumConfig;
-use burn::optim::{GradientsParams, SgdConfig};
+use burn::optim::SgdConfig;
 use burn::tensor::{Device, Tensor};
 use gazeflow_nn::checkpoint::OptimizerFileError;
+use gazeflow_nn::optimise::Optimised;
+pub use gazeflow_nn::schedule::Progress;
 use std::collections::HashMap;
 use std::path::Path;
 
@@ -171,14 +173,13 @@ fn decay_conv_weights(model: Detector, factor: f32) -> Detector {
     })
 }
 
-/// A detector being trained.
+/// A detector being trained: the model being optimised (SGD with Nesterov momentum), the
+/// average of its weights and the recipe.
 pub struct Trainer {
-    model: Detector,
-    optim: burn::optim::ModuleOptimizer,
+    run: Optimised<Detector>,
     ema: Ema,
     params: TrainParams,
     cfg: DetectorConfig,
-    ad: Device,
 }
 
 impl Trainer {
@@ -189,7 +190,6 @@ impl Trainer {
         params: &TrainParams,
         device: &Device,
     ) -> Self {
-        let ad = device.clone().autodiff();
         let optim = SgdConfig::new()
             .with_momentum(Some(
                 MomentumConfig::new()
@@ -200,28 +200,23 @@ impl Trainer {
             .init();
         Self {
             ema: Ema::new(model.valid(), params.ema_decay),
-            model: model.fork(&ad).train(),
-            optim,
+            run: Optimised::new(model, optim, device),
             params: params.clone(),
             cfg: cfg.clone(),
-            ad,
         }
     }
 
     /// One step on the batch `x` (`[n, channels, h, w]` on any device) with its objects.
     pub fn step(&mut self, x: Tensor<4>, targets: &[Target], lr: f64) -> Loss {
-        let x = x.to_device(&self.ad);
-        let out = self.model.forward(x);
+        let x = x.to_device(self.run.autodiff_device());
+        let out = self.run.training().forward(x);
         let l = loss(&out, targets, &self.cfg);
-        let grads = GradientsParams::from_grads(l.total.backward(), &self.model);
-        self.model = self.optim.step(lr, self.model.clone(), grads);
+        let total = l.total.clone().detach();
+        self.run.step(l.total, lr);
         let factor = 1.0 - (lr * self.params.weight_decay) as f32;
-        self.model = decay_conv_weights(self.model.clone(), factor);
-        self.ema.update(&self.model.valid());
-        Loss {
-            total: l.total.detach(),
-            ..l
-        }
+        self.run.map(|m| decay_conv_weights(m, factor));
+        self.ema.update(&self.run.model());
+        Loss { total, ..l }
     }
 
     /// The averaged weights, in inference mode: what is validated and saved.
@@ -236,35 +231,40 @@ impl Trainer {
 
     /// The raw (non-averaged) weights, in inference mode.
     pub fn model(&self) -> Detector {
-        self.model.valid()
+        self.run.model()
+    }
+
+    /// Where the run stands.
+    pub fn progress(&self) -> Progress {
+        self.run.progress()
+    }
+
+    /// Marks an epoch finished.
+    pub fn end_epoch(&mut self) {
+        self.run.end_epoch();
     }
 
     /// Writes the optimiser's state (momenta) for a resumed run.
     pub fn save_optimizer(&self, path: &Path) -> Result<(), OptimizerFileError> {
-        self.optim
-            .save(path)
-            .map_err(|e| OptimizerFileError::new(path, e))
+        self.run.save_optimizer(path)
     }
 
-    /// Continues a run that stopped after `updates` steps: `self` was made from the raw
-    /// weights saved then; `ema` is the average saved beside them and `optimizer` the file
+    /// Continues a run that stopped at `progress`: `self` was made from the raw weights saved
+    /// then; `ema` is the average saved beside them (one update a step) and `optimizer` the file
     /// [`Trainer::save_optimizer`] wrote.
     pub fn resume(
         mut self,
         ema: Detector,
-        updates: usize,
         optimizer: &Path,
+        progress: Progress,
     ) -> Result<Self, OptimizerFileError> {
-        self.optim = self
-            .optim
-            .load(optimizer)
-            .map_err(|e| OptimizerFileError::new(optimizer, e))?;
+        self.run = self.run.resume(optimizer, progress)?;
         // The average blends parameters by id, and the two files were loaded apart: its values
         // go into a copy of the raw model, so both share the raw model's ids.
-        let ema = self.model.clone().load_record(ema.into_record());
+        let ema = self.run.training().clone().load_record(ema.into_record());
         self.ema = Ema {
             model: ema.valid(),
-            updates,
+            updates: progress.step,
             decay: self.params.ema_decay,
         };
         Ok(self)

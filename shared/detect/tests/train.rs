@@ -103,7 +103,7 @@ fn a_resumed_run_averages_exactly_as_one_that_went_on() {
     let (raw, _) = gazeflow_detect::checkpoint::load(&dir.join("raw.bpk"), &d).expect("raw");
     let (ema, _) = gazeflow_detect::checkpoint::load(&dir.join("last.bpk"), &d).expect("ema");
     let mut b = Trainer::new(raw, &cfg, &TrainParams::default(), &d)
-        .resume(ema, 3, &dir.join("optimizer.bpk"))
+        .resume(ema, &dir.join("optimizer.bpk"), a.progress())
         .expect("resume");
     for _ in 0..3 {
         a.step(x.clone(), &targets, 0.03);

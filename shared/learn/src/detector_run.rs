@@ -11,7 +11,8 @@ use gazeflow_detect::infer::{batch, FrameDetector};
 use gazeflow_detect::map::{mean_ap, ImageResult, MeanAp, Truth};
 use gazeflow_detect::train::{learning_rate, TrainParams, Trainer};
 use gazeflow_detect::{Detector, DetectorConfig};
-use gazeflow_nn::augment::{below, seeded};
+use gazeflow_nn::augment::seeded;
+use gazeflow_nn::optimise::shuffled;
 use serde::{Deserialize, Serialize};
 
 /// How a run trains.
@@ -111,24 +112,22 @@ fn augment_batch(
 }
 
 /// One epoch over `pool`: `each_step(step, total_steps, loss)` after every step. Returns the
-/// mean loss; `progress` moves on by the epoch and its steps.
+/// mean loss; the trainer's progress moves on by the epoch and its steps.
 pub fn train_epoch(
     trainer: &mut Trainer,
     pool: &[Sample],
     cfg: &DetectorConfig,
     run: &RunParams,
     device: &gazeflow_nn::Device,
-    progress: &mut Progress,
     mut each_step: impl FnMut(usize, usize, f64),
 ) -> EpochLoss {
-    let epoch = progress.epochs_done;
+    let epoch = trainer.progress().epochs_done;
     let spe = steps_per_epoch(pool.len(), run.batch);
     let total = spe * run.epochs;
-    let mut rng = seeded(run.seed ^ (epoch as u64 + 1).wrapping_mul(0x9e37_79b9_7f4a_7c15));
-    let mut order: Vec<usize> = (0..pool.len()).collect();
-    for i in (1..order.len()).rev() {
-        order.swap(i, below(&mut rng, i + 1));
-    }
+    let order = shuffled(
+        &mut seeded(run.seed ^ (epoch as u64 + 1).wrapping_mul(0x9e37_79b9_7f4a_7c15)),
+        pool.len(),
+    );
     let epoch_seed = run.seed ^ (epoch as u64 + 1).wrapping_mul(0x9e37_79b9_7f4a_7c15);
     let mut sum = EpochLoss::default();
     for (b, chunk) in order.chunks(run.batch.max(1)).enumerate() {
@@ -136,17 +135,16 @@ pub fn train_epoch(
         let samples = augment_batch(pool, chunk, first, epoch_seed, cfg.input, &run.augment);
         let refs: Vec<&Sample> = samples.iter().collect();
         let x = batch(&refs, device);
-        let lr = learning_rate(&run.recipe, progress.step, spe, run.epochs);
+        let lr = learning_rate(&run.recipe, trainer.progress().step, spe, run.epochs);
         let l = trainer.step(x, &targets(&samples, cfg.classes), lr);
         let total_loss = f64::from(l.total.into_scalar::<f32>());
         sum.boxes += f64::from(l.boxes);
         sum.objectness += f64::from(l.objectness);
         sum.classes += f64::from(l.classes);
         sum.total += total_loss;
-        progress.step += 1;
-        each_step(progress.step, total, total_loss);
+        each_step(trainer.progress().step, total, total_loss);
     }
-    progress.epochs_done += 1;
+    trainer.end_epoch();
     let n = spe.max(1) as f64;
     EpochLoss {
         boxes: sum.boxes / n,

@@ -115,6 +115,32 @@ impl<S, R> DerefMut for Report<S, R> {
     }
 }
 
+/// The JSON `text` as `T` keeps it: read into `T` and written back through text, as a report
+/// is written (an `f32` field reads back as the file's number). A report type that reads older
+/// files gives back every key and value of them; the shipped reports' tests check it.
+pub fn rewritten<T: Serialize + DeserializeOwned>(
+    text: &str,
+) -> Result<serde_json::Value, serde_json::Error> {
+    let typed: T = serde_json::from_str(text)?;
+    serde_json::from_str(&serde_json::to_string(&typed)?)
+}
+
+/// A shipped report (`models/NAME` of the workspace) as its file has it, and as `T` rewrites it.
+#[cfg(test)]
+pub(crate) fn shipped<T: Serialize + DeserializeOwned>(
+    name: &str,
+) -> (serde_json::Value, serde_json::Value) {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../models")
+        .join(name);
+    let text = std::fs::read_to_string(&path).expect("shipped report");
+    let file = serde_json::from_str(&text).expect("json");
+    (
+        file,
+        rewritten::<T>(&text).expect("the report type reads it"),
+    )
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

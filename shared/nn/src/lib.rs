@@ -9,6 +9,8 @@
 //! - [`conv`]: the CPU's inference path for 1x1 and 3x3 convolutions (a gemm per tap, no im2col);
 //! - [`host`]: tensors' buffers borrowed on the CPU backend, for those two paths;
 //! - [`fold`]: batch norm folded into the convolution before it, the inference form;
+//! - [`optimise`]: a model in training: its autodiff weights, burn's optimiser, the run's
+//!   position, and the seeded epoch order;
 //! - [`params`]: parameter counts as papers give them;
 //! - [`pool`]: the CPU's inference path for max pooling (two passes of row-wise maxima);
 //! - [`resnet`]: the ResNet encoder (torchvision's layout) of the attention model and the policy;
@@ -23,6 +25,7 @@ pub mod checkpoint;
 pub mod conv;
 pub mod fold;
 pub mod host;
+pub mod optimise;
 pub mod params;
 pub mod pool;
 pub mod pytorch;

@@ -6,12 +6,12 @@
 use crate::config::PolicyConfig;
 pub use crate::examples::{batch, budget_subset, Augment, Example};
 use crate::model::PolicyModel;
-use burn::module::Module;
 use burn::nn::loss::{MseLoss, Reduction};
-use burn::optim::{AdamWConfig, GradientsParams};
+use burn::optim::AdamWConfig;
 use burn::tensor::Device;
-use gazeflow_nn::augment::{below, seeded};
+use gazeflow_nn::augment::seeded;
 pub use gazeflow_nn::checkpoint::OptimizerFileError;
+use gazeflow_nn::optimise::{shuffled, Optimised};
 use std::path::Path;
 
 /// How to train.
@@ -116,16 +116,13 @@ pub struct EpochReport {
 
 pub use gazeflow_nn::schedule::Progress;
 
-/// A run in progress: the model on the autodiff device, AdamW's moments and the schedule
-/// position; every epoch draws its order and augmentation from the run's seed and the epoch,
-/// so a run stopped after any epoch resumes bit for bit.
+/// A run in progress: the model being optimised (AdamW) and its recipe; every epoch draws its
+/// order and augmentation from the run's seed and the epoch, so a run stopped after any epoch
+/// resumes bit for bit.
 pub struct Trainer {
-    model: PolicyModel,
-    optim: burn::optim::ModuleOptimizer,
+    run: Optimised<PolicyModel>,
     cfg: PolicyConfig,
     params: TrainParams,
-    progress: Progress,
-    device: Device,
 }
 
 impl Trainer {
@@ -136,18 +133,14 @@ impl Trainer {
         params: &TrainParams,
         device: &Device,
     ) -> Self {
-        let ad = device.clone().autodiff();
         let optim = AdamWConfig::new()
             .with_weight_decay(params.weight_decay)
             .with_epsilon(1e-8)
             .init();
         Self {
-            model: model.fork(&ad).train(),
-            optim,
+            run: Optimised::new(model, optim, device),
             cfg: cfg.clone(),
             params: params.clone(),
-            progress: Progress::default(),
-            device: device.clone(),
         }
     }
 
@@ -157,29 +150,23 @@ impl Trainer {
         optimizer: &Path,
         progress: Progress,
     ) -> Result<Self, OptimizerFileError> {
-        self.optim = self
-            .optim
-            .load(optimizer)
-            .map_err(|e| OptimizerFileError::new(optimizer, e))?;
-        self.progress = progress;
+        self.run = self.run.resume(optimizer, progress)?;
         Ok(self)
     }
 
     /// Writes AdamW's state for [`Trainer::resume`].
     pub fn save_optimizer(&self, path: &Path) -> Result<(), OptimizerFileError> {
-        self.optim
-            .save(path)
-            .map_err(|e| OptimizerFileError::new(path, e))
+        self.run.save_optimizer(path)
     }
 
     /// Where the run stands.
     pub fn progress(&self) -> Progress {
-        self.progress
+        self.run.progress()
     }
 
     /// The model as it is now, in inference mode on the plain device.
     pub fn model(&self) -> PolicyModel {
-        self.model.valid()
+        self.run.model()
     }
 
     /// Steps of the whole run over `n` examples.
@@ -196,43 +183,37 @@ impl Trainer {
         mut each_step: impl FnMut(usize, usize, f64),
     ) -> EpochReport {
         let started = std::time::Instant::now();
-        let epoch = self.progress.epochs_done + 1;
+        let epoch = self.run.progress().epochs_done + 1;
         let total = self.total_steps(train.len());
         let epoch_seed = self
             .params
             .seed
             .wrapping_mul(0x9E37_79B9_7F4A_7C15)
             .wrapping_add(epoch as u64);
-        let mut rng = seeded(epoch_seed);
-        let mut order: Vec<usize> = (0..train.len()).collect();
-        for i in (1..order.len()).rev() {
-            order.swap(i, below(&mut rng, i + 1));
-        }
-        let ad = self.device.clone().autodiff();
+        let order = shuffled(&mut seeded(epoch_seed), train.len());
+        let ad = self.run.autodiff_device().clone();
         let (mut sum, mut lr) = (0.0, self.params.lr);
         for (k, chunk) in order.chunks(self.params.batch.max(1)).enumerate() {
             let aug = Some((self.params.augment, epoch_seed ^ ((k as u64) << 40)));
             let (x, t) = batch(train, chunk, &self.cfg, aug, &ad);
-            let loss = MseLoss::new().forward(self.model.forward(x), t, Reduction::Mean);
+            let loss = MseLoss::new().forward(self.run.training().forward(x), t, Reduction::Mean);
             let l: f32 = loss.clone().into_scalar();
             sum += l as f64 * chunk.len() as f64;
-            let grads = GradientsParams::from_grads(loss.backward(), &self.model);
-            lr = learning_rate(&self.params, self.progress.step, total);
-            self.model = self.optim.step(lr, self.model.clone(), grads);
-            self.progress.step += 1;
-            each_step(self.progress.step, total, l as f64);
+            lr = learning_rate(&self.params, self.run.progress().step, total);
+            self.run.step(loss, lr);
+            each_step(self.run.progress().step, total, l as f64);
         }
         let secs = started.elapsed().as_secs_f64();
-        self.progress.epochs_done = epoch;
+        self.run.end_epoch();
         EpochReport {
             epoch,
             train_loss: sum / train.len().max(1) as f64,
             val: validate(
-                &self.model.valid(),
+                &self.run.model(),
                 &self.cfg,
                 val,
                 self.params.batch,
-                &self.device,
+                self.run.device(),
             ),
             examples_per_s: train.len() as f64 / secs.max(1e-9),
             lr,

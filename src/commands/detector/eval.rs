@@ -3,13 +3,13 @@
 //! car.
 
 use super::data::{predictor, read_all};
-use super::report::table;
 use crate::cli::EvalDetectorArgs;
 use anyhow::{bail, Context, Result};
 use gazeflow_detect::checkpoint;
 use gazeflow_detect::map::MeanAp;
 use gazeflow_learn::attention_maps::AttentionChannel;
 use gazeflow_learn::detection::ReadOptions;
+use gazeflow_learn::detector_report::table;
 use gazeflow_learn::detector_run::score;
 use std::path::{Path, PathBuf};
 

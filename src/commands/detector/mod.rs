@@ -2,5 +2,4 @@
 
 mod data;
 pub mod eval;
-pub mod report;
 pub mod train;

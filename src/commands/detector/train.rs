@@ -7,24 +7,24 @@
 //! `report.json` and `curves.png`.
 
 use super::data::{load_sets, Sets};
-use super::report::{table, EpochRow, Report, Setup};
 use crate::cli::TrainDetectorArgs;
-use crate::commands::run_report::Curves;
 use anyhow::{bail, Context, Result};
 use gazeflow_detect::augment::{AugmentParams, Sample};
 use gazeflow_detect::checkpoint;
-use gazeflow_detect::train::{learning_rate, TrainParams, Trainer};
+use gazeflow_detect::train::{TrainParams, Trainer};
 use gazeflow_detect::{Detector, DetectorConfig};
 use gazeflow_learn::attention_maps::AttentionChannel;
-use gazeflow_learn::detector_run::{score, steps_per_epoch, train_epoch, Progress, RunParams};
+use gazeflow_learn::detector_report::{table, Report, Setup};
+use gazeflow_learn::detector_run::RunParams;
+use gazeflow_learn::fit::{fit, Span};
 use gazeflow_learn::run::RunFolder;
+use gazeflow_learn::tasks::DetectorTask;
 use gazeflow_nn::augment::Hsv;
 
 /// A run's weights, as loaded or freshly made.
 struct Start {
     trainer: Trainer,
     cfg: DetectorConfig,
-    progress: Progress,
     report: Report,
 }
 
@@ -74,14 +74,13 @@ fn start(
         let progress = files.read_progress().context("--resume")?;
         let trainer = Trainer::new(raw, &cfg, &run.recipe, device).resume(
             ema,
-            progress.step,
             &files.optimizer(),
+            progress,
         )?;
         let report = Report::load(&args.train.out).unwrap_or_default();
         return Ok(Start {
             trainer,
             cfg,
-            progress,
             report,
         });
     }
@@ -93,7 +92,6 @@ fn start(
     Ok(Start {
         trainer: Trainer::new(model, &cfg, &run.recipe, device),
         cfg,
-        progress: Progress::default(),
         report: Report::default(),
     })
 }
@@ -148,81 +146,6 @@ fn describe(
     (train, val, setup)
 }
 
-/// One epoch: train (progress on the bar, or a line every 30 s without a terminal), score the
-/// averaged weights on the held-out set, print the line, save.
-struct EpochRun<'a> {
-    args: &'a TrainDetectorArgs,
-    cfg: &'a DetectorConfig,
-    run: &'a RunParams,
-    device: &'a gazeflow_nn::Device,
-    train: &'a [Sample],
-    val: &'a [Sample],
-    bar: indicatif::ProgressBar,
-}
-
-impl EpochRun<'_> {
-    fn epoch(
-        &self,
-        trainer: &mut Trainer,
-        progress: &mut Progress,
-        report: &mut Report,
-        plain: &mut std::time::Instant,
-    ) -> Result<()> {
-        let (run, b) = (self.run, &self.bar);
-        let epoch_start = std::time::Instant::now();
-        b.set_prefix(format!("{}/{}", progress.epochs_done + 1, run.epochs));
-        let mut smooth = None::<f64>;
-        let loss = train_epoch(
-            trainer,
-            self.train,
-            self.cfg,
-            run,
-            self.device,
-            progress,
-            |step, total, l| {
-                let s = smooth.map_or(l, |s| 0.9 * s + 0.1 * l);
-                smooth = Some(s);
-                b.set_position(step as u64);
-                b.set_message(format!("{s:.4}"));
-                if b.is_hidden() && plain.elapsed().as_secs() >= 30 {
-                    *plain = std::time::Instant::now();
-                    tracing::info!("step {step}/{total}  loss {s:.4}");
-                }
-            },
-        );
-        let spe = steps_per_epoch(self.train.len(), run.batch);
-        let row = EpochRow {
-            epoch: progress.epochs_done,
-            loss,
-            lr: learning_rate(
-                &run.recipe,
-                progress.step.saturating_sub(1),
-                spe,
-                run.epochs,
-            ),
-            samples_per_s: self.train.len() as f64 / epoch_start.elapsed().as_secs_f64().max(1e-9),
-            val: score(trainer.ema(), self.cfg, self.val, run.batch, self.device)?,
-        };
-        b.suspend(|| {
-            println!(
-                "epoch {:>3}  loss {:.4} (box {:.4}, obj {:.4}, cls {:.4})  val mAP@.5 {:.3}  mAP@.5:.95 {:.3}  {:.1} samples/s  lr {:.2e}",
-                row.epoch, row.loss.total, row.loss.boxes, row.loss.objectness, row.loss.classes,
-                row.val.map50, row.val.map50_95, row.samples_per_s, row.lr
-            )
-        });
-        save_epoch(
-            trainer,
-            self.cfg,
-            &RunFolder::new(&self.args.train.out),
-            *progress,
-            row,
-            report,
-        )?;
-        report.train_secs += epoch_start.elapsed().as_secs_f64();
-        report.save(&self.args.train.out)
-    }
-}
-
 /// The closing lines: the best epoch's table and where everything is.
 fn summary(args: &TrainDetectorArgs, report: &Report) {
     if let Some(best) = report.best() {
@@ -241,59 +164,32 @@ pub fn main(args: &TrainDetectorArgs) -> Result<i32> {
     let run = run_params(args)?;
     let device = gazeflow_nn::backend::device(&args.train.backend)?;
     let Start {
-        mut trainer,
+        trainer,
         cfg,
-        mut progress,
         mut report,
     } = start(args, channel, &run, &device)?;
     let sets = load_sets(args, channel, cfg.input, &device)?;
     let parameters = trainer.model().trainable_params();
     let (train, val, setup) = describe(args, channel, &run, &cfg, sets, parameters);
     report.setup = setup;
-    let spe = steps_per_epoch(train.len(), run.batch);
-    let epochs = EpochRun {
-        args,
-        cfg: &cfg,
-        run: &run,
-        device: &device,
+    let span = Span {
+        epochs: run.epochs,
+        stop_after: args.train.stop_after,
+    };
+    let mut task = DetectorTask {
+        trainer,
+        cfg,
+        run,
+        device,
         train: &train,
         val: &val,
-        bar: crate::commands::run_report::epoch_bar(
-            (spe * run.epochs) as u64,
-            progress.step as u64,
-        ),
     };
-    let mut plain = std::time::Instant::now();
-    let first = progress.epochs_done;
-    while crate::cli::more_epochs(
-        first,
-        progress.epochs_done,
-        run.epochs,
-        args.train.stop_after,
-    ) {
-        epochs.epoch(&mut trainer, &mut progress, &mut report, &mut plain)?;
-    }
-    epochs.bar.finish_and_clear();
+    fit(
+        &mut task,
+        &RunFolder::new(&args.train.out),
+        &mut report,
+        span,
+    )?;
     summary(args, &report);
     Ok(0)
-}
-
-/// After each epoch: the averaged and raw weights, the optimiser and progress for `--resume`,
-/// and the best checkpoint by held-out mAP@.5:.95.
-fn save_epoch(
-    trainer: &Trainer,
-    cfg: &DetectorConfig,
-    files: &RunFolder,
-    progress: Progress,
-    row: EpochRow,
-    report: &mut Report,
-) -> Result<()> {
-    checkpoint::save(trainer.ema(), cfg, &files.last())?;
-    checkpoint::save(&trainer.model(), cfg, &files.raw())?;
-    trainer.save_optimizer(&files.optimizer())?;
-    files.write_progress(progress)?;
-    if report.record(row, |new, best| new.val.map50_95 > best.val.map50_95) {
-        checkpoint::save(trainer.ema(), cfg, &files.best())?;
-    }
-    Ok(())
 }

@@ -3,5 +3,4 @@
 
 pub mod data;
 pub mod eval;
-pub mod report;
 pub mod train;

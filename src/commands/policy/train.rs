@@ -6,16 +6,17 @@
 //! `report.json` and `curves.png`.
 
 use super::data::{load_sets, speed_stats, Sets, Source};
-use super::report::{EpochRow, LastEpochs, Report, Setup};
 use crate::cli::TrainPolicyArgs;
-use crate::commands::run_report::Curves;
 use anyhow::{bail, Context, Result};
+use gazeflow_learn::fit::{fit, Span};
+use gazeflow_learn::policy_report::{LastEpochs, Report, Setup};
 use gazeflow_learn::run::RunFolder;
+use gazeflow_learn::tasks::PolicyTask;
 use gazeflow_policy::checkpoint;
 use gazeflow_policy::config::{MarkSource, OutputScale, PolicyConfig};
 use gazeflow_policy::train::{TrainParams, Trainer};
 use gazeflow_policy::PolicyModel;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 /// One training run, however its examples were read (the command and the budget experiment).
 pub struct RunSpec {
@@ -85,77 +86,21 @@ fn start(
 /// Trains `sets` as `spec` says; the report of the finished run.
 pub fn run(spec: &RunSpec, cfg: PolicyConfig, sets: &Sets, mut setup: Setup) -> Result<Report> {
     let device = gazeflow_nn::backend::device(&spec.backend)?;
-    let (mut trainer, cfg, mut report) = start(spec, cfg, &sets.train, &device)?;
+    let (trainer, cfg, mut report) = start(spec, cfg, &sets.train, &device)?;
     setup.parameters = trainer.model().trainable_params();
     report.setup = setup;
-    let p = &spec.params;
-    let total = trainer.total_steps(sets.train.len());
-    let b = crate::commands::run_report::epoch_bar(total as u64, trainer.progress().step as u64);
-    let mut plain = std::time::Instant::now();
-    let first = trainer.progress().epochs_done;
-    while crate::cli::more_epochs(
-        first,
-        trainer.progress().epochs_done,
-        p.epochs,
-        spec.stop_after,
-    ) {
-        let started = std::time::Instant::now();
-        b.set_prefix(format!(
-            "{}/{}",
-            trainer.progress().epochs_done + 1,
-            p.epochs
-        ));
-        let mut smooth = None::<f64>;
-        let r = trainer.epoch(&sets.train, &sets.val, |step, total, l| {
-            let s = smooth.map_or(l, |s| 0.9 * s + 0.1 * l);
-            smooth = Some(s);
-            b.set_position(step as u64);
-            b.set_message(format!("{s:.4}"));
-            if b.is_hidden() && plain.elapsed().as_secs() >= 30 {
-                plain = std::time::Instant::now();
-                tracing::info!("step {step}/{total}  loss {s:.4}");
-            }
-        });
-        let row = EpochRow {
-            epoch: r.epoch,
-            loss: r.train_loss,
-            lr: r.lr,
-            val: r.val,
-            examples_per_s: r.examples_per_s,
-        };
-        b.suspend(|| {
-            println!(
-                "epoch {:>3}  loss {:.4}  held out MSE {:.4} (steering {:.5} rad², speed {:.4} (m/s)²)  {:.0} examples/s  lr {:.2e}",
-                row.epoch, row.loss, row.val.mse, row.val.steering_mse, row.val.speed_mse,
-                row.examples_per_s, row.lr
-            )
-        });
-        save_epoch(&trainer, &cfg, &spec.out, row, &mut report)?;
-        report.train_secs += started.elapsed().as_secs_f64();
-        report.save(&spec.out)?;
-    }
-    b.finish_and_clear();
+    let mut task = PolicyTask {
+        trainer,
+        cfg,
+        train: &sets.train,
+        val: &sets.val,
+    };
+    let span = Span {
+        epochs: spec.params.epochs,
+        stop_after: spec.stop_after,
+    };
+    fit(&mut task, &RunFolder::new(&spec.out), &mut report, span)?;
     Ok(report)
-}
-
-/// After each epoch: the weights, the optimiser and progress for `--resume`, and the best
-/// checkpoint by held-out MSE.
-fn save_epoch(
-    trainer: &Trainer,
-    cfg: &PolicyConfig,
-    out: &Path,
-    row: EpochRow,
-    report: &mut Report,
-) -> Result<()> {
-    let model = trainer.model();
-    let files = RunFolder::new(out);
-    checkpoint::save(&model, cfg, &files.last())?;
-    trainer.save_optimizer(&files.optimizer())?;
-    files.write_progress(trainer.progress())?;
-    if report.record(row, |new, best| new.val.mse < best.val.mse) {
-        checkpoint::save(&model, cfg, &files.best())?;
-    }
-    Ok(())
 }
 
 /// What a finished run printed: the best held-out epoch, the last epochs' MSE, the files.

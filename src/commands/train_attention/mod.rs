@@ -7,11 +7,13 @@ mod data;
 mod report;
 
 use crate::cli::TrainAttentionArgs;
-use crate::commands::run_report::Curves;
 use anyhow::{bail, Context, Result};
-use gazeflow_attention::train::{validate, EpochReport, Example, Progress, TrainParams, Trainer};
+use gazeflow_attention::train::{validate, Progress, TrainParams, Trainer};
 use gazeflow_attention::{backend, checkpoint, AttentionModel, Device, ModelConfig};
+use gazeflow_learn::curves::Curves;
+use gazeflow_learn::fit::{fit, Span};
 use gazeflow_learn::run::RunFolder;
+use gazeflow_learn::tasks::AttentionTask;
 use indicatif::{ProgressBar, ProgressStyle};
 use report::{HeldOut, Report};
 
@@ -80,18 +82,26 @@ pub fn attention(args: &TrainAttentionArgs) -> Result<i32> {
             progress.step
         );
     }
-    let started = std::time::Instant::now();
-    let budget = (&params, args.train.stop_after);
-    train_epochs(&mut trainer, &set.train, &val, budget, |trainer, epoch| {
-        save_epoch(trainer, &cfg, &files, epoch, &mut report)
-    })?;
+    let span = Span {
+        epochs: params.epochs,
+        stop_after: args.train.stop_after,
+    };
+    let mut task = AttentionTask {
+        trainer,
+        cfg,
+        train: &set.train,
+        val: &val,
+    };
+    fit(&mut task, &files, &mut report, span)?;
 
     // Held-out report with the best epoch's model.
+    let scoring = std::time::Instant::now();
     let (best, _) = checkpoint::load(&files.best(), None, &device)?;
     let model_scores = validate(&best, &val, &plan, &params, &device);
     let baselines = report.baselines.clone().unwrap_or_default();
     report.held_out_model = Some(model_scores);
-    report.train_secs += started.elapsed().as_secs_f64();
+    // The epochs' time is in; this adds the held-out scoring's.
+    report.train_secs += scoring.elapsed().as_secs_f64();
     report.save(&args.train.out)?;
     println!("{}", report::table(&model_scores, &baselines));
     println!(
@@ -229,57 +239,6 @@ fn read_data(
     Ok((set, plan))
 }
 
-/// The remaining epochs with a progress bar (plain lines every 30 s off a terminal), calling
-/// `after` with each epoch's report.
-fn train_epochs(
-    trainer: &mut Trainer,
-    train: &[Example],
-    val: &[Example],
-    (params, stop_after): (&TrainParams, Option<usize>),
-    mut after: impl FnMut(&Trainer, &EpochReport) -> Result<()>,
-) -> Result<()> {
-    let total = trainer.total_steps(train.len()) as u64;
-    let bar = crate::commands::run_report::epoch_bar(total, trainer.progress().step as u64);
-    let started = std::time::Instant::now();
-    let mut plain = started;
-    let first_step = trainer.progress().step;
-    let first = trainer.progress().epochs_done;
-    while crate::cli::more_epochs(
-        first,
-        trainer.progress().epochs_done,
-        params.epochs,
-        stop_after,
-    ) {
-        bar.set_prefix(format!(
-            "{}/{}",
-            trainer.progress().epochs_done + 1,
-            params.epochs
-        ));
-        let mut smooth = None::<f64>;
-        let epoch = trainer.epoch(train, val, |step, total, loss| {
-            let s = smooth.map_or(loss, |s| 0.9 * s + 0.1 * loss);
-            smooth = Some(s);
-            bar.set_position(step as u64);
-            bar.set_message(format!("{s:.5}"));
-            // Not a terminal (a log file, CI): a plain line now and then instead of the bar.
-            if bar.is_hidden() && plain.elapsed().as_secs() >= 30 {
-                plain = std::time::Instant::now();
-                let done = step.saturating_sub(first_step).max(1) as f64;
-                let per_step = started.elapsed().as_secs_f64() / done;
-                tracing::info!(
-                    "step {step}/{total}  loss {s:.5}  {:.2} examples/s  ETA {:.0} min",
-                    params.batch as f64 / per_step,
-                    per_step * total.saturating_sub(step) as f64 / 60.0
-                );
-            }
-        });
-        bar.suspend(|| print_epoch(&epoch));
-        after(trainer, &epoch)?;
-    }
-    bar.finish_and_clear();
-    Ok(())
-}
-
 /// The input plan of the first recording's frame size.
 fn frame_plan(
     recordings: &[std::path::PathBuf],
@@ -290,32 +249,4 @@ fn frame_plan(
     let first = rec.samples(|n| n == t.frame).ok()?.next()?.ok()?;
     let info = gazeflow_msg::FrameInfo::parse(&first.sample.payload).ok()?;
     Some(cfg.input.plan(info.width as usize, info.height as usize))
-}
-
-fn print_epoch(e: &EpochReport) {
-    println!(
-        "epoch {:>3}  train loss {:.5}  val loss {:.5}  CC {:.3}  NSS {:.3}  KLD {:.3}  SIM {:.3}  {:.1} examples/s  lr {:.2e}",
-        e.epoch, e.train_loss, e.val.loss, e.val.cc, e.val.nss, e.val.kld, e.val.sim, e.examples_per_s, e.lr
-    );
-}
-
-/// After each epoch: the last checkpoint, the optimiser and progress for `--resume`, the best
-/// checkpoint by validation CC, and the report with its curves.
-fn save_epoch(
-    trainer: &Trainer,
-    cfg: &ModelConfig,
-    files: &RunFolder,
-    epoch: &EpochReport,
-    report: &mut Report,
-) -> Result<()> {
-    let model = trainer.model();
-    checkpoint::save(&model, cfg, &files.last())?;
-    trainer
-        .save_optimizer(&files.optimizer())
-        .map_err(anyhow::Error::msg)?;
-    files.write_progress(trainer.progress())?;
-    if report.record(*epoch, |new, best| new.val.cc > best.val.cc) {
-        checkpoint::save(&model, cfg, &files.best())?;
-    }
-    report.save(files.dir())
 }

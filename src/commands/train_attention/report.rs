@@ -3,9 +3,9 @@
 
 use super::data::Source;
 use crate::cli::TrainAttentionArgs;
-use crate::commands::run_report::{epoch_chart, epoch_series, Curves};
 use gazeflow_attention::train::{EpochReport, Validation};
 use gazeflow_attention::ModelConfig;
+use gazeflow_learn::curves::{epoch_chart, epoch_series, Curves};
 use gazeflow_learn::report::EpochLog;
 use gazeflow_plot::{Chart, Series};
 use std::path::Path;
@@ -148,9 +148,13 @@ mod tests {
 
     #[test]
     fn the_shipped_report_reads_and_writes_back_the_same_json() {
-        let (file, back) = crate::commands::run_report::testing::round_trip::<Report>(
-            "attention-small.report.json",
+        let path = concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/models/attention-small.report.json"
         );
+        let text = std::fs::read_to_string(path).expect("shipped report");
+        let file: serde_json::Value = serde_json::from_str(&text).expect("json");
+        let back = gazeflow_learn::report::rewritten::<Report>(&text).expect("reads");
         assert_eq!(file, back);
     }
 }

@@ -5,9 +5,9 @@ use super::scale::{Regime, Variant, BRIGHTNESS};
 use super::Plan;
 use crate::cli::{TrainArgs, TrainDetectorArgs};
 use crate::commands::detector::eval::{evaluate, Evaluation, Scored};
-use crate::commands::detector::report::Report;
 use anyhow::Result;
 use gazeflow_learn::attention_maps::AttentionChannel;
+use gazeflow_learn::detector_report::Report;
 use serde::{Deserialize, Serialize};
 
 /// One trained and evaluated model.

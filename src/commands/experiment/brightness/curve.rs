@@ -6,8 +6,8 @@
 
 use super::scale::{Epochs, Regime, YOLOV7_NO_MOSAIC};
 use super::Plan;
-use crate::commands::detector::report::Report;
 use anyhow::{Context, Result};
+use gazeflow_learn::detector_report::Report;
 use serde::{Deserialize, Serialize};
 
 /// How close (mAP@.5:.95, absolute) to the curve's best smoothed value the chosen epoch is.

@@ -7,9 +7,9 @@
 //! `figure-drive.png` (metres driven in closed loop before the first off-track event).
 
 use super::scale::{Agent, BudgetScale, BUDGETS, PAIRS};
-use crate::commands::policy::report::{LastEpochs, Report};
 use anyhow::{Context, Result};
 use gazeflow_learn::policy_drive::DriveResult;
+use gazeflow_learn::policy_report::{LastEpochs, Report};
 use gazeflow_plot::{save_grouped_png, Grouped, GroupedSeries};
 use gazeflow_stats::{paired, Summary};
 use serde::{Deserialize, Serialize};
@@ -58,7 +58,7 @@ impl BudgetCell {
         seconds: f64,
     ) -> Self {
         let tail: Vec<_> = report.epochs.iter().rev().take(last_k).collect();
-        let mean = |f: &dyn Fn(&crate::commands::policy::report::EpochRow) -> f64| {
+        let mean = |f: &dyn Fn(&gazeflow_learn::policy_report::EpochRow) -> f64| {
             tail.iter().map(|e| f(e)).sum::<f64>() / tail.len().max(1) as f64
         };
         let (mse, sd) = report.last_epochs_mse(last_k).unwrap_or_default();

@@ -2,8 +2,8 @@
 //! held-out error per output and learning rate, the best epoch, and the mean held-out error of
 //! the last epochs (the paper's measure).
 
-use crate::commands::run_report::{epoch_chart, epoch_series, Curves};
-use gazeflow_learn::policy_data::PolicyRecordingStats;
+use crate::curves::{epoch_chart, epoch_series, Curves};
+use crate::policy_data::PolicyRecordingStats;
 use gazeflow_plot::Chart;
 use gazeflow_policy::train::Validation;
 use serde::{Deserialize, Serialize};
@@ -58,10 +58,10 @@ pub struct EpochRow {
     pub examples_per_s: f64,
 }
 
-/// The whole report: the set-up and the epochs (`gazeflow_learn::report`).
-pub type Report = gazeflow_learn::report::Report<Setup, EpochRow>;
+/// The whole report: the set-up and the epochs (`crate::report`).
+pub type Report = crate::report::Report<Setup, EpochRow>;
 
-impl gazeflow_learn::report::EpochRow for EpochRow {
+impl crate::report::EpochRow for EpochRow {
     fn epoch(&self) -> usize {
         self.epoch
     }
@@ -125,8 +125,7 @@ mod tests {
 
     #[test]
     fn the_shipped_report_reads_and_writes_back_the_same_json() {
-        let (file, back) =
-            crate::commands::run_report::testing::round_trip::<Report>("policy-small.report.json");
+        let (file, back) = crate::report::shipped::<Report>("policy-small.report.json");
         assert_eq!(file, back);
     }
 }

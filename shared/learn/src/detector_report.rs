@@ -1,10 +1,10 @@
 //! A detector run's `report.json` and `curves.png`: how it was set up, every epoch's loss,
 //! learning rate and held-out mAP, and the best epoch.
 
-use crate::commands::run_report::{epoch_chart, epoch_series, Curves};
+use crate::curves::{epoch_chart, epoch_series, Curves};
+use crate::detection::RecordingStats;
+use crate::detector_run::EpochLoss;
 use gazeflow_detect::map::MeanAp;
-use gazeflow_learn::detection::RecordingStats;
-use gazeflow_learn::detector_run::EpochLoss;
 use gazeflow_plot::Chart;
 use serde::{Deserialize, Serialize};
 
@@ -61,10 +61,10 @@ pub struct EpochRow {
     pub samples_per_s: f64,
 }
 
-/// The whole report: the set-up and the epochs (`gazeflow_learn::report`).
-pub type Report = gazeflow_learn::report::Report<Setup, EpochRow>;
+/// The whole report: the set-up and the epochs (`crate::report`).
+pub type Report = crate::report::Report<Setup, EpochRow>;
 
-impl gazeflow_learn::report::EpochRow for EpochRow {
+impl crate::report::EpochRow for EpochRow {
     fn epoch(&self) -> usize {
         self.epoch
     }
@@ -99,7 +99,7 @@ impl Curves for Report {
 
 /// The per-class table of a score.
 pub fn table(map: &MeanAp) -> String {
-    let names = gazeflow_learn::detection::CLASS_NAMES;
+    let names = crate::detection::CLASS_NAMES;
     let mut t = String::from("class      objects  mAP@.5  mAP@.5:.95\n");
     for c in &map.classes {
         let name = names.get(c.class).copied().unwrap_or("?");
@@ -125,9 +125,7 @@ mod tests {
 
     #[test]
     fn the_shipped_report_reads_and_writes_back_the_same_json() {
-        let (file, mut back) = crate::commands::run_report::testing::round_trip::<Report>(
-            "detector-small.report.json",
-        );
+        let (file, mut back) = crate::report::shipped::<Report>("detector-small.report.json");
         // Made before the HSV value gain was an option: read as the gain it trained with.
         let setup = back["setup"].as_object_mut().expect("setup");
         assert_eq!(

@@ -1,0 +1,129 @@
+//! A model being optimised, the part of training every gazeflow model does the same way: its
+//! weights on the autodiff twin of the device, burn's optimiser with its state, and where the
+//! run stands. One step is a loss, its gradients and the optimiser's update at a learning rate;
+//! the optimiser's file and the position are what a stopped run needs to go on bit for bit.
+//!
+//! What differs per model (the recipe, the batches, the seeds of each epoch, an average of the
+//! weights) stays in its own crate's `train` module, around this.
+
+use crate::augment::{below, Rng};
+use crate::checkpoint::OptimizerFileError;
+use crate::schedule::Progress;
+use burn::module::Module;
+use burn::optim::{GradientsParams, ModuleOptimizer};
+use burn::tensor::{Device, Tensor};
+use std::path::Path;
+
+/// A model in training.
+pub struct Optimised<M> {
+    model: M,
+    optim: ModuleOptimizer,
+    progress: Progress,
+    device: Device,
+    ad: Device,
+}
+
+impl<M: Module> Optimised<M> {
+    /// Starts optimising `model` (from its current weights) with `optim`; steps run on the
+    /// autodiff twin of `device`.
+    pub fn new(model: M, optim: ModuleOptimizer, device: &Device) -> Self {
+        let ad = device.clone().autodiff();
+        Self {
+            model: model.fork(&ad).train(),
+            optim,
+            progress: Progress::default(),
+            device: device.clone(),
+            ad,
+        }
+    }
+
+    /// Continues a run: the optimiser's state from [`Optimised::save_optimizer`]'s file and
+    /// where the run stood when it was written.
+    pub fn resume(
+        mut self,
+        optimizer: &Path,
+        progress: Progress,
+    ) -> Result<Self, OptimizerFileError> {
+        self.optim = self
+            .optim
+            .load(optimizer)
+            .map_err(|e| OptimizerFileError::new(optimizer, e))?;
+        self.progress = progress;
+        Ok(self)
+    }
+
+    /// Writes the optimiser's state (moments, momenta, step counts) for [`Optimised::resume`].
+    pub fn save_optimizer(&self, path: &Path) -> Result<(), OptimizerFileError> {
+        self.optim
+            .save(path)
+            .map_err(|e| OptimizerFileError::new(path, e))
+    }
+
+    /// Where the run stands.
+    pub fn progress(&self) -> Progress {
+        self.progress
+    }
+
+    /// The model as it is now, in inference mode on the plain device.
+    pub fn model(&self) -> M {
+        self.model.valid()
+    }
+
+    /// The model in training, for the forward pass of a step.
+    pub fn training(&self) -> &M {
+        &self.model
+    }
+
+    /// The plain device (validation).
+    pub fn device(&self) -> &Device {
+        &self.device
+    }
+
+    /// The autodiff device the steps run on (their batches go there).
+    pub fn autodiff_device(&self) -> &Device {
+        &self.ad
+    }
+
+    /// One optimiser step: the gradients of `loss` (a scalar of the training model's forward
+    /// pass) applied at learning rate `lr`.
+    pub fn step(&mut self, loss: Tensor<1>, lr: f64) {
+        let grads = GradientsParams::from_grads(loss.backward(), &self.model);
+        self.model = self.optim.step(lr, self.model.clone(), grads);
+        self.progress.step += 1;
+    }
+
+    /// Changes the training weights outside the optimiser (a decoupled weight decay).
+    pub fn map(&mut self, f: impl FnOnce(M) -> M) {
+        self.model = f(self.model.clone());
+    }
+
+    /// Marks an epoch finished.
+    pub fn end_epoch(&mut self) {
+        self.progress.epochs_done += 1;
+    }
+}
+
+/// `0..n` in the order `rng` shuffles it (Fisher-Yates): every model's epoch order.
+pub fn shuffled(rng: &mut Rng, n: usize) -> Vec<usize> {
+    let mut order: Vec<usize> = (0..n).collect();
+    for i in (1..order.len()).rev() {
+        order.swap(i, below(rng, i + 1));
+    }
+    order
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::augment::seeded;
+
+    #[test]
+    fn a_shuffle_is_a_permutation_fixed_by_its_seed() {
+        let a = shuffled(&mut seeded(7), 50);
+        let mut sorted = a.clone();
+        sorted.sort_unstable();
+        assert_eq!(sorted, (0..50).collect::<Vec<_>>());
+        assert_eq!(a, shuffled(&mut seeded(7), 50));
+        assert_ne!(a, shuffled(&mut seeded(8), 50));
+    }
+}
