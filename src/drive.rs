@@ -6,10 +6,11 @@ use anyhow::{bail, Context, Result};
 use gazeflow_msg::{time::now_ns, FrameInfo, Header, FRAME_INFO_LEN};
 use gazeflow_record::{Compression, RecordError, RecordOptions, Recorder, TopicId};
 use gazeflow_sim::lighting::Lighting;
-use gazeflow_sim::streams::{drive, FrameRef, Sink, Stream};
+use gazeflow_sim::streams::{drive, DriveCounts, FrameRef, OpenLoop, Pair, Sink, Stream};
 use gazeflow_sim::world::ObstacleCounts;
 use gazeflow_sim::{Sim, SimConfig};
 use std::collections::BTreeMap;
+use std::convert::Infallible;
 use std::time::Instant;
 
 /// Writes each stream to its topic with the headers the camera-source node would send.
@@ -81,15 +82,14 @@ pub fn record(args: &SimRecordArgs) -> Result<i32> {
 
 /// Writes the drive; returns the one-line summary.
 pub fn write_drive(args: &SimRecordArgs) -> Result<String> {
-    let compression: Compression = args.compression.parse().map_err(anyhow::Error::msg)?;
-    if args.frames == 0 {
-        bail!("--frames must be at least 1");
-    }
-    let epoch_ns = args.epoch_ns.unwrap_or_else(now_ns);
-    if epoch_ns == 0 {
-        bail!("--epoch-ns must be positive (0 means `no capture time` on the wire)");
-    }
-    let cfg = SimConfig {
+    let mut sim = Sim::new(sim_config(args)).context("cannot set up the simulator")?;
+    let (line, _) = write_driven(args, &mut sim, OpenLoop)?;
+    Ok(line)
+}
+
+/// The simulator `args` describe.
+pub fn sim_config(args: &SimRecordArgs) -> SimConfig {
+    SimConfig {
         seed: args.seed,
         obstacles: ObstacleCounts {
             boxes: args.boxes,
@@ -104,8 +104,24 @@ pub fn write_drive(args: &SimRecordArgs) -> Result<String> {
             ..Lighting::default()
         },
         ..SimConfig::default()
-    };
-    let mut sim = Sim::new(cfg).context("cannot set up the simulator")?;
+    }
+}
+
+/// Writes the drive `args` describe on `sim` while `driver` steers it (a policy, or
+/// [`OpenLoop`]: the expert); the one-line summary and the drive's counts.
+pub fn write_driven<D: Sink<Error = Infallible>>(
+    args: &SimRecordArgs,
+    sim: &mut Sim,
+    driver: D,
+) -> Result<(String, DriveCounts)> {
+    let compression: Compression = args.compression.parse().map_err(anyhow::Error::msg)?;
+    if args.frames == 0 {
+        bail!("--frames must be at least 1");
+    }
+    let epoch_ns = args.epoch_ns.unwrap_or_else(now_ns);
+    if epoch_ns == 0 {
+        bail!("--epoch-ns must be positive (0 means `no capture time` on the wire)");
+    }
     let options = RecordOptions {
         compression,
         ..RecordOptions::default()
@@ -119,16 +135,20 @@ pub fn write_drive(args: &SimRecordArgs) -> Result<String> {
         let id = recorder.add_topic(&format!("{}/{}", args.node, stream.name()), stream.kind())?;
         topics.push((stream, id, 0));
     }
-    let mut sink = RecordSink {
-        recorder,
-        topics,
-        producer: args.node.clone(),
-        epoch_ns,
-        now_sim_ns: 0,
-        scratch: Vec::new(),
+    let mut pair = Pair {
+        out: RecordSink {
+            recorder,
+            topics,
+            producer: args.node.clone(),
+            epoch_ns,
+            now_sim_ns: 0,
+            scratch: Vec::new(),
+        },
+        driver,
     };
     let start = Instant::now();
-    let counts = drive(&mut sim, &mut sink, args.frames, epoch_ns)?;
+    let counts = drive(sim, &mut pair, args.frames, epoch_ns)?;
+    let mut sink = pair.out;
     let stats = sim.stats();
     let mut facts = BTreeMap::new();
     for (k, v) in [
@@ -149,7 +169,7 @@ pub fn write_drive(args: &SimRecordArgs) -> Result<String> {
     sink.recorder.finish()?;
     let secs = start.elapsed().as_secs_f64();
     let size = std::fs::metadata(&args.out).map(|m| m.len()).unwrap_or(0);
-    Ok(format!(
+    let line = format!(
         "recorded {} frames, {} scene frames, {} gaze samples of seed {} to {} in {:.1} s ({:.1} frames/s, {:.0} MB/s in, {:.1} MB on disk)",
         counts.frames,
         counts.scenes,
@@ -160,5 +180,6 @@ pub fn write_drive(args: &SimRecordArgs) -> Result<String> {
         counts.frames as f64 / secs,
         bytes_in as f64 / secs / 1e6,
         size as f64 / 1e6
-    ))
+    );
+    Ok((line, counts))
 }

@@ -39,6 +39,35 @@ pub struct TrainPolicyArgs {
     /// AdamW weight decay.
     #[arg(long, default_value_t = 1e-4)]
     pub weight_decay: f32,
+    /// Interactive imitation after behaviour cloning.
+    #[command(flatten)]
+    pub dagger: DaggerArgs,
+}
+
+/// Options of interactive imitation (DAgger) in `gazeflow train policy`.
+#[derive(Debug, Clone, clap::Args)]
+pub struct DaggerArgs {
+    /// Rounds of interactive imitation (DAgger) after behaviour cloning: each drives the
+    /// policy so far on --drive-seeds in closed loop while the expert labels every frame, adds
+    /// those frames to the training set and trains again (0: behaviour cloning only).
+    #[arg(long, default_value_t = 0)]
+    pub dagger: usize,
+    /// Tracks (simulator seeds) the rounds drive: training tracks, never those you evaluate on.
+    #[arg(long, num_args = 1.., default_values_t = [601u64, 602, 603, 604])]
+    pub drive_seeds: Vec<u64>,
+    /// Car frames per drive of a round (30 per simulated second).
+    #[arg(long, default_value_t = 900)]
+    pub drive_frames: u64,
+    /// Epochs of each round after the first, from the weights of the round before.
+    #[arg(long, default_value_t = 10)]
+    pub round_epochs: usize,
+    /// The expert's share of round 1's frames (β: each frame is the expert's with this
+    /// probability); it halves every round.
+    #[arg(long, default_value_t = 0.5)]
+    pub beta: f32,
+    /// Actuation delay of the rounds' drives: the command of frame N takes effect at N + this.
+    #[arg(long, default_value_t = 2)]
+    pub delay: u64,
 }
 
 /// Options of `gazeflow eval policy`.

@@ -7,11 +7,12 @@
 use crate::attention_maps::MapPredictor;
 use crate::LearnError;
 use gazeflow_msg::{DriveCommand, FrameInfo, GazePoint};
+use gazeflow_nn::augment::{seeded, unit, Rng};
 use gazeflow_policy::config::MarkSource;
 use gazeflow_policy::input::predicted_points;
 use gazeflow_policy::Policy;
 use gazeflow_sim::expert::Command;
-use gazeflow_sim::streams::{drive, FrameRef, Sink, Stream};
+use gazeflow_sim::streams::{drive, DriveCounts, FrameRef, Sink, Stream};
 use gazeflow_sim::{Sim, SimConfig, Steering};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
@@ -49,6 +50,14 @@ pub struct DriveResult {
     pub steering_mse: f64,
     /// MSE of its speed, (m/s)².
     pub speed_mse: f64,
+    /// Frames the expert took over (interactive imitation's mixing; 0, and left out of the
+    /// JSON, in an evaluation).
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub expert_frames: u64,
+}
+
+fn is_zero(n: &u64) -> bool {
+    *n == 0
 }
 
 /// A frame waiting for its answer: pixels, the exact gaze inside it, the expert's command.
@@ -58,9 +67,11 @@ struct Waiting {
     expert: Option<Command>,
 }
 
-/// The drive: car frames and the simulator's exact gaze per frame, the policy (or nobody)
-/// answering each frame.
-struct DriveSink<'a> {
+/// The driver of a drive: car frames and the simulator's exact gaze per frame, the policy (or
+/// nobody: the expert) answering each frame, its command taking effect `delay` frames later.
+/// With mixing, the expert takes each frame over with probability β (interactive imitation's
+/// mixture of the expert and the policy being trained).
+pub struct PolicyDriver<'a> {
     policy: Option<(&'a Policy, Option<&'a MapPredictor>)>,
     delay: u64,
     frames: BTreeMap<u64, Waiting>,
@@ -69,9 +80,67 @@ struct DriveSink<'a> {
     errors: (f64, f64, u64),
     stale_stops: u64,
     failure: Option<LearnError>,
+    mixing: Option<(f32, Rng)>,
+    expert_frames: u64,
 }
 
-impl DriveSink<'_> {
+impl<'a> PolicyDriver<'a> {
+    /// `policy` (with `predictor` for predicted marks) driving with `delay` frames of
+    /// actuation delay, or the expert when `policy` is `None`.
+    pub fn new(
+        policy: Option<&'a Policy>,
+        predictor: Option<&'a MapPredictor>,
+        delay: u64,
+    ) -> Self {
+        Self {
+            policy: policy.map(|p| (p, predictor)),
+            delay: delay.max(1),
+            frames: BTreeMap::new(),
+            commands: BTreeMap::new(),
+            size: (0, 0),
+            errors: (0.0, 0.0, 0),
+            stale_stops: 0,
+            failure: None,
+            mixing: None,
+            expert_frames: 0,
+        }
+    }
+
+    /// The expert takes each frame over with probability `beta`, drawn from `seed`.
+    pub fn mixed(mut self, beta: f32, seed: u64) -> Self {
+        self.mixing = Some((beta, seeded(seed)));
+        self
+    }
+
+    /// How the drive went, from the simulator's record of it.
+    pub fn result(self, sim: &Sim, counts: DriveCounts) -> Result<DriveResult, LearnError> {
+        if let Some(e) = self.failure {
+            return Err(e);
+        }
+        let s = sim.stats();
+        let n = self.errors.2.max(1) as f64;
+        Ok(DriveResult {
+            seed: sim.config().seed,
+            driver: if self.policy.is_some() {
+                "policy"
+            } else {
+                "expert"
+            }
+            .into(),
+            frames: counts.frames,
+            progress_m: s.progress_m,
+            progress_before_off_track_m: s.progress_before_off_track_m,
+            laps: s.laps,
+            off_track_events: s.off_track_events,
+            contacts: s.collisions,
+            mean_abs_lateral_m: s.mean_abs_lateral_m(),
+            stale_stops: self.stale_stops,
+            steering_mse: self.errors.0 / n,
+            speed_mse: self.errors.1 / n,
+            expert_frames: self.expert_frames,
+        })
+    }
+
     /// The policy's command for the oldest waiting frame that is complete.
     fn answer(&mut self, seq: u64) {
         let Some((policy, predictor)) = self.policy else {
@@ -110,7 +179,7 @@ impl DriveSink<'_> {
     }
 }
 
-impl Sink for DriveSink<'_> {
+impl Sink for PolicyDriver<'_> {
     type Error = std::convert::Infallible;
 
     fn wants(&self, stream: Stream) -> bool {
@@ -186,8 +255,34 @@ impl Sink for DriveSink<'_> {
             return Ok(Steering::Brake);
         };
         self.commands = self.commands.split_off(&seq);
+        if let Some((beta, rng)) = &mut self.mixing {
+            if unit(rng) < *beta {
+                self.expert_frames += 1;
+                return Ok(Steering::Expert);
+            }
+        }
         Ok(Steering::External(c))
     }
+}
+
+/// The simulator of a closed-loop drive on `seed` (no scene view: nobody reads it), with the
+/// safety driver or without.
+pub fn sim_config(seed: u64, safety_reset: bool) -> SimConfig {
+    SimConfig {
+        seed,
+        scene_fps: 0.0,
+        safety_reset,
+        ..SimConfig::default()
+    }
+}
+
+/// The simulator of `cfg`, or why not.
+pub fn simulator(cfg: SimConfig) -> Result<Sim, LearnError> {
+    let seed = cfg.seed;
+    Sim::new(cfg).map_err(|e| LearnError::Unusable {
+        path: format!("simulator seed {seed}"),
+        what: e.to_string(),
+    })
 }
 
 /// One drive of `frames` frames on `seed`: by `policy` (with `predictor` for predicted marks)
@@ -199,46 +294,11 @@ pub fn drive_closed_loop(
     policy: Option<&Policy>,
     predictor: Option<&MapPredictor>,
 ) -> Result<DriveResult, LearnError> {
-    let cfg = SimConfig {
-        seed,
-        scene_fps: 0.0,
-        ..SimConfig::default()
-    };
-    let mut sim = Sim::new(cfg).map_err(|e| LearnError::Unusable {
-        path: format!("simulator seed {seed}"),
-        what: e.to_string(),
-    })?;
-    let mut sink = DriveSink {
-        policy: policy.map(|p| (p, predictor)),
-        delay: delay.max(1),
-        frames: BTreeMap::new(),
-        commands: BTreeMap::new(),
-        size: (0, 0),
-        errors: (0.0, 0.0, 0),
-        stale_stops: 0,
-        failure: None,
-    };
-    let counts = match drive(&mut sim, &mut sink, frames, 0) {
+    let mut sim = simulator(sim_config(seed, false))?;
+    let mut driver = PolicyDriver::new(policy, predictor, delay);
+    let counts = match drive(&mut sim, &mut driver, frames, 0) {
         Ok(c) => c,
         Err(never) => match never {},
     };
-    if let Some(e) = sink.failure {
-        return Err(e);
-    }
-    let s = sim.stats();
-    let n = sink.errors.2.max(1) as f64;
-    Ok(DriveResult {
-        seed,
-        driver: if policy.is_some() { "policy" } else { "expert" }.into(),
-        frames: counts.frames,
-        progress_m: s.progress_m,
-        progress_before_off_track_m: s.progress_before_off_track_m,
-        laps: s.laps,
-        off_track_events: s.off_track_events,
-        contacts: s.collisions,
-        mean_abs_lateral_m: s.mean_abs_lateral_m(),
-        stale_stops: sink.stale_stops,
-        steering_mse: sink.errors.0 / n,
-        speed_mse: sink.errors.1 / n,
-    })
+    driver.result(&sim, counts)
 }

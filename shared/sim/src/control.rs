@@ -60,6 +60,11 @@ pub struct DriveStats {
 }
 
 impl DriveStats {
+    /// Whether the last tick was off the track.
+    pub fn is_off_track(&self) -> bool {
+        self.last_off
+    }
+
     /// Mean |distance from the centre line| (metres).
     pub fn mean_abs_lateral_m(&self) -> f64 {
         self.lateral_sum_m / self.ticks.max(1) as f64

@@ -79,6 +79,20 @@ impl Vehicle {
         }
     }
 
+    /// On the centre line at arclength `s`, facing along the track at 1 m/s: where a safety
+    /// driver puts a car that left the track.
+    pub fn back_on_track(track: &Track, s: f32) -> Self {
+        let s = track.wrap(s);
+        Self {
+            pos: track.point(s),
+            yaw: track.tangent(s).to_angle(),
+            speed: 1.0,
+            steer: 0.0,
+            s,
+            lateral: 0.0,
+        }
+    }
+
     /// Unit heading vector.
     pub fn forward(&self) -> Vec2 {
         Vec2::from_angle(self.yaw)

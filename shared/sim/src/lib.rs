@@ -63,6 +63,11 @@ pub struct SimConfig {
     pub lighting: Lighting,
     /// The expert's tuning.
     pub expert: ExpertStyle,
+    /// A safety driver: a car that goes off the track (within 10 cm of a tube) is put back on
+    /// the centre line where it left, facing along the track, at walking speed. The event is
+    /// still counted. Interactive imitation drives its policies this way, so a mistake costs a
+    /// few frames rather than the rest of the drive.
+    pub safety_reset: bool,
 }
 
 impl Default for SimConfig {
@@ -79,6 +84,7 @@ impl Default for SimConfig {
             obstacles: ObstacleCounts::default(),
             lighting: Lighting::default(),
             expert: ExpertStyle::default(),
+            safety_reset: false,
         }
     }
 }
@@ -345,6 +351,9 @@ impl Sim {
         world::move_cars(&self.track, &mut self.obstacles, dt);
         self.ticks += 1;
         self.stats.tick(&self.track, before, &self.vehicle);
+        if self.cfg.safety_reset && self.stats.is_off_track() {
+            self.vehicle = Vehicle::back_on_track(&self.track, self.vehicle.s);
+        }
         let centre = self.vehicle.pos + self.vehicle.forward() * 0.16;
         for (o, touching) in self.obstacles.iter().zip(self.touching.iter_mut()) {
             let now = centre.distance(o.centre) < 0.2 + o.half.x.min(o.half.y);

@@ -97,6 +97,134 @@ pub trait Sink {
     }
 }
 
+impl<S: Sink + ?Sized> Sink for &mut S {
+    type Error = S::Error;
+
+    fn wants(&self, stream: Stream) -> bool {
+        (**self).wants(stream)
+    }
+
+    fn before(&mut self, event_ns: u64) -> bool {
+        (**self).before(event_ns)
+    }
+
+    fn image(
+        &mut self,
+        stream: Stream,
+        info: FrameInfo,
+        of: FrameRef,
+        render: &mut dyn FnMut(&mut [u8]),
+    ) -> Result<(), Self::Error> {
+        (**self).image(stream, info, of, render)
+    }
+
+    fn message(&mut self, stream: Stream, payload: &[u8], of: FrameRef) -> Result<(), Self::Error> {
+        (**self).message(stream, payload, of)
+    }
+
+    fn steer(&mut self, sequence: u64) -> Result<Steering, Self::Error> {
+        (**self).steer(sequence)
+    }
+}
+
+/// Nobody steers but the expert, and nothing is taken: the driver of an open-loop recording.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct OpenLoop;
+
+impl Sink for OpenLoop {
+    type Error = std::convert::Infallible;
+
+    fn wants(&self, _: Stream) -> bool {
+        false
+    }
+
+    fn before(&mut self, _: u64) -> bool {
+        true
+    }
+
+    fn image(
+        &mut self,
+        _: Stream,
+        _: FrameInfo,
+        _: FrameRef,
+        _: &mut dyn FnMut(&mut [u8]),
+    ) -> Result<(), Self::Error> {
+        Ok(())
+    }
+
+    fn message(&mut self, _: Stream, _: &[u8], _: FrameRef) -> Result<(), Self::Error> {
+        Ok(())
+    }
+}
+
+/// One drive into two sinks: `out` (a recording) and `driver` (a policy) each get the streams
+/// they want, every image rendered once, and `driver` steers. A drive recorded while a policy
+/// drives it is how interactive imitation collects its data.
+pub struct Pair<A, B> {
+    /// Where the drive goes.
+    pub out: A,
+    /// Who drives it (it cannot fail).
+    pub driver: B,
+}
+
+impl<A: Sink, B: Sink<Error = std::convert::Infallible>> Sink for Pair<A, B> {
+    type Error = A::Error;
+
+    fn wants(&self, stream: Stream) -> bool {
+        self.out.wants(stream) || self.driver.wants(stream)
+    }
+
+    fn before(&mut self, event_ns: u64) -> bool {
+        // Both hear of every event, and either may end the drive.
+        let a = self.out.before(event_ns);
+        self.driver.before(event_ns) && a
+    }
+
+    fn image(
+        &mut self,
+        stream: Stream,
+        info: FrameInfo,
+        of: FrameRef,
+        render: &mut dyn FnMut(&mut [u8]),
+    ) -> Result<(), Self::Error> {
+        let (a, b) = (self.out.wants(stream), self.driver.wants(stream));
+        if !(a && b) {
+            if b {
+                let Ok(()) = self.driver.image(stream, info, of, render);
+                return Ok(());
+            }
+            return self.out.image(stream, info, of, render);
+        }
+        let mut pixels = Vec::new();
+        let mut copy = |out: &mut [u8]| {
+            if pixels.is_empty() {
+                render(out);
+                pixels = out.to_vec();
+            } else {
+                let n = out.len().min(pixels.len());
+                out[..n].copy_from_slice(&pixels[..n]);
+            }
+        };
+        let Ok(()) = self.driver.image(stream, info, of, &mut copy);
+        self.out.image(stream, info, of, &mut copy)
+    }
+
+    fn message(&mut self, stream: Stream, payload: &[u8], of: FrameRef) -> Result<(), Self::Error> {
+        if self.driver.wants(stream) {
+            let Ok(()) = self.driver.message(stream, payload, of);
+        }
+        if self.out.wants(stream) {
+            self.out.message(stream, payload, of)?;
+        }
+        Ok(())
+    }
+
+    fn steer(&mut self, sequence: u64) -> Result<Steering, Self::Error> {
+        let Ok(s) = self.driver.steer(sequence);
+        Ok(s)
+    }
+}
+
 /// Exact labels as detector messages (score 1), the form the detector is trained to give.
 pub fn detections(labels: &[crate::render::Label]) -> Vec<Detection> {
     labels

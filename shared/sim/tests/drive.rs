@@ -222,3 +222,48 @@ fn the_scene_view_shows_the_car_frame_where_the_homography_maps_it() {
         }
     }
 }
+
+/// A car that steers hard left for 20 s: with the safety driver it is put back every time it
+/// leaves the track and keeps making progress; without one it leaves once and stays off.
+#[test]
+fn the_safety_driver_puts_a_car_that_left_the_track_back_on_it() {
+    let drive = |safety_reset: bool| {
+        let mut sim = Sim::new(SimConfig {
+            seed: 5,
+            scene_fps: 0.0,
+            safety_reset,
+            ..SimConfig::default()
+        })
+        .expect("valid config");
+        sim.steer(gazeflow_sim::Steering::External(
+            gazeflow_sim::expert::Command {
+                steering_rad: 0.4,
+                speed_mps: 2.0,
+            },
+        ));
+        while sim.frames_so_far() < 600 {
+            if sim.advance() == Due::Frame {
+                let mut frame = vec![0u8; sim.frame_len()];
+                sim.render_frame(&mut frame);
+            }
+        }
+        (
+            sim.stats(),
+            sim.vehicle().lateral.abs(),
+            sim.track().half_width,
+        )
+    };
+    let (with, lateral, half) = drive(true);
+    let (without, _, _) = drive(false);
+    assert!(with.off_track_events >= 2, "{with:?}");
+    assert!(
+        lateral <= half,
+        "the car ended {lateral} m off the centre line"
+    );
+    assert!(with.max_lateral_m < half + 0.05, "{with:?}");
+    assert!(without.off_track_events >= 1, "{without:?}");
+    assert!(
+        without.max_lateral_m > with.max_lateral_m,
+        "{without:?} {with:?}"
+    );
+}

@@ -44,6 +44,18 @@ pub fn write_json<T: serde::Serialize>(path: &Path, value: &T) -> Result<()> {
     std::fs::rename(&tmp, path).with_context(|| format!("cannot write {}", path.display()))
 }
 
+/// The JSON file at `path` as `T`; `None` when there is none (a file that does not read is an
+/// error, never skipped).
+pub fn read_json<T: serde::de::DeserializeOwned>(path: &Path) -> Result<Option<T>> {
+    match std::fs::read_to_string(path) {
+        Ok(text) => Ok(Some(
+            serde_json::from_str(&text).with_context(|| format!("{}", path.display()))?,
+        )),
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(None),
+        Err(e) => Err(e).with_context(|| format!("cannot read {}", path.display())),
+    }
+}
+
 /// Simulated drives of `frames` frames for `seeds`, recorded into `dir` unless already there
 /// (every machine records the same files from the same seeds); with `fixed_lighting` the
 /// simulator's per-drive lighting variation is off.

@@ -42,6 +42,7 @@ pub fn total(rows: &[DriveResult]) -> DriveResult {
         stale_stops: rows.iter().map(|r| r.stale_stops).sum(),
         steering_mse: w(&|r| r.steering_mse),
         speed_mse: w(&|r| r.speed_mse),
+        expert_frames: rows.iter().map(|r| r.expert_frames).sum(),
     }
 }
 

@@ -16,7 +16,7 @@ use gazeflow_policy::checkpoint;
 use gazeflow_policy::config::{MarkSource, OutputScale, PolicyConfig};
 use gazeflow_policy::train::{TrainParams, Trainer};
 use gazeflow_policy::PolicyModel;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 /// One training run, however its examples were read (the command and the budget experiment).
 pub struct RunSpec {
@@ -36,6 +36,9 @@ pub struct RunSpec {
     /// are compared with each other (the budget experiment) share one, so their held-out MSE
     /// is in the same units.
     pub output: Option<OutputScale>,
+    /// A new run starts from these weights (and their configuration), with a new optimiser:
+    /// a DAgger round from the round before.
+    pub init: Option<PathBuf>,
 }
 
 /// The configuration of the run: the checkpoint's when resuming, else the preset's.
@@ -44,6 +47,10 @@ pub fn config(spec: &RunSpec, marks: MarkSource) -> Result<PolicyConfig> {
         let last = RunFolder::new(&spec.out).last();
         return gazeflow_nn::checkpoint::load_config(&last)
             .with_context(|| format!("--resume: no run in {}", spec.out.display()));
+    }
+    if let Some(init) = &spec.init {
+        return gazeflow_nn::checkpoint::load_config(init)
+            .with_context(|| format!("no policy to start from at {}", init.display()));
     }
     PolicyConfig::preset(&spec.preset, marks)
         .with_context(|| format!("unknown preset `{}` (small, paper)", spec.preset))
@@ -64,6 +71,12 @@ fn start(
         let trainer =
             Trainer::new(model, &cfg, &spec.params, device).resume(&files.optimizer(), progress)?;
         return Ok((trainer, cfg, Report::load(&spec.out).unwrap_or_default()));
+    }
+    if let Some(init) = &spec.init {
+        let (model, cfg) = checkpoint::load(init, device)
+            .with_context(|| format!("no policy to start from at {}", init.display()))?;
+        let trainer = Trainer::new(model, &cfg, &spec.params, device);
+        return Ok((trainer, cfg, Report::default()));
     }
     cfg.output = spec.output.unwrap_or_else(|| {
         let (speed_offset, speed_scale) = speed_stats(train);
@@ -104,7 +117,7 @@ pub fn run(spec: &RunSpec, cfg: PolicyConfig, sets: &Sets, mut setup: Setup) -> 
 }
 
 /// What a finished run printed: the best held-out epoch, the last epochs' MSE, the files.
-fn print_summary(args: &TrainPolicyArgs, report: &Report) {
+pub fn print_summary(args: &TrainPolicyArgs, report: &Report, out: &Path) {
     if let Some(best) = report.best() {
         println!(
             "held out, best epoch {} (best.bpk): MSE {:.4}, steering {:.5} rad², speed {:.4} (m/s)²",
@@ -115,22 +128,45 @@ fn print_summary(args: &TrainPolicyArgs, report: &Report) {
     if let Some((mean, sd)) = report.last_epochs_mse(k) {
         println!("held-out MSE over the last {k} epochs: {mean:.4} ± {sd:.4}");
     }
-    crate::commands::run_report::print_files(&args.train.out);
+    crate::commands::run_report::print_files(out);
 }
 
 /// Runs the command; exit code 0 when the run finished.
 pub fn main(args: &TrainPolicyArgs) -> Result<i32> {
-    let marks = args.marks;
-    if args.train.batch == 0 || args.train.epochs == 0 || args.train.every == 0 {
+    if args.dagger.dagger > 0 {
+        return super::dagger::main(args);
+    }
+    let spec = spec(
+        args,
+        &args.train.out,
+        args.train.epochs,
+        None,
+        args.train.resume,
+    )?;
+    let report = train_on(args, &spec, &args.train.recordings, &args.train.val)?;
+    print_summary(args, &report, &args.train.out);
+    Ok(0)
+}
+
+/// The run the command's options describe in `out`, checked: `epochs` long, from `init`'s
+/// weights or new, or resumed.
+pub fn spec(
+    args: &TrainPolicyArgs,
+    out: &Path,
+    epochs: usize,
+    init: Option<PathBuf>,
+    resume: bool,
+) -> Result<RunSpec> {
+    if args.train.batch == 0 || epochs == 0 || args.train.every == 0 {
         bail!("--batch, --epochs and --every must be at least 1");
     }
     if !(args.lr > 0.0 && args.lr < 1.0) {
         bail!("--lr must be in 0..1 (got {})", args.lr);
     }
-    let spec = RunSpec {
+    Ok(RunSpec {
         preset: args.preset.clone(),
         params: TrainParams {
-            epochs: args.train.epochs,
+            epochs,
             batch: args.train.batch,
             lr: args.lr,
             weight_decay: args.weight_decay,
@@ -138,16 +174,27 @@ pub fn main(args: &TrainPolicyArgs) -> Result<i32> {
             ..TrainParams::default()
         },
         backend: args.train.backend.clone(),
-        out: args.train.out.clone(),
-        resume: args.train.resume,
+        out: out.to_path_buf(),
+        resume,
         stop_after: args.train.stop_after,
         output: None,
-    };
-    let cfg = config(&spec, marks)?;
+        init,
+    })
+}
+
+/// Reads `recordings` (held out: `val`) as the command's options say and trains `spec` on
+/// them; the run's report.
+pub fn train_on(
+    args: &TrainPolicyArgs,
+    spec: &RunSpec,
+    recordings: &[PathBuf],
+    val: &[PathBuf],
+) -> Result<Report> {
+    let cfg = config(spec, args.marks)?;
     let device = gazeflow_nn::backend::device(&args.train.backend)?;
     let src = Source {
-        recordings: &args.train.recordings,
-        val: &args.train.val,
+        recordings,
+        val,
         every: args.train.every,
         attention_model: &args.attention_model,
         budget: args.budget,
@@ -177,7 +224,7 @@ pub fn main(args: &TrainPolicyArgs) -> Result<i32> {
         budget: args.budget,
         examples: sets.train.len(),
         available: sets.available,
-        epochs: args.train.epochs,
+        epochs: spec.params.epochs,
         batch: args.train.batch,
         lr: args.lr,
         seed: args.train.seed,
@@ -187,7 +234,5 @@ pub fn main(args: &TrainPolicyArgs) -> Result<i32> {
         train: sets.train_stats.clone(),
         val: sets.val_stats.clone(),
     };
-    let report = run(&spec, cfg, &sets, setup)?;
-    print_summary(args, &report);
-    Ok(0)
+    run(spec, cfg, &sets, setup)
 }

@@ -122,6 +122,7 @@ fn run_cell(
         stop_after: None,
         out: run_dir.clone(),
         output: Some(data.output),
+        init: None,
     };
     let mut cfg = config(&spec, agent.marks)?;
     if let (Some(r), false) = (agent.radius, spec.resume) {

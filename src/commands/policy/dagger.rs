@@ -1,0 +1,268 @@
+//! `gazeflow train policy --dagger N`: interactive imitation (DAgger, Ross, Gordon and Bagnell
+//! 2011) with the simulator's expert. Round 0 is behaviour cloning on the given recordings;
+//! every further round drives the policy of the round before in closed loop on training tracks
+//! (lockstep, the actuation delay of `eval policy`, a safety driver that puts the car back on
+//! the track when it leaves it), the expert taking each frame over with probability β (halved
+//! every round), and records every stream of those drives, the expert's command for each frame
+//! being its label. The round then trains on the original recordings and every round's drives
+//! so far, from the weights of the round before.
+//!
+//! Everything is a file, so a stopped run goes on with `--resume` and its data opens in
+//! Foxglove: `OUT/round-0/` (a policy run folder), `OUT/round-R/drives/seed-S.mcap` (+
+//! `seed-S.json`, how the drive went), `OUT/round-R/` (the round's run folder), and
+//! `OUT/dagger.json` (every round: β, its drives, its examples, its held-out error).
+
+use super::train::{print_summary, spec, train_on};
+use crate::cli::{SimRecordArgs, TrainPolicyArgs};
+use anyhow::{bail, Context, Result};
+use gazeflow_learn::policy_drive::{DriveResult, PolicyDriver};
+use gazeflow_learn::policy_report::Report;
+use gazeflow_learn::run::RunFolder;
+use gazeflow_policy::Policy;
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+
+/// Time of the first frame of every drive, so a drive's file is the same for its seed.
+const EPOCH_NS: u64 = 1_700_000_000_000_000_000;
+
+/// `OUT/dagger.json`.
+#[derive(Debug, Clone, Default, Serialize, Deserialize)]
+pub struct DaggerReport {
+    /// Every round so far, round 0 (behaviour cloning) first.
+    pub rounds: Vec<Round>,
+}
+
+/// One round.
+#[derive(Debug, Clone, Default, Serialize, Deserialize)]
+pub struct Round {
+    /// 0: behaviour cloning.
+    pub round: usize,
+    /// The expert's share of the round's drives (0 in round 0, which has none).
+    pub beta: f32,
+    /// The round's drives by the policy of the round before.
+    pub drives: Vec<DriveResult>,
+    /// Training examples of the round (the original ones and every drive's so far).
+    pub examples: usize,
+    /// Epochs trained.
+    pub epochs: usize,
+    /// Held-out MSE of the round's best epoch (`best.bpk`).
+    pub best_val_mse: Option<f64>,
+}
+
+/// The folder of round `r`.
+fn round_dir(out: &Path, r: usize) -> PathBuf {
+    out.join(format!("round-{r}"))
+}
+
+/// β of round `r` (from 1).
+fn beta(first: f32, r: usize) -> f32 {
+    first * 0.5f32.powi(r.saturating_sub(1) as i32)
+}
+
+fn check(args: &TrainPolicyArgs) -> Result<()> {
+    let d = &args.dagger;
+    if d.drive_seeds.is_empty() || d.drive_frames == 0 || d.delay == 0 || d.round_epochs == 0 {
+        bail!(
+            "--drive-seeds needs a seed, and --drive-frames, --delay and --round-epochs at least 1"
+        );
+    }
+    if !(0.0..=1.0).contains(&d.beta) {
+        bail!("--beta must be in 0..1 (got {})", d.beta);
+    }
+    let started = RunFolder::new(round_dir(&args.train.out, 0)).can_resume();
+    if started && !args.train.resume {
+        bail!(
+            "{} holds a DAgger run: --resume continues it, or give another --out",
+            args.train.out.display()
+        );
+    }
+    if args.train.resume && !started {
+        bail!("--resume: no DAgger run in {}", args.train.out.display());
+    }
+    Ok(())
+}
+
+/// Runs the command; exit code 0 when the run finished or stopped where `--stop-after` said.
+pub fn main(args: &TrainPolicyArgs) -> Result<i32> {
+    check(args)?;
+    let out = &args.train.out;
+    let (originals, val) =
+        crate::commands::recordings::split(&args.train.recordings, &args.train.val)?;
+    let report_path = out.join("dagger.json");
+    let mut report: DaggerReport =
+        crate::commands::experiment::read_json(&report_path)?.unwrap_or_default();
+    let mut drives: Vec<PathBuf> = Vec::new();
+    for r in 0..=args.dagger.dagger {
+        let dir = round_dir(out, r);
+        let mut round = Round {
+            round: r,
+            ..Round::default()
+        };
+        if r > 0 {
+            round.beta = beta(args.dagger.beta, r);
+            let policy = round_dir(out, r - 1).join("best.bpk");
+            let (paths, results) = drive_round(args, r, &policy, round.beta, &dir.join("drives"))?;
+            drives.extend(paths);
+            round.drives = results;
+        }
+        let epochs = if r == 0 {
+            args.train.epochs
+        } else {
+            args.dagger.round_epochs
+        };
+        let files = RunFolder::new(&dir);
+        let resume = files.can_resume();
+        let done = resume && files.read_progress()?.epochs_done >= epochs;
+        let trained = if done {
+            Report::load(&dir).with_context(|| format!("no report in {}", dir.display()))?
+        } else {
+            let init = (r > 0 && !resume).then(|| round_dir(out, r - 1).join("best.bpk"));
+            let spec = spec(args, &dir, epochs, init, resume)?;
+            let recordings: Vec<PathBuf> = originals.iter().chain(&drives).cloned().collect();
+            train_on(args, &spec, &recordings, &val)?
+        };
+        round.examples = trained.setup.examples;
+        round.epochs = trained.epochs.len();
+        round.best_val_mse = trained.best().map(|b| b.val.mse);
+        report.rounds.retain(|x| x.round != r);
+        report.rounds.push(round);
+        report.rounds.sort_by_key(|x| x.round);
+        crate::commands::experiment::write_json(&report_path, &report)?;
+        if trained.epochs.len() < epochs {
+            println!(
+                "stopped in round {r} after epoch {} of {epochs}: `--resume` goes on",
+                trained.epochs.len()
+            );
+            return Ok(0);
+        }
+        if r == args.dagger.dagger {
+            print_summary(args, &trained, &dir);
+        }
+    }
+    print!("{}", table(&report));
+    println!(
+        "the policy of the last round: {} (rounds in {})",
+        round_dir(out, args.dagger.dagger)
+            .join("best.bpk")
+            .display(),
+        report_path.display()
+    );
+    Ok(0)
+}
+
+/// Round `r`'s drives by the policy in `policy` (each kept once finished: a rerun skips it);
+/// their recordings and how each went.
+fn drive_round(
+    args: &TrainPolicyArgs,
+    r: usize,
+    policy: &Path,
+    beta: f32,
+    dir: &Path,
+) -> Result<(Vec<PathBuf>, Vec<DriveResult>)> {
+    std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
+    let device = gazeflow_nn::backend::device(&args.train.backend)?;
+    let mut loaded = None;
+    let (mut paths, mut results) = (Vec::new(), Vec::new());
+    for &seed in &args.dagger.drive_seeds {
+        let path = dir.join(format!("seed-{seed}.mcap"));
+        let facts = dir.join(format!("seed-{seed}.json"));
+        let result = match crate::commands::experiment::read_json::<DriveResult>(&facts)? {
+            Some(done) if path.exists() => done,
+            _ => {
+                if loaded.is_none() {
+                    let p = Policy::load(policy, &device).with_context(|| {
+                        format!("round {r} drives the policy {}", policy.display())
+                    })?;
+                    let m = super::data::predictor(p.config(), &args.attention_model, &device)?;
+                    loaded = Some((p, m));
+                }
+                let Some((p, m)) = &loaded else {
+                    unreachable!("loaded above")
+                };
+                let mix = seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) ^ r as u64;
+                let driver =
+                    PolicyDriver::new(Some(p), m.as_ref(), args.dagger.delay).mixed(beta, mix);
+                let result = record(args, seed, &path, driver)?;
+                crate::commands::experiment::write_json(&facts, &result)?;
+                result
+            }
+        };
+        println!(
+            "round {r}, track {seed}: {} frames, {:.1} m along the centre line, {} off-track events (each put back by the safety driver), {:.0} % of frames the expert's",
+            result.frames,
+            result.progress_m,
+            result.off_track_events,
+            100.0 * result.expert_frames as f64 / result.frames.max(1) as f64
+        );
+        paths.push(path);
+        results.push(result);
+    }
+    Ok((paths, results))
+}
+
+/// Records the drive on `seed` that `driver` steers, to `path` (written beside it first, so
+/// a file at `path` is a whole drive).
+fn record(
+    args: &TrainPolicyArgs,
+    seed: u64,
+    path: &Path,
+    mut driver: PolicyDriver,
+) -> Result<DriveResult> {
+    let partial = path.with_extension("partial.mcap");
+    let rec = SimRecordArgs {
+        out: partial.clone(),
+        frames: args.dagger.drive_frames,
+        seed,
+        compression: "zstd".into(),
+        no_scene: true,
+        boxes: 5,
+        cars: 2,
+        epoch_ns: Some(EPOCH_NS),
+        node: "camera".into(),
+        fixed_lighting: false,
+    };
+    let mut cfg = crate::drive::sim_config(&rec);
+    cfg.safety_reset = true;
+    let mut sim = gazeflow_sim::Sim::new(cfg).context("cannot set up the simulator")?;
+    let (_, counts) = crate::drive::write_driven(&rec, &mut sim, &mut driver)?;
+    let result = driver.result(&sim, counts)?;
+    std::fs::rename(&partial, path)
+        .with_context(|| format!("cannot move {} to {}", partial.display(), path.display()))?;
+    Ok(result)
+}
+
+/// The rounds as a table: what each round's drives did and what it trained.
+fn table(report: &DaggerReport) -> String {
+    let mut t = String::from(
+        "round  beta  drives  along (m)  off-track  expert frames  examples  epochs  best held-out MSE\n",
+    );
+    for r in &report.rounds {
+        let frames: u64 = r.drives.iter().map(|d| d.frames).sum();
+        let expert: u64 = r.drives.iter().map(|d| d.expert_frames).sum();
+        t += &format!(
+            "{:>5}  {:>4.2}  {:>6}  {:>9.1}  {:>9}  {:>12.0}%  {:>8}  {:>6}  {:>17}\n",
+            r.round,
+            r.beta,
+            r.drives.len(),
+            r.drives.iter().map(|d| d.progress_m).sum::<f64>(),
+            r.drives.iter().map(|d| d.off_track_events).sum::<u32>(),
+            100.0 * expert as f64 / frames.max(1) as f64,
+            r.examples,
+            r.epochs,
+            r.best_val_mse.map_or("-".into(), |m| format!("{m:.4}"))
+        );
+    }
+    t
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn beta_halves_every_round_from_the_first() {
+        assert_eq!(beta(0.5, 1), 0.5);
+        assert_eq!(beta(0.5, 2), 0.25);
+        assert_eq!(beta(0.5, 3), 0.125);
+    }
+}
