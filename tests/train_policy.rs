@@ -167,3 +167,61 @@ fn predicted_marks_come_from_the_attention_model_and_bad_input_is_named() {
         "missing.mcap",
     );
 }
+
+/// Interactive imitation at a tiny scale: round 0 clones the expert; round 1 drives that policy
+/// on another track with the expert labelling every frame, and trains on the original frames
+/// and the new ones; a run stopped inside round 1 goes on with `--resume` without driving again.
+#[test]
+fn dagger_rounds_add_expert_labelled_drives_and_resume() {
+    let dir = TestDir::new("train-policy-dagger");
+    let a = sim_drive(&dir, "a.mcap", "41", "60");
+    let b = sim_drive(&dir, "b.mcap", "42", "30");
+    let out_dir = dir.path.join("dagger");
+    let run = out_dir.to_str().expect("utf8");
+    let base = [
+        "train", "policy", &a, "--val", &b, "--every", "2", "--batch", "8", "--epochs", "1",
+        "--dagger", "1", "--drive-seeds", "43", "--drive-frames", "40", "--round-epochs", "2",
+        "--out", run,
+    ];
+    let with = |extra: &[&str]| -> Vec<String> {
+        base.iter().chain(extra).map(|s| s.to_string()).collect()
+    };
+    let call = |args: Vec<String>| cli(&dir, &args.iter().map(String::as_str).collect::<Vec<_>>());
+
+    let out = call(with(&["--stop-after", "1"]));
+    let t = text(&out);
+    assert!(out.status.success(), "{t}");
+    assert!(t.contains("stopped in round 1 after epoch 1 of 2"), "{t}");
+    let drive = out_dir.join("round-1/drives/seed-43.mcap");
+    assert!(drive.exists(), "{t}");
+    let facts = json(&out_dir.join("round-1/drives/seed-43.json"));
+    assert_eq!(facts["driver"], "policy", "{facts}");
+    assert_eq!(facts["frames"], 40, "{facts}");
+    // The expert's command labelled every new frame: 30 original examples and 20 new ones.
+    let r0 = json(&out_dir.join("round-0/report.json"));
+    let r1 = json(&out_dir.join("round-1/report.json"));
+    assert_eq!(r0["setup"]["examples"], 30, "{r0}");
+    assert_eq!(r1["setup"]["examples"], 50, "{r1}");
+    assert_eq!(r1["epochs"].as_array().map(Vec::len), Some(1));
+    let recorded = std::fs::metadata(&drive).and_then(|m| m.modified()).expect("mtime");
+
+    let out = call(with(&[]));
+    let t = text(&out);
+    assert!(!out.status.success(), "an existing run is never overwritten:\n{t}");
+    assert!(t.contains("--resume"), "{t}");
+    let out = call(with(&["--beta", "1.5", "--resume"]));
+    assert!(!out.status.success() && text(&out).contains("--beta"), "{}", text(&out));
+
+    let out = call(with(&["--resume"]));
+    let t = text(&out);
+    assert!(out.status.success(), "{t}");
+    assert!(t.contains("epoch   2"), "{t}");
+    let again = std::fs::metadata(&drive).and_then(|m| m.modified()).expect("mtime");
+    assert_eq!(recorded, again, "the finished drive was recorded again");
+    let report = json(&out_dir.join("dagger.json"));
+    let rounds = report["rounds"].as_array().expect("rounds");
+    assert_eq!(rounds.len(), 2, "{report}");
+    assert_eq!(rounds[1]["epochs"], 2, "{report}");
+    assert_eq!(rounds[1]["beta"], 0.5, "{report}");
+    assert!(out_dir.join("round-1/best.bpk").exists());
+}
