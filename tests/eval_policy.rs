@@ -60,7 +60,7 @@ fn drives_of_the_policy_and_the_expert_are_reported_per_seed_and_in_total() {
     assert!(rows[2]["steering_mse"].as_f64().expect("mse") > 0.0);
 
     let out = run(&[
-        "eval", "policy", "--model", m, "--seeds", "5", "--frames", "30",
+        "eval", "policy", "--model", m, "--seeds", "5", "6", "--frames", "30",
     ]);
     let t = text(&out);
     assert!(out.status.success(), "{t}");
@@ -68,6 +68,15 @@ fn drives_of_the_policy_and_the_expert_are_reported_per_seed_and_in_total() {
         t.contains("steering MSE") && t.contains("expert (total)"),
         "{t}"
     );
+    // The headline: means over the tracks with intervals, clean tracks, the paired distance.
+    assert!(t.contains("over 2 tracks, mean [95 % interval]"), "{t}");
+    let expert = t
+        .lines()
+        .rev()
+        .find(|l| l.starts_with("expert "))
+        .expect("expert row");
+    assert!(expert.ends_with("2 of 2") && expert.contains(" ["), "{t}");
+    assert!(t.contains("paired by track"), "{t}");
 
     let out = run(&["eval", "policy", "--model", m, "--delay", "0"]);
     assert!(

@@ -179,9 +179,27 @@ fn dagger_rounds_add_expert_labelled_drives_and_resume() {
     let out_dir = dir.path.join("dagger");
     let run = out_dir.to_str().expect("utf8");
     let base = [
-        "train", "policy", &a, "--val", &b, "--every", "2", "--batch", "8", "--epochs", "1",
-        "--dagger", "1", "--drive-seeds", "43", "--drive-frames", "40", "--round-epochs", "2",
-        "--out", run,
+        "train",
+        "policy",
+        &a,
+        "--val",
+        &b,
+        "--every",
+        "2",
+        "--batch",
+        "8",
+        "--epochs",
+        "1",
+        "--dagger",
+        "1",
+        "--drive-seeds",
+        "43",
+        "--drive-frames",
+        "40",
+        "--round-epochs",
+        "2",
+        "--out",
+        run,
     ];
     let with = |extra: &[&str]| -> Vec<String> {
         base.iter().chain(extra).map(|s| s.to_string()).collect()
@@ -203,20 +221,31 @@ fn dagger_rounds_add_expert_labelled_drives_and_resume() {
     assert_eq!(r0["setup"]["examples"], 30, "{r0}");
     assert_eq!(r1["setup"]["examples"], 50, "{r1}");
     assert_eq!(r1["epochs"].as_array().map(Vec::len), Some(1));
-    let recorded = std::fs::metadata(&drive).and_then(|m| m.modified()).expect("mtime");
+    let recorded = std::fs::metadata(&drive)
+        .and_then(|m| m.modified())
+        .expect("mtime");
 
     let out = call(with(&[]));
     let t = text(&out);
-    assert!(!out.status.success(), "an existing run is never overwritten:\n{t}");
+    assert!(
+        !out.status.success(),
+        "an existing run is never overwritten:\n{t}"
+    );
     assert!(t.contains("--resume"), "{t}");
     let out = call(with(&["--beta", "1.5", "--resume"]));
-    assert!(!out.status.success() && text(&out).contains("--beta"), "{}", text(&out));
+    assert!(
+        !out.status.success() && text(&out).contains("--beta"),
+        "{}",
+        text(&out)
+    );
 
     let out = call(with(&["--resume"]));
     let t = text(&out);
     assert!(out.status.success(), "{t}");
     assert!(t.contains("epoch   2"), "{t}");
-    let again = std::fs::metadata(&drive).and_then(|m| m.modified()).expect("mtime");
+    let again = std::fs::metadata(&drive)
+        .and_then(|m| m.modified())
+        .expect("mtime");
     assert_eq!(recorded, again, "the finished drive was recorded again");
     let report = json(&out_dir.join("dagger.json"));
     let rounds = report["rounds"].as_array().expect("rounds");

@@ -5,6 +5,7 @@ use crate::cli::EvalPolicyArgs;
 use anyhow::{bail, Context, Result};
 use gazeflow_learn::policy_drive::{drive_closed_loop, DriveResult};
 use gazeflow_policy::Policy;
+use gazeflow_stats::{paired, Summary};
 
 /// The drives of `policy` (None: the expert) on every seed, then their total.
 pub fn drives(
@@ -78,6 +79,45 @@ fn table(rows: &[DriveResult]) -> String {
     t
 }
 
+/// The closed-loop headline: per driver, the mean over tracks with its 95 % interval, the
+/// tracks driven without leaving the track, and the policy's distance against the expert's on
+/// the same tracks (paired by track).
+pub fn summary(mine: &[DriveResult], expert: &[DriveResult]) -> String {
+    let col = |rows: &[DriveResult], f: &dyn Fn(&DriveResult) -> f64| -> Vec<f64> {
+        rows.iter().map(f).collect()
+    };
+    let text = |v: &[f64], d: usize| Summary::of(v).map_or("-".into(), |s| s.text(d));
+    let mut t = format!(
+        "over {} tracks, mean [95 % interval]:\n{:<8} {:>22}  {:>22}  {:>18}  {:>13}\n",
+        mine.len(),
+        "driver",
+        "along (m)",
+        "before off-track (m)",
+        "off-track events",
+        "clean tracks"
+    );
+    for (name, rows) in [("policy", mine), ("expert", expert)] {
+        let clean = rows.iter().filter(|r| r.off_track_events == 0).count();
+        t += &format!(
+            "{name:<8} {:>22}  {:>22}  {:>18}  {:>13}\n",
+            text(&col(rows, &|r| r.progress_m), 1),
+            text(&col(rows, &|r| r.progress_before_off_track_m), 1),
+            text(&col(rows, &|r| f64::from(r.off_track_events)), 2),
+            format!("{clean} of {}", rows.len())
+        );
+    }
+    let (a, b) = (col(mine, &|r| r.progress_m), col(expert, &|r| r.progress_m));
+    if let Some(d) = paired(&a, &b) {
+        let total: f64 = b.iter().sum();
+        t += &format!(
+            "policy - expert along the centre line, paired by track: {} m ({:+.1} % of the expert's distance)\n",
+            d.text(1),
+            100.0 * (a.iter().sum::<f64>() - total) / total.abs().max(1e-9)
+        );
+    }
+    t
+}
+
 /// Runs the command.
 pub fn main(args: &EvalPolicyArgs) -> Result<i32> {
     if args.seeds.is_empty() || args.frames == 0 || args.delay == 0 {
@@ -109,6 +149,7 @@ pub fn main(args: &EvalPolicyArgs) -> Result<i32> {
         }
     } else {
         print!("{}", table(&rows));
+        print!("{}", summary(&mine, &expert));
     }
     Ok(0)
 }
