@@ -81,21 +81,17 @@ fn kill_9_of_every_node_and_the_launcher_loses_nothing_that_matters() {
     let mut view = wait_for_input(&dir.path, "e2e_chaos", "check", "frame", 30);
     let mut pids = Vec::new();
     for (i, id) in KILLED.iter().enumerate() {
-        let pid = node_pid(&view, id).unwrap_or_else(|| panic!("no pid for {id}: {view}"));
+        let pid = node_pid(&view, id).unwrap_or_else(|| panic!("no pid for {id}: {view:?}"));
         pids.push(pid);
-        let before = node(&view, "check")["inputs"]["frame"]["dropped"]
-            .as_u64()
-            .unwrap_or(0);
+        let before = port(&node(&view, "check").inputs, "frame").dropped;
         let t = Instant::now();
         // SAFETY: killing a child process of the launcher this test started.
         unsafe { libc::kill(pid as i32, libc::SIGKILL) };
         view = wait_for_view(&dir.path, "e2e_chaos", Duration::from_secs(60), |v| {
             let n = node(v, id);
-            n["restarts"] == 1 && n["status"] == "running" && node_pid(v, id) != Some(pid)
+            n.restarts == 1 && n.status == NodeStatus::Running && n.pid != Some(pid)
         });
-        let after = node(&view, "check")["inputs"]["frame"]["dropped"]
-            .as_u64()
-            .unwrap_or(0);
+        let after = port(&node(&view, "check").inputs, "frame").dropped;
         eprintln!(
             "chaos: kill {} of {} ({id}): back in {} ms, check's losses {} -> {}",
             i + 1,
@@ -110,7 +106,7 @@ fn kill_9_of_every_node_and_the_launcher_loses_nothing_that_matters() {
     }
     // Every node was restarted exactly once, by its policy.
     for id in KILLED {
-        assert_eq!(node(&view, id)["restarts"], 1, "{id}: {view}");
+        assert_eq!(node(&view, id).restarts, 1, "{id}: {view:?}");
     }
     launcher.kill().expect("kill -9 launcher");
     let _ = launcher.wait();

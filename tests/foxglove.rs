@@ -65,7 +65,8 @@ nodes:
 
 fn wait_live(dir: &Path, name: &str) {
     wait_for_view(dir, name, Duration::from_secs(120), |v| {
-        node(v, "live")["status"] == "running" && node(v, "cam")["status"] == "running"
+        node(v, "live").status == NodeStatus::Running
+            && node(v, "cam").status == NodeStatus::Running
     });
 }
 
@@ -157,7 +158,8 @@ fn foxgloves_client_decodes_what_the_logger_recorded() {
         if topic == "/gazeflow/health" {
             let h = &v["json"];
             assert_eq!(h["graph"], "fx_watch", "{h}");
-            assert_eq!(node(h, "cam")["status"], "running", "{h}");
+            let view: GraphView = serde_json::from_value(h.clone()).expect("the launcher's view");
+            assert_eq!(node(&view, "cam").status, NodeStatus::Running, "{h}");
             assert!(
                 h["bridge"]["channels"]["cam/frame"]["sent"].as_u64() > Some(0),
                 "{h}"

@@ -96,20 +96,16 @@ fn malformed_and_foreign_frames_never_reach_node_code() {
     drop(session);
     let foreign_sent = sent / samples.len() as u64;
     let view = wait_for_view(&dir.path, "e2e_malformed", Duration::from_secs(20), |v| {
-        let f = &node(v, "relay")["inputs"]["frame"];
-        let rejected = f["malformed"].as_u64().unwrap_or(0) + f["foreign"].as_u64().unwrap_or(0);
-        rejected * 10 >= sent * 9
+        let f = port(&node(v, "relay").inputs, "frame");
+        (f.malformed + f.foreign) * 10 >= sent * 9
     });
-    let f = &node(&view, "relay")["inputs"]["frame"];
+    let f = port(&node(&view, "relay").inputs, "frame");
+    assert!(f.foreign >= foreign_sent * 9 / 10, "{f:?} of {sent}");
     assert!(
-        f["foreign"].as_u64() >= Some(foreign_sent * 9 / 10),
-        "{f} of {sent}"
+        f.malformed >= (sent - foreign_sent) * 9 / 10,
+        "{f:?} of {sent}"
     );
-    assert!(
-        f["malformed"].as_u64() >= Some((sent - foreign_sent) * 9 / 10),
-        "{f} of {sent}"
-    );
-    assert_eq!(f["dropped"], 0, "{f}");
+    assert_eq!(f.dropped, 0, "{f:?}");
     let out = wait_output(launcher, Duration::from_secs(120));
     let t = text(&out);
     assert!(out.status.success(), "{t}");

@@ -398,11 +398,8 @@ nodes:
     let car = start(&dir.path, &file, "car", Some(&pair.a), &[]);
     let ws = start(&dir.path, &file, "ws", Some(&pair.b), &[]);
     let view = wait_for_input(&dir.path, "rm_flap-ws", "check", "frame", 60);
-    let note = node(&view, "remote.ws")["note"]
-        .as_str()
-        .unwrap_or_default()
-        .to_string();
-    assert!(note.contains("car: linked"), "{view}");
+    let note = node(&view, "remote.ws").note.clone().unwrap_or_default();
+    assert!(note.contains("car: linked"), "{view:?}");
     pair.link_down();
     std::thread::sleep(Duration::from_secs(5));
     pair.link_up();

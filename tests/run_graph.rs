@@ -49,7 +49,7 @@ fn kill_9_of_a_node_restarts_it_and_the_graph_goes_on() {
     // SAFETY: killing a child process of the launcher we started.
     unsafe { libc::kill(cam_pid as i32, libc::SIGKILL) };
     let after = wait_for_view(&dir.path, "e2e_restart", Duration::from_secs(30), |v| {
-        node(v, "cam")["restarts"] == 1 && node(v, "cam")["status"] == "running"
+        node(v, "cam").restarts == 1 && node(v, "cam").status == NodeStatus::Running
     });
     assert_ne!(node_pid(&after, "cam"), Some(cam_pid));
     assert_eq!(
@@ -196,7 +196,7 @@ fn restart_replaces_one_node_and_logs_show_its_output() {
     assert!(out.status.success(), "{}", text(&out));
     let after = wait_for_view(&dir.path, "e2e_swap", Duration::from_secs(30), |v| {
         node_pid(v, "check").is_some_and(|p| p != check_pid)
-            && node(v, "check")["status"] == "running"
+            && node(v, "check").status == NodeStatus::Running
     });
     assert_eq!(
         node_pid(&after, "cam"),
@@ -204,7 +204,7 @@ fn restart_replaces_one_node_and_logs_show_its_output() {
         "the other nodes are not touched"
     );
     assert_eq!(
-        node(&after, "check")["restarts"],
+        node(&after, "check").restarts,
         0,
         "a requested replacement is not a crash restart"
     );
@@ -318,10 +318,7 @@ fn a_skipped_node_started_by_hand_joins_the_running_graph() {
     assert!(env.status.success(), "{}", text(&env));
     let launcher = spawn_graph(&dir.path, &file, &["--skip", "check", "--for", "20"]);
     wait_for_view(&dir.path, "e2e_hand", Duration::from_secs(120), |v| {
-        node(v, "cam")["outputs"]["frame"]["count"]
-            .as_u64()
-            .unwrap_or(0)
-            > 3
+        port(&node(v, "cam").outputs, "frame").count > 3
     });
     let by_hand = std::process::Command::new(workspace().join("target/debug/frame-check"))
         .env(

@@ -6,7 +6,7 @@
 
 use crate::cli::GraphArgs;
 use crate::graph_load::load_checked;
-use crate::launcher::{self, rundir, server, state, RunOptions};
+use crate::launcher::{self, rundir, server, RunOptions};
 use anyhow::{bail, Context, Result};
 use serde::Serialize;
 use std::path::{Path, PathBuf};
@@ -56,8 +56,8 @@ fn cpu_seconds(pid: u32) -> Option<f64> {
 
 /// The bridge's pid, from the running launcher.
 fn bridge_pid() -> Option<u32> {
-    match server::request(GRAPH, &state::ToolRequest::List).ok()? {
-        state::ToolReply::Graph(v) => v.nodes.iter().find(|n| n.id == "live")?.pid,
+    match server::request(GRAPH, &gazeflow_node::proto::ToolRequest::List).ok()? {
+        gazeflow_node::view::ToolReply::Graph(v) => v.nodes.iter().find(|n| n.id == "live")?.pid,
         _ => None,
     }
 }

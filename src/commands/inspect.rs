@@ -2,8 +2,9 @@
 
 use crate::launcher::rundir::{known_graphs, live_launcher, log_dir};
 use crate::launcher::server::request;
-use crate::launcher::state::{GraphView, ToolReply, ToolRequest};
 use anyhow::{bail, Context, Result};
+use gazeflow_node::proto::ToolRequest;
+use gazeflow_node::view::{GraphView, ToolReply};
 use std::io::{Read, Seek, SeekFrom};
 
 fn running() -> Vec<GraphView> {

@@ -6,7 +6,6 @@ pub mod build;
 pub mod rundir;
 pub mod server;
 pub mod spawn;
-pub mod state;
 mod supervisor;
 
 use anyhow::{bail, Context, Result};

@@ -2,8 +2,9 @@
 //! state or a node restart. Every connection gets its own thread; decisions stay with the
 //! supervisor, which receives [`ServerEvent`]s.
 
-use super::state::{apply_stats, GraphView, ToolReply, ToolRequest};
 use gazeflow_node::proto::NodeToLauncher;
+use gazeflow_node::proto::ToolRequest;
+use gazeflow_node::view::{apply_stats, GraphView, ToolReply};
 use std::io::{BufRead, BufReader, Write};
 use std::os::unix::net::{UnixListener, UnixStream};
 use std::sync::mpsc::{self, Sender};

@@ -2,6 +2,8 @@
 //! watchdog, and checks that nothing of a graph stays behind (processes, shared memory).
 #![allow(dead_code)]
 
+#[allow(unused_imports)] // each test file uses some of them
+pub use gazeflow_node::view::{GraphView, NodeStatus, NodeView, PortView};
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Output, Stdio};
 use std::time::{Duration, Instant};
@@ -218,14 +220,14 @@ pub fn wait_for_view(
     dir: &Path,
     name: &str,
     limit: Duration,
-    pred: impl Fn(&serde_json::Value) -> bool,
-) -> serde_json::Value {
+    pred: impl Fn(&GraphView) -> bool,
+) -> GraphView {
     let start = Instant::now();
     loop {
         let out = gazeflow(dir, &["list", "--json"]).output().expect("list");
         for line in String::from_utf8_lossy(&out.stdout).lines() {
-            if let Ok(v) = serde_json::from_str::<serde_json::Value>(line) {
-                if v["graph"] == name && pred(&v) {
+            if let Ok(v) = serde_json::from_str::<GraphView>(line) {
+                if v.graph == name && pred(&v) {
                     return v;
                 }
             }
@@ -239,18 +241,21 @@ pub fn wait_for_view(
 }
 
 /// The pid of node `id` in a `gazeflow list --json` view.
-pub fn node_pid(view: &serde_json::Value, id: &str) -> Option<u32> {
-    view["nodes"].as_array()?.iter().find(|n| n["id"] == id)?["pid"]
-        .as_u64()
-        .map(|p| p as u32)
+pub fn node_pid(view: &GraphView, id: &str) -> Option<u32> {
+    view.nodes.iter().find(|n| n.id == id)?.pid
 }
 
 /// Nodes of a view by id.
-pub fn node<'a>(view: &'a serde_json::Value, id: &str) -> &'a serde_json::Value {
-    view["nodes"]
-        .as_array()
-        .and_then(|ns| ns.iter().find(|n| n["id"] == id))
-        .expect("node in view")
+pub fn node<'a>(view: &'a GraphView, id: &str) -> &'a NodeView {
+    view.nodes
+        .iter()
+        .find(|n| n.id == id)
+        .unwrap_or_else(|| panic!("no node {id} in {view:?}"))
+}
+
+/// Port `name` of a node's inputs or outputs (zero counters when it has none yet).
+pub fn port(ports: &std::collections::BTreeMap<String, PortView>, name: &str) -> PortView {
+    ports.get(name).cloned().unwrap_or_default()
 }
 
 /// Writes `graph` to `g.yaml` in `dir` and runs it to completion (5-minute watchdog).
@@ -307,9 +312,9 @@ pub fn spawn_graph(dir: &Path, file: &Path, args: &[&str]) -> Child {
 }
 
 /// Waits until input `input` of node `id` in graph `name` has received more than `n` messages.
-pub fn wait_for_input(dir: &Path, name: &str, id: &str, input: &str, n: u64) -> serde_json::Value {
+pub fn wait_for_input(dir: &Path, name: &str, id: &str, input: &str, n: u64) -> GraphView {
     wait_for_view(dir, name, Duration::from_secs(120), |v| {
-        node(v, id)["inputs"][input]["count"].as_u64().unwrap_or(0) > n
+        port(&node(v, id).inputs, input).count > n
     })
 }
 

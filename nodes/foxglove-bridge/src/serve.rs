@@ -120,7 +120,8 @@ pub fn rss_kb() -> Option<u64> {
 pub fn health(control: Option<&Path>, bridge: serde_json::Value) -> serde_json::Value {
     let mut v = match control {
         Some(socket) => match gazeflow_node::graph_state(socket, Duration::from_millis(500)) {
-            Ok(v) => v,
+            Ok(view) => serde_json::to_value(view)
+                .unwrap_or_else(|e| serde_json::json!({ "error": e.to_string() })),
             Err(e) => serde_json::json!({ "error": e.to_string() }),
         },
         None => serde_json::json!({}),

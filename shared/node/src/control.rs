@@ -102,12 +102,13 @@ pub mod proto {
     }
 }
 
+use crate::view::{GraphView, ToolReply};
 use proto::{LauncherToNode, NodeToLauncher, ToolRequest};
 
 /// Asks the launcher at `socket` for the graph's state, as `gazeflow list --json` prints it
-/// (one JSON object: `graph`, `uptime_s`, `nodes` with status, restarts and port counters).
-/// Waits at most `timeout` for the answer.
-pub fn graph_state(socket: &Path, timeout: Duration) -> Result<serde_json::Value, NodeError> {
+/// (the graph, its uptime, every node with status, restarts and port counters). Waits at most
+/// `timeout` for the answer.
+pub fn graph_state(socket: &Path, timeout: Duration) -> Result<GraphView, NodeError> {
     let io = |e: std::io::Error| NodeError::Control(format!("{}: {e}", socket.display()));
     let mut stream = UnixStream::connect(socket).map_err(io)?;
     stream.set_read_timeout(Some(timeout)).map_err(io)?;
@@ -118,19 +119,13 @@ pub fn graph_state(socket: &Path, timeout: Duration) -> Result<serde_json::Value
     stream.write_all(line.as_bytes()).map_err(io)?;
     let mut answer = String::new();
     BufReader::new(stream).read_line(&mut answer).map_err(io)?;
-    let mut v: serde_json::Value = serde_json::from_str(&answer)
-        .map_err(|e| NodeError::Control(format!("launcher's answer: {e}")))?;
-    match v.get("t").and_then(|t| t.as_str()) {
-        Some("graph") => {
-            if let Some(map) = v.as_object_mut() {
-                map.remove("t");
-            }
-            Ok(v)
-        }
-        _ => Err(NodeError::Control(format!(
+    match serde_json::from_str::<ToolReply>(&answer) {
+        Ok(ToolReply::Graph(view)) => Ok(view),
+        Ok(_) => Err(NodeError::Control(format!(
             "launcher refused: {}",
             answer.trim()
         ))),
+        Err(e) => Err(NodeError::Control(format!("launcher's answer: {e}"))),
     }
 }
 

@@ -21,6 +21,7 @@ pub mod pattern;
 mod ports;
 mod signals;
 pub mod timing;
+pub mod view;
 
 pub use signals::on_termination;
 mod stats;

@@ -3,7 +3,7 @@
 //! linked, so the barrier waits up to `--remote-wait` for it.
 
 use super::{send, Supervisor, BARRIER_TIMEOUT, CONNECT_TIMEOUT};
-use crate::launcher::state::NodeStatus;
+use gazeflow_node::view::NodeStatus;
 use std::time::{Duration, Instant};
 
 impl Supervisor<'_> {

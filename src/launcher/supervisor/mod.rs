@@ -6,13 +6,13 @@ mod shutdown;
 
 use super::server::{self, ServerEvent};
 use super::spawn::{self, describe_exit, NodeCommand};
-use super::state::{GraphView, NodeStatus, NodeView, ToolReply};
 use super::{node_command, rundir, RunOptions};
 use anyhow::{Context, Result};
 use gazeflow_graph::check::Manifests;
 use gazeflow_graph::placement::{finish_bridge_config, is_bridge};
 use gazeflow_graph::runtime::{plan, CONFIG_ENV};
 use gazeflow_graph::{Graph, RestartMode, Source};
+use gazeflow_node::view::{GraphView, NodeStatus, NodeView, ToolReply};
 use std::collections::{BTreeMap, BTreeSet};
 use std::io::Write;
 use std::os::unix::net::{UnixListener, UnixStream};

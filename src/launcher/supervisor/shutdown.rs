@@ -3,8 +3,8 @@
 
 use super::{Outcome, Supervisor, SIGNALS, TICK};
 use crate::launcher::spawn::{self, describe_exit};
-use crate::launcher::state::NodeStatus;
 use anyhow::Result;
+use gazeflow_node::view::NodeStatus;
 use std::sync::atomic::Ordering;
 use std::time::Instant;
 

@@ -1,7 +1,8 @@
-//! What a running launcher knows about its nodes, and the requests tools send it
-//! (`gazeflow list`, `gazeflow restart`).
+//! The graph as a running launcher knows it, and its answers to tools (`gazeflow list`,
+//! `gazeflow restart`, a node that shows the graph's health): the replies of the control
+//! protocol, typed on both sides, beside its requests ([`crate::proto::ToolRequest`]).
 
-use gazeflow_node::{InputStats, OutputStats};
+use crate::{InputStats, OutputStats};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 
@@ -109,9 +110,7 @@ pub struct GraphView {
     pub nodes: Vec<NodeView>,
 }
 
-pub use gazeflow_node::proto::ToolRequest;
-
-/// Answer to a [`ToolRequest`].
+/// Answer to a [`crate::proto::ToolRequest`].
 #[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(tag = "t", rename_all = "snake_case")]
 pub enum ToolReply {
