@@ -5,7 +5,6 @@ mod cli;
 mod commands;
 mod drive;
 mod graph_load;
-mod launcher;
 
 use clap::Parser;
 

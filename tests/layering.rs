@@ -321,3 +321,22 @@ fn the_launcher_built_without_learn_links_neither_burn_nor_the_models() {
         "with `learn` (the default) it does"
     );
 }
+
+#[test]
+fn the_launcher_runs_graphs_on_the_sdk_alone() {
+    // It starts processes and talks the control protocol: no model, no network, no command.
+    assert_eq!(
+        workspace_deps("gazeflow-launcher"),
+        set(&[
+            "gazeflow-graph",
+            "gazeflow-log",
+            "gazeflow-msg",
+            "gazeflow-node",
+            "gazeflow-stats",
+            "gazeflow-transport",
+        ])
+    );
+    for k in ["burn", "zenoh", "clap", "anyhow"] {
+        assert!(!closure("gazeflow-launcher").contains(k), "the launcher links {k}");
+    }
+}

@@ -6,8 +6,8 @@
 
 use crate::cli::GraphArgs;
 use crate::graph_load::load_checked;
-use crate::launcher::{self, rundir, server, RunOptions};
 use anyhow::{bail, Context, Result};
+use gazeflow_launcher::{self as launcher, rundir, server, RunOptions};
 use serde::Serialize;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};

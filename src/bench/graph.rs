@@ -8,8 +8,8 @@
 use crate::cli::GraphArgs;
 use crate::commands::mcap::scan;
 use crate::graph_load::load_checked;
-use crate::launcher::{self, RunOptions};
 use anyhow::{Context, Result};
+use gazeflow_launcher::{self as launcher, RunOptions};
 use serde::Serialize;
 use std::path::Path;
 use std::time::Duration;

@@ -4,9 +4,9 @@
 
 use crate::cli::{GraphArgs, SimRecordArgs};
 use crate::graph_load::load_checked;
-use crate::launcher::{self, RunOptions};
 use anyhow::{Context, Result};
 use gazeflow_heatmap::{Aggregator, HeatmapParams};
+use gazeflow_launcher::{self as launcher, RunOptions};
 use gazeflow_msg::{
     Detection, DriveCommand, FrameInfo, GazePoint, Header, MessageKind, PixelEncoding,
     FRAME_INFO_LEN,

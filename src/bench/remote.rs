@@ -228,10 +228,10 @@ pub fn main(json: bool, frames: u64, quality: u8, mbit: u32) -> Result<i32> {
     let ws = gazeflow_graph::resolve::find_workspace(&std::env::current_dir()?)
         .context("run the benchmark from the gazeflow checkout (it builds the node binaries)")?;
     tracing::info!("[bench] building release node binaries");
-    let status = crate::launcher::build::cargo_command()
+    let status = gazeflow_launcher::build::cargo_command()
         .current_dir(&ws)
-        .args(crate::launcher::build::NODE_BUILD_ARGS)
-        .args(crate::launcher::build::feature_args())
+        .args(gazeflow_launcher::build::NODE_BUILD_ARGS)
+        .args(gazeflow_launcher::build::feature_args())
         .args(["--release", "--quiet"])
         .status()?;
     if !status.success() {

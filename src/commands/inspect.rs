@@ -1,8 +1,8 @@
 //! Talking to running graphs: `gazeflow list`, `logs` and `restart`.
 
-use crate::launcher::rundir::{known_graphs, live_launcher, log_dir};
-use crate::launcher::server::request;
 use anyhow::{bail, Context, Result};
+use gazeflow_launcher::rundir::{known_graphs, live_launcher, log_dir};
+use gazeflow_launcher::server::request;
 use gazeflow_node::proto::ToolRequest;
 use gazeflow_node::view::{GraphView, ToolReply};
 use std::io::{Read, Seek, SeekFrom};

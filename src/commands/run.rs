@@ -2,10 +2,10 @@
 
 use crate::cli::{GraphArgs, RunArgs};
 use crate::graph_load::load_checked;
-use crate::launcher::{self, build::default_profile, RunOptions};
 use anyhow::{bail, Result};
 use gazeflow_graph::check::Manifests;
 use gazeflow_graph::Graph;
+use gazeflow_launcher::{self as launcher, build::default_profile, RunOptions};
 use gazeflow_node::view::NodeStatus;
 use std::io::Write;
 use std::time::Duration;

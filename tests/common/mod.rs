@@ -40,7 +40,7 @@ impl Drop for TestDir {
     }
 }
 
-/// The launcher's extra features (`GAZEFLOW_FEATURES`, src/launcher/build.rs): `tests/run`
+/// The launcher's extra features (`GAZEFLOW_FEATURES`, shared/launcher/src/build.rs): `tests/run`
 /// builds the tests with them, so the node binaries must share them.
 fn features() -> Vec<String> {
     match std::env::var("GAZEFLOW_FEATURES") {
@@ -56,7 +56,7 @@ fn nodes_built() {
     BUILT.call_once(|| {
         let cargo = std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into());
         let mut cmd = Command::new(cargo);
-        // As the launcher's `cargo_command` (src/launcher/build.rs): the variables `cargo test`
+        // As the launcher's `cargo_command` (shared/launcher/src/build.rs): the variables `cargo test`
         // set for this package would reach ring's build script, which tracks
         // CARGO_MANIFEST_DIR, and rebuild zenoh's TLS stack on every switch between this build
         // and a plain one.

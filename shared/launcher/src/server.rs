@@ -157,18 +157,20 @@ fn node_reports(
 }
 
 /// Sends one request to graph `graph`'s launcher and returns its reply.
-pub fn request(graph: &str, req: &ToolRequest) -> anyhow::Result<ToolReply> {
+pub fn request(graph: &str, req: &ToolRequest) -> crate::Result<ToolReply> {
     let path = super::rundir::control_socket(graph);
-    let mut stream = UnixStream::connect(&path).map_err(|e| {
-        anyhow::anyhow!(
-            "cannot reach the launcher of graph `{graph}` at {}: {e}",
-            path.display()
-        )
-    })?;
+    let unreachable = |source| crate::LaunchError::Unreachable {
+        graph: graph.to_string(),
+        path: path.display().to_string(),
+        source,
+    };
+    let mut stream = UnixStream::connect(&path).map_err(unreachable)?;
     let mut text = serde_json::to_string(req)?;
     text.push('\n');
-    stream.write_all(text.as_bytes())?;
+    stream.write_all(text.as_bytes()).map_err(unreachable)?;
     let mut line = String::new();
-    BufReader::new(stream).read_line(&mut line)?;
+    BufReader::new(stream)
+        .read_line(&mut line)
+        .map_err(unreachable)?;
     Ok(serde_json::from_str(&line)?)
 }

@@ -2,8 +2,8 @@
 //! short), SIGKILL for stragglers, then shared-memory cleanup and the final report.
 
 use super::{Outcome, Supervisor, SIGNALS, TICK};
-use crate::launcher::spawn::{self, describe_exit};
-use anyhow::Result;
+use crate::spawn::{self, describe_exit};
+use crate::Result;
 use gazeflow_node::view::NodeStatus;
 use std::sync::atomic::Ordering;
 use std::time::Instant;

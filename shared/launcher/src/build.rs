@@ -1,6 +1,6 @@
 //! Building the workspace nodes a graph needs, with cargo, before they start.
 
-use anyhow::{bail, Context, Result};
+use crate::{LaunchError, Result};
 use std::path::Path;
 use std::process::Command;
 
@@ -91,9 +91,14 @@ pub fn build(workspace: &Path, crates: &[String], profile: &str) -> Result<()> {
     if profile == "release" {
         cmd.arg("--release");
     }
-    let status = cmd.status().with_context(|| "cannot run cargo to build the graph's nodes (use --no-build to start already built binaries)")?;
+    let status = cmd.status().map_err(crate::error::io(
+        "cannot run cargo to build the graph's nodes (use --no-build to start already built binaries)",
+    ))?;
     if !status.success() {
-        bail!("building nodes {} failed ({status})", crates.join(", "));
+        return Err(LaunchError::Build {
+            crates: crates.join(", "),
+            status,
+        });
     }
     Ok(())
 }

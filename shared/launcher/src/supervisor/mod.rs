@@ -7,7 +7,8 @@ mod shutdown;
 use super::server::{self, ServerEvent};
 use super::spawn::{self, describe_exit, NodeCommand};
 use super::{node_command, rundir, RunOptions};
-use anyhow::{Context, Result};
+use crate::error::io;
+use crate::Result;
 use gazeflow_graph::check::Manifests;
 use gazeflow_graph::placement::{finish_bridge_config, is_bridge};
 use gazeflow_graph::runtime::{plan, CONFIG_ENV};
@@ -88,15 +89,14 @@ pub(crate) struct Supervisor<'a> {
 fn open_control(graph: &str) -> Result<(PathBuf, PathBuf, UnixListener)> {
     let control_dir = rundir::control_dir(graph);
     std::fs::create_dir_all(&control_dir)
-        .with_context(|| format!("cannot create {}", control_dir.display()))?;
+        .map_err(io(format!("cannot create {}", control_dir.display())))?;
     let socket = rundir::control_socket(graph);
     let _ = std::fs::remove_file(&socket);
     let listener = UnixListener::bind(&socket)
-        .with_context(|| format!("cannot listen on {}", socket.display()))?;
-    std::fs::write(
-        control_dir.join("launcher.pid"),
-        std::process::id().to_string(),
-    )?;
+        .map_err(io(format!("cannot listen on {}", socket.display())))?;
+    let pid_file = control_dir.join("launcher.pid");
+    std::fs::write(&pid_file, std::process::id().to_string())
+        .map_err(io(format!("cannot write {}", pid_file.display())))?;
     Ok((control_dir, socket, listener))
 }
 
@@ -164,8 +164,10 @@ impl<'a> Supervisor<'a> {
         install_signals();
         let (control_dir, socket, listener) = open_control(&graph.name)?;
         let log_dir = rundir::log_dir(&opts.workdir, &graph.name);
-        spawn::ensure_dir(&log_dir)
-            .with_context(|| format!("cannot create log folder {}", log_dir.display()))?;
+        spawn::ensure_dir(&log_dir).map_err(io(format!(
+            "cannot create log folder {}",
+            log_dir.display()
+        )))?;
         let mut configs = plan(graph, manifests, Some(socket));
         if let Some((machine_plan, full)) = remote {
             finish_bridge_config(machine_plan, full, manifests, &mut configs)?;
@@ -173,9 +175,9 @@ impl<'a> Supervisor<'a> {
         let mut procs = BTreeMap::new();
         let mut views = Vec::new();
         for node in &graph.nodes {
-            let config = configs
-                .get(&node.id)
-                .context("internal: node without plan")?;
+            let config = configs.get(&node.id).ok_or_else(|| {
+                crate::LaunchError::Internal(format!("node {} without plan", node.id))
+            })?;
             let (proc, view) =
                 node_proc(graph, node, config, workspace.as_deref(), opts, &log_dir)?;
             views.push(view);

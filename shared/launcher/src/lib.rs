@@ -1,21 +1,25 @@
 //! `gazeflow run`: start every node of a graph as its own process, hold them at a start-up
 //! barrier until all ports exist, supervise them with their restart policies, and stop them in
-//! order on Ctrl-C, SIGTERM, `--for`, or when every source has finished.
+//! order on Ctrl-C, SIGTERM, `--for`, or when every source has finished. The CLI's `run`,
+//! `list`, `restart` and the benchmarks that start graphs of their own all go through here.
 
 pub mod build;
+mod error;
 pub mod rundir;
 pub mod server;
 pub mod spawn;
 mod supervisor;
 
-use anyhow::{bail, Context, Result};
 use gazeflow_graph::check::Manifests;
 use gazeflow_graph::resolve::{find_workspace, resolve, NodeProgram};
 use gazeflow_graph::Graph;
 use std::path::{Path, PathBuf};
 use std::time::Duration;
 
+pub use error::LaunchError;
 pub use supervisor::Outcome;
+
+type Result<T> = std::result::Result<T, LaunchError>;
 
 /// Options of one run.
 #[derive(Debug, Clone)]
@@ -99,14 +103,15 @@ pub fn run(full: &Graph, manifests: &Manifests, opts: &RunOptions) -> Result<Out
         .into_iter()
         .collect();
     if !opts.no_build && !crates.is_empty() {
-        let ws = workspace
-            .as_deref()
-            .context("workspace nodes are used but no workspace with nodes/ was found")?;
+        let ws = workspace.as_deref().ok_or(LaunchError::NoWorkspace)?;
         tracing::info!("building {} ({})", crates.join(", "), opts.profile);
         build::build(ws, &crates, &opts.profile)?;
     }
     if let Some(pid) = rundir::live_launcher(&graph.name) {
-        bail!("graph `{}` is already running (launcher pid {pid}); stop it first, or set another `name:` in the graph file", graph.name);
+        return Err(LaunchError::AlreadyRunning {
+            graph: graph.name.clone(),
+            pid,
+        });
     }
     let cleaned = gazeflow_transport::cleanup_stale(&graph.name).unwrap_or(0);
     if cleaned > 0 {
