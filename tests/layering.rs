@@ -337,6 +337,9 @@ fn the_launcher_runs_graphs_on_the_sdk_alone() {
         ])
     );
     for k in ["burn", "zenoh", "clap", "anyhow"] {
-        assert!(!closure("gazeflow-launcher").contains(k), "the launcher links {k}");
+        assert!(
+            !closure("gazeflow-launcher").contains(k),
+            "the launcher links {k}"
+        );
     }
 }

@@ -3,9 +3,13 @@
 #[cfg(feature = "learn")]
 mod attention;
 mod bench;
+mod data;
 #[cfg(feature = "learn")]
 mod detector;
+mod graph;
 mod import;
+#[cfg(feature = "learn")]
+mod learn;
 #[cfg(feature = "learn")]
 mod policy;
 #[cfg(feature = "learn")]
@@ -13,10 +17,14 @@ mod train;
 #[cfg(feature = "learn")]
 pub use attention::TrainAttentionArgs;
 pub use bench::BenchCommand;
-use clap::{Args, Parser, Subcommand, ValueEnum};
+use clap::{Parser, Subcommand};
+pub use data::{ExportCommand, GazeCommand, McapCommand, SimCommand, SimRecordArgs};
 #[cfg(feature = "learn")]
 pub use detector::{EvalDetectorArgs, ExperimentBrightnessArgs, TrainDetectorArgs};
+pub use graph::{GraphArgs, GraphFormat, RunArgs};
 pub use import::{ImportCommand, ImportRunArgs};
+#[cfg(feature = "learn")]
+pub use learn::{EvalCommand, ExperimentCommand, TrainCommand};
 #[cfg(feature = "learn")]
 pub use policy::{EvalPolicyArgs, ExperimentBudgetArgs, TrainPolicyArgs};
 use std::path::PathBuf;
@@ -36,61 +44,6 @@ pub struct Cli {
     /// What to do.
     #[command(subcommand)]
     pub command: Command,
-}
-
-/// A graph file plus the overlays and overrides applied to it.
-#[derive(Debug, Args, Clone)]
-pub struct GraphArgs {
-    /// The graph file (dataflow.yaml).
-    #[arg(value_name = "GRAPH")]
-    pub file: PathBuf,
-    /// Overlay files merged by node id, in order (swap a node by changing its `path`).
-    #[arg(short = 'f', long = "overlay", value_name = "OVERLAY")]
-    pub overlays: Vec<PathBuf>,
-    /// Override one value: NODE.KEY=VALUE, e.g. camera.params.fps=15.
-    #[arg(long = "set", value_name = "NODE.KEY=VALUE")]
-    pub sets: Vec<String>,
-}
-
-/// Options of `gazeflow run`.
-#[derive(Debug, Args, Clone)]
-pub struct RunArgs {
-    /// Stop after this many seconds.
-    #[arg(long = "for", value_name = "SECONDS")]
-    pub duration: Option<f64>,
-    /// Seconds between SIGTERM and SIGKILL when stopping.
-    #[arg(long, default_value_t = 5.0)]
-    pub grace: f64,
-    /// Do not run cargo; start the binaries that are there.
-    #[arg(long)]
-    pub no_build: bool,
-    /// Build and run workspace nodes in release mode.
-    #[arg(long)]
-    pub release: bool,
-    /// Do not echo node output on the console (it still goes to the log files).
-    #[arg(short, long)]
-    pub quiet: bool,
-    /// Do not start this node (repeatable): start it yourself, e.g. under a debugger, with the
-    /// settings from `gazeflow env FILE --node NODE`.
-    #[arg(long, value_name = "NODE")]
-    pub skip: Vec<String>,
-    /// Run only the nodes placed on this machine (see `machines:`), linked to the other
-    /// machines over zenoh. Without it every node runs here.
-    #[arg(long, value_name = "NAME")]
-    pub machine: Option<String>,
-    /// With --machine: seconds the start waits for the other machines before starting anyway
-    /// (their edges start when they connect).
-    #[arg(long, value_name = "SECONDS", default_value_t = 30.0)]
-    pub remote_wait: f64,
-}
-
-/// Output format of `gazeflow graph`.
-#[derive(Debug, Clone, Copy, ValueEnum)]
-pub enum GraphFormat {
-    /// Mermaid flowchart (renders on GitHub).
-    Mermaid,
-    /// Graphviz DOT.
-    Dot,
 }
 
 /// Subcommands.
@@ -279,170 +232,4 @@ pub enum Command {
         #[command(subcommand)]
         which: BenchCommand,
     },
-}
-
-/// Recording tools.
-#[derive(Debug, Subcommand)]
-pub enum McapCommand {
-    /// Channels, schemas, message counts, rates, duration, drops and latency per topic: the last
-    /// edge (log time − publish time) and the pipeline (publish time − capture time).
-    Info {
-        /// The recording.
-        file: std::path::PathBuf,
-        /// One JSON object.
-        #[arg(long)]
-        json: bool,
-    },
-    /// Rewrite a file whose writer was killed (no summary, maybe a cut-off last chunk) with
-    /// everything up to its last complete chunk, indexes and a summary.
-    Recover {
-        /// The damaged recording.
-        input: std::path::PathBuf,
-        /// Where to write the repaired one.
-        output: std::path::PathBuf,
-    },
-}
-
-/// Exports.
-#[derive(Debug, Subcommand)]
-pub enum ExportCommand {
-    /// The paper pipeline's own outputs: `OUT/marked_frames/NNNNNN.png` (car frames with the
-    /// gaze marked) and `OUT/transformed_coords.csv` (gaze in car pixels; columns in
-    /// docs/recording.md).
-    Paper {
-        /// The recording (a simulated drive, a logged graph).
-        recording: std::path::PathBuf,
-        /// The output folder.
-        out: std::path::PathBuf,
-        /// Car frames' topic (default: the one ending in /frame).
-        #[arg(long)]
-        frames: Option<String>,
-        /// Gaze topic in car pixels (default: */points, else */gaze_truth).
-        #[arg(long)]
-        points: Option<String>,
-        /// Write every N-th marked frame (0 = none, only the CSV).
-        #[arg(long, default_value_t = 1)]
-        every: u64,
-        /// Radius of a mark in pixels.
-        #[arg(long, default_value_t = 5)]
-        radius: i32,
-    },
-}
-
-/// Gaze tools.
-#[derive(Debug, Subcommand)]
-pub enum GazeCommand {
-    /// Print the homography from a scene-camera image to a car frame and its quality (matches,
-    /// RANSAC inliers, RMS error), for checking a calibration by hand. With --json the output is
-    /// a calibration file the gaze projector's fixed mode reads.
-    Register {
-        /// The eye tracker's scene-camera image (PNG or JPEG) showing the screen.
-        scene: std::path::PathBuf,
-        /// The car frame shown on that screen (PNG or JPEG).
-        car: std::path::PathBuf,
-        /// One JSON object (usable as `calibration` of the gaze-projector node).
-        #[arg(long)]
-        json: bool,
-    },
-}
-
-#[cfg(feature = "learn")]
-/// Models `gazeflow train` trains.
-#[derive(Debug, Subcommand)]
-pub enum TrainCommand {
-    /// The attention model (U-Net++ with scSE) on MCAP recordings with frames and gaze, with
-    /// the paper's recipe: Smooth L1, AdamW 3e-4 / 5e-5, warm-up + cosine, batch 16, flip and
-    /// HSV jitter. Writes RUN/last.bpk, RUN/best.bpk (best validation CC), RUN/report.json and
-    /// RUN/curves.png; `--resume` continues RUN where it stopped.
-    Attention(TrainAttentionArgs),
-    /// The obstacle detector (YOLOv7-tiny; with the attention map as a 4th channel:
-    /// Att-YOLOv7) on MCAP recordings with the simulator's boxes, with the paper's recipe: SGD
-    /// 1e-2 Nesterov 0.937, weight decay 5e-4, 3 warm-up epochs, cosine, EMA; CIoU + BCE;
-    /// Mosaic, affine, flip, HSV. Writes RUN/last.bpk, RUN/best.bpk (best validation
-    /// mAP@.5:.95), RUN/report.json and RUN/curves.png; `--resume` continues RUN.
-    Detector(TrainDetectorArgs),
-    /// The imitation policy (ResNet18, an embedding, fully connected layers; with the
-    /// frame's attention points marked into the image: Agent+Att) on MCAP recordings with the
-    /// expert's commands: MSE, AdamW 1e-3 / 1e-4, warm-up + cosine, batch 32, flip (steering
-    /// negated, marks mirrored) and HSV jitter; `--budget` trains on a seeded fraction. Writes
-    /// RUN/last.bpk, RUN/best.bpk (lowest held-out MSE), RUN/report.json and RUN/curves.png;
-    /// `--resume` continues RUN.
-    Policy(TrainPolicyArgs),
-}
-
-#[cfg(feature = "learn")]
-/// The paper's experiments.
-#[derive(Debug, Subcommand)]
-pub enum ExperimentCommand {
-    /// Detection under brightness changes (the paper's first experiment): YOLOv7 and
-    /// Att-YOLOv7, each with and without Mosaic, over several seeds, evaluated on held-out
-    /// drives at 75%, 85%, 100%, 125%, 150% and 185% brightness. Resumable cell by cell;
-    /// writes cells/*.json, results.json, results.md and figure.png.
-    Brightness(ExperimentBrightnessArgs),
-    /// Imitation under training budgets (the paper's second experiment): Agent+Att (the
-    /// recorded attention marked into the frames) and Agent-Att, trained on nested seeded
-    /// fractions 0.05, 0.1, 0.25, 0.5 and 1.0 of one training set over several seeds; the mean
-    /// held-out MSE of the last epochs and each agent's closed-loop drives. Resumable cell by
-    /// cell; writes cells/*.json, results.json, results.md, figure.png and figure-drive.png.
-    Budget(ExperimentBudgetArgs),
-}
-
-#[cfg(feature = "learn")]
-/// Models `gazeflow eval` evaluates.
-#[derive(Debug, Subcommand)]
-pub enum EvalCommand {
-    /// COCO mAP@.5:.95 and mAP@.5, per class and overall, of a detector on recordings with
-    /// the simulator's boxes, at one or more brightness factors (the paper's perturbation).
-    Detector(EvalDetectorArgs),
-    /// Closed-loop drives of a policy on held-out simulator tracks, in lockstep with an
-    /// actuation delay: distance along the centre line (before the first off-track event and in
-    /// all), laps, off-track events, obstacle contacts, mean distance from the centre line,
-    /// stale-command stops and the offline error against the expert on the same frames, per
-    /// drive and in total; the expert's own drives are the reference rows.
-    Policy(EvalPolicyArgs),
-}
-
-/// Simulator tools.
-#[derive(Debug, Subcommand)]
-pub enum SimCommand {
-    /// Drive at full speed and write every stream (car frames, scene view, gaze in scene and car
-    /// pixels, obstacle labels, expert commands) to an MCAP file under the camera-source's topic
-    /// names (`camera/frame`, ...), for data sets and replay.
-    Record(SimRecordArgs),
-}
-
-/// Options of `gazeflow sim record`.
-#[derive(Debug, clap::Args)]
-pub struct SimRecordArgs {
-    /// The MCAP file to write.
-    pub out: std::path::PathBuf,
-    /// Car frames to record (30 per simulated second).
-    #[arg(long, default_value_t = 1800)]
-    pub frames: u64,
-    /// Seed of the drive: track, obstacles, lighting, head motion, eyes.
-    #[arg(long, default_value_t = 1)]
-    pub seed: u64,
-    /// Chunk compression: zstd, lz4 or none.
-    #[arg(long, default_value = "zstd")]
-    pub compression: String,
-    /// Leave out the glasses' scene view (the largest stream).
-    #[arg(long)]
-    pub no_scene: bool,
-    /// Cardboard boxes on the track.
-    #[arg(long, default_value_t = 5)]
-    pub boxes: usize,
-    /// Other cars on the track.
-    #[arg(long, default_value_t = 2)]
-    pub cars: usize,
-    /// Time of the first frame, ns since the Unix epoch (default: now). Pin it to get a
-    /// byte-identical file for a seed.
-    #[arg(long)]
-    pub epoch_ns: Option<u64>,
-    /// Topic prefix (the node id the recording stands in for).
-    #[arg(long, default_value = "camera")]
-    pub node: String,
-    /// One lighting for the drive: the simulator's per-drive exposure and tint variation
-    /// (±15 %) off, so the frames are as painted.
-    #[arg(long)]
-    pub fixed_lighting: bool,
 }

@@ -1,0 +1,63 @@
+//! The learning commands: `train`, `eval`, `experiment` (the `learn` feature).
+
+use super::{
+    EvalDetectorArgs, EvalPolicyArgs, ExperimentBrightnessArgs, ExperimentBudgetArgs,
+    TrainAttentionArgs, TrainDetectorArgs, TrainPolicyArgs,
+};
+use clap::Subcommand;
+
+#[cfg(feature = "learn")]
+/// Models `gazeflow train` trains.
+#[derive(Debug, Subcommand)]
+pub enum TrainCommand {
+    /// The attention model (U-Net++ with scSE) on MCAP recordings with frames and gaze, with
+    /// the paper's recipe: Smooth L1, AdamW 3e-4 / 5e-5, warm-up + cosine, batch 16, flip and
+    /// HSV jitter. Writes RUN/last.bpk, RUN/best.bpk (best validation CC), RUN/report.json and
+    /// RUN/curves.png; `--resume` continues RUN where it stopped.
+    Attention(TrainAttentionArgs),
+    /// The obstacle detector (YOLOv7-tiny; with the attention map as a 4th channel:
+    /// Att-YOLOv7) on MCAP recordings with the simulator's boxes, with the paper's recipe: SGD
+    /// 1e-2 Nesterov 0.937, weight decay 5e-4, 3 warm-up epochs, cosine, EMA; CIoU + BCE;
+    /// Mosaic, affine, flip, HSV. Writes RUN/last.bpk, RUN/best.bpk (best validation
+    /// mAP@.5:.95), RUN/report.json and RUN/curves.png; `--resume` continues RUN.
+    Detector(TrainDetectorArgs),
+    /// The imitation policy (ResNet18, an embedding, fully connected layers; with the
+    /// frame's attention points marked into the image: Agent+Att) on MCAP recordings with the
+    /// expert's commands: MSE, AdamW 1e-3 / 1e-4, warm-up + cosine, batch 32, flip (steering
+    /// negated, marks mirrored) and HSV jitter; `--budget` trains on a seeded fraction. Writes
+    /// RUN/last.bpk, RUN/best.bpk (lowest held-out MSE), RUN/report.json and RUN/curves.png;
+    /// `--resume` continues RUN.
+    Policy(TrainPolicyArgs),
+}
+
+#[cfg(feature = "learn")]
+/// The paper's experiments.
+#[derive(Debug, Subcommand)]
+pub enum ExperimentCommand {
+    /// Detection under brightness changes (the paper's first experiment): YOLOv7 and
+    /// Att-YOLOv7, each with and without Mosaic, over several seeds, evaluated on held-out
+    /// drives at 75%, 85%, 100%, 125%, 150% and 185% brightness. Resumable cell by cell;
+    /// writes cells/*.json, results.json, results.md and figure.png.
+    Brightness(ExperimentBrightnessArgs),
+    /// Imitation under training budgets (the paper's second experiment): Agent+Att (the
+    /// recorded attention marked into the frames) and Agent-Att, trained on nested seeded
+    /// fractions 0.05, 0.1, 0.25, 0.5 and 1.0 of one training set over several seeds; the mean
+    /// held-out MSE of the last epochs and each agent's closed-loop drives. Resumable cell by
+    /// cell; writes cells/*.json, results.json, results.md, figure.png and figure-drive.png.
+    Budget(ExperimentBudgetArgs),
+}
+
+#[cfg(feature = "learn")]
+/// Models `gazeflow eval` evaluates.
+#[derive(Debug, Subcommand)]
+pub enum EvalCommand {
+    /// COCO mAP@.5:.95 and mAP@.5, per class and overall, of a detector on recordings with
+    /// the simulator's boxes, at one or more brightness factors (the paper's perturbation).
+    Detector(EvalDetectorArgs),
+    /// Closed-loop drives of a policy on held-out simulator tracks, in lockstep with an
+    /// actuation delay: distance along the centre line (before the first off-track event and in
+    /// all), laps, off-track events, obstacle contacts, mean distance from the centre line,
+    /// stale-command stops and the offline error against the expert on the same frames, per
+    /// drive and in total; the expert's own drives are the reference rows.
+    Policy(EvalPolicyArgs),
+}
