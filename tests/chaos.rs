@@ -101,8 +101,11 @@ fn kill_9_of_every_node_and_the_launcher_loses_nothing_that_matters() {
             after
         );
         pids.push(node_pid(&view, id).expect("restarted pid"));
-        // Let the restarted node get going before the next kill.
-        std::thread::sleep(Duration::from_millis(1500));
+        // The restarted node is at work again (its ports move) before the next kill.
+        let at_restart = activity(node(&view, id));
+        view = wait_for_view(&dir.path, "e2e_chaos", Duration::from_secs(60), |v| {
+            activity(node(v, id)) >= at_restart + 10
+        });
     }
     // Every node was restarted exactly once, by its policy.
     for id in KILLED {

@@ -130,11 +130,15 @@ fn after_kill_9_of_the_logger_recover_gives_a_complete_file() {
     let g = dir.write("g.yaml", &graph);
     let launcher = spawn_graph(&dir.path, &g, &[]);
     let view = wait_for_input(&dir.path, "e2e_logkill", "log", "frame", 45);
-    std::thread::sleep(Duration::from_millis(500));
+    // Chunks are on disk (flushed every 0.2 s) before the kill.
+    wait_for_file(&file, 256 * 1024, Duration::from_secs(60));
     let pid = node_pid(&view, "log").expect("logger pid");
     // SAFETY: killing a child process of the launcher we started.
     unsafe { libc::kill(pid as i32, libc::SIGKILL) };
-    std::thread::sleep(Duration::from_millis(300));
+    // The launcher has seen it die (restart: never) before it is stopped.
+    wait_for_view(&dir.path, "e2e_logkill", Duration::from_secs(60), |v| {
+        node(v, "log").status == NodeStatus::Failed
+    });
     // SAFETY: as above, the launcher itself.
     unsafe { libc::kill(launcher.id() as i32, libc::SIGINT) };
     let _ = wait_output(launcher, Duration::from_secs(60));

@@ -139,7 +139,11 @@ fn split_graph_over_loopback_keeps_every_frame_in_order() {
         ),
     );
     let car = start(&dir.path, &file, "car", None, &[]);
-    std::thread::sleep(Duration::from_millis(300));
+    // The car's bridge is started (it waits for the workstation inside the barrier) before
+    // the workstation dials it.
+    wait_for_view(&dir.path, "rm_split-car", Duration::from_secs(120), |v| {
+        node(v, "remote.car").pid.is_some()
+    });
     let ws = start(&dir.path, &file, "ws", None, &[]);
     let (car, ws) = (finish(car, "car"), finish(ws, "ws"));
     assert_relayed(&report, 120, &car, &ws);

@@ -317,8 +317,9 @@ fn a_skipped_node_started_by_hand_joins_the_running_graph() {
     );
     assert!(env.status.success(), "{}", text(&env));
     let launcher = spawn_graph(&dir.path, &file, &["--skip", "check", "--for", "20"]);
-    wait_for_view(&dir.path, "e2e_hand", Duration::from_secs(120), |v| {
-        port(&node(v, "cam").outputs, "frame").count > 3
+    let sent = |v: &GraphView| port(&node(v, "cam").outputs, "frame").count;
+    let view = wait_for_view(&dir.path, "e2e_hand", Duration::from_secs(120), |v| {
+        sent(v) > 3
     });
     let by_hand = std::process::Command::new(workspace().join("target/debug/frame-check"))
         .env(
@@ -329,7 +330,12 @@ fn a_skipped_node_started_by_hand_joins_the_running_graph() {
         .stderr(std::process::Stdio::piped())
         .spawn()
         .expect("start frame-check by hand");
-    std::thread::sleep(Duration::from_secs(2));
+    // The camera has sent 60 more frames (2 s) with the hand-started node reading (a node
+    // started by hand has no control channel, so the launcher's view does not count its input).
+    let before = sent(&view);
+    wait_for_view(&dir.path, "e2e_hand", Duration::from_secs(120), |v| {
+        sent(v) >= before + 60
+    });
     // SAFETY: signalling processes this test started.
     unsafe {
         libc::kill(by_hand.id() as i32, libc::SIGINT);

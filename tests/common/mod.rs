@@ -253,6 +253,30 @@ pub fn node<'a>(view: &'a GraphView, id: &str) -> &'a NodeView {
         .unwrap_or_else(|| panic!("no node {id} in {view:?}"))
 }
 
+/// Messages through all of a node's ports so far (they carry across restarts): it grows while
+/// the node works.
+pub fn activity(n: &NodeView) -> u64 {
+    n.outputs
+        .values()
+        .chain(n.inputs.values())
+        .map(|p| p.count)
+        .sum()
+}
+
+/// Waits until `path` holds at least `bytes` (a writer has flushed that much), for at most
+/// `limit`.
+pub fn wait_for_file(path: &Path, bytes: u64, limit: Duration) {
+    let start = Instant::now();
+    while std::fs::metadata(path).map_or(0, |m| m.len()) < bytes {
+        assert!(
+            start.elapsed() < limit,
+            "{} never reached {bytes} bytes",
+            path.display()
+        );
+        std::thread::sleep(Duration::from_millis(50));
+    }
+}
+
 /// Port `name` of a node's inputs or outputs (zero counters when it has none yet).
 pub fn port(ports: &std::collections::BTreeMap<String, PortView>, name: &str) -> PortView {
     ports.get(name).cloned().unwrap_or_default()
