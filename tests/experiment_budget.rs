@@ -24,13 +24,13 @@ fn the_ci_scale_writes_its_cells_table_and_figures_and_resumes() {
     first.extend(["--cells", "2"]);
     let o = run_with_timeout(gazeflow(&dir.path, &first), Duration::from_secs(900));
     assert!(o.status.success(), "{}", text(&o));
-    assert!(text(&o).contains("2 of 12 cells done"), "{}", text(&o));
+    assert!(text(&o).contains("2 of 14 cells done"), "{}", text(&o));
     let o = run_with_timeout(gazeflow(&dir.path, &args), Duration::from_secs(900));
     let t = text(&o);
     assert!(o.status.success(), "{t}");
     assert_eq!(
         t.matches("== cell").count(),
-        10,
+        12,
         "done cells ran again: {t}"
     );
     let cells: Vec<serde_json::Value> = std::fs::read_dir(out.join("cells"))
@@ -40,7 +40,7 @@ fn the_ci_scale_writes_its_cells_table_and_figures_and_resumes() {
             serde_json::from_str(&std::fs::read_to_string(e.path()).expect("read")).expect("json")
         })
         .collect();
-    assert_eq!(cells.len(), 12, "{t}");
+    assert_eq!(cells.len(), 14, "{t}");
     for c in &cells {
         let mse = c["mse_last_k"].as_f64().expect("mse");
         assert!(mse.is_finite() && mse > 0.0, "{c}");
@@ -72,6 +72,12 @@ fn the_ci_scale_writes_its_cells_table_and_figures_and_resumes() {
     assert_eq!(examples("agent-att", 0.05), Some(2));
     assert_eq!(examples("agent-noatt", 0.25), Some(10));
     assert_eq!(examples("agent-att", 1.0), Some(40));
+    // A DAgger agent: its budget's 20 examples and the 20 frames of its round's drive, which the
+    // policy of its behaviour-cloning cell drove on a training track with the expert labelling.
+    assert_eq!(examples("agent-att-dagger", 0.5), Some(40));
+    assert_eq!(examples("agent-noatt-dagger", 0.5), Some(40));
+    let round = out.join("runs/agent-att-dagger-b0.50-seed0/round-1");
+    assert!(round.join("drives/seed-411.mcap").exists());
     // One output scaling for every cell: the runs' configurations agree.
     let cfg = |run: &str| {
         let text =
@@ -79,6 +85,11 @@ fn the_ci_scale_writes_its_cells_table_and_figures_and_resumes() {
         serde_json::from_str::<serde_json::Value>(&text).expect("json")["output"].clone()
     };
     assert_eq!(cfg("agent-att-b0.05-seed0"), cfg("agent-noatt-b1.00-seed0"));
+    assert_eq!(
+        cfg("agent-att-dagger-b0.50-seed0/round-1"),
+        cfg("agent-att-b0.50-seed0"),
+        "a round goes on from the weights (and scaling) of the cell before"
+    );
     for f in [
         "results.json",
         "results.md",
@@ -107,6 +118,19 @@ fn the_ci_scale_writes_its_cells_table_and_figures_and_resumes() {
         .filter(|d| d["arm"] == "Agent+Att" && d["baseline"] == "Agent-Att")
         .collect();
     assert_eq!(main.len(), 5 * 5, "{json}");
+    // The DAgger agents are compared with each other and with their behaviour cloning.
+    for (arm, base) in [
+        ("Agent+Att DAgger", "Agent-Att DAgger"),
+        ("Agent+Att DAgger", "Agent+Att"),
+    ] {
+        assert!(
+            diffs.iter().any(|d| d["arm"] == arm
+                && d["baseline"] == base
+                && d["measure"] == "progress_m"
+                && d["budget"] == 0.5),
+            "{arm} - {base}: {json}"
+        );
+    }
     // The marks-only control has no closed-loop measure to compare.
     let marks_only = diffs.iter().filter(|d| d["arm"] == "Marks only").count();
     assert_eq!(marks_only, 3, "{json}");

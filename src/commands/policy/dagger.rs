@@ -50,12 +50,12 @@ pub struct Round {
 }
 
 /// The folder of round `r`.
-fn round_dir(out: &Path, r: usize) -> PathBuf {
+pub fn round_dir(out: &Path, r: usize) -> PathBuf {
     out.join(format!("round-{r}"))
 }
 
 /// β of round `r` (from 1).
-fn beta(first: f32, r: usize) -> f32 {
+pub fn beta(first: f32, r: usize) -> f32 {
     first * 0.5f32.powi(r.saturating_sub(1) as i32)
 }
 
@@ -101,7 +101,16 @@ pub fn main(args: &TrainPolicyArgs) -> Result<i32> {
         if r > 0 {
             round.beta = beta(args.dagger.beta, r);
             let policy = round_dir(out, r - 1).join("best.bpk");
-            let (paths, results) = drive_round(args, r, &policy, round.beta, &dir.join("drives"))?;
+            let drives_of = RoundDrives {
+                round: r,
+                beta: round.beta,
+                seeds: &args.dagger.drive_seeds,
+                frames: args.dagger.drive_frames,
+                delay: args.dagger.delay,
+                backend: &args.train.backend,
+                attention_model: &args.attention_model,
+            };
+            let (paths, results) = drive_round(&drives_of, &policy, &dir.join("drives"))?;
             drives.extend(paths);
             round.drives = results;
         }
@@ -150,20 +159,37 @@ pub fn main(args: &TrainPolicyArgs) -> Result<i32> {
     Ok(0)
 }
 
-/// Round `r`'s drives by the policy in `policy` (each kept once finished: a rerun skips it);
-/// their recordings and how each went.
-fn drive_round(
-    args: &TrainPolicyArgs,
-    r: usize,
+/// How a round drives.
+pub struct RoundDrives<'a> {
+    /// The round (from 1).
+    pub round: usize,
+    /// The expert's share of its frames.
+    pub beta: f32,
+    /// Its tracks.
+    pub seeds: &'a [u64],
+    /// Frames per drive.
+    pub frames: u64,
+    /// Actuation delay, frames.
+    pub delay: u64,
+    /// Device of the policy.
+    pub backend: &'a str,
+    /// The attention model, for a policy with predicted marks.
+    pub attention_model: &'a Path,
+}
+
+/// A round's drives by the policy in `policy`, into `dir` (each kept once finished: a rerun
+/// skips it); their recordings and how each went.
+pub fn drive_round(
+    d: &RoundDrives,
     policy: &Path,
-    beta: f32,
     dir: &Path,
 ) -> Result<(Vec<PathBuf>, Vec<DriveResult>)> {
     std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
-    let device = gazeflow_nn::backend::device(&args.train.backend)?;
+    let device = gazeflow_nn::backend::device(d.backend)?;
+    let r = d.round;
     let mut loaded = None;
     let (mut paths, mut results) = (Vec::new(), Vec::new());
-    for &seed in &args.dagger.drive_seeds {
+    for &seed in d.seeds {
         let path = dir.join(format!("seed-{seed}.mcap"));
         let facts = dir.join(format!("seed-{seed}.json"));
         let result = match crate::commands::experiment::read_json::<DriveResult>(&facts)? {
@@ -173,16 +199,15 @@ fn drive_round(
                     let p = Policy::load(policy, &device).with_context(|| {
                         format!("round {r} drives the policy {}", policy.display())
                     })?;
-                    let m = super::data::predictor(p.config(), &args.attention_model, &device)?;
+                    let m = super::data::predictor(p.config(), d.attention_model, &device)?;
                     loaded = Some((p, m));
                 }
                 let Some((p, m)) = &loaded else {
                     unreachable!("loaded above")
                 };
                 let mix = seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) ^ r as u64;
-                let driver =
-                    PolicyDriver::new(Some(p), m.as_ref(), args.dagger.delay).mixed(beta, mix);
-                let result = record(args, seed, &path, driver)?;
+                let driver = PolicyDriver::new(Some(p), m.as_ref(), d.delay).mixed(d.beta, mix);
+                let result = record(d.frames, seed, &path, driver)?;
                 crate::commands::experiment::write_json(&facts, &result)?;
                 result
             }
@@ -202,16 +227,11 @@ fn drive_round(
 
 /// Records the drive on `seed` that `driver` steers, to `path` (written beside it first, so
 /// a file at `path` is a whole drive).
-fn record(
-    args: &TrainPolicyArgs,
-    seed: u64,
-    path: &Path,
-    mut driver: PolicyDriver,
-) -> Result<DriveResult> {
+fn record(frames: u64, seed: u64, path: &Path, mut driver: PolicyDriver) -> Result<DriveResult> {
     let partial = path.with_extension("partial.mcap");
     let rec = SimRecordArgs {
         out: partial.clone(),
-        frames: args.dagger.drive_frames,
+        frames,
         seed,
         compression: "zstd".into(),
         no_scene: true,

@@ -9,18 +9,19 @@ mod scale;
 
 use super::record_drives;
 use crate::cli::ExperimentBudgetArgs;
+use crate::commands::policy::dagger::{drive_round, RoundDrives};
 use crate::commands::policy::data::{read_all, speed_stats, Sets};
 use crate::commands::policy::eval::total;
 use crate::commands::policy::train::{config, run, RunSpec};
 use anyhow::{Context, Result};
-use gazeflow_learn::policy_drive::drive_closed_loop;
-use gazeflow_learn::policy_report::Setup;
+use gazeflow_learn::policy_drive::{drive_closed_loop, DriveResult};
+use gazeflow_learn::policy_report::{Report, Setup};
 use gazeflow_policy::config::OutputScale;
 use gazeflow_policy::examples::{budget_subset, Example};
 use gazeflow_policy::train::TrainParams;
 use gazeflow_policy::{MarkSource, Policy, PolicyConfig};
 use results::BudgetCell;
-use scale::{Agent, BudgetScale};
+use scale::{Agent, BudgetScale, DaggerPlan};
 use std::path::{Path, PathBuf};
 
 /// Actuation delay of the closed-loop drives (frames), as in `examples/closed-loop.yaml`.
@@ -94,6 +95,103 @@ pub fn budget(args: &ExperimentBudgetArgs) -> Result<i32> {
     Ok(0)
 }
 
+/// What one training run of a cell is.
+struct Training<'a> {
+    agent: &'a Agent,
+    budget: f64,
+    seed: u64,
+    epochs: usize,
+    run_dir: PathBuf,
+    /// A DAgger round starts from the round before.
+    init: Option<PathBuf>,
+    /// Examples of a DAgger agent's drives so far, beside its budget's subset.
+    extra: &'a [Example],
+}
+
+/// Trains (or finishes training) one run; its report.
+fn train(scale: &BudgetScale, t: &Training, data: &Data, backend: &str) -> Result<Report> {
+    let spec = RunSpec {
+        preset: scale.preset.into(),
+        params: TrainParams {
+            epochs: t.epochs,
+            batch: scale.batch,
+            seed: t.seed,
+            ..TrainParams::default()
+        },
+        backend: backend.into(),
+        resume: gazeflow_learn::run::RunFolder::new(&t.run_dir).can_resume(),
+        stop_after: None,
+        out: t.run_dir.clone(),
+        output: Some(data.output),
+        init: t.init.clone(),
+    };
+    let agent = t.agent;
+    let mut cfg = config(&spec, agent.marks)?;
+    if let (Some(r), false, None) = (agent.radius, spec.resume, &t.init) {
+        cfg.mark_style.radius = r;
+    }
+    let subset = budget_subset(data.pool.len(), t.budget, t.seed);
+    let seen = |e: &Example| {
+        if agent.blank_frame {
+            blank(e)
+        } else {
+            e.clone()
+        }
+    };
+    let sets = Sets {
+        train: subset
+            .iter()
+            .map(|&i| seen(&data.pool[i]))
+            .chain(t.extra.iter().cloned())
+            .collect(),
+        available: data.pool.len(),
+        val: data.val.iter().map(seen).collect(),
+        predictor_hash: None,
+        train_stats: Vec::new(),
+        val_stats: Vec::new(),
+    };
+    let setup = Setup {
+        preset: scale.preset.into(),
+        marks: agent.marks.name().into(),
+        budget: t.budget,
+        examples: sets.train.len(),
+        available: sets.available,
+        epochs: t.epochs,
+        batch: scale.batch,
+        lr: spec.params.lr,
+        seed: t.seed,
+        every: scale.every,
+        backend: backend.into(),
+        ..Setup::default()
+    };
+    run(&spec, cfg, &sets, setup)
+}
+
+/// The closed-loop drives of the weights in `checkpoint` on the scale's held-out tracks, summed.
+fn drive(scale: &BudgetScale, checkpoint: &Path, backend: &str) -> Result<DriveResult> {
+    let device = gazeflow_nn::backend::device(backend)?;
+    let policy = Policy::load(checkpoint, &device)?;
+    let drives = scale
+        .drive_seeds
+        .iter()
+        .map(|&s| {
+            Ok(drive_closed_loop(
+                s,
+                scale.drive_frames,
+                DRIVE_DELAY,
+                Some(&policy),
+                None,
+            )?)
+        })
+        .collect::<Result<Vec<_>>>()?;
+    Ok(total(&drives))
+}
+
+fn run_dir(out: &Path, agent: &Agent, budget: f64, seed: u64) -> PathBuf {
+    out.join("runs")
+        .join(format!("{}-b{budget:.2}-seed{seed}", agent.id))
+}
+
 /// Trains (or finishes training) one cell's agent, then drives it.
 fn run_cell(
     scale: &BudgetScale,
@@ -106,82 +204,31 @@ fn run_cell(
 ) -> Result<BudgetCell> {
     let started = std::time::Instant::now();
     let (epochs, last_k) = scale.epochs(budget);
-    let run_dir = out
-        .join("runs")
-        .join(format!("{}-b{budget:.2}-seed{seed}", agent.id));
-    let spec = RunSpec {
-        preset: scale.preset.into(),
-        params: TrainParams {
-            epochs,
-            batch: scale.batch,
-            seed,
-            ..TrainParams::default()
-        },
-        backend: backend.into(),
-        resume: gazeflow_learn::run::RunFolder::new(&run_dir).can_resume(),
-        stop_after: None,
-        out: run_dir.clone(),
-        output: Some(data.output),
-        init: None,
-    };
-    let mut cfg = config(&spec, agent.marks)?;
-    if let (Some(r), false) = (agent.radius, spec.resume) {
-        cfg.mark_style.radius = r;
-    }
-    let subset = budget_subset(data.pool.len(), budget, seed);
-    let seen = |e: &Example| {
-        if agent.blank_frame {
-            blank(e)
-        } else {
-            e.clone()
-        }
-    };
-    let sets = Sets {
-        train: subset.iter().map(|&i| seen(&data.pool[i])).collect(),
-        available: data.pool.len(),
-        val: data.val.iter().map(seen).collect(),
-        predictor_hash: None,
-        train_stats: Vec::new(),
-        val_stats: Vec::new(),
-    };
-    let setup = Setup {
-        preset: scale.preset.into(),
-        marks: agent.marks.name().into(),
+    let base = Training {
+        agent: &agent.base(),
         budget,
-        examples: sets.train.len(),
-        available: sets.available,
-        epochs,
-        batch: scale.batch,
-        lr: spec.params.lr,
         seed,
-        every: scale.every,
-        backend: backend.into(),
-        ..Setup::default()
+        epochs,
+        run_dir: run_dir(out, &agent.base(), budget, seed),
+        init: None,
+        extra: &[],
     };
-    let report = run(&spec, cfg, &sets, setup)?;
+    let mut report = train(scale, &base, data, backend)?;
+    let mut last = gazeflow_learn::run::RunFolder::new(&base.run_dir).last();
+    let mut last_k = last_k;
+    if agent.dagger {
+        let plan = scale
+            .dagger
+            .as_ref()
+            .with_context(|| format!("scale {} has no DAgger rounds", scale.name))?;
+        (report, last) = dagger_rounds(scale, plan, agent, &base, data, out, backend)?;
+        last_k = (plan.round_epochs / 2).max(1);
+    }
     // An agent trained on blank frames would see the camera's in closed loop: not driven.
     let drive = if agent.blank_frame {
         None
     } else {
-        let device = gazeflow_nn::backend::device(backend)?;
-        let policy = Policy::load(
-            &gazeflow_learn::run::RunFolder::new(&run_dir).last(),
-            &device,
-        )?;
-        let drives = scale
-            .drive_seeds
-            .iter()
-            .map(|&s| {
-                Ok(drive_closed_loop(
-                    s,
-                    scale.drive_frames,
-                    DRIVE_DELAY,
-                    Some(&policy),
-                    None,
-                )?)
-            })
-            .collect::<Result<Vec<_>>>()?;
-        Some(total(&drives))
+        Some(drive(scale, &last, backend)?)
     };
     Ok(BudgetCell::new(
         (agent, budget, seed),
@@ -191,6 +238,52 @@ fn run_cell(
         drive,
         started.elapsed().as_secs_f64(),
     ))
+}
+
+/// The DAgger agent's rounds after its behaviour-cloning run `base`: each drives the round
+/// before's last weights on the plan's training tracks (the expert labelling every frame),
+/// adds those frames, and trains from those weights. The last round's report and weights.
+fn dagger_rounds(
+    scale: &BudgetScale,
+    plan: &DaggerPlan,
+    agent: &Agent,
+    base: &Training,
+    data: &Data,
+    out: &Path,
+    backend: &str,
+) -> Result<(Report, PathBuf)> {
+    let dir = run_dir(out, agent, base.budget, base.seed);
+    let cfg = PolicyConfig::preset(scale.preset, MarkSource::Recorded)
+        .with_context(|| format!("preset {}", scale.preset))?;
+    let mut extra = Vec::new();
+    let mut last = gazeflow_learn::run::RunFolder::new(&base.run_dir).last();
+    let mut report = None;
+    for r in 1..=plan.rounds {
+        let round = crate::commands::policy::dagger::round_dir(&dir, r);
+        let drives = RoundDrives {
+            round: r,
+            beta: crate::commands::policy::dagger::beta(plan.beta, r),
+            seeds: &plan.drive_seeds,
+            frames: plan.drive_frames,
+            delay: DRIVE_DELAY,
+            backend,
+            attention_model: Path::new(""),
+        };
+        let (paths, _) = drive_round(&drives, &last, &round.join("drives"))?;
+        extra.extend(read_all(&paths, &cfg, scale.every, None)?.0);
+        let t = Training {
+            agent,
+            epochs: plan.round_epochs,
+            run_dir: round.clone(),
+            init: Some(last),
+            extra: &extra,
+            ..*base
+        };
+        report = Some(train(scale, &t, data, backend)?);
+        last = gazeflow_learn::run::RunFolder::new(&round).last();
+    }
+    let report = report.with_context(|| "a DAgger plan needs at least one round")?;
+    Ok((report, last))
 }
 
 /// The example with its frame a uniform grey and its marks kept.

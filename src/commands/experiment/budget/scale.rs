@@ -20,6 +20,36 @@ pub struct Agent {
     /// The frames blanked to a uniform grey, so only the marks carry information (a control:
     /// how much the marks alone predict). Such an agent cannot drive the car.
     pub blank_frame: bool,
+    /// Interactive imitation after behaviour cloning: the agent's own behaviour-cloning cell
+    /// (same marks, budget and seed) is round 0, and the scale's [`DaggerPlan`] adds rounds of
+    /// closed-loop drives labelled by the expert. An extension beyond the paper.
+    pub dagger: bool,
+}
+
+impl Agent {
+    /// The behaviour-cloning agent a DAgger agent starts from (itself for the others).
+    pub fn base(&self) -> Agent {
+        match (self.dagger, self.marks) {
+            (false, _) => *self,
+            (true, MarkSource::None) => NOATT,
+            (true, _) => ATT,
+        }
+    }
+}
+
+/// The rounds of the DAgger agents.
+#[derive(Debug, Clone)]
+pub struct DaggerPlan {
+    /// Rounds after behaviour cloning.
+    pub rounds: usize,
+    /// Epochs of each round, from the weights of the round before.
+    pub round_epochs: usize,
+    /// The expert's share of round 1's frames (halved every round).
+    pub beta: f32,
+    /// Training tracks the rounds drive (never the closed-loop evaluation's).
+    pub drive_seeds: Vec<u64>,
+    /// Frames per drive.
+    pub drive_frames: u64,
 }
 
 /// Agent+Att: the recorded attention points marked into the frame (the paper's).
@@ -29,6 +59,7 @@ pub const ATT: Agent = Agent {
     marks: MarkSource::Recorded,
     radius: None,
     blank_frame: false,
+    dagger: false,
 };
 /// Agent−Att: the plain frame.
 pub const NOATT: Agent = Agent {
@@ -37,6 +68,7 @@ pub const NOATT: Agent = Agent {
     marks: MarkSource::None,
     radius: None,
     blank_frame: false,
+    dagger: false,
 };
 /// The marks on a blank frame.
 pub const MARKS_ONLY: Agent = Agent {
@@ -45,6 +77,7 @@ pub const MARKS_ONLY: Agent = Agent {
     marks: MarkSource::Recorded,
     radius: None,
     blank_frame: true,
+    dagger: false,
 };
 /// Agent+Att with larger marks (radius 8 instead of the small preset's 3).
 pub const ATT_LARGE: Agent = Agent {
@@ -53,14 +86,33 @@ pub const ATT_LARGE: Agent = Agent {
     marks: MarkSource::Recorded,
     radius: Some(8.0),
     blank_frame: false,
+    dagger: false,
+};
+
+/// Agent+Att, then interactive imitation (DAgger) on its own drives.
+pub const ATT_DAGGER: Agent = Agent {
+    id: "agent-att-dagger",
+    name: "Agent+Att DAgger",
+    dagger: true,
+    ..ATT
+};
+/// Agent−Att, then interactive imitation (DAgger) on its own drives.
+pub const NOATT_DAGGER: Agent = Agent {
+    id: "agent-noatt-dagger",
+    name: "Agent-Att DAgger",
+    dagger: true,
+    ..NOATT
 };
 
 /// The comparisons the results make, `(arm, baseline)`, paired by seed.
-pub const PAIRS: [(Agent, Agent); 4] = [
+pub const PAIRS: [(Agent, Agent); 7] = [
     (ATT, NOATT),
     (MARKS_ONLY, NOATT),
     (ATT_LARGE, NOATT),
     (ATT_LARGE, ATT),
+    (ATT_DAGGER, NOATT_DAGGER),
+    (ATT_DAGGER, ATT),
+    (NOATT_DAGGER, NOATT),
 ];
 
 /// An agent at some budgets, for some seeds.
@@ -111,10 +163,16 @@ pub struct BudgetScale {
     pub drive_seeds: Vec<u64>,
     /// Frames of each closed-loop drive.
     pub drive_frames: u64,
+    /// The DAgger agents' rounds (none: the scale has no DAgger agents).
+    pub dagger: Option<DaggerPlan>,
 }
 
 fn both(budgets: &[f64], seeds: &[u64]) -> Vec<Arm> {
-    [ATT, NOATT]
+    pair([ATT, NOATT], budgets, seeds)
+}
+
+fn pair(agents: [Agent; 2], budgets: &[f64], seeds: &[u64]) -> Vec<Arm> {
+    agents
         .iter()
         .map(|&agent| Arm {
             agent,
@@ -137,7 +195,19 @@ fn cpu2_arms() -> Vec<Arm> {
             seeds: five.clone(),
         });
     }
+    arms.extend(pair([ATT_DAGGER, NOATT_DAGGER], &[0.25], &five));
     arms
+}
+
+/// The cpu2 scale's DAgger rounds: two rounds of four 900-frame drives on training tracks.
+fn cpu2_dagger() -> DaggerPlan {
+    DaggerPlan {
+        rounds: 2,
+        round_epochs: 10,
+        beta: 0.5,
+        drive_seeds: vec![501, 502, 503, 504],
+        drive_frames: 900,
+    }
 }
 
 impl BudgetScale {
@@ -167,10 +237,18 @@ impl BudgetScale {
                         budgets: vec![0.5],
                         seeds: vec![0],
                     });
+                    a.extend(pair([ATT_DAGGER, NOATT_DAGGER], &[0.5], &[0]));
                     a
                 },
                 drive_seeds: vec![413],
                 drive_frames: 30,
+                dagger: Some(DaggerPlan {
+                    rounds: 1,
+                    round_epochs: 1,
+                    beta: 0.5,
+                    drive_seeds: vec![411],
+                    drive_frames: 20,
+                }),
             },
             // The first 2-core scale: a quarter of the paper's 16,000 frames, 12 epochs.
             "cpu" => Self {
@@ -186,6 +264,7 @@ impl BudgetScale {
                 arms: both(&BUDGETS, &[0, 1, 2]),
                 drive_seeds: vec![511, 512],
                 drive_frames: 900,
+                dagger: None,
             },
             // The second: the same pool, more epochs at small budgets (the MSE of the last
             // half), five seeds at 0.05-0.25, the marks-only and large-mark controls.
@@ -199,6 +278,7 @@ impl BudgetScale {
                     (1.0, 12),
                 ]),
                 arms: cpu2_arms(),
+                dagger: Some(cpu2_dagger()),
                 ..Self::named("cpu")?
             },
             // The paper's protocol, for a GPU: 16,000 samples, 100 epochs, the last 50.
@@ -219,6 +299,10 @@ impl BudgetScale {
                 },
                 drive_seeds: vec![511, 512],
                 drive_frames: 1800,
+                dagger: Some(DaggerPlan {
+                    drive_frames: 1800,
+                    ..cpu2_dagger()
+                }),
             },
             other => bail!("unknown scale `{other}` (ci, cpu, cpu2, paper)"),
         })
@@ -290,7 +374,20 @@ mod tests {
             BudgetScale::named("cpu").expect("cpu").epochs(0.05),
             (12, 5)
         );
-        assert_eq!(cells.len(), 30 + 12 + 20);
-        assert_eq!(s.agents().len(), 4);
+        assert_eq!(
+            (count(&ATT_DAGGER, 0.25), count(&NOATT_DAGGER, 0.25)),
+            (5, 5)
+        );
+        assert_eq!(cells.len(), 30 + 12 + 20 + 10);
+        assert_eq!(s.agents().len(), 6);
+        // A DAgger cell comes after the behaviour-cloning cell it starts from.
+        let at = |a: &Agent| {
+            cells
+                .iter()
+                .position(|c| c.0 == 0 && c.1 == 0.25 && c.2 == *a)
+        };
+        assert!(at(&ATT) < at(&ATT_DAGGER) && at(&NOATT) < at(&NOATT_DAGGER));
+        assert_eq!(ATT_DAGGER.base(), ATT);
+        assert_eq!(NOATT_DAGGER.base(), NOATT);
     }
 }
