@@ -35,17 +35,16 @@ fn case(
 }
 
 /// Entry point of `gazeflow bench attention`.
-pub fn main(
-    json: bool,
-    presets: &[String],
-    backend_name: &str,
-    (frames, steps, batch): (usize, usize, usize),
-    train_presets: &[String],
-) -> Result<i32> {
-    anyhow::ensure!(
-        batch > 0 && steps > 0,
-        "--batch and --steps must be at least 1"
-    );
+pub fn main(args: &crate::cli::AttentionBenchArgs) -> Result<i32> {
+    args.model.check()?;
+    let crate::cli::ModelBenchArgs {
+        json,
+        ref backend,
+        frames,
+        steps,
+        batch,
+    } = args.model;
+    let (presets, train_presets, backend_name) = (&args.presets, &args.train, backend.as_str());
     let device = backend::device(backend_name).map_err(anyhow::Error::msg)?;
     let rgb = frame();
     let mut cases = Vec::new();

@@ -58,11 +58,16 @@ fn frame(channels: usize) -> Sample {
 }
 
 /// Entry point of `gazeflow bench detector`.
-pub fn main(json: bool, backend: &str, frames: usize, steps: usize, batch: usize) -> Result<i32> {
-    anyhow::ensure!(
-        frames > 0 && steps > 0 && batch > 0,
-        "--frames, --steps and --batch must be at least 1"
-    );
+pub fn main(args: &crate::cli::DetectorBenchArgs) -> Result<i32> {
+    args.model.check()?;
+    let crate::cli::ModelBenchArgs {
+        json,
+        ref backend,
+        frames,
+        steps,
+        batch,
+    } = args.model;
+    let backend = backend.as_str();
     let device = gazeflow_nn::backend::device(backend)?;
     let mut cases = Vec::new();
     for preset in ["small", "tiny"] {

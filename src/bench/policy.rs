@@ -35,17 +35,17 @@ fn case(
 }
 
 /// Entry point of `gazeflow bench policy`.
-pub fn main(
-    json: bool,
-    presets: &[String],
-    backend: &str,
-    (frames, steps, batch): (usize, usize, usize),
-    loop_frames: u64,
-) -> Result<i32> {
-    anyhow::ensure!(
-        frames > 0 && steps > 0 && batch > 0 && loop_frames > 0,
-        "--frames, --steps, --batch and --loop-frames must be at least 1"
-    );
+pub fn main(args: &crate::cli::PolicyBenchArgs) -> Result<i32> {
+    args.model.check()?;
+    anyhow::ensure!(args.loop_frames > 0, "--loop-frames must be at least 1");
+    let crate::cli::ModelBenchArgs {
+        json,
+        ref backend,
+        frames,
+        steps,
+        batch,
+    } = args.model;
+    let (presets, backend, loop_frames) = (&args.presets, backend.as_str(), args.loop_frames);
     let device = gazeflow_nn::backend::device(backend)?;
     device.seed(0);
     let px = frame();

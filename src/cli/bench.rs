@@ -9,76 +9,16 @@ pub enum BenchCommand {
     #[cfg(feature = "learn")]
     /// Attention model: inference time per 848x480 frame for each configuration and one
     /// training step at batch 16, on the CPU (flex) or a GPU (wgpu).
-    Attention {
-        /// One JSON object per case.
-        #[arg(long)]
-        json: bool,
-        /// Configurations to time for inference.
-        #[arg(long, value_delimiter = ',', default_value = "small,resnet18,resnet34")]
-        presets: Vec<String>,
-        /// Configurations to time one training step of (batch 16).
-        #[arg(long, value_delimiter = ',', default_value = "small")]
-        train: Vec<String>,
-        /// Device: flex (CPU) or wgpu (GPU, needs the `wgpu` feature).
-        #[arg(long, default_value = "flex")]
-        backend: String,
-        /// Timed frames per configuration (after one warm-up frame).
-        #[arg(long, default_value_t = 10)]
-        frames: usize,
-        /// Timed training steps (after one warm-up step).
-        #[arg(long, default_value_t = 3)]
-        steps: usize,
-        /// Examples per training step (the paper's 16).
-        #[arg(long, default_value_t = 16)]
-        batch: usize,
-    },
+    Attention(AttentionBenchArgs),
     #[cfg(feature = "learn")]
     /// Detector: inference time per 848x480 frame for `small` and `tiny` with 3 and 4
     /// channels (the node's whole path), and one training step of `small` at batch 16.
-    Detector {
-        /// One JSON object per case.
-        #[arg(long)]
-        json: bool,
-        /// Device: flex (CPU) or wgpu (GPU, needs the `wgpu` feature).
-        #[arg(long, default_value = "flex")]
-        backend: String,
-        /// Timed frames per configuration (after one warm-up frame).
-        #[arg(long, default_value_t = 20)]
-        frames: usize,
-        /// Timed training steps (after one warm-up step).
-        #[arg(long, default_value_t = 3)]
-        steps: usize,
-        /// Samples per training step (the paper's 16).
-        #[arg(long, default_value_t = 16)]
-        batch: usize,
-    },
+    Detector(DetectorBenchArgs),
     #[cfg(feature = "learn")]
     /// Policy: inference time per 848x480 frame for `small` and `paper` (the node's whole
     /// path), one training step of `small` at batch 32, and the closed loop in lockstep
     /// (simulator + policy) per frame. Run with RAYON_NUM_THREADS=1 for one core.
-    Policy {
-        /// One JSON object per case.
-        #[arg(long)]
-        json: bool,
-        /// Configurations to time for inference.
-        #[arg(long, value_delimiter = ',', default_value = "small,paper")]
-        presets: Vec<String>,
-        /// Device: flex (CPU) or wgpu (GPU, needs the `wgpu` feature).
-        #[arg(long, default_value = "flex")]
-        backend: String,
-        /// Timed frames per configuration (after one warm-up frame).
-        #[arg(long, default_value_t = 30)]
-        frames: usize,
-        /// Timed training steps (after one warm-up step).
-        #[arg(long, default_value_t = 3)]
-        steps: usize,
-        /// Examples per training step.
-        #[arg(long, default_value_t = 32)]
-        batch: usize,
-        /// Frames of the closed-loop drive.
-        #[arg(long, default_value_t = 300)]
-        loop_frames: u64,
-    },
+    Policy(PolicyBenchArgs),
     /// Glass to command: runs a graph (the default) for a while with the shipped policy in
     /// open loop, then per stage the latency from a car frame's capture to the stage's output
     /// (p50, p99, max) and the share of frames it handled.
@@ -210,4 +150,126 @@ pub enum BenchCommand {
         #[arg(long, hide = true)]
         reader: Option<String>,
     },
+}
+
+/// What every model benchmark is told (each sets its own counts' defaults).
+#[cfg(feature = "learn")]
+#[derive(Debug, Clone, clap::Args)]
+pub struct ModelBenchArgs {
+    /// One JSON object per case.
+    #[arg(long)]
+    pub json: bool,
+    /// Device: flex (CPU) or wgpu (GPU, needs the `wgpu` feature).
+    #[arg(long, default_value = "flex")]
+    pub backend: String,
+    /// Timed frames per configuration (after one warm-up frame).
+    #[arg(long)]
+    pub frames: usize,
+    /// Timed training steps (after one warm-up step).
+    #[arg(long, default_value_t = 3)]
+    pub steps: usize,
+    /// Examples per training step.
+    #[arg(long)]
+    pub batch: usize,
+}
+
+#[cfg(feature = "learn")]
+impl ModelBenchArgs {
+    /// Every count at least 1.
+    pub fn check(&self) -> anyhow::Result<()> {
+        anyhow::ensure!(
+            self.frames > 0 && self.steps > 0 && self.batch > 0,
+            "--frames, --steps and --batch must be at least 1"
+        );
+        Ok(())
+    }
+}
+
+/// Options of `gazeflow bench attention`.
+#[cfg(feature = "learn")]
+#[derive(Debug, Clone, clap::Args)]
+#[command(
+    mut_arg("frames", |a| a.default_value("10").required(false)),
+    mut_arg("batch", |a| a.default_value("16").required(false).help("Examples per training step (the paper's 16)")),
+)]
+pub struct AttentionBenchArgs {
+    /// What every model benchmark is told.
+    #[command(flatten)]
+    pub model: ModelBenchArgs,
+    /// Configurations to time for inference.
+    #[arg(long, value_delimiter = ',', default_value = "small,resnet18,resnet34")]
+    pub presets: Vec<String>,
+    /// Configurations to time one training step of.
+    #[arg(long, value_delimiter = ',', default_value = "small")]
+    pub train: Vec<String>,
+}
+
+/// Options of `gazeflow bench detector`.
+#[cfg(feature = "learn")]
+#[derive(Debug, Clone, clap::Args)]
+#[command(
+    mut_arg("frames", |a| a.default_value("20").required(false)),
+    mut_arg("batch", |a| a.default_value("16").required(false).help("Samples per training step (the paper's 16)")),
+)]
+pub struct DetectorBenchArgs {
+    /// What every model benchmark is told.
+    #[command(flatten)]
+    pub model: ModelBenchArgs,
+}
+
+/// Options of `gazeflow bench policy`.
+#[cfg(feature = "learn")]
+#[derive(Debug, Clone, clap::Args)]
+#[command(
+    mut_arg("frames", |a| a.default_value("30").required(false)),
+    mut_arg("batch", |a| a.default_value("32").required(false)),
+)]
+pub struct PolicyBenchArgs {
+    /// What every model benchmark is told.
+    #[command(flatten)]
+    pub model: ModelBenchArgs,
+    /// Configurations to time for inference.
+    #[arg(long, value_delimiter = ',', default_value = "small,paper")]
+    pub presets: Vec<String>,
+    /// Frames of the closed-loop drive.
+    #[arg(long, default_value_t = 300)]
+    pub loop_frames: u64,
+}
+
+#[cfg(all(test, feature = "learn"))]
+mod tests {
+    use crate::cli::{BenchCommand, Cli, Command};
+    use clap::Parser;
+
+    fn bench(args: &[&str]) -> BenchCommand {
+        let cli = Cli::try_parse_from(["gazeflow", "bench"].iter().chain(args)).expect("parses");
+        match cli.command {
+            Command::Bench { which } => which,
+            other => panic!("not a benchmark: {other:?}"),
+        }
+    }
+
+    #[test]
+    fn each_model_benchmark_keeps_its_own_defaults() {
+        let BenchCommand::Attention(a) = bench(&["attention"]) else {
+            panic!("attention")
+        };
+        assert_eq!((a.model.frames, a.model.steps, a.model.batch), (10, 3, 16));
+        let BenchCommand::Detector(d) = bench(&["detector", "--json"]) else {
+            panic!("detector")
+        };
+        assert_eq!(
+            (d.model.frames, d.model.batch, d.model.json),
+            (20, 16, true)
+        );
+        let BenchCommand::Policy(p) = bench(&["policy", "--frames", "5"]) else {
+            panic!("policy")
+        };
+        assert_eq!((p.model.frames, p.model.batch, p.loop_frames), (5, 32, 300));
+        assert!(p.model.check().is_ok());
+        let BenchCommand::Policy(p) = bench(&["policy", "--steps", "0"]) else {
+            panic!("policy")
+        };
+        assert!(p.model.check().is_err());
+    }
 }

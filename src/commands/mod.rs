@@ -142,41 +142,11 @@ fn experiment(which: ExperimentCommand) -> Result<i32> {
 fn bench(which: BenchCommand) -> Result<i32> {
     match which {
         #[cfg(feature = "learn")]
-        BenchCommand::Attention {
-            json,
-            presets,
-            train,
-            backend,
-            frames,
-            steps,
-            batch,
-        } => {
-            crate::bench::attention::main(json, &presets, &backend, (frames, steps, batch), &train)
-        }
+        BenchCommand::Attention(args) => crate::bench::attention::main(&args),
         #[cfg(feature = "learn")]
-        BenchCommand::Detector {
-            json,
-            backend,
-            frames,
-            steps,
-            batch,
-        } => crate::bench::detector::main(json, &backend, frames, steps, batch),
+        BenchCommand::Detector(args) => crate::bench::detector::main(&args),
         #[cfg(feature = "learn")]
-        BenchCommand::Policy {
-            json,
-            presets,
-            backend,
-            frames,
-            steps,
-            batch,
-            loop_frames,
-        } => crate::bench::policy::main(
-            json,
-            &presets,
-            &backend,
-            (frames, steps, batch),
-            loop_frames,
-        ),
+        BenchCommand::Policy(args) => crate::bench::policy::main(&args),
         BenchCommand::Graph {
             json,
             file,
