@@ -109,12 +109,18 @@ use proto::{LauncherToNode, NodeToLauncher, ToolRequest};
 /// (the graph, its uptime, every node with status, restarts and port counters). Waits at most
 /// `timeout` for the answer.
 pub fn graph_state(socket: &Path, timeout: Duration) -> Result<GraphView, NodeError> {
-    let io = |e: std::io::Error| NodeError::Control(format!("{}: {e}", socket.display()));
+    let io = |source| NodeError::ControlIo {
+        socket: socket.display().to_string(),
+        source,
+    };
     let mut stream = UnixStream::connect(socket).map_err(io)?;
     stream.set_read_timeout(Some(timeout)).map_err(io)?;
     stream.set_write_timeout(Some(timeout)).map_err(io)?;
     let mut line =
-        serde_json::to_string(&ToolRequest::List).map_err(|e| NodeError::Control(e.to_string()))?;
+        serde_json::to_string(&ToolRequest::List).map_err(|source| NodeError::ControlMessage {
+            what: "the list request",
+            source,
+        })?;
     line.push('\n');
     stream.write_all(line.as_bytes()).map_err(io)?;
     let mut answer = String::new();
@@ -125,7 +131,10 @@ pub fn graph_state(socket: &Path, timeout: Duration) -> Result<GraphView, NodeEr
             "launcher refused: {}",
             answer.trim()
         ))),
-        Err(e) => Err(NodeError::Control(format!("launcher's answer: {e}"))),
+        Err(source) => Err(NodeError::ControlMessage {
+            what: "the launcher's answer",
+            source,
+        }),
     }
 }
 
@@ -198,7 +207,10 @@ fn spawn_threads(
                 std::thread::sleep(Duration::from_millis(500));
             }
         })
-        .map_err(|e| NodeError::Control(e.to_string()))?;
+        .map_err(|source| NodeError::ControlIo {
+            socket: "the stats thread".into(),
+            source,
+        })?;
     std::thread::Builder::new()
         .name("gazeflow-control".into())
         .spawn(move || {
@@ -212,7 +224,10 @@ fn spawn_threads(
                 line.clear();
             }
         })
-        .map_err(|e| NodeError::Control(e.to_string()))?;
+        .map_err(|source| NodeError::ControlIo {
+            socket: "the control thread".into(),
+            source,
+        })?;
     Ok(())
 }
 
@@ -226,7 +241,10 @@ pub fn join(
     closed: ClosedFlags,
     attach: &dyn Fn(),
 ) -> Result<Option<Arc<Reporter>>, NodeError> {
-    let fail = |e: std::io::Error| NodeError::Control(format!("{}: {e}", socket.display()));
+    let fail = |source| NodeError::ControlIo {
+        socket: socket.display().to_string(),
+        source,
+    };
     let stream = UnixStream::connect(socket).map_err(fail)?;
     let mut writer = stream.try_clone().map_err(fail)?;
     let hello = NodeToLauncher::Hello {

@@ -31,9 +31,27 @@ pub enum NodeError {
     /// Shared-memory transport failure.
     #[error(transparent)]
     Transport(#[from] TransportError),
-    /// The launcher's control socket failed.
+    /// The launcher refused or broke the control protocol.
     #[error("control channel: {0}")]
     Control(String),
+    /// The launcher's control socket (or a thread serving it) failed.
+    #[error("control channel {socket}: {source}")]
+    ControlIo {
+        /// The socket, or the thread.
+        socket: String,
+        /// What the system said.
+        #[source]
+        source: std::io::Error,
+    },
+    /// A control message could not be written or read.
+    #[error("control channel, {what}: {source}")]
+    ControlMessage {
+        /// Which message.
+        what: &'static str,
+        /// What the parser said.
+        #[source]
+        source: serde_json::Error,
+    },
     /// A payload did not fit the declared layout.
     #[error("payload: {0}")]
     Payload(#[from] gazeflow_msg::PayloadError),
