@@ -19,20 +19,8 @@ pub fn learning_rate(p: &TrainParams, step: usize, total: usize) -> f64 {
     gazeflow_nn::schedule::warmup_cosine(p.lr, p.warmup_steps, step, total)
 }
 
-/// One epoch's outcome.
-#[derive(Debug, Clone, Copy, serde::Serialize, serde::Deserialize)]
-pub struct EpochReport {
-    /// Epoch number (1-based).
-    pub epoch: usize,
-    /// Mean training loss.
-    pub train_loss: f64,
-    /// Validation scores.
-    pub val: Validation,
-    /// Training examples per second.
-    pub examples_per_s: f64,
-    /// Learning rate at the epoch's end.
-    pub lr: f64,
-}
+/// One epoch's outcome: its validation scores beside the loss, speed and learning rate.
+pub type EpochReport = gazeflow_nn::optimise::EpochReport<Validation>;
 
 pub use gazeflow_nn::schedule::Progress;
 

@@ -103,6 +103,22 @@ impl<M: Module> Optimised<M> {
     }
 }
 
+/// One epoch's outcome, `V` the model's held-out scores: the row of a run's report (the
+/// attention model's and the policy's; the detector's adds its loss parts).
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct EpochReport<V> {
+    /// Epoch number (1-based).
+    pub epoch: usize,
+    /// Mean training loss.
+    pub train_loss: f64,
+    /// Held-out scores.
+    pub val: V,
+    /// Training examples per second.
+    pub examples_per_s: f64,
+    /// Learning rate at the epoch's end.
+    pub lr: f64,
+}
+
 /// `0..n` in the order `rng` shuffles it (Fisher-Yates): every model's epoch order.
 pub fn shuffled(rng: &mut Rng, n: usize) -> Vec<usize> {
     let mut order: Vec<usize> = (0..n).collect();

@@ -99,20 +99,8 @@ pub fn validate(
     }
 }
 
-/// One epoch's outcome.
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
-pub struct EpochReport {
-    /// Epoch number (1-based).
-    pub epoch: usize,
-    /// Mean training loss.
-    pub train_loss: f64,
-    /// Held-out error.
-    pub val: Validation,
-    /// Training examples per second.
-    pub examples_per_s: f64,
-    /// Learning rate at the epoch's end.
-    pub lr: f64,
-}
+/// One epoch's outcome: its held-out error beside the loss, speed and learning rate.
+pub type EpochReport = gazeflow_nn::optimise::EpochReport<Validation>;
 
 pub use gazeflow_nn::schedule::Progress;
 
