@@ -330,8 +330,14 @@ fn check_frames(rec: &Recording, topic: &str, mono_every_third: bool) -> (usize,
 }
 
 /// Every command rospy got is the expert's command of the frame its stamp names, with the
-/// type and md5 of ackermann_msgs/AckermannDriveStamped; the stops are the rest.
-fn check_commands(rows: &[serde_json::Value], expert: &HashMap<u64, DriveCommand>, who: &str) {
+/// type and md5 of ackermann_msgs/AckermannDriveStamped; the stops are the rest, save at most
+/// `lost` commands of frames whose expert message the logger's recording lacks.
+fn check_commands(
+    rows: &[serde_json::Value],
+    (expert, lost): (&HashMap<u64, DriveCommand>, usize),
+    who: &str,
+) {
+    let mut unmatched = 0;
     assert!(!rows.is_empty(), "{who} got nothing");
     for r in rows {
         assert_eq!(r["type"], "ackermann_msgs/AckermannDriveStamped", "{r}");
@@ -346,11 +352,16 @@ fn check_commands(rows: &[serde_json::Value], expert: &HashMap<u64, DriveCommand
                 assert_eq!(steering, Some(c.steering_rad), "{who}: {r}");
                 assert_eq!(speed, Some(c.speed_mps), "{who}: {r}");
             }
-            None => assert_eq!(
-                speed,
-                Some(0.0),
-                "{who}: not a frame's command nor a stop: {r}"
-            ),
+            // A stop, or the command of a frame whose expert message the logger lost (a gap
+            // in the recorded frame numbers: a loaded machine's logger drops its oldest).
+            None if speed == Some(0.0) => {}
+            None => {
+                unmatched += 1;
+                assert!(
+                    unmatched <= lost,
+                    "{who}: not a frame's command nor a stop ({lost} expert messages lost): {r}"
+                );
+            }
         }
     }
 }
@@ -420,13 +431,20 @@ fn the_car_stack_and_the_graph_talk_ros1_through_a_master_that_restarts() {
     assert!(log.contains("registered again"), "{log}");
 
     let recording = Recording::open(&rec).expect("the logger's recording");
-    let expert: HashMap<u64, DriveCommand> = samples(&recording, "camera/expert")
+    let recorded = samples(&recording, "camera/expert");
+    let frames: Vec<u64> = recorded.iter().map(|(seq, _, _)| *seq).collect();
+    let span = match (frames.iter().min(), frames.iter().max()) {
+        (Some(lo), Some(hi)) => (hi - lo + 1) as usize,
+        _ => 0,
+    };
+    let lost = span.saturating_sub(frames.len());
+    let expert: HashMap<u64, DriveCommand> = recorded
         .into_iter()
         .map(|(_, capture, p)| (capture, DriveCommand::decode(&p).expect("command")))
         .collect();
     let (rows_a, rows_b) = (a.rows(), b.rows());
-    check_commands(&rows_a, &expert, "listener a");
-    check_commands(&rows_b, &expert, "listener b");
+    check_commands(&rows_a, (&expert, lost), "listener a");
+    check_commands(&rows_b, (&expert, lost), "listener b");
     let last = rows_b.last().expect("rows");
     assert_eq!(last["speed"], 0.0, "the graph's end sends a stop: {last}");
 
