@@ -198,6 +198,8 @@ fn dagger_rounds_add_expert_labelled_drives_and_resume() {
         "40",
         "--round-epochs",
         "2",
+        "--round-lr",
+        "0.0003",
         "--out",
         run,
     ];
@@ -221,6 +223,10 @@ fn dagger_rounds_add_expert_labelled_drives_and_resume() {
     assert_eq!(r0["setup"]["examples"], 30, "{r0}");
     assert_eq!(r1["setup"]["examples"], 50, "{r1}");
     assert_eq!(r1["epochs"].as_array().map(Vec::len), Some(1));
+    assert_eq!(
+        (r0["setup"]["lr"].as_f64(), r1["setup"]["lr"].as_f64()),
+        (Some(1e-3), Some(3e-4))
+    );
     let recorded = std::fs::metadata(&drive)
         .and_then(|m| m.modified())
         .expect("mtime");

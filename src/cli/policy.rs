@@ -61,6 +61,10 @@ pub struct DaggerArgs {
     /// Epochs of each round after the first, from the weights of the round before.
     #[arg(long, default_value_t = 10)]
     pub round_epochs: usize,
+    /// Peak learning rate of the rounds after the first (default: --lr): a round starts from
+    /// trained weights, and the full peak can undo what the round before learnt.
+    #[arg(long)]
+    pub round_lr: Option<f64>,
     /// The expert's share of round 1's frames (β: each frame is the expert's with this
     /// probability); it halves every round.
     #[arg(long, default_value_t = 0.5)]

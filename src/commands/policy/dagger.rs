@@ -69,6 +69,9 @@ fn check(args: &TrainPolicyArgs) -> Result<()> {
     if !(0.0..=1.0).contains(&d.beta) {
         bail!("--beta must be in 0..1 (got {})", d.beta);
     }
+    if d.round_lr.is_some_and(|lr| !(lr > 0.0 && lr < 1.0)) {
+        bail!("--round-lr must be in 0..1");
+    }
     let started = RunFolder::new(round_dir(&args.train.out, 0)).can_resume();
     if started && !args.train.resume {
         bail!(
@@ -126,7 +129,10 @@ pub fn main(args: &TrainPolicyArgs) -> Result<i32> {
             Report::load(&dir).with_context(|| format!("no report in {}", dir.display()))?
         } else {
             let init = (r > 0 && !resume).then(|| round_dir(out, r - 1).join("best.bpk"));
-            let spec = spec(args, &dir, epochs, init, resume)?;
+            let mut spec = spec(args, &dir, epochs, init, resume)?;
+            if let (true, Some(lr)) = (r > 0, args.dagger.round_lr) {
+                spec.params.lr = lr;
+            }
             let recordings: Vec<PathBuf> = originals.iter().chain(&drives).cloned().collect();
             train_on(args, &spec, &recordings, &val)?
         };

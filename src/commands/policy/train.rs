@@ -226,7 +226,7 @@ pub fn train_on(
         available: sets.available,
         epochs: spec.params.epochs,
         batch: args.train.batch,
-        lr: args.lr,
+        lr: spec.params.lr,
         seed: args.train.seed,
         every: args.train.every,
         parameters: 0,
