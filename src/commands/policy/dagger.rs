@@ -201,19 +201,21 @@ pub fn drive_round(
         let result = match crate::commands::experiment::read_json::<DriveResult>(&facts)? {
             Some(done) if path.exists() => done,
             _ => {
-                if loaded.is_none() {
-                    let p = Policy::load(policy, &device).with_context(|| {
-                        format!("round {r} drives the policy {}", policy.display())
-                    })?;
-                    let m = super::data::predictor(p.config(), d.attention_model, &device)?;
-                    loaded = Some((p, m));
-                }
-                let Some((p, m)) = &loaded else {
-                    unreachable!("loaded above")
+                let (p, m) = match loaded.take() {
+                    Some(l) => l,
+                    None => {
+                        let p = Policy::load(policy, &device).with_context(|| {
+                            format!("round {r} drives the policy {}", policy.display())
+                        })?;
+                        let m = super::data::predictor(p.config(), d.attention_model, &device)?;
+                        (p, m)
+                    }
                 };
                 let mix = seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) ^ r as u64;
-                let driver = PolicyDriver::new(Some(p), m.as_ref(), d.delay).mixed(d.beta, mix);
+                let driver = PolicyDriver::new(Some(&p), m.as_ref(), d.delay).mixed(d.beta, mix);
                 let result = record(d.frames, seed, &path, driver)?;
+                // Loaded once a round: the next drive takes it back.
+                loaded = Some((p, m));
                 crate::commands::experiment::write_json(&facts, &result)?;
                 result
             }
