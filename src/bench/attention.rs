@@ -36,15 +36,8 @@ fn case(
 
 /// Entry point of `gazeflow bench attention`.
 pub fn main(args: &crate::cli::AttentionBenchArgs) -> Result<i32> {
-    args.model.check()?;
-    let crate::cli::ModelBenchArgs {
-        json,
-        ref backend,
-        frames,
-        steps,
-        batch,
-    } = args.model;
-    let (presets, train_presets, backend_name) = (&args.presets, &args.train, backend.as_str());
+    let (json, backend_name, frames, steps, batch) = args.model.parts()?;
+    let (presets, train_presets) = (&args.presets, &args.train);
     let device = backend::device(backend_name).map_err(anyhow::Error::msg)?;
     let rgb = frame();
     let mut cases = Vec::new();

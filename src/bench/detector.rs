@@ -59,15 +59,7 @@ fn frame(channels: usize) -> Sample {
 
 /// Entry point of `gazeflow bench detector`.
 pub fn main(args: &crate::cli::DetectorBenchArgs) -> Result<i32> {
-    args.model.check()?;
-    let crate::cli::ModelBenchArgs {
-        json,
-        ref backend,
-        frames,
-        steps,
-        batch,
-    } = args.model;
-    let backend = backend.as_str();
+    let (json, backend, frames, steps, batch) = args.model.parts()?;
     let device = gazeflow_nn::backend::device(backend)?;
     let mut cases = Vec::new();
     for preset in ["small", "tiny"] {

@@ -36,16 +36,9 @@ fn case(
 
 /// Entry point of `gazeflow bench policy`.
 pub fn main(args: &crate::cli::PolicyBenchArgs) -> Result<i32> {
-    args.model.check()?;
+    let (json, backend, frames, steps, batch) = args.model.parts()?;
     anyhow::ensure!(args.loop_frames > 0, "--loop-frames must be at least 1");
-    let crate::cli::ModelBenchArgs {
-        json,
-        ref backend,
-        frames,
-        steps,
-        batch,
-    } = args.model;
-    let (presets, backend, loop_frames) = (&args.presets, backend.as_str(), args.loop_frames);
+    let (presets, loop_frames) = (&args.presets, args.loop_frames);
     let device = gazeflow_nn::backend::device(backend)?;
     device.seed(0);
     let px = frame();

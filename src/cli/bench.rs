@@ -175,6 +175,18 @@ pub struct ModelBenchArgs {
 
 #[cfg(feature = "learn")]
 impl ModelBenchArgs {
+    /// `(json, backend, frames, steps, batch)`, checked: every count at least 1.
+    pub fn parts(&self) -> anyhow::Result<(bool, &str, usize, usize, usize)> {
+        self.check()?;
+        Ok((
+            self.json,
+            &self.backend,
+            self.frames,
+            self.steps,
+            self.batch,
+        ))
+    }
+
     /// Every count at least 1.
     pub fn check(&self) -> anyhow::Result<()> {
         anyhow::ensure!(

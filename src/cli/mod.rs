@@ -18,7 +18,7 @@ mod train;
 pub use attention::TrainAttentionArgs;
 pub use bench::BenchCommand;
 #[cfg(feature = "learn")]
-pub use bench::{AttentionBenchArgs, DetectorBenchArgs, ModelBenchArgs, PolicyBenchArgs};
+pub use bench::{AttentionBenchArgs, DetectorBenchArgs, PolicyBenchArgs};
 use clap::{Parser, Subcommand};
 pub use data::{ExportCommand, GazeCommand, McapCommand, SimCommand, SimRecordArgs};
 #[cfg(feature = "learn")]
