@@ -223,3 +223,47 @@ fn the_baseline_has_three_channels_and_bad_input_is_named() {
     assert_eq!(out.status.code(), Some(1));
     assert!(text(&out).contains("/nonexistent/model"), "{}", text(&out));
 }
+
+#[test]
+fn bench_detector_prints_one_json_object_per_case() {
+    let dir = TestDir::new("bench-detector");
+    let out = run_with_timeout(
+        gazeflow(
+            &dir.path,
+            &[
+                "bench", "detector", "--json", "--frames", "1", "--steps", "1", "--batch", "2",
+            ],
+        ),
+        Duration::from_secs(600),
+    );
+    assert!(out.status.success(), "{}", text(&out));
+    let lines: Vec<serde_json::Value> = String::from_utf8_lossy(&out.stdout)
+        .lines()
+        .map(|l| serde_json::from_str(l).expect("one JSON object per line"))
+        .collect();
+    // Three inference cases for each of small and tiny with 3 and 4 channels, then a training
+    // step of small with each.
+    assert_eq!(lines.len(), 3 * 4 + 2, "{lines:?}");
+    let steps: Vec<_> = lines.iter().filter(|l| l["case"] == "train_step").collect();
+    assert_eq!(steps.len(), 2);
+    for s in &steps {
+        assert_eq!(
+            (s["preset"].as_str(), s["batch"].as_u64()),
+            (Some("small"), Some(2))
+        );
+    }
+    for l in &lines {
+        assert!(l["ms_per_frame"].as_f64().is_some_and(|v| v > 0.0), "{l}");
+        assert!(l["params"].as_u64().is_some_and(|p| p > 100_000), "{l}");
+    }
+    // A count of zero is refused, not timed.
+    let zero = run_with_timeout(
+        gazeflow(&dir.path, &["bench", "detector", "--steps", "0"]),
+        Duration::from_secs(60),
+    );
+    assert!(
+        !zero.status.success() && text(&zero).contains("--steps"),
+        "{}",
+        text(&zero)
+    );
+}
