@@ -1,6 +1,5 @@
 //! `gazeflow`: run, check and inspect dataflow graphs. A thin binary: parse, dispatch, exit.
 
-mod bench;
 mod cli;
 mod commands;
 mod drive;

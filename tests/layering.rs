@@ -199,6 +199,34 @@ fn recordings_and_the_simulator_need_only_the_message_types() {
 }
 
 #[test]
+fn simulated_drives_are_recorded_by_the_simulator_and_the_recorder_alone() {
+    assert_eq!(
+        workspace_deps("gazeflow-simrec"),
+        set(&[
+            "gazeflow-imgcodec",
+            "gazeflow-msg",
+            "gazeflow-record",
+            "gazeflow-sim"
+        ])
+    );
+    for k in ["burn", "clap", "iceoryx2"] {
+        assert!(!closure("gazeflow-simrec").contains(k), "it links {k}");
+    }
+}
+
+#[test]
+fn the_benchmarks_know_no_command_and_no_command_line() {
+    // The CLI parses the options and calls the benchmark; never the other way round.
+    for k in ["gazeflow", "clap", "zenoh"] {
+        assert!(
+            !closure("gazeflow-bench").contains(k),
+            "the benchmarks link {k}"
+        );
+    }
+    assert!(workspace_deps("gazeflow").contains("gazeflow-bench"));
+}
+
+#[test]
 fn only_the_model_crates_pull_in_burn() {
     assert_eq!(
         direct_users("burn"),
@@ -213,6 +241,7 @@ fn only_the_model_crates_pull_in_burn() {
         linkers("burn"),
         set(&[
             "gazeflow-nn",
+            "gazeflow-bench",
             "gazeflow-attention",
             "gazeflow-detect",
             "gazeflow-policy",
@@ -222,7 +251,7 @@ fn only_the_model_crates_pull_in_burn() {
             "policy",
             "gazeflow"
         ]),
-        "burn reaches only the models, their nodes, the training library and the CLI"
+        "burn reaches only the models, their nodes, the training library, the model benchmarks and the CLI"
     );
 }
 

@@ -3,10 +3,9 @@
 //! with a message elsewhere), through a link that drops and returns, and over mutual TLS.
 
 mod common;
-#[path = "common/netns.rs"]
-mod netns;
 
 use common::*;
+use gazeflow_bench::netns;
 use std::path::Path;
 use std::process::{Child, Output, Stdio};
 use std::time::Duration;

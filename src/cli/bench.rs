@@ -175,25 +175,39 @@ pub struct ModelBenchArgs {
 
 #[cfg(feature = "learn")]
 impl ModelBenchArgs {
-    /// `(json, backend, frames, steps, batch)`, checked: every count at least 1.
-    pub fn parts(&self) -> anyhow::Result<(bool, &str, usize, usize, usize)> {
-        self.check()?;
-        Ok((
-            self.json,
-            &self.backend,
-            self.frames,
-            self.steps,
-            self.batch,
-        ))
+    /// The benchmark's options.
+    pub fn options(&self) -> gazeflow_bench::ModelBench {
+        gazeflow_bench::ModelBench {
+            json: self.json,
+            backend: self.backend.clone(),
+            frames: self.frames,
+            steps: self.steps,
+            batch: self.batch,
+        }
     }
+}
 
-    /// Every count at least 1.
-    pub fn check(&self) -> anyhow::Result<()> {
-        anyhow::ensure!(
-            self.frames > 0 && self.steps > 0 && self.batch > 0,
-            "--frames, --steps and --batch must be at least 1"
-        );
-        Ok(())
+#[cfg(feature = "learn")]
+impl AttentionBenchArgs {
+    /// The benchmark's options.
+    pub fn options(&self) -> gazeflow_bench::attention::AttentionBench {
+        gazeflow_bench::attention::AttentionBench {
+            model: self.model.options(),
+            presets: self.presets.clone(),
+            train: self.train.clone(),
+        }
+    }
+}
+
+#[cfg(feature = "learn")]
+impl PolicyBenchArgs {
+    /// The benchmark's options.
+    pub fn options(&self) -> gazeflow_bench::policy::PolicyBench {
+        gazeflow_bench::policy::PolicyBench {
+            model: self.model.options(),
+            presets: self.presets.clone(),
+            loop_frames: self.loop_frames,
+        }
     }
 }
 
@@ -278,10 +292,10 @@ mod tests {
             panic!("policy")
         };
         assert_eq!((p.model.frames, p.model.batch, p.loop_frames), (5, 32, 300));
-        assert!(p.model.check().is_ok());
+        assert!(p.model.options().check().is_ok());
         let BenchCommand::Policy(p) = bench(&["policy", "--steps", "0"]) else {
             panic!("policy")
         };
-        assert!(p.model.check().is_err());
+        assert!(p.model.options().check().is_err());
     }
 }

@@ -17,8 +17,6 @@ mod train;
 #[cfg(feature = "learn")]
 pub use attention::TrainAttentionArgs;
 pub use bench::BenchCommand;
-#[cfg(feature = "learn")]
-pub use bench::{AttentionBenchArgs, DetectorBenchArgs, PolicyBenchArgs};
 use clap::{Parser, Subcommand};
 pub use data::{ExportCommand, GazeCommand, McapCommand, SimCommand, SimRecordArgs};
 #[cfg(feature = "learn")]

@@ -55,6 +55,11 @@ pub struct DaggerArgs {
     /// Tracks (simulator seeds) the rounds drive: training tracks, never those you evaluate on.
     #[arg(long, num_args = 1.., default_values_t = [601u64, 602, 603, 604])]
     pub drive_seeds: Vec<u64>,
+    /// Tracks per round, taken in turn from --drive-seeds (round 1 the first K, round 2 the
+    /// next K, wrapping round): every round then meets tracks the policy has not driven yet.
+    /// Default: every round drives all of --drive-seeds.
+    #[arg(long)]
+    pub tracks_per_round: Option<usize>,
     /// Car frames per drive of a round (30 per simulated second).
     #[arg(long, default_value_t = 900)]
     pub drive_frames: u64,

@@ -142,40 +142,44 @@ fn experiment(which: ExperimentCommand) -> Result<i32> {
 fn bench(which: BenchCommand) -> Result<i32> {
     match which {
         #[cfg(feature = "learn")]
-        BenchCommand::Attention(args) => crate::bench::attention::main(&args),
+        BenchCommand::Attention(args) => gazeflow_bench::attention::main(&args.options()),
         #[cfg(feature = "learn")]
-        BenchCommand::Detector(args) => crate::bench::detector::main(&args),
+        BenchCommand::Detector(args) => {
+            gazeflow_bench::detector::main(&gazeflow_bench::detector::DetectorBench {
+                model: args.model.options(),
+            })
+        }
         #[cfg(feature = "learn")]
-        BenchCommand::Policy(args) => crate::bench::policy::main(&args),
+        BenchCommand::Policy(args) => gazeflow_bench::policy::main(&args.options()),
         BenchCommand::Graph {
             json,
             file,
             secs,
             no_policy,
             no_build,
-        } => crate::bench::graph::main(json, &file, secs, (!no_policy, !no_build)),
-        BenchCommand::Foxglove { json, secs } => crate::bench::foxglove::main(json, secs),
-        BenchCommand::Heatmap { json, frames } => crate::bench::heatmap::main(json, frames),
-        BenchCommand::Sim { json, frames, seed } => crate::bench::sim::main(json, frames, seed),
+        } => gazeflow_bench::graph::main(json, &file, secs, (!no_policy, !no_build)),
+        BenchCommand::Foxglove { json, secs } => gazeflow_bench::foxglove::main(json, secs),
+        BenchCommand::Heatmap { json, frames } => gazeflow_bench::heatmap::main(json, frames),
+        BenchCommand::Sim { json, frames, seed } => gazeflow_bench::sim::main(json, frames, seed),
         BenchCommand::Projector {
             json,
             frames,
             seeds,
             smoothing,
             extrapolate_ms,
-        } => crate::bench::projector::main(json, frames, &seeds, &smoothing, &extrapolate_ms),
+        } => gazeflow_bench::projector::main(json, frames, &seeds, &smoothing, &extrapolate_ms),
         BenchCommand::Logger {
             json,
             rounds,
             drive_frames,
             dir,
-        } => crate::bench::logger::main(json, rounds, drive_frames, dir.as_deref()),
+        } => gazeflow_bench::logger::main(json, rounds, drive_frames, dir.as_deref()),
         BenchCommand::Remote {
             json,
             frames,
             quality,
             rate_mbit,
-        } => crate::bench::remote::main(json, frames, quality, rate_mbit),
+        } => gazeflow_bench::remote::main(json, frames, quality, rate_mbit),
         BenchCommand::Transport {
             json,
             count,
@@ -183,8 +187,13 @@ fn bench(which: BenchCommand) -> Result<i32> {
             sizes,
             placement,
             reader,
-        } => {
-            crate::bench::transport::main(json, count, rate, &sizes, &placement, reader.as_deref())
-        }
+        } => gazeflow_bench::transport::main(
+            json,
+            count,
+            rate,
+            &sizes,
+            &placement,
+            reader.as_deref(),
+        ),
     }
 }

@@ -16,6 +16,7 @@ pub mod remote;
 pub mod render;
 pub mod resolve;
 pub mod runtime;
+pub mod source;
 pub mod spec;
 pub mod yaml;
 pub mod zenoh_config;

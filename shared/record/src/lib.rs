@@ -12,6 +12,7 @@ pub mod compressed;
 mod fields;
 pub mod proto;
 pub mod reader;
+pub mod scan;
 pub mod schema;
 pub mod writer;
 

@@ -5,7 +5,6 @@
 pub mod brightness;
 pub mod budget;
 
-use crate::cli::SimRecordArgs;
 use anyhow::{Context, Result};
 use std::path::{Path, PathBuf};
 
@@ -72,21 +71,16 @@ pub fn record_drives(
             return Ok(path);
         }
         let tmp = dir.join(format!("drive-{seed}.mcap.partial"));
-        let args = SimRecordArgs {
-            out: tmp.clone(),
+        let args = gazeflow_simrec::DriveOptions {
             frames,
-            seed,
-            compression: "zstd".into(),
             no_scene: true,
-            boxes: 5,
-            cars: 2,
             // A fixed clock: the same seed gives the same file on every machine.
             epoch_ns: Some(1_700_000_000_000_000_000),
-            node: "camera".into(),
             fixed_lighting,
+            ..gazeflow_simrec::DriveOptions::new(&tmp, seed)
         };
         tracing::info!("recording {} ({frames} frames)", path.display());
-        crate::drive::write_drive(&args)?;
+        gazeflow_simrec::write_drive(&args)?;
         std::fs::rename(&tmp, &path).with_context(|| format!("cannot rename {}", tmp.display()))?;
         Ok(path)
     };

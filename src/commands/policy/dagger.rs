@@ -13,12 +13,13 @@
 //! `OUT/dagger.json` (every round: β, its drives, its examples, its held-out error).
 
 use super::train::{print_summary, spec, train_on};
-use crate::cli::{SimRecordArgs, TrainPolicyArgs};
+use crate::cli::TrainPolicyArgs;
 use anyhow::{bail, Context, Result};
 use gazeflow_learn::policy_drive::{DriveResult, PolicyDriver};
 use gazeflow_learn::policy_report::Report;
 use gazeflow_learn::run::RunFolder;
 use gazeflow_policy::Policy;
+use gazeflow_simrec::DriveOptions;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
@@ -54,6 +55,16 @@ pub fn round_dir(out: &Path, r: usize) -> PathBuf {
     out.join(format!("round-{r}"))
 }
 
+/// The tracks of round `r` (from 1): `k` of `pool` in turn, wrapping round, or all of it.
+pub fn round_seeds(pool: &[u64], k: Option<usize>, r: usize) -> Vec<u64> {
+    match k {
+        None => pool.to_vec(),
+        Some(k) => (0..k)
+            .map(|i| pool[(r.saturating_sub(1) * k + i) % pool.len()])
+            .collect(),
+    }
+}
+
 /// β of round `r` (from 1).
 pub fn beta(first: f32, r: usize) -> f32 {
     first * 0.5f32.powi(r.saturating_sub(1) as i32)
@@ -68,6 +79,11 @@ fn check(args: &TrainPolicyArgs) -> Result<()> {
     }
     if !(0.0..=1.0).contains(&d.beta) {
         bail!("--beta must be in 0..1 (got {})", d.beta);
+    }
+    if d.tracks_per_round
+        .is_some_and(|k| k == 0 || k > d.drive_seeds.len())
+    {
+        bail!("--tracks-per-round must be 1 to the number of --drive-seeds");
     }
     if d.round_lr.is_some_and(|lr| !(lr > 0.0 && lr < 1.0)) {
         bail!("--round-lr must be in 0..1");
@@ -104,10 +120,11 @@ pub fn main(args: &TrainPolicyArgs) -> Result<i32> {
         if r > 0 {
             round.beta = beta(args.dagger.beta, r);
             let policy = round_dir(out, r - 1).join("best.bpk");
+            let seeds = round_seeds(&args.dagger.drive_seeds, args.dagger.tracks_per_round, r);
             let drives_of = RoundDrives {
                 round: r,
                 beta: round.beta,
-                seeds: &args.dagger.drive_seeds,
+                seeds: &seeds,
                 frames: args.dagger.drive_frames,
                 delay: args.dagger.delay,
                 backend: &args.train.backend,
@@ -237,22 +254,16 @@ pub fn drive_round(
 /// a file at `path` is a whole drive).
 fn record(frames: u64, seed: u64, path: &Path, mut driver: PolicyDriver) -> Result<DriveResult> {
     let partial = path.with_extension("partial.mcap");
-    let rec = SimRecordArgs {
-        out: partial.clone(),
+    let rec = DriveOptions {
         frames,
-        seed,
-        compression: "zstd".into(),
         no_scene: true,
-        boxes: 5,
-        cars: 2,
         epoch_ns: Some(EPOCH_NS),
-        node: "camera".into(),
-        fixed_lighting: false,
+        ..DriveOptions::new(&partial, seed)
     };
-    let mut cfg = crate::drive::sim_config(&rec);
+    let mut cfg = gazeflow_simrec::sim_config(&rec);
     cfg.safety_reset = true;
     let mut sim = gazeflow_sim::Sim::new(cfg).context("cannot set up the simulator")?;
-    let (_, counts) = crate::drive::write_driven(&rec, &mut sim, &mut driver)?;
+    let (_, counts) = gazeflow_simrec::write_driven(&rec, &mut sim, &mut driver)?;
     let result = driver.result(&sim, counts)?;
     std::fs::rename(&partial, path)
         .with_context(|| format!("cannot move {} to {}", partial.display(), path.display()))?;
@@ -286,6 +297,15 @@ fn table(report: &DaggerReport) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn rounds_take_their_tracks_in_turn_and_wrap_round() {
+        let pool = [1, 2, 3, 4, 5];
+        assert_eq!(round_seeds(&pool, None, 3), pool.to_vec());
+        assert_eq!(round_seeds(&pool, Some(2), 1), vec![1, 2]);
+        assert_eq!(round_seeds(&pool, Some(2), 2), vec![3, 4]);
+        assert_eq!(round_seeds(&pool, Some(2), 3), vec![5, 1]);
+    }
 
     #[test]
     fn beta_halves_every_round_from_the_first() {

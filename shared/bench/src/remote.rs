@@ -4,9 +4,7 @@
 //! one-way latency (source send to sink arrival; both namespaces share one clock) and
 //! throughput; a token bucket on the veth stands for the car's Wi-Fi.
 
-#[path = "../../tests/common/netns.rs"]
-mod netns;
-
+use crate::netns;
 use anyhow::{bail, Context, Result};
 use serde::Serialize;
 use std::path::Path;

@@ -2,7 +2,7 @@
 //! frame pixels: the node's path) for `tiny` and `small` with 3 and 4 channels, and one
 //! training step (augmentation included) at batch 16.
 
-use super::{forward_ms, print_model_cases, time_runs, ModelCase};
+use super::{forward_ms, print_model_cases, time_runs, ModelBench, ModelCase};
 use anyhow::{Context, Result};
 use gazeflow_detect::augment::Sample;
 use gazeflow_detect::boxes::BBox;
@@ -57,8 +57,15 @@ fn frame(channels: usize) -> Sample {
     s
 }
 
+/// Options of `gazeflow bench detector`.
+#[derive(Debug, Clone)]
+pub struct DetectorBench {
+    /// What every model benchmark is told.
+    pub model: ModelBench,
+}
+
 /// Entry point of `gazeflow bench detector`.
-pub fn main(args: &crate::cli::DetectorBenchArgs) -> Result<i32> {
+pub fn main(args: &DetectorBench) -> Result<i32> {
     let (json, backend, frames, steps, batch) = args.model.parts()?;
     let device = gazeflow_nn::backend::device(backend)?;
     let mut cases = Vec::new();

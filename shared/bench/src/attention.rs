@@ -1,7 +1,7 @@
 //! Attention model speed: inference per 848x480 frame (preprocess, forward, map back to the
 //! frame) for each configuration, and one training step at batch 16, on the chosen backend.
 
-use super::{forward_ms, print_model_cases, time_runs, ModelCase};
+use super::{forward_ms, print_model_cases, time_runs, ModelBench, ModelCase};
 use anyhow::{Context, Result};
 use gazeflow_attention::predict::Predictor;
 use gazeflow_attention::train::{Example, TrainParams, Trainer};
@@ -34,8 +34,19 @@ fn case(
     ModelCase::timed((case, preset, None), (backend, params, input), batch, ms)
 }
 
+/// Options of `gazeflow bench attention`.
+#[derive(Debug, Clone)]
+pub struct AttentionBench {
+    /// What every model benchmark is told.
+    pub model: ModelBench,
+    /// Configurations to time for inference.
+    pub presets: Vec<String>,
+    /// Configurations to time one training step of.
+    pub train: Vec<String>,
+}
+
 /// Entry point of `gazeflow bench attention`.
-pub fn main(args: &crate::cli::AttentionBenchArgs) -> Result<i32> {
+pub fn main(args: &AttentionBench) -> Result<i32> {
     let (json, backend_name, frames, steps, batch) = args.model.parts()?;
     let (presets, train_presets) = (&args.presets, &args.train);
     let device = backend::device(backend_name).map_err(anyhow::Error::msg)?;

@@ -1,7 +1,6 @@
 //! Two network namespaces joined by a veth pair: the car (`a`, 10.201.0.1) and the
 //! workstation (`b`, 10.201.0.2) of the cross-machine tests and `gazeflow bench remote`.
 //! Created and removed by the test; `create` says why when the kernel or the user may not.
-#![allow(dead_code)]
 
 use std::process::Command;
 

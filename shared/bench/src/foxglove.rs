@@ -4,9 +4,8 @@
 //! case: the time from a frame's publish to its arrival in the client (p50, p99, max), what the
 //! clients received and skipped, and the bridge's share of one core while they watched.
 
-use crate::cli::GraphArgs;
-use crate::graph_load::load_checked;
 use anyhow::{bail, Context, Result};
+use gazeflow_graph::source::{load_checked, to_stderr, GraphSource};
 use gazeflow_launcher::{self as launcher, rundir, server, RunOptions};
 use serde::Serialize;
 use std::path::{Path, PathBuf};
@@ -102,12 +101,13 @@ fn case(dir: &Path, script: &Path, look: (usize, &str, u32), secs: u32) -> Resul
     );
     let file = dir.join("bench-foxglove.yaml");
     std::fs::write(&file, text)?;
-    let args = GraphArgs {
+    let args = GraphSource {
         file,
         overlays: Vec::new(),
         sets: Vec::new(),
     };
-    let (graph, manifests) = load_checked(&args).context("the benchmark graph does not check")?;
+    let (graph, manifests) =
+        load_checked(&args, &mut to_stderr).context("the benchmark graph does not check")?;
     let opts = RunOptions::quiet(
         dir.to_owned(),
         Some(Duration::from_secs(u64::from(secs) + 8)),

@@ -2,7 +2,7 @@
 //! path) for `small` and `paper`, one training step at batch 32, and the closed loop in
 //! lockstep (simulator, policy and actuation delay in one process) in frames per second.
 
-use super::{forward_ms, print_model_cases, time_runs, ModelCase};
+use super::{forward_ms, print_model_cases, time_runs, ModelBench, ModelCase};
 use anyhow::{Context, Result};
 use gazeflow_learn::policy_drive::drive_closed_loop;
 use gazeflow_nn::burn::module::Module;
@@ -34,8 +34,19 @@ fn case(
     ModelCase::timed((case, preset, None), (backend, params, input), batch, ms)
 }
 
+/// Options of `gazeflow bench policy`.
+#[derive(Debug, Clone)]
+pub struct PolicyBench {
+    /// What every model benchmark is told.
+    pub model: ModelBench,
+    /// Configurations to time for inference.
+    pub presets: Vec<String>,
+    /// Frames of the closed-loop drive.
+    pub loop_frames: u64,
+}
+
 /// Entry point of `gazeflow bench policy`.
-pub fn main(args: &crate::cli::PolicyBenchArgs) -> Result<i32> {
+pub fn main(args: &PolicyBench) -> Result<i32> {
     let (json, backend, frames, steps, batch) = args.model.parts()?;
     anyhow::ensure!(args.loop_frames > 0, "--loop-frames must be at least 1");
     let (presets, loop_frames) = (&args.presets, args.loop_frames);

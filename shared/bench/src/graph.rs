@@ -5,11 +5,10 @@
 //! − capture time of the source frame), and the share of the camera's frames the stage
 //! handled. Measured at the logger, so a stage that skips frames shows it in `processed_pct`.
 
-use crate::cli::GraphArgs;
-use crate::commands::mcap::scan;
-use crate::graph_load::load_checked;
 use anyhow::{Context, Result};
+use gazeflow_graph::source::{load_checked, to_stderr, GraphSource};
 use gazeflow_launcher::{self as launcher, RunOptions};
+use gazeflow_record::scan::scan;
 use serde::Serialize;
 use std::path::Path;
 use std::time::Duration;
@@ -48,12 +47,12 @@ pub fn main(json: bool, file: &Path, secs: u32, (policy, build): (bool, bool)) -
     let _ = std::fs::remove_file(&rec);
     let over = dir.join("bench-graph-overlay.yaml");
     std::fs::write(&over, overlay(&rec, policy))?;
-    let args = GraphArgs {
+    let args = GraphSource {
         file: file.to_owned(),
         overlays: vec![over],
         sets: vec![format!("camera.params.frames={}", secs * 30)],
     };
-    let (graph, manifests) = load_checked(&args).context(
+    let (graph, manifests) = load_checked(&args, &mut to_stderr).context(
         "the graph with the benchmark's overlay does not check (it needs nodes `camera` and `log`)",
     )?;
     let mut opts = RunOptions::quiet(

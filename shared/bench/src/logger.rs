@@ -2,9 +2,8 @@
 //! compression, and the whole logger node behind a camera sending 848x480 frames at ~300 MB/s,
 //! with the drops it had to make.
 
-use crate::cli::{GraphArgs, SimRecordArgs};
-use crate::graph_load::load_checked;
 use anyhow::{Context, Result};
+use gazeflow_graph::source::{load_checked, to_stderr, GraphSource};
 use gazeflow_heatmap::{Aggregator, HeatmapParams};
 use gazeflow_launcher::{self as launcher, RunOptions};
 use gazeflow_msg::{
@@ -13,6 +12,7 @@ use gazeflow_msg::{
 };
 use gazeflow_record::{Compression, RecordOptions, Recorder, Recording};
 use gazeflow_sim::{Due, Sim, SimConfig};
+use gazeflow_simrec::DriveOptions;
 use serde::Serialize;
 use std::path::Path;
 use std::time::Instant;
@@ -209,12 +209,13 @@ fn graph_case(
     );
     let graph_file = dir.join("bench-logger.yaml");
     std::fs::write(&graph_file, &text)?;
-    let args = GraphArgs {
+    let args = GraphSource {
         file: graph_file.clone(),
         overlays: Vec::new(),
         sets: Vec::new(),
     };
-    let (graph, manifests) = load_checked(&args).context("the benchmark graph does not check")?;
+    let (graph, manifests) =
+        load_checked(&args, &mut to_stderr).context("the benchmark graph does not check")?;
     let opts = RunOptions::quiet(dir.to_owned(), None);
     launcher::run(&graph, &manifests, &opts)?;
     let rec = Recording::open(&file)?;
@@ -282,17 +283,11 @@ pub fn main(json: bool, rounds: usize, drive_frames: u64, dir: Option<&Path>) ->
         cases.push(graph_case(&Source::Pattern(250.0), 2500, c, threads, &dir)?);
     }
     let drive = dir.join("bench-drive.mcap");
-    crate::drive::write_drive(&SimRecordArgs {
-        out: drive.clone(),
+    gazeflow_simrec::write_drive(&DriveOptions {
         frames: drive_frames,
-        seed: 1,
-        compression: "lz4".into(),
-        no_scene: false,
-        boxes: 5,
-        cars: 2,
-        epoch_ns: None,
+        compression: Compression::Lz4,
         node: "cam".into(),
-        fixed_lighting: false,
+        ..DriveOptions::new(&drive, 1)
     })?;
     for (c, threads) in [("zstd", 0), ("zstd", 1)] {
         cases.push(graph_case(&Source::Drive(&drive), 0, c, threads, &dir)?);
