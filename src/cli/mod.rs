@@ -11,6 +11,8 @@ mod import;
 #[cfg(feature = "learn")]
 mod learn;
 #[cfg(feature = "learn")]
+mod model_bench;
+#[cfg(feature = "learn")]
 mod policy;
 #[cfg(feature = "learn")]
 mod train;
