@@ -11,7 +11,7 @@ use burn::nn::loss::{Reduction, SmoothL1LossConfig};
 use burn::optim::AdamWConfig;
 use burn::tensor::Device;
 use gazeflow_nn::augment::seeded;
-use gazeflow_nn::optimise::{shuffled, Optimised};
+use gazeflow_nn::optimise::{epoch_seed, shuffled, Optimised};
 use std::path::Path;
 
 /// The learning rate at `step` of `total`: linear warm-up, then cosine down to 1% of the peak.
@@ -87,40 +87,25 @@ impl Trainer {
         val: &[Example],
         mut each_step: impl FnMut(usize, usize, f64),
     ) -> EpochReport {
-        let started = std::time::Instant::now();
         let epoch = self.run.progress().epochs_done + 1;
         let total = self.total_steps(train.len());
-        let mut rng = seeded(
-            self.params
-                .seed
-                .wrapping_mul(0x9E37_79B9_7F4A_7C15)
-                .wrapping_add(epoch as u64),
-        );
+        let mut rng = seeded(epoch_seed(self.params.seed, epoch));
         let order = shuffled(&mut rng, train.len());
         let loss_fn = SmoothL1LossConfig::new().init();
         let ad = self.run.autodiff_device().clone();
-        let mut sum = 0.0;
-        let mut lr = self.params.lr;
-        for chunk in order.chunks(self.params.batch.max(1)) {
-            let (x, t) = batch(train, chunk, &self.plan, &self.params, Some(&mut rng), &ad);
-            let out = self.run.training().forward(x);
-            let loss = loss_fn.forward_with_reduction(out, t, Reduction::Mean);
-            let l: f32 = loss.clone().into_scalar();
-            sum += l as f64 * chunk.len() as f64;
-            lr = learning_rate(&self.params, self.run.progress().step, total);
-            self.run.step(loss, lr);
-            each_step(self.run.progress().step, total, l as f64);
-        }
-        let secs = started.elapsed().as_secs_f64();
-        self.run.end_epoch();
-        let valid = self.run.model();
-        EpochReport {
-            epoch,
-            train_loss: sum / train.len().max(1) as f64,
-            val: validate(&valid, val, &self.plan, &self.params, self.run.device()),
-            examples_per_s: train.len() as f64 / secs.max(1e-9),
-            lr,
-        }
+        let (plan, params) = (&self.plan, &self.params);
+        let pass = self.run.pass(
+            &order,
+            params.batch,
+            |step| learning_rate(params, step, total),
+            |model, _, chunk| {
+                let (x, t) = batch(train, chunk, plan, params, Some(&mut rng), &ad);
+                loss_fn.forward_with_reduction(model.forward(x), t, Reduction::Mean)
+            },
+            |step, loss| each_step(step, total, loss),
+        );
+        let val = validate(&self.run.model(), val, plan, params, self.run.device());
+        pass.report(epoch, val)
     }
 }
 

@@ -4,6 +4,7 @@
 use crate::curves::{epoch_chart, epoch_series, Curves};
 use crate::detection::RecordingStats;
 use crate::detector_run::EpochLoss;
+pub use crate::report::Recipe;
 use gazeflow_detect::map::MeanAp;
 use gazeflow_plot::Chart;
 use serde::{Deserialize, Serialize};
@@ -22,20 +23,9 @@ pub struct Setup {
     /// The augmentation's HSV value gain (0.4 in reports made before it was an option).
     #[serde(default = "default_hsv_value")]
     pub hsv_value: f32,
-    /// Epochs, batch, peak learning rate, seed.
-    pub epochs: usize,
-    /// Samples per step.
-    pub batch: usize,
-    /// Peak learning rate.
-    pub lr: f64,
-    /// Seed.
-    pub seed: u64,
-    /// One frame in this many.
-    pub every: usize,
-    /// Trainable parameters.
-    pub parameters: usize,
-    /// Device.
-    pub backend: String,
+    /// Epochs, batch, learning rate, seed, sampling, size, device.
+    #[serde(flatten)]
+    pub recipe: Recipe,
     /// Training recordings.
     pub train: Vec<RecordingStats>,
     /// Held-out recordings.

@@ -4,6 +4,7 @@
 
 use crate::curves::{epoch_chart, epoch_series, Curves};
 use crate::policy_data::PolicyRecordingStats;
+pub use crate::report::Recipe;
 use gazeflow_plot::Chart;
 use gazeflow_policy::train::Validation;
 use serde::{Deserialize, Serialize};
@@ -23,20 +24,9 @@ pub struct Setup {
     pub examples: usize,
     /// Training examples available before the budget cut.
     pub available: usize,
-    /// Passes over the examples.
-    pub epochs: usize,
-    /// Examples per step.
-    pub batch: usize,
-    /// Peak learning rate.
-    pub lr: f64,
-    /// Seed.
-    pub seed: u64,
-    /// One frame in this many.
-    pub every: usize,
-    /// Trainable parameters.
-    pub parameters: usize,
-    /// Device.
-    pub backend: String,
+    /// Epochs, batch, learning rate, seed, sampling, size, device.
+    #[serde(flatten)]
+    pub recipe: Recipe,
     /// Training recordings.
     pub train: Vec<PolicyRecordingStats>,
     /// Held-out recordings.

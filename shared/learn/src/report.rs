@@ -62,6 +62,26 @@ impl<R: EpochRow> EpochLog<R> {
     }
 }
 
+/// What every run's set-up holds besides its model's own choices; flattened into each model's
+/// `setup`, so `report.json` keeps its flat keys.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct Recipe {
+    /// Passes over the examples.
+    pub epochs: usize,
+    /// Examples per step.
+    pub batch: usize,
+    /// Peak learning rate.
+    pub lr: f64,
+    /// Seed.
+    pub seed: u64,
+    /// One frame in this many.
+    pub every: usize,
+    /// Trainable parameters.
+    pub parameters: usize,
+    /// Device.
+    pub backend: String,
+}
+
 /// A report made of a run's set-up and its epochs (the detector's and the policy's).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Report<S, R> {

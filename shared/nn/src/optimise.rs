@@ -101,6 +101,70 @@ impl<M: Module> Optimised<M> {
     pub fn end_epoch(&mut self) {
         self.progress.epochs_done += 1;
     }
+
+    /// One epoch's pass over `order` in batches of `batch`: `loss(model, k, chunk)` is the
+    /// mean loss of the `k`-th batch, stepped at the learning rate `lr(step)`, and
+    /// `each_step(step, loss)` hears of every step; the epoch is then marked finished.
+    pub fn pass(
+        &mut self,
+        order: &[usize],
+        batch: usize,
+        lr: impl Fn(usize) -> f64,
+        mut loss: impl FnMut(&M, usize, &[usize]) -> Tensor<1>,
+        mut each_step: impl FnMut(usize, f64),
+    ) -> Pass {
+        let started = std::time::Instant::now();
+        let mut pass = Pass {
+            loss_sum: 0.0,
+            examples: order.len(),
+            lr: lr(self.progress.step),
+            secs: 0.0,
+        };
+        for (k, chunk) in order.chunks(batch.max(1)).enumerate() {
+            let l = loss(&self.model, k, chunk);
+            let value: f32 = l.clone().into_scalar();
+            pass.loss_sum += value as f64 * chunk.len() as f64;
+            pass.lr = lr(self.progress.step);
+            self.step(l, pass.lr);
+            each_step(self.progress.step, value as f64);
+        }
+        pass.secs = started.elapsed().as_secs_f64();
+        self.end_epoch();
+        pass
+    }
+}
+
+/// The seed of epoch `epoch` (1-based) of a run seeded `seed`: its order and augmentation, so
+/// a resumed epoch draws what an unbroken run would.
+pub fn epoch_seed(seed: u64, epoch: usize) -> u64 {
+    seed.wrapping_mul(0x9E37_79B9_7F4A_7C15)
+        .wrapping_add(epoch as u64)
+}
+
+/// What one epoch's pass over the training examples did.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Pass {
+    /// Sum over batches of the mean loss times the batch's examples.
+    pub loss_sum: f64,
+    /// Examples passed.
+    pub examples: usize,
+    /// Learning rate of the last step.
+    pub lr: f64,
+    /// Seconds the pass took.
+    pub secs: f64,
+}
+
+impl Pass {
+    /// The epoch's row, with `val` its held-out scores.
+    pub fn report<V>(&self, epoch: usize, val: V) -> EpochReport<V> {
+        EpochReport {
+            epoch,
+            train_loss: self.loss_sum / self.examples.max(1) as f64,
+            val,
+            examples_per_s: self.examples as f64 / self.secs.max(1e-9),
+            lr: self.lr,
+        }
+    }
 }
 
 /// One epoch's outcome, `V` the model's held-out scores: the row of a run's report (the

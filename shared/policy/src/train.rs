@@ -11,7 +11,7 @@ use burn::optim::AdamWConfig;
 use burn::tensor::Device;
 use gazeflow_nn::augment::seeded;
 pub use gazeflow_nn::checkpoint::OptimizerFileError;
-use gazeflow_nn::optimise::{shuffled, Optimised};
+use gazeflow_nn::optimise::{epoch_seed, shuffled, Optimised};
 use std::path::Path;
 
 /// How to train.
@@ -170,41 +170,24 @@ impl Trainer {
         val: &[Example],
         mut each_step: impl FnMut(usize, usize, f64),
     ) -> EpochReport {
-        let started = std::time::Instant::now();
         let epoch = self.run.progress().epochs_done + 1;
         let total = self.total_steps(train.len());
-        let epoch_seed = self
-            .params
-            .seed
-            .wrapping_mul(0x9E37_79B9_7F4A_7C15)
-            .wrapping_add(epoch as u64);
-        let order = shuffled(&mut seeded(epoch_seed), train.len());
+        let seed = epoch_seed(self.params.seed, epoch);
+        let order = shuffled(&mut seeded(seed), train.len());
         let ad = self.run.autodiff_device().clone();
-        let (mut sum, mut lr) = (0.0, self.params.lr);
-        for (k, chunk) in order.chunks(self.params.batch.max(1)).enumerate() {
-            let aug = Some((self.params.augment, epoch_seed ^ ((k as u64) << 40)));
-            let (x, t) = batch(train, chunk, &self.cfg, aug, &ad);
-            let loss = MseLoss::new().forward(self.run.training().forward(x), t, Reduction::Mean);
-            let l: f32 = loss.clone().into_scalar();
-            sum += l as f64 * chunk.len() as f64;
-            lr = learning_rate(&self.params, self.run.progress().step, total);
-            self.run.step(loss, lr);
-            each_step(self.run.progress().step, total, l as f64);
-        }
-        let secs = started.elapsed().as_secs_f64();
-        self.run.end_epoch();
-        EpochReport {
-            epoch,
-            train_loss: sum / train.len().max(1) as f64,
-            val: validate(
-                &self.run.model(),
-                &self.cfg,
-                val,
-                self.params.batch,
-                self.run.device(),
-            ),
-            examples_per_s: train.len() as f64 / secs.max(1e-9),
-            lr,
-        }
+        let (cfg, params) = (&self.cfg, &self.params);
+        let pass = self.run.pass(
+            &order,
+            params.batch,
+            |step| learning_rate(params, step, total),
+            |model, k, chunk| {
+                let aug = Some((params.augment, seed ^ ((k as u64) << 40)));
+                let (x, t) = batch(train, chunk, cfg, aug, &ad);
+                MseLoss::new().forward(model.forward(x), t, Reduction::Mean)
+            },
+            |step, loss| each_step(step, total, loss),
+        );
+        let val = validate(&self.run.model(), cfg, val, params.batch, self.run.device());
+        pass.report(epoch, val)
     }
 }

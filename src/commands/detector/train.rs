@@ -14,7 +14,7 @@ use gazeflow_detect::checkpoint;
 use gazeflow_detect::train::{TrainParams, Trainer};
 use gazeflow_detect::{Detector, DetectorConfig};
 use gazeflow_learn::attention_maps::AttentionChannel;
-use gazeflow_learn::detector_report::{table, Report, Setup};
+use gazeflow_learn::detector_report::{table, Recipe, Report, Setup};
 use gazeflow_learn::detector_run::RunParams;
 use gazeflow_learn::fit::{fit, Span};
 use gazeflow_learn::run::RunFolder;
@@ -133,13 +133,15 @@ fn describe(
         attention_model: predictor_hash.map(|h| (args.attention_model.display().to_string(), h)),
         mosaic: run.augment.mosaic,
         hsv_value: run.augment.hsv.v,
-        epochs: run.epochs,
-        batch: run.batch,
-        lr: run.recipe.lr,
-        seed: run.seed,
-        every: args.train.every,
-        parameters,
-        backend: args.train.backend.clone(),
+        recipe: Recipe {
+            epochs: run.epochs,
+            batch: run.batch,
+            lr: run.recipe.lr,
+            seed: run.seed,
+            every: args.train.every,
+            parameters,
+            backend: args.train.backend.clone(),
+        },
         train: train_stats,
         val: val_stats,
     };

@@ -9,7 +9,7 @@ use super::data::{load_sets, speed_stats, Sets, Source};
 use crate::cli::TrainPolicyArgs;
 use anyhow::{bail, Context, Result};
 use gazeflow_learn::fit::{fit, Span};
-use gazeflow_learn::policy_report::{LastEpochs, Report, Setup};
+use gazeflow_learn::policy_report::{LastEpochs, Recipe, Report, Setup};
 use gazeflow_learn::run::RunFolder;
 use gazeflow_learn::tasks::PolicyTask;
 use gazeflow_policy::checkpoint;
@@ -100,7 +100,7 @@ fn start(
 pub fn run(spec: &RunSpec, cfg: PolicyConfig, sets: &Sets, mut setup: Setup) -> Result<Report> {
     let device = gazeflow_nn::backend::device(&spec.backend)?;
     let (trainer, cfg, mut report) = start(spec, cfg, &sets.train, &device)?;
-    setup.parameters = trainer.model().trainable_params();
+    setup.recipe.parameters = trainer.model().trainable_params();
     report.setup = setup;
     let mut task = PolicyTask {
         trainer,
@@ -224,13 +224,15 @@ pub fn train_on(
         budget: args.budget,
         examples: sets.train.len(),
         available: sets.available,
-        epochs: spec.params.epochs,
-        batch: args.train.batch,
-        lr: spec.params.lr,
-        seed: args.train.seed,
-        every: args.train.every,
-        parameters: 0,
-        backend: args.train.backend.clone(),
+        recipe: Recipe {
+            epochs: spec.params.epochs,
+            batch: args.train.batch,
+            lr: spec.params.lr,
+            seed: args.train.seed,
+            every: args.train.every,
+            parameters: 0,
+            backend: args.train.backend.clone(),
+        },
         train: sets.train_stats.clone(),
         val: sets.val_stats.clone(),
     };

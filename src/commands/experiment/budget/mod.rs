@@ -15,7 +15,7 @@ use crate::commands::policy::eval::total;
 use crate::commands::policy::train::{config, run, RunSpec};
 use anyhow::{Context, Result};
 use gazeflow_learn::policy_drive::{drive_closed_loop, DriveResult};
-use gazeflow_learn::policy_report::{Report, Setup};
+use gazeflow_learn::policy_report::{Recipe, Report, Setup};
 use gazeflow_policy::config::OutputScale;
 use gazeflow_policy::examples::{budget_subset, Example};
 use gazeflow_policy::train::TrainParams;
@@ -156,12 +156,15 @@ fn train(scale: &BudgetScale, t: &Training, data: &Data, backend: &str) -> Resul
         budget: t.budget,
         examples: sets.train.len(),
         available: sets.available,
-        epochs: t.epochs,
-        batch: scale.batch,
-        lr: spec.params.lr,
-        seed: t.seed,
-        every: scale.every,
-        backend: backend.into(),
+        recipe: Recipe {
+            epochs: t.epochs,
+            batch: scale.batch,
+            lr: spec.params.lr,
+            seed: t.seed,
+            every: scale.every,
+            parameters: 0,
+            backend: backend.into(),
+        },
         ..Setup::default()
     };
     run(&spec, cfg, &sets, setup)
