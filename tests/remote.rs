@@ -378,25 +378,7 @@ fn link_that_drops_resumes_and_counts_the_loss() {
     let pair = net_pair(1);
     let dir = TestDir::new("remote-flap");
     let report = dir.path.join("report.json");
-    let graph = format!(
-        r#"name: rm_flap
-machines:
-  car: {{listen: tcp/{a}:7447}}
-  ws: {{connect: tcp/{a}:7447}}
-nodes:
-  - id: cam
-    path: test-pattern
-    params: {{width: 848, height: 480, fps: 30, frames: 450}}
-  - id: check
-    path: frame-check
-    machine: ws
-    inputs:
-      frame: {{source: cam/frame, reliability: latest}}
-    params: {{report: "{report}"}}
-"#,
-        a = netns::ADDR_A,
-        report = report.display()
-    );
+    let graph = flap_graph("rm_flap", 450, &report);
     let file = dir.write("g.yaml", &graph);
     let car = start(&dir.path, &file, "car", Some(&pair.a), &[]);
     let ws = start(&dir.path, &file, "ws", Some(&pair.b), &[]);
@@ -425,6 +407,99 @@ nodes:
     for out in [&car, &ws] {
         let summary = text(out);
         assert!(!summary.contains("restart 1/"), "{summary}");
+    }
+}
+
+/// The test pattern on the car, frame-check on the workstation, over the veth pair.
+fn flap_graph(name: &str, frames: u32, report: &Path) -> String {
+    format!(
+        r#"name: {name}
+machines:
+  car: {{listen: tcp/{a}:7447}}
+  ws: {{connect: tcp/{a}:7447}}
+nodes:
+  - id: cam
+    path: test-pattern
+    params: {{width: 848, height: 480, fps: 30, frames: {frames}}}
+  - id: check
+    path: frame-check
+    machine: ws
+    inputs:
+      frame: {{source: cam/frame, reliability: latest}}
+    params: {{report: "{report}"}}
+"#,
+        a = netns::ADDR_A,
+        report = report.display()
+    )
+}
+
+/// Waits until `launcher` has exited (or `limit` passed); whether it has.
+fn exited(launcher: &mut Launcher, limit: Duration) -> bool {
+    let start = std::time::Instant::now();
+    while start.elapsed() < limit {
+        match launcher.0.as_mut().map(|c| c.try_wait()) {
+            Some(Ok(Some(_))) | None => return true,
+            _ => std::thread::sleep(Duration::from_millis(50)),
+        }
+    }
+    false
+}
+
+#[test]
+#[ignore = "needs root for network namespaces; run with --include-ignored (CI does)"]
+fn a_link_that_drops_at_the_end_never_holds_the_graph() {
+    let _one = serial();
+    let pair = net_pair(3);
+    let frames = 150;
+    // (frames the workstation has seen when the link drops, seconds it stays down; `None`:
+    // until the car's launcher has ended): before the stream's end, right at it and during
+    // the flush, the link returning while the car's bridge still repeats its end (which then
+    // arrives late, or the car's end token does) or after the car has gone (the workstation
+    // gives up). The views' counts lag, so each drop falls a little later than its count.
+    let f = u64::from(frames);
+    let cases = [
+        (f - 60, Some(4.0)),
+        (f - 30, Some(4.0)),
+        (f - 10, Some(2.0)),
+        (f - 30, None),
+    ];
+    for (i, (at, back)) in cases.into_iter().enumerate() {
+        let dir = TestDir::new(&format!("remote-end-flap-{i}"));
+        let report = dir.path.join("report.json");
+        let name = format!("rm_endflap{i}");
+        let file = dir.write("g.yaml", &flap_graph(&name, frames, &report));
+        let give_up = ["--remote-give-up", "3"];
+        let mut car = start(&dir.path, &file, "car", Some(&pair.a), &give_up);
+        let ws = start(&dir.path, &file, "ws", Some(&pair.b), &give_up);
+        wait_for_input(&dir.path, &format!("{name}-ws"), "check", "frame", at);
+        pair.link_down();
+        match back {
+            Some(secs) => std::thread::sleep(Duration::from_secs_f64(secs)),
+            None => assert!(
+                exited(&mut car, Duration::from_secs(60)),
+                "case {i}: the car ends alone"
+            ),
+        }
+        pair.link_up();
+        let started = std::time::Instant::now();
+        let (car, ws) = (finish(car, "car"), finish(ws, "ws"));
+        assert!(car.status.success(), "case {i}: {}", text(&car));
+        assert!(ws.status.success(), "case {i}: {}", text(&ws));
+        assert!(
+            started.elapsed() < Duration::from_secs(60),
+            "case {i}: the workstation took {:?} to end",
+            started.elapsed()
+        );
+        let t = text(&ws);
+        if back.is_none() {
+            assert!(
+                t.contains("unlinked for") || t.contains("has ended"),
+                "case {i}: {t}"
+            );
+        }
+        let r = read_report(&report);
+        assert_eq!(r["corrupt"], 0, "case {i}: {r}");
+        assert!(r["frames"].as_u64().unwrap_or(0) > at, "case {i}: {r}");
     }
 }
 

@@ -47,6 +47,10 @@ pub struct RunArgs {
     /// (their edges start when they connect).
     #[arg(long, value_name = "SECONDS", default_value_t = 30.0)]
     pub remote_wait: f64,
+    /// With --machine: seconds a machine that was linked may stay unlinked before the
+    /// streams from it end here (an end lost with the link never holds this graph forever).
+    #[arg(long, value_name = "SECONDS", default_value_t = gazeflow_graph::remote::DEFAULT_GIVE_UP_S)]
+    pub remote_give_up: f64,
 }
 
 /// Output format of `gazeflow graph`.

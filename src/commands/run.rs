@@ -44,6 +44,7 @@ pub fn run_checked(
         skip: run.skip.clone(),
         machine: run.machine.clone(),
         remote_wait: run.remote_wait,
+        remote_give_up: run.remote_give_up,
     };
     match &run.machine {
         Some(m) => tracing::info!("running the nodes placed on machine {m}"),

@@ -183,8 +183,17 @@ impl Egress {
                 .lock()
                 .is_ok_and(|p| self.edge.to.iter().all(|m| p.get(m).is_some_and(settled)))
         };
+        // A reader's machine whose graph has ended needs no end any more.
+        let readers_done = || {
+            peers.lock().is_ok_and(|p| {
+                self.edge
+                    .to
+                    .iter()
+                    .all(|m| p.get(m).is_some_and(|p| p.ended.is_some()))
+            })
+        };
         let mut taken = 0;
-        while Instant::now() < deadline && taken < 3 {
+        while Instant::now() < deadline && taken < 3 && !readers_done() {
             std::thread::sleep(Duration::from_millis(100));
             if self.matched() {
                 taken = 0;

@@ -17,7 +17,7 @@ use gazeflow_remote::zenoh::sample::Sample;
 use gazeflow_remote::zenoh::{Session, Wait};
 use std::collections::VecDeque;
 use std::sync::{Arc, Condvar, Mutex};
-use std::time::Duration;
+use std::time::{Duration, Instant};
 
 /// Samples a latest-wins stream keeps while the main thread is busy (older ones are replaced,
 /// and counted as lost by the link sequence).
@@ -38,6 +38,8 @@ pub struct Ingress {
     pub counter: Option<LinkCounter>,
     /// The writer finished.
     pub ended: bool,
+    /// When the last sample of the stream arrived (or the stream was declared).
+    pub last_sample: Instant,
     /// Dropped at the end: the sending bridge sees it unmatched and knows the end arrived.
     subscriber: Option<Subscriber<()>>,
 }
@@ -82,6 +84,7 @@ pub fn declare(
         output: None,
         counter: None,
         ended: false,
+        last_sample: Instant::now(),
         subscriber: Some(subscriber),
     })
 }
@@ -116,6 +119,7 @@ impl Ingress {
         if self.ended {
             return Ok(());
         }
+        self.last_sample = Instant::now();
         let Some(att) = sample
             .attachment()
             .and_then(|a| Attachment::parse(&a.to_bytes()))
@@ -129,15 +133,13 @@ impl Ingress {
         if let Some(c) = &mut self.counter {
             c.received(att.link_seq);
         }
+        if att.end {
+            self.end();
+            return Ok(());
+        }
         let Some(out) = self.output.as_mut() else {
             return Ok(());
         };
-        if att.end {
-            self.ended = true;
-            out.close();
-            self.subscriber = None;
-            return Ok(());
-        }
         let payload = sample.payload();
         if att.codec == 0 && payload.slices().nth(1).is_some() {
             return self.forward_fragments(payload);
@@ -171,6 +173,15 @@ impl Ingress {
 
     /// A raw message zenoh reassembled from fragments: copied piece by piece straight into
     /// the loan, so it is still the one copy.
+    /// Ends the stream for the readers here and stops listening to it.
+    pub fn end(&mut self) {
+        if let (false, Some(out)) = (self.ended, self.output.as_mut()) {
+            out.close();
+            self.ended = true;
+            self.subscriber = None;
+        }
+    }
+
     fn forward_fragments(&mut self, payload: &ZBytes) -> Result<()> {
         let Some(out) = self.output.as_mut() else {
             return Ok(());

@@ -1,8 +1,10 @@
 //! Which peer machines are there: each bridge holds a zenoh liveliness token, so a peer's
 //! token appearing or vanishing is its link coming up or going down. Changes are printed (the
-//! launcher echoes them) and summed up in the line `gazeflow list` shows.
+//! launcher echoes them) and summed up in the line `gazeflow list` shows. A bridge whose graph
+//! has ended declares a second token ([`announce_end`]), which zenoh replays to a peer that
+//! relinks: the readers learn of the end even when the streams' own end markers were lost.
 
-use gazeflow_graph::remote::presence_key;
+use gazeflow_graph::remote::{ended_key, presence_key};
 use gazeflow_remote::zenoh::sample::SampleKind;
 use gazeflow_remote::zenoh::{Session, Wait};
 use std::collections::BTreeMap;
@@ -20,6 +22,8 @@ pub struct Peer {
     pub up: bool,
     /// Times the link went down after being up.
     pub losses: u32,
+    /// When this machine heard that the peer's graph has ended.
+    pub ended: Option<Instant>,
 }
 
 /// Peers by machine name, updated by zenoh's liveliness callbacks.
@@ -43,6 +47,7 @@ pub fn watch(
                         since: None,
                         up: false,
                         losses: 0,
+                        ended: None,
                     },
                 )
             })
@@ -78,6 +83,11 @@ pub fn watch(
                     p.up = true;
                     p.since = Some(now);
                 }
+                SampleKind::Delete if p.up && p.ended.is_some() => {
+                    tracing::info!("machine {name} has finished");
+                    p.up = false;
+                    p.since = Some(now);
+                }
                 SampleKind::Delete if p.up => {
                     tracing::warn!(
                         "link to machine {name} lost; redialling, losses are counted per edge"
@@ -91,12 +101,50 @@ pub fn watch(
         })
         .wait()
         .map_err(|e| anyhow::anyhow!("cannot watch peers: {e}"))?;
+    let ends = watch_ends(session, graph, &state)?;
     let token = session
         .liveliness()
         .declare_token(presence_key(graph, machine))
         .wait()
         .map_err(|e| anyhow::anyhow!("cannot announce this machine: {e}"))?;
-    Ok((state, (sub, token)))
+    Ok((state, (sub, ends, token)))
+}
+
+/// Marks a peer's graph ended when its end token appears (also one declared before this
+/// bridge started, or while the link was down: history and zenoh's replay on relink).
+fn watch_ends(session: &Session, graph: &str, state: &Peers) -> anyhow::Result<impl Sized> {
+    let prefix = ended_key(graph, "");
+    let state = state.clone();
+    session
+        .liveliness()
+        .declare_subscriber(format!("{prefix}*"))
+        .history(true)
+        .callback(move |s| {
+            if s.kind() != SampleKind::Put {
+                return;
+            }
+            let key = s.key_expr().as_str().to_string();
+            let Some(name) = key.strip_prefix(&prefix) else {
+                return;
+            };
+            let Ok(mut peers) = state.lock() else { return };
+            if let Some(p) = peers.get_mut(name).filter(|p| p.ended.is_none()) {
+                tracing::info!("machine {name}'s graph has ended");
+                p.ended = Some(Instant::now());
+            }
+        })
+        .wait()
+        .map_err(|e| anyhow::anyhow!("cannot watch the peers' ends: {e}"))
+}
+
+/// Tells the peers that this machine's graph has ended; the token must be kept until the
+/// session closes.
+pub fn announce_end(session: &Session, graph: &str, machine: &str) -> anyhow::Result<impl Sized> {
+    session
+        .liveliness()
+        .declare_token(ended_key(graph, machine))
+        .wait()
+        .map_err(|e| anyhow::anyhow!("cannot announce this machine's end: {e}"))
 }
 
 /// Why `peer` is not linked, for a human: the dial probe's answer, or that it must dial us.

@@ -7,6 +7,12 @@
 //! subscriber, printing what is missing and why; only then join the start-up barrier, so no
 //! first frame is lost to a peer that is still starting. After that a link that drops is
 //! redialled by zenoh while the graph runs on; what the gap lost is counted per stream.
+//!
+//! End: every outgoing stream sends its end marker, and the bridge declares that this
+//! machine's graph has ended (a liveliness token zenoh replays on relink). A stream from
+//! another machine ends here on its marker, or once that machine's graph has ended and the
+//! stream has been quiet for [`QUIET`], or once that machine has been unlinked for
+//! `--remote-give-up` seconds: no graph waits forever for an end a link flap lost.
 
 mod egress;
 mod ingress;
@@ -57,18 +63,48 @@ fn main() -> Result<()> {
         inc.output = Some(node.take_output(&inc.edge.output)?);
         inc.counter = node.link_counter(&inc.edge.output);
     }
-    pump(&mut node, &mut incoming, &mut outgoing, &queue, &peers)?;
+    let give_up = Duration::from_secs_f64(params.give_up_s.max(0.0));
+    pump(
+        &mut node,
+        &mut incoming,
+        &mut outgoing,
+        &queue,
+        (&peers, give_up),
+    )?;
     // The graph here is stopping: its streams end for the readers elsewhere too.
     for out in &mut outgoing {
         out.end();
     }
+    let ended = match links::announce_end(&session, &params.graph, &params.machine) {
+        Ok(token) => Some(token),
+        Err(e) => {
+            tracing::warn!("{e:#}");
+            None
+        }
+    };
     for out in &mut outgoing {
         out.flush(Duration::from_secs(2), &peers);
     }
     drop(incoming);
+    drop(outgoing);
+    drop(ended);
     drop(node);
-    let _ = gazeflow_remote::zenoh::Wait::wait(session.close());
+    close(session);
     Ok(())
+}
+
+/// Closes the session, waiting at most a second: over a link that is down, zenoh's close
+/// waits out its own timeout (10 s), longer than the launcher's grace, and the peers notice
+/// the end by the lease anyway.
+fn close(session: gazeflow_remote::zenoh::Session) {
+    let (done, closed) = std::sync::mpsc::channel();
+    std::thread::spawn(move || {
+        let _ = gazeflow_remote::zenoh::Wait::wait(session.close());
+        let _ = done.send(());
+    });
+    if closed.recv_timeout(Duration::from_secs(1)).is_err() {
+        tracing::info!("the zenoh session did not close within 1 s (a link is down); leaving");
+    }
 }
 
 /// Moves samples both ways until the graph here stops: this machine's outputs to zenoh, the
@@ -78,7 +114,7 @@ fn pump(
     incoming: &mut [ingress::Ingress],
     outgoing: &mut [egress::Egress],
     queue: &ingress::Queue,
-    peers: &links::Peers,
+    (peers, give_up): (&links::Peers, Duration),
 ) -> Result<()> {
     let mut last_note = Instant::now() - Duration::from_secs(1);
     let mut last_error = Instant::now() - Duration::from_secs(2);
@@ -117,10 +153,53 @@ fn pump(
         }
         if last_note.elapsed() > Duration::from_millis(500) {
             node.set_note(Some(links::summary(peers)));
+            end_orphans(incoming, peers, give_up);
             last_note = Instant::now();
         }
     }
     Ok(())
+}
+
+/// How long a stream from a machine whose graph has ended may stay quiet before it ends here
+/// without its marker (its last samples may still be on their way after the end token).
+const QUIET: Duration = Duration::from_secs(2);
+
+/// Ends the streams whose end marker cannot come any more: their machine's graph has ended
+/// and they have been quiet for [`QUIET`], or their machine was linked and has been unlinked
+/// for `give_up`. Says which and why.
+fn end_orphans(incoming: &mut [ingress::Ingress], peers: &links::Peers, give_up: Duration) {
+    let why: Vec<Option<String>> = {
+        let Ok(p) = peers.lock() else { return };
+        incoming
+            .iter()
+            .map(|inc| {
+                let peer = p.get(&inc.edge.from).filter(|_| !inc.ended)?;
+                let from = &inc.edge.from;
+                if peer.ended.is_some_and(|t| t.elapsed() >= QUIET)
+                    && inc.last_sample.elapsed() >= QUIET
+                {
+                    return Some(format!(
+                        "machine {from}'s graph has ended: {} ends here without its end marker (lost with the link)",
+                        inc.edge.output
+                    ));
+                }
+                let lost = peer.since.filter(|_| !peer.up && peer.losses > 0)?;
+                (lost.elapsed() >= give_up).then(|| {
+                    format!(
+                        "machine {from} unlinked for {:.0} s: {} ends here (--remote-give-up sets how long a link may be down)",
+                        lost.elapsed().as_secs_f64(),
+                        inc.edge.output
+                    )
+                })
+            })
+            .collect()
+    };
+    for (inc, why) in incoming.iter_mut().zip(why) {
+        if let Some(why) = why {
+            tracing::warn!("{why}");
+            inc.end();
+        }
+    }
 }
 
 /// Holds the start until every peer is linked and every outgoing stream has a subscriber, or

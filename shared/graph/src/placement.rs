@@ -241,6 +241,7 @@ pub fn plan_machine(
         ingress,
         peers,
         start_wait_s,
+        give_up_s: crate::remote::DEFAULT_GIVE_UP_S,
     };
     local.nodes.insert(0, bridge);
     Ok(MachinePlan {

@@ -251,6 +251,20 @@ pub fn presence_key(graph: &str, machine: &str) -> String {
     format!("gazeflow/{graph}/_machines/{machine}")
 }
 
+/// Liveliness key a machine's bridge declares when its part of the graph has ended: zenoh
+/// replays it to a peer that relinks, so an end lost with a dropped link still arrives.
+pub fn ended_key(graph: &str, machine: &str) -> String {
+    format!("gazeflow/{graph}/_ended/{machine}")
+}
+
+/// Seconds a peer machine that was linked may stay unlinked before the streams from it end
+/// on the machines that read them (`gazeflow run --remote-give-up`).
+pub const DEFAULT_GIVE_UP_S: f64 = 30.0;
+
+fn default_give_up_s() -> f64 {
+    DEFAULT_GIVE_UP_S
+}
+
 /// One stream this machine sends: a local output read by nodes on other machines.
 #[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
 pub struct EgressEdge {
@@ -302,4 +316,8 @@ pub struct BridgeParams {
     pub peers: std::collections::BTreeMap<String, Vec<String>>,
     /// Seconds to wait at start for every peer before letting the graph start anyway.
     pub start_wait_s: f64,
+    /// Seconds a peer that was linked may stay unlinked before the streams from it end here,
+    /// so a graph never waits forever for an end that a link flap lost.
+    #[serde(default = "default_give_up_s")]
+    pub give_up_s: f64,
 }

@@ -42,6 +42,8 @@ pub struct RunOptions {
     pub machine: Option<String>,
     /// Seconds a machine's bridge waits for its peers at start.
     pub remote_wait: f64,
+    /// Seconds a peer machine may stay unlinked before the streams from it end here.
+    pub remote_give_up: f64,
 }
 
 impl RunOptions {
@@ -58,6 +60,7 @@ impl RunOptions {
             skip: Vec::new(),
             machine: None,
             remote_wait: 0.0,
+            remote_give_up: gazeflow_graph::remote::DEFAULT_GIVE_UP_S,
         }
     }
 }
@@ -83,7 +86,7 @@ pub(crate) fn node_command(
 /// Runs a checked graph until it ends; returns how it went. With a machine, only the nodes
 /// placed there run, plus the bridge that links them to the other machines.
 pub fn run(full: &Graph, manifests: &Manifests, opts: &RunOptions) -> Result<Outcome> {
-    let plan = match &opts.machine {
+    let mut plan = match &opts.machine {
         Some(m) => Some(gazeflow_graph::placement::plan_machine(
             full,
             m,
@@ -91,6 +94,9 @@ pub fn run(full: &Graph, manifests: &Manifests, opts: &RunOptions) -> Result<Out
         )?),
         None => None,
     };
+    if let Some(bridge) = plan.as_mut().and_then(|p| p.bridge.as_mut()) {
+        bridge.give_up_s = opts.remote_give_up;
+    }
     let graph = plan.as_ref().map(|p| &p.local).unwrap_or(full);
     let workspace = find_workspace(&graph.base_dir);
     let crates: Vec<String> = graph
