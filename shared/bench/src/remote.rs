@@ -3,6 +3,11 @@
 //! launchers (`--machine a`, `--machine b`) of release binaries; frame-check on `b` reports
 //! one-way latency (source send to sink arrival; both namespaces share one clock) and
 //! throughput; a token bucket on the veth stands for the car's Wi-Fi.
+//!
+//! Right before each unshaped raw case, `zenoh-raw` measures zenoh alone on the same link: the
+//! bridge's zenoh, session configuration and publisher settings, a plain `put` of a buffer of
+//! the frame's size (`nodes/remote-bridge/src/bin/zenoh-peer.rs`), so each gazeflow row is read
+//! against its engine as a ratio of two runs minutes apart.
 
 use crate::netns;
 use anyhow::{bail, Context, Result};
@@ -28,6 +33,9 @@ struct Case {
     max_us: f64,
     target: String,
     met: Option<bool>,
+    /// gazeflow / zenoh alone (p50 latency at 30 fps, throughput for the flood).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    vs_zenoh: Option<f64>,
 }
 
 struct Spec {
@@ -58,7 +66,7 @@ fn specs(frames: u64, quality: u8, mbit: u32) -> Vec<Spec> {
             reliability: "reliable",
             check_content: true,
             shaped_mbit: None,
-            target: "p50 <= 2 ms",
+            target: "p50 <= 1.3x zenoh",
         },
         Spec {
             name: "raw 1.2 MB frames, flood",
@@ -68,7 +76,7 @@ fn specs(frames: u64, quality: u8, mbit: u32) -> Vec<Spec> {
             reliability: "reliable",
             check_content: false,
             shaped_mbit: None,
-            target: ">= 1000 MB/s",
+            target: ">= 0.85x zenoh MB/s",
         },
         Spec {
             name: "jpeg sim frames at 30 fps",
@@ -116,42 +124,22 @@ fn graph_text(spec: &Spec, addr: &str, port: u16, report: &Path) -> String {
 
 fn launcher(ns: Option<&str>, file: &Path, machine: &str) -> Result<std::process::Child> {
     let exe = std::env::current_exe()?;
-    let mut cmd = match ns {
-        Some(ns) => {
-            let mut c = Command::new("ip");
-            c.args(["netns", "exec", ns]).arg(&exe);
-            c
-        }
-        None => Command::new(&exe),
-    };
-    cmd.arg("run")
-        .arg(file)
-        .args([
-            "--machine",
-            machine,
-            "--release",
-            "--no-build",
-            "-q",
-            "--remote-wait",
-            "20",
-        ])
-        .stdin(Stdio::null())
-        .stdout(Stdio::null())
-        .stderr(Stdio::piped());
+    let mut cmd = in_ns(ns, &exe);
+    cmd.arg("run").arg(file).args([
+        "--machine",
+        machine,
+        "--release",
+        "--no-build",
+        "-q",
+        "--remote-wait",
+        "20",
+    ]);
     Ok(cmd.spawn()?)
 }
 
-fn run_case(spec: &Spec, pair: Option<&netns::NetPair>, dir: &Path, port: u16) -> Result<Case> {
-    let report = dir.join("report.json");
-    let _ = std::fs::remove_file(&report);
-    let addr = if pair.is_some() {
-        netns::ADDR_A
-    } else {
-        "127.0.0.1"
-    };
-    let file = dir.join("bench-remote.yaml");
-    std::fs::write(&file, graph_text(spec, addr, port, &report))?;
-    let link = match (pair, spec.shaped_mbit) {
+/// The link a case runs over, shaped first when it says so.
+fn link(pair: Option<&netns::NetPair>, shaped_mbit: Option<u32>) -> Result<String> {
+    Ok(match (pair, shaped_mbit) {
         (Some(p), Some(mbit)) => {
             let delayed = p.shape(mbit, 3).map_err(anyhow::Error::msg)?;
             format!(
@@ -165,7 +153,20 @@ fn run_case(spec: &Spec, pair: Option<&netns::NetPair>, dir: &Path, port: u16) -
         }
         (Some(_), None) => "veth".into(),
         (None, _) => "loopback".into(),
+    })
+}
+
+fn run_case(spec: &Spec, pair: Option<&netns::NetPair>, dir: &Path, port: u16) -> Result<Case> {
+    let report = dir.join("report.json");
+    let _ = std::fs::remove_file(&report);
+    let addr = if pair.is_some() {
+        netns::ADDR_A
+    } else {
+        "127.0.0.1"
     };
+    let file = dir.join("bench-remote.yaml");
+    std::fs::write(&file, graph_text(spec, addr, port, &report))?;
+    let link = link(pair, spec.shaped_mbit)?;
     let a = launcher(pair.map(|p| p.a.as_str()), &file, "a")?;
     let b = launcher(pair.map(|p| p.b.as_str()), &file, "b")?;
     let out_a = a.wait_with_output()?;
@@ -178,9 +179,13 @@ fn run_case(spec: &Spec, pair: Option<&netns::NetPair>, dir: &Path, port: u16) -
             String::from_utf8_lossy(&out_b.stderr)
         );
     }
+    scored(spec, spec.name, link, &report)
+}
+
+/// The case's row from a frame-check report (or zenoh-peer's, which has the same keys).
+fn scored(spec: &Spec, name: &str, link: String, report: &Path) -> Result<Case> {
     let r: serde_json::Value = serde_json::from_str(
-        &std::fs::read_to_string(&report)
-            .with_context(|| format!("no report from `{}`", spec.name))?,
+        &std::fs::read_to_string(report).with_context(|| format!("no report from `{name}`"))?,
     )?;
     let get = |k: &str| r[k].as_f64().unwrap_or(0.0);
     let received = get("frames") as u64;
@@ -198,13 +203,11 @@ fn run_case(spec: &Spec, pair: Option<&netns::NetPair>, dir: &Path, port: u16) -
     };
     let (p50, p99) = (get("p50_us"), get("p99_us"));
     let met = match spec.target {
-        "p50 <= 2 ms" => Some(p50 <= 2000.0),
-        ">= 1000 MB/s" => Some(mb_per_s >= 1000.0),
         ">= 29.5 fps" => Some(fps >= 29.5),
         _ => None,
     };
     Ok(Case {
-        case: spec.name.into(),
+        case: name.into(),
         link,
         codec: spec.codec.split(',').next().unwrap_or("raw").into(),
         size_bytes: (bytes / received.max(1) as f64) as u64,
@@ -218,7 +221,92 @@ fn run_case(spec: &Spec, pair: Option<&netns::NetPair>, dir: &Path, port: u16) -
         max_us: get("max_us"),
         target: spec.target.into(),
         met,
+        vs_zenoh: None,
     })
+}
+
+/// The bytes of one test-pattern frame on the wire: header, frame info, 848x480 RGB.
+const FRAME_BYTES: usize = gazeflow_msg::HEADER_LEN + gazeflow_msg::FRAME_INFO_LEN + 848 * 480 * 3;
+
+/// zenoh alone for raw case `spec`: `zenoh-peer pub` on machine `a`, `sub` on `b`, with the
+/// sessions the bridges of `spec`'s graph would open.
+fn zenoh_case(spec: &Spec, pair: Option<&netns::NetPair>, dir: &Path, port: u16) -> Result<Case> {
+    let (report, link) = (dir.join("zenoh-report.json"), link(pair, None)?);
+    let _ = std::fs::remove_file(&report);
+    let addr = pair.map_or("127.0.0.1", |_| netns::ADDR_A);
+    let file = dir.join("bench-zenoh.yaml");
+    std::fs::write(&file, graph_text(spec, addr, port, &report))?;
+    let loaded = gazeflow_graph::load(&file, &[], &[]);
+    let graph = loaded
+        .graph
+        .context("the benchmark's graph does not load")?;
+    let config = |m: &str| -> Result<std::path::PathBuf> {
+        let path = dir.join(format!("zenoh-{m}.json"));
+        let json = gazeflow_graph::zenoh_config::zenoh_config(&graph, m);
+        std::fs::write(&path, json.to_string())?;
+        Ok(path)
+    };
+    let (ca, cb) = (config("a")?, config("b")?);
+    let bin = peer_binary()?;
+    let key = "gazeflow/bench_zenoh_raw/frame";
+    let fps = if spec.name.contains("flood") {
+        "0"
+    } else {
+        "30"
+    };
+    let (n, size) = (spec.frames.to_string(), FRAME_BYTES.to_string());
+    let sub = in_ns(pair.map(|p| p.b.as_str()), &bin)
+        .arg("sub")
+        .arg(&cb)
+        .args([key, n.as_str()])
+        .arg(&report)
+        .spawn()?;
+    let publisher = in_ns(pair.map(|p| p.a.as_str()), &bin)
+        .arg("pub")
+        .arg(&ca)
+        .args([key, size.as_str(), n.as_str(), fps])
+        .spawn()?;
+    let (out_p, out_s) = (publisher.wait_with_output()?, sub.wait_with_output()?);
+    if !out_p.status.success() || !out_s.status.success() {
+        bail!(
+            "zenoh-peer failed:\n{}\n{}",
+            String::from_utf8_lossy(&out_p.stderr),
+            String::from_utf8_lossy(&out_s.stderr)
+        );
+    }
+    let mut case = scored(spec, &format!("zenoh-raw: {}", spec.name), link, &report)?;
+    case.codec = "zenoh put".into();
+    case.target = String::new();
+    Ok(case)
+}
+
+/// The release `zenoh-peer` the benchmark built.
+fn peer_binary() -> Result<std::path::PathBuf> {
+    let ws = gazeflow_graph::resolve::find_workspace(&std::env::current_dir()?)
+        .context("run the benchmark from the gazeflow checkout")?;
+    let bin = gazeflow_graph::resolve::target_dir(&ws, "release").join("zenoh-peer");
+    anyhow::ensure!(
+        bin.exists(),
+        "no {} (the build did not make it)",
+        bin.display()
+    );
+    Ok(bin)
+}
+
+/// `program` to run in namespace `ns` (here without one), output captured.
+fn in_ns(ns: Option<&str>, program: &Path) -> Command {
+    let mut cmd = match ns {
+        Some(ns) => {
+            let mut c = Command::new("ip");
+            c.args(["netns", "exec", ns]).arg(program);
+            c
+        }
+        None => Command::new(program),
+    };
+    cmd.stdin(Stdio::null())
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped());
+    cmd
 }
 
 /// Runs the cases and prints a table (or JSON lines).
@@ -251,8 +339,34 @@ pub fn main(json: bool, frames: u64, quality: u8, mbit: u32) -> Result<i32> {
         if spec.shaped_mbit.is_some() && pair.is_none() {
             continue;
         }
+        let port = 17447 + 2 * i as u16;
+        let zenoh = if spec.codec == "raw" && spec.shaped_mbit.is_none() {
+            tracing::info!("[bench] zenoh-raw: {}", spec.name);
+            let z = zenoh_case(spec, pair.as_ref(), &dir, port + 1)?;
+            if json {
+                println!("{}", serde_json::to_string(&z)?);
+            }
+            cases.push(z);
+            std::thread::sleep(Duration::from_millis(500));
+            cases.last()
+        } else {
+            None
+        };
+        let (zenoh_p50, zenoh_mb) =
+            zenoh.map_or((None, None), |z| (Some(z.p50_us), Some(z.mb_per_s)));
         tracing::info!("[bench] {}", spec.name);
-        let case = run_case(spec, pair.as_ref(), &dir, 17447 + i as u16)?;
+        let mut case = run_case(spec, pair.as_ref(), &dir, port)?;
+        match spec.target {
+            "p50 <= 1.3x zenoh" => {
+                case.vs_zenoh = zenoh_p50.map(|z| case.p50_us / z.max(1e-9));
+                case.met = case.vs_zenoh.map(|r| r <= 1.3);
+            }
+            ">= 0.85x zenoh MB/s" => {
+                case.vs_zenoh = zenoh_mb.map(|z| case.mb_per_s / z.max(1e-9));
+                case.met = case.vs_zenoh.map(|r| r >= 0.85);
+            }
+            _ => {}
+        }
         if json {
             println!("{}", serde_json::to_string(&case)?);
         }
@@ -261,17 +375,18 @@ pub fn main(json: bool, frames: u64, quality: u8, mbit: u32) -> Result<i32> {
     }
     if !json {
         println!(
-            "{:<38} {:<30} {:>9} {:>6} {:>6} {:>8} {:>9} {:>9} {:>9}  target",
+            "{:<48} {:<30} {:>9} {:>6} {:>6} {:>8} {:>9} {:>9} {:>9}  target",
             "case", "link", "bytes", "recv", "lost", "fps", "MB/s", "p50 ms", "p99 ms"
         );
         for c in &cases {
+            let ratio = c.vs_zenoh.map_or(String::new(), |r| format!(": {r:.2}x"));
             let verdict = match c.met {
-                Some(true) => format!("{} (met)", c.target),
-                Some(false) => format!("{} (MISSED)", c.target),
+                Some(true) => format!("{}{ratio} (met)", c.target),
+                Some(false) => format!("{}{ratio} (MISSED)", c.target),
                 None => String::new(),
             };
             println!(
-                "{:<38} {:<30} {:>9} {:>6} {:>6} {:>8.1} {:>9.1} {:>9.2} {:>9.2}  {verdict}",
+                "{:<48} {:<30} {:>9} {:>6} {:>6} {:>8.1} {:>9.1} {:>9.2} {:>9.2}  {verdict}",
                 c.case,
                 c.link,
                 c.size_bytes,
