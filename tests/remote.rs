@@ -451,7 +451,7 @@ fn a_link_that_drops_at_the_end_never_holds_the_graph() {
     let _one = serial();
     let pair = net_pair(3);
     let frames = 150;
-    // (frames the workstation has seen when the link drops, seconds it stays down; `None`:
+    // (frames the car has sent when the link drops, seconds it stays down; `None`:
     // until the car's launcher has ended): before the stream's end, right at it and during
     // the flush, the link returning while the car's bridge still repeats its end (which then
     // arrives late, or the car's end token does) or after the car has gone (the workstation
@@ -471,7 +471,13 @@ fn a_link_that_drops_at_the_end_never_holds_the_graph() {
         let give_up = ["--remote-give-up", "3"];
         let mut car = start(&dir.path, &file, "car", Some(&pair.a), &give_up);
         let ws = start(&dir.path, &file, "ws", Some(&pair.b), &give_up);
-        wait_for_input(&dir.path, &format!("{name}-ws"), "check", "frame", at);
+        // The car's count: under load a `latest` reader may never see the frame `at`.
+        wait_for_view(
+            &dir.path,
+            &format!("{name}-car"),
+            Duration::from_secs(120),
+            |v| port(&node(v, "cam").outputs, "frame").count > at,
+        );
         pair.link_down();
         match back {
             Some(secs) => std::thread::sleep(Duration::from_secs_f64(secs)),
@@ -499,7 +505,7 @@ fn a_link_that_drops_at_the_end_never_holds_the_graph() {
         }
         let r = read_report(&report);
         assert_eq!(r["corrupt"], 0, "case {i}: {r}");
-        assert!(r["frames"].as_u64().unwrap_or(0) > at, "case {i}: {r}");
+        assert!(r["frames"].as_u64().unwrap_or(0) > 0, "case {i}: {r}");
     }
 }
 
