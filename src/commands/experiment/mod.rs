@@ -86,3 +86,65 @@ pub fn record_drives(
     };
     seeds.iter().map(|&s| record(s)).collect()
 }
+
+#[cfg(test)]
+mod tests {
+    use serde_json::Value;
+    use std::path::Path;
+
+    /// Whether every key of `old` is in `new` with the same value (`new` may add fields with
+    /// defaults).
+    fn kept(old: &Value, new: &Value) -> bool {
+        match (old, new) {
+            (Value::Object(o), Value::Object(n)) => {
+                o.iter().all(|(k, v)| n.get(k).is_some_and(|w| kept(v, w)))
+            }
+            (Value::Array(o), Value::Array(n)) => {
+                o.len() == n.len() && o.iter().zip(n).all(|(v, w)| kept(v, w))
+            }
+            _ => old == new,
+        }
+    }
+
+    fn back<T: serde::de::DeserializeOwned + serde::Serialize>(v: &Value) -> Value {
+        let cell: T = serde_json::from_value(v.clone()).expect("a cell of today's type");
+        // Through text, as `write_json` writes it (an f32 prints as it was read).
+        let text = serde_json::to_string(&cell).expect("writes");
+        serde_json::from_str(&text).expect("reads back")
+    }
+
+    /// The cells of a scale run over many sessions and binaries: every committed one must read
+    /// with today's types and keep every value when written back, or a scale stops being one
+    /// experiment.
+    #[test]
+    fn every_committed_cell_reads_and_keeps_its_values() {
+        let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("experiments");
+        let mut seen = 0;
+        for scale in std::fs::read_dir(&root).expect("experiments/") {
+            let scale = scale.expect("entry").path();
+            let name = scale.file_name().and_then(|n| n.to_str()).unwrap_or("");
+            let Ok(files) = std::fs::read_dir(scale.join("cells")) else {
+                continue;
+            };
+            for f in files {
+                let f = f.expect("entry").path();
+                let text = std::fs::read_to_string(&f).expect("cell file");
+                let v: Value = serde_json::from_str(&text).expect("JSON");
+                let w = if name.starts_with("brightness") {
+                    back::<super::brightness::cell::Cell>(&v)
+                } else if name.starts_with("budget") {
+                    back::<super::budget::results::BudgetCell>(&v)
+                } else {
+                    continue;
+                };
+                assert!(
+                    kept(&v, &w),
+                    "{} changed when read and written",
+                    f.display()
+                );
+                seen += 1;
+            }
+        }
+        assert!(seen >= 20, "only {seen} committed cells found");
+    }
+}

@@ -8,7 +8,7 @@
 //! it exists. The tables and figures are made from whatever cells are done.
 
 mod attention;
-mod cell;
+pub(super) mod cell;
 mod curve;
 mod results;
 mod scale;

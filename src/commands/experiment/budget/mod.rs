@@ -4,7 +4,7 @@
 //! last epochs per budget, and what the paper could not measure: how each trained agent drives
 //! the simulated car in closed loop. Every (agent, budget, seed) is a resumable cell.
 
-mod results;
+pub(super) mod results;
 mod scale;
 
 use super::record_drives;
