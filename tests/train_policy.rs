@@ -260,3 +260,67 @@ fn dagger_rounds_add_expert_labelled_drives_and_resume() {
     assert_eq!(rounds[1]["beta"], 0.5, "{report}");
     assert!(out_dir.join("round-1/best.bpk").exists());
 }
+
+/// `--tracks-per-round` gives each round its own tracks from the pool, and `--select-seeds`
+/// chooses each round's policy (best.bpk or last.bpk) by closed-loop drives on validation
+/// tracks: the choice is a file, in dagger.json, and is what the next round drives.
+#[test]
+fn dagger_rounds_take_new_tracks_and_choose_their_policy_by_driving() {
+    let dir = TestDir::new("train-policy-dagger-select");
+    let a = sim_drive(&dir, "a.mcap", "41", "60");
+    let b = sim_drive(&dir, "b.mcap", "42", "30");
+    let out_dir = dir.path.join("dagger");
+    let args = [
+        "train",
+        "policy",
+        &a,
+        "--val",
+        &b,
+        "--every",
+        "2",
+        "--batch",
+        "8",
+        "--epochs",
+        "2",
+        "--dagger",
+        "1",
+        "--drive-seeds",
+        "43",
+        "45",
+        "--tracks-per-round",
+        "1",
+        "--select-seeds",
+        "44",
+        "--drive-frames",
+        "40",
+        "--round-epochs",
+        "1",
+        "--out",
+        out_dir.to_str().expect("utf8"),
+    ];
+    let out = cli(&dir, &args);
+    let t = text(&out);
+    assert!(out.status.success(), "{t}");
+    assert!(out_dir.join("round-1/drives/seed-43.mcap").exists(), "{t}");
+    assert!(!out_dir.join("round-1/drives/seed-45.mcap").exists(), "{t}");
+    let report = json(&out_dir.join("dagger.json"));
+    for r in 0..2 {
+        let chosen = &report["rounds"][r]["selection"]["chosen"];
+        assert!(chosen == "best" || chosen == "last", "{report}");
+        assert_eq!(report["rounds"][r]["selection"]["seeds"][0], 44, "{report}");
+        let policy = out_dir.join(format!("round-{r}/policy.bpk"));
+        let from = out_dir.join(format!("round-{r}/{}.bpk", chosen.as_str().unwrap_or("")));
+        assert_eq!(
+            std::fs::read(&policy).expect("policy.bpk"),
+            std::fs::read(&from).expect("the chosen checkpoint"),
+            "round {r}"
+        );
+    }
+    assert!(t.contains("validation tracks without leaving them"), "{t}");
+    assert!(t.contains("round-1/policy.bpk"), "{t}");
+    let mut bad = args.to_vec();
+    bad[17] = "3";
+    assert_eq!(bad[16], "--tracks-per-round");
+    let bad = cli(&dir, &bad);
+    assert!(!bad.status.success() && text(&bad).contains("--tracks-per-round"));
+}

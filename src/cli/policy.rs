@@ -60,6 +60,11 @@ pub struct DaggerArgs {
     /// Default: every round drives all of --drive-seeds.
     #[arg(long)]
     pub tracks_per_round: Option<usize>,
+    /// Validation tracks that choose each round's policy by how it drives: `best.bpk` and
+    /// `last.bpk` drive them in closed loop and the one with more clean tracks (then more
+    /// distance before leaving) becomes `round-R/policy.bpk`. Default: `best.bpk`.
+    #[arg(long, num_args = 1..)]
+    pub select_seeds: Vec<u64>,
     /// Car frames per drive of a round (30 per simulated second).
     #[arg(long, default_value_t = 900)]
     pub drive_frames: u64,

@@ -7,11 +7,15 @@
 //! being its label. The round then trains on the original recordings and every round's drives
 //! so far, from the weights of the round before.
 //!
+//! With `--select-seeds`, each round's policy is chosen by how `best.bpk` and `last.bpk`
+//! drive those validation tracks (`select.rs`), and the next round drives the chosen one.
+//!
 //! Everything is a file, so a stopped run goes on with `--resume` and its data opens in
 //! Foxglove: `OUT/round-0/` (a policy run folder), `OUT/round-R/drives/seed-S.mcap` (+
 //! `seed-S.json`, how the drive went), `OUT/round-R/` (the round's run folder), and
 //! `OUT/dagger.json` (every round: β, its drives, its examples, its held-out error).
 
+use super::select::{self, round_policy, Selection};
 use super::train::{print_summary, spec, train_on};
 use crate::cli::TrainPolicyArgs;
 use anyhow::{bail, Context, Result};
@@ -48,6 +52,9 @@ pub struct Round {
     pub epochs: usize,
     /// Held-out MSE of the round's best epoch (`best.bpk`).
     pub best_val_mse: Option<f64>,
+    /// How the round's policy was chosen on the validation tracks (`--select-seeds`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub selection: Option<Selection>,
 }
 
 /// The folder of round `r`.
@@ -85,6 +92,9 @@ fn check(args: &TrainPolicyArgs) -> Result<()> {
     {
         bail!("--tracks-per-round must be 1 to the number of --drive-seeds");
     }
+    if d.select_seeds.iter().any(|s| d.drive_seeds.contains(s)) {
+        bail!("--select-seeds must be tracks apart from --drive-seeds (validation, not training)");
+    }
     if d.round_lr.is_some_and(|lr| !(lr > 0.0 && lr < 1.0)) {
         bail!("--round-lr must be in 0..1");
     }
@@ -119,7 +129,7 @@ pub fn main(args: &TrainPolicyArgs) -> Result<i32> {
         };
         if r > 0 {
             round.beta = beta(args.dagger.beta, r);
-            let policy = round_dir(out, r - 1).join("best.bpk");
+            let policy = round_policy(&round_dir(out, r - 1));
             let seeds = round_seeds(&args.dagger.drive_seeds, args.dagger.tracks_per_round, r);
             let drives_of = RoundDrives {
                 round: r,
@@ -145,7 +155,7 @@ pub fn main(args: &TrainPolicyArgs) -> Result<i32> {
         let trained = if done {
             Report::load(&dir).with_context(|| format!("no report in {}", dir.display()))?
         } else {
-            let init = (r > 0 && !resume).then(|| round_dir(out, r - 1).join("best.bpk"));
+            let init = (r > 0 && !resume).then(|| round_policy(&round_dir(out, r - 1)));
             let mut spec = spec(args, &dir, epochs, init, resume)?;
             if let (true, Some(lr)) = (r > 0, args.dagger.round_lr) {
                 spec.params.lr = lr;
@@ -156,11 +166,22 @@ pub fn main(args: &TrainPolicyArgs) -> Result<i32> {
         round.examples = trained.setup.examples;
         round.epochs = trained.epochs.len();
         round.best_val_mse = trained.best().map(|b| b.val.mse);
+        let finished = trained.epochs.len() >= epochs;
+        if finished && !args.dagger.select_seeds.is_empty() {
+            let d = select::Drives {
+                seeds: &args.dagger.select_seeds,
+                frames: args.dagger.drive_frames,
+                delay: args.dagger.delay,
+                backend: &args.train.backend,
+                attention_model: &args.attention_model,
+            };
+            round.selection = Some(select::choose(&dir, &d)?);
+        }
         report.rounds.retain(|x| x.round != r);
         report.rounds.push(round);
         report.rounds.sort_by_key(|x| x.round);
         crate::commands::experiment::write_json(&report_path, &report)?;
-        if trained.epochs.len() < epochs {
+        if !finished {
             println!(
                 "stopped in round {r} after epoch {} of {epochs}: `--resume` goes on",
                 trained.epochs.len()
@@ -174,9 +195,7 @@ pub fn main(args: &TrainPolicyArgs) -> Result<i32> {
     print!("{}", table(&report));
     println!(
         "the policy of the last round: {} (rounds in {})",
-        round_dir(out, args.dagger.dagger)
-            .join("best.bpk")
-            .display(),
+        round_policy(&round_dir(out, args.dagger.dagger)).display(),
         report_path.display()
     );
     Ok(0)

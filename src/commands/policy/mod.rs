@@ -4,4 +4,5 @@
 pub mod dagger;
 pub mod data;
 pub mod eval;
+pub mod select;
 pub mod train;
