@@ -47,10 +47,37 @@ pub enum ExperimentCommand {
     Budget(ExperimentBudgetArgs),
 }
 
+/// Options of `gazeflow eval attention`.
+#[cfg(feature = "learn")]
+#[derive(Debug, clap::Args)]
+pub struct EvalAttentionArgs {
+    /// The attention model (NAME.bpk with NAME.json beside it).
+    #[arg(long, default_value = "models/attention-small.bpk")]
+    pub model: std::path::PathBuf,
+    /// Recordings with the driver's gaze (`gazeflow sim record`, or a logger's recording).
+    #[arg(long, num_args = 1.., required = true)]
+    pub data: Vec<std::path::PathBuf>,
+    /// Use one frame in N.
+    #[arg(long, default_value_t = 3)]
+    pub every: usize,
+    /// Brightness factors, comma separated (pixel values times the factor, clipped).
+    #[arg(long, value_delimiter = ',', default_values_t = vec![1.0f32])]
+    pub brightness: Vec<f32>,
+    /// Device: flex (CPU) or wgpu.
+    #[arg(long, default_value = "flex")]
+    pub backend: String,
+    /// One JSON object per recording and brightness, and one per brightness over them all.
+    #[arg(long)]
+    pub json: bool,
+}
+
 #[cfg(feature = "learn")]
 /// Models `gazeflow eval` evaluates.
 #[derive(Debug, Subcommand)]
 pub enum EvalCommand {
+    /// CC and NSS of an attention model's maps against the driver's recorded gaze, per
+    /// recording and over them (mean and 95 % interval), at one or more brightness factors.
+    Attention(EvalAttentionArgs),
     /// COCO mAP@.5:.95 and mAP@.5, per class and overall, of a detector on recordings with
     /// the simulator's boxes, at one or more brightness factors (the paper's perturbation).
     Detector(EvalDetectorArgs),

@@ -1,6 +1,8 @@
 //! One function per subcommand; each returns the process exit code.
 
 #[cfg(feature = "learn")]
+#[cfg(feature = "learn")]
+mod attention_eval;
 mod detector;
 #[cfg(feature = "learn")]
 mod experiment;
@@ -124,6 +126,7 @@ fn train(which: TrainCommand) -> Result<i32> {
 /// `gazeflow eval MODEL`.
 fn eval(which: EvalCommand) -> Result<i32> {
     match which {
+        EvalCommand::Attention(args) => attention_eval::main(&args),
         EvalCommand::Detector(args) => detector::eval::main(&args),
         EvalCommand::Policy(args) => policy::eval::main(&args),
     }

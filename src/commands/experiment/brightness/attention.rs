@@ -6,13 +6,11 @@
 
 use super::scale::{Regime, BRIGHTNESS};
 use super::Plan;
+use crate::commands::attention_eval::{score_drive, Sums};
 use anyhow::{Context, Result};
-use gazeflow_heatmap::HeatmapParams;
-use gazeflow_learn::attention_maps::{MapCache, MapPredictor};
-use gazeflow_learn::detection::scale_brightness;
+use gazeflow_learn::attention_maps::MapPredictor;
 use gazeflow_stats::Summary;
 use serde::{Deserialize, Serialize};
-use std::path::Path;
 
 /// The model's maps at one brightness.
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -40,84 +38,6 @@ pub struct AttentionScores {
     pub rows: Vec<AttentionRow>,
 }
 
-/// Sums of one drive at one brightness.
-#[derive(Default, Clone, Copy)]
-struct Sums {
-    cc: f64,
-    nss: f64,
-    nss_frames: usize,
-    moved: f64,
-    frames: usize,
-}
-
-fn as_f32(map: &[u8]) -> Vec<f32> {
-    map.iter().map(|&v| f32::from(v)).collect()
-}
-
-/// Adds one frame's scores at every brightness to `sums`.
-fn score_frame(
-    f: &gazeflow_dataset::FrameSample,
-    clean: &[u8],
-    predictor: &MapPredictor,
-    sums: &mut [Sums],
-) -> Result<()> {
-    let target = as_f32(&f.attention);
-    let clean = as_f32(clean);
-    let fixations: Vec<(usize, usize)> = f
-        .gaze
-        .iter()
-        .filter(|(x, y)| x.is_finite() && y.is_finite() && *x >= 0.0 && *y >= 0.0)
-        .map(|&(x, y)| (x as usize, y as usize))
-        .collect();
-    for (b, s) in BRIGHTNESS.iter().zip(sums.iter_mut()) {
-        let map = if *b == 1.0 {
-            clean.clone()
-        } else {
-            let mut rgb = f.rgb.clone();
-            scale_brightness(&mut rgb, *b);
-            as_f32(&predictor.predict(&rgb, f.width, f.height)?)
-        };
-        s.cc += gazeflow_saliency::cc(&map, &target);
-        s.moved += gazeflow_saliency::cc(&map, &clean);
-        if let Some(n) = gazeflow_saliency::nss(&map, f.width, &fixations) {
-            s.nss += n;
-            s.nss_frames += 1;
-        }
-        s.frames += 1;
-    }
-    Ok(())
-}
-
-/// One drive's sums per brightness.
-fn score_drive(path: &Path, every: usize, predictor: &MapPredictor) -> Result<Vec<Sums>> {
-    let mut sums = vec![Sums::default(); BRIGHTNESS.len()];
-    let mut cache = MapCache::open(path, predictor.hash());
-    let mut failure = None;
-    let mut index = 0usize;
-    gazeflow_dataset::read_frames(path, Some(HeatmapParams::default()), |f| {
-        let keep = index.is_multiple_of(every) && failure.is_none() && !f.attention.is_empty();
-        index += 1;
-        if !keep {
-            return;
-        }
-        let size = [f.width, f.height];
-        let done = cache
-            .get_or_predict(predictor, f.sequence, f.capture_ns, &f.rgb, size)
-            .map(<[u8]>::to_vec)
-            .map_err(anyhow::Error::from)
-            .and_then(|clean| score_frame(&f, &clean, predictor, &mut sums));
-        if let Err(e) = done {
-            failure = Some(e);
-        }
-    })
-    .with_context(|| format!("cannot read {}", path.display()))?;
-    if let Some(e) = failure {
-        return Err(e);
-    }
-    cache.save()?;
-    Ok(sums)
-}
-
 /// The scores of `regime`'s test drives, from `attention-REGIME.json` when it was made with
 /// the current attention model, else computed and written there.
 pub fn scores(plan: &Plan, regime: Regime) -> Result<AttentionScores> {
@@ -137,7 +57,12 @@ pub fn scores(plan: &Plan, regime: Regime) -> Result<AttentionScores> {
     let predictor = MapPredictor::load(&plan.args.attention_model, &device)?;
     let mut per_drive = Vec::new();
     for path in &plan.drives(regime).test {
-        per_drive.push(score_drive(path, plan.scale.test_every, &predictor)?);
+        per_drive.push(score_drive(
+            path,
+            plan.scale.test_every,
+            &predictor,
+            &BRIGHTNESS,
+        )?);
     }
     let mean_of = |i: usize, f: &dyn Fn(&Sums) -> Option<f64>| {
         let v: Vec<f64> = per_drive.iter().filter_map(|d| f(&d[i])).collect();
