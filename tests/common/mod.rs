@@ -4,6 +4,8 @@
 
 #[allow(unused_imports)] // each test file uses some of them
 pub use gazeflow_node::view::{GraphView, NodeStatus, NodeView, PortView};
+pub mod remote;
+
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Output, Stdio};
 use std::time::{Duration, Instant};

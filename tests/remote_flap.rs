@@ -1,0 +1,174 @@
+//! A link between two machines that drops: during a stream (it resumes, and the loss is
+//! counted), and at its end, during the flush, or for good (no graph ever waits for an end
+//! the link lost). Two network namespaces on a veth pair (root only; `#[ignore]`d with a
+//! message elsewhere).
+
+mod common;
+
+use common::remote::*;
+use common::*;
+use gazeflow_bench::netns;
+use std::path::Path;
+use std::process::Output;
+use std::time::Duration;
+
+#[test]
+#[ignore = "needs root for network namespaces; run with --include-ignored (CI does)"]
+fn link_that_drops_resumes_and_counts_the_loss() {
+    let _one = serial();
+    let pair = net_pair(1);
+    // zenoh 1.10.2 can wedge the car's session when the old transport's close races the
+    // workstation's redial (docs/remote.md, "Known limits"); the stream then never resumes and
+    // the workstation gives up. That is zenoh's, seen in one to three flaps of ten here: the
+    // flap is tried again then, up to three times in all.
+    let (mut car, mut ws, mut r) = flap_once(&pair, 0);
+    for attempt in 1..3 {
+        if !text(&ws).contains("unlinked for") {
+            break;
+        }
+        eprintln!(
+            "zenoh did not relink (the known race): flap {}",
+            attempt + 1
+        );
+        (car, ws, r) = flap_once(&pair, attempt);
+    }
+    assert!(car.status.success() && ws.status.success());
+    let t = text(&ws);
+    assert!(t.contains("link to machine car lost"), "{t}");
+    assert!(t.contains("link to machine car back after"), "{t}");
+    assert_eq!(r["corrupt"], 0, "{r}");
+    assert_eq!(r["restarts_seen"], 0, "{r}");
+    assert_eq!(
+        r["last_sequence"], 449,
+        "the stream resumed to its end: {r}"
+    );
+    let gaps = r["gaps"].as_u64().unwrap_or(0);
+    assert!(gaps >= 30, "5 s without a link lose frames: {r}");
+    assert_eq!(r["frames"].as_u64().unwrap_or(0) + gaps, 450, "{r}");
+    // Both launchers said how the run went, and no node was restarted.
+    for out in [&car, &ws] {
+        let summary = text(out);
+        assert!(!summary.contains("restart 1/"), "{summary}");
+    }
+}
+
+/// 450 frames at 30 fps from the car to the workstation, the link cut for 5 s after 60 of
+/// them: both launchers' output and frame-check's report. The workstation gives up on a link
+/// that stays down for 8 s (an outage of 5 s is 3 s unlinked, then a redial within 1 s).
+fn flap_once(pair: &netns::NetPair, attempt: u32) -> (Output, Output, serde_json::Value) {
+    let dir = TestDir::new(&format!("remote-flap-{attempt}"));
+    let report = dir.path.join("report.json");
+    let name = format!("rm_flap{attempt}");
+    let file = dir.write("g.yaml", &flap_graph(&name, 450, &report));
+    let give_up = ["--remote-give-up", "8"];
+    let car = start(&dir.path, &file, "car", Some(&pair.a), &give_up);
+    let ws = start(&dir.path, &file, "ws", Some(&pair.b), &give_up);
+    let view = wait_for_input(&dir.path, &format!("{name}-ws"), "check", "frame", 60);
+    let note = node(&view, "remote.ws").note.clone().unwrap_or_default();
+    assert!(note.contains("car: linked"), "{view:?}");
+    pair.link_down();
+    std::thread::sleep(Duration::from_secs(5));
+    pair.link_up();
+    let (car, ws) = (finish(car, "car"), finish(ws, "ws"));
+    let r = read_report(&report);
+    (car, ws, r)
+}
+
+/// The test pattern on the car, frame-check on the workstation, over the veth pair.
+fn flap_graph(name: &str, frames: u32, report: &Path) -> String {
+    format!(
+        r#"name: {name}
+machines:
+  car: {{listen: tcp/{a}:7447}}
+  ws: {{connect: tcp/{a}:7447}}
+nodes:
+  - id: cam
+    path: test-pattern
+    params: {{width: 848, height: 480, fps: 30, frames: {frames}}}
+  - id: check
+    path: frame-check
+    machine: ws
+    inputs:
+      frame: {{source: cam/frame, reliability: latest}}
+    params: {{report: "{report}"}}
+"#,
+        a = netns::ADDR_A,
+        report = report.display()
+    )
+}
+
+/// Waits until `launcher` has exited (or `limit` passed); whether it has.
+fn exited(launcher: &mut Launcher, limit: Duration) -> bool {
+    let start = std::time::Instant::now();
+    while start.elapsed() < limit {
+        match launcher.0.as_mut().map(|c| c.try_wait()) {
+            Some(Ok(Some(_))) | None => return true,
+            _ => std::thread::sleep(Duration::from_millis(50)),
+        }
+    }
+    false
+}
+
+#[test]
+#[ignore = "needs root for network namespaces; run with --include-ignored (CI does)"]
+fn a_link_that_drops_at_the_end_never_holds_the_graph() {
+    let _one = serial();
+    let pair = net_pair(3);
+    let frames = 150;
+    // (frames the car has sent when the link drops, seconds it stays down; `None`:
+    // until the car's launcher has ended): before the stream's end, right at it and during
+    // the flush, the link returning while the car's bridge still repeats its end (which then
+    // arrives late, or the car's end token does) or after the car has gone (the workstation
+    // gives up). The views' counts lag, so each drop falls a little later than its count.
+    let f = u64::from(frames);
+    let cases = [
+        (f - 60, Some(4.0)),
+        (f - 30, Some(4.0)),
+        (f - 10, Some(2.0)),
+        (f - 30, None),
+    ];
+    for (i, (at, back)) in cases.into_iter().enumerate() {
+        let dir = TestDir::new(&format!("remote-end-flap-{i}"));
+        let report = dir.path.join("report.json");
+        let name = format!("rm_endflap{i}");
+        let file = dir.write("g.yaml", &flap_graph(&name, frames, &report));
+        let give_up = ["--remote-give-up", "3"];
+        let mut car = start(&dir.path, &file, "car", Some(&pair.a), &give_up);
+        let ws = start(&dir.path, &file, "ws", Some(&pair.b), &give_up);
+        // The car's count: under load a `latest` reader may never see the frame `at`.
+        wait_for_view(
+            &dir.path,
+            &format!("{name}-car"),
+            Duration::from_secs(120),
+            |v| port(&node(v, "cam").outputs, "frame").count > at,
+        );
+        pair.link_down();
+        match back {
+            Some(secs) => std::thread::sleep(Duration::from_secs_f64(secs)),
+            None => assert!(
+                exited(&mut car, Duration::from_secs(60)),
+                "case {i}: the car ends alone"
+            ),
+        }
+        pair.link_up();
+        let started = std::time::Instant::now();
+        let (car, ws) = (finish(car, "car"), finish(ws, "ws"));
+        assert!(car.status.success(), "case {i}: {}", text(&car));
+        assert!(ws.status.success(), "case {i}: {}", text(&ws));
+        assert!(
+            started.elapsed() < Duration::from_secs(60),
+            "case {i}: the workstation took {:?} to end",
+            started.elapsed()
+        );
+        let t = text(&ws);
+        if back.is_none() {
+            assert!(
+                t.contains("unlinked for") || t.contains("has ended"),
+                "case {i}: {t}"
+            );
+        }
+        let r = read_report(&report);
+        assert_eq!(r["corrupt"], 0, "case {i}: {r}");
+        assert!(r["frames"].as_u64().unwrap_or(0) > 0, "case {i}: {r}");
+    }
+}
