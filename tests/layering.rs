@@ -258,9 +258,12 @@ fn only_the_model_crates_pull_in_burn() {
 #[test]
 fn models_share_only_the_model_plumbing() {
     assert_eq!(workspace_deps("gazeflow-nn"), set(&[]));
-    assert_eq!(workspace_deps("gazeflow-detect"), set(&["gazeflow-nn"]));
-    assert_eq!(workspace_deps("gazeflow-policy"), set(&["gazeflow-nn"]));
-    assert!(workspace_deps("gazeflow-attention").contains("gazeflow-nn"));
+    // Beside the plumbing, only the message crate: its image view is every model's input.
+    let plumbing = set(&["gazeflow-nn", "gazeflow-msg"]);
+    assert_eq!(workspace_deps("gazeflow-detect"), plumbing);
+    assert_eq!(workspace_deps("gazeflow-policy"), plumbing);
+    assert!(workspace_deps("gazeflow-attention").is_superset(&plumbing));
+    assert_eq!(workspace_deps("gazeflow-msg"), set(&[]));
 }
 
 #[test]
@@ -285,10 +288,12 @@ fn ros_1_over_the_network_is_one_crate_and_off_by_default() {
 }
 
 #[test]
-fn projection_metrics_and_statistics_depend_on_no_workspace_crate() {
-    for krate in ["gazeflow-projector", "gazeflow-saliency", "gazeflow-stats"] {
+fn projection_metrics_and_statistics_stand_alone() {
+    for krate in ["gazeflow-saliency", "gazeflow-stats"] {
         assert_eq!(workspace_deps(krate), set(&[]), "{krate}");
     }
+    // The projector reads frames through the message crate's image view, and nothing else.
+    assert_eq!(workspace_deps("gazeflow-projector"), set(&["gazeflow-msg"]));
 }
 
 #[test]

@@ -4,7 +4,7 @@
 //! pixels, a row per point; columns in docs/recording.md).
 
 use anyhow::{bail, Context, Result};
-use gazeflow_msg::{FrameInfo, GazePoint, MessageKind, PixelEncoding, FRAME_INFO_LEN};
+use gazeflow_msg::{FrameInfo, GazePoint, ImageView, MessageKind, PixelEncoding, FRAME_INFO_LEN};
 use gazeflow_record::{Recording, TopicInfo};
 use image::{Rgb, RgbImage};
 use std::collections::HashMap;
@@ -81,9 +81,10 @@ fn rgb_image(payload: &[u8]) -> Result<RgbImage> {
     let px = payload
         .get(FRAME_INFO_LEN..info.payload_len())
         .context("frame shorter than its size says")?;
-    let (w, h, stride) = (info.width, info.height, info.stride as usize);
+    let (w, h) = (info.width, info.height);
+    let view = ImageView::of_frame(&info, px)?;
     let pixel = |x: usize, y: usize| -> [u8; 3] {
-        let row = &px[y * stride..];
+        let row = view.row(y);
         match info.encoding {
             PixelEncoding::Rgb8 => [row[3 * x], row[3 * x + 1], row[3 * x + 2]],
             PixelEncoding::Bgr8 => [row[3 * x + 2], row[3 * x + 1], row[3 * x]],

@@ -4,11 +4,13 @@ use anyhow::{Context, Result};
 use gazeflow_attention::checkpoint;
 use gazeflow_attention::predict::Predictor;
 use gazeflow_attention::ModelConfig;
+use gazeflow_node::frame_loop::{self, FrameCounts, FrameModel, FrameQueue};
 use gazeflow_node::msg::{FrameInfo, PixelEncoding};
-use gazeflow_node::{Event, InputMessage, Node};
+use gazeflow_node::pairing::Dropped;
+use gazeflow_node::{InputMessage, Node, NodeError, Output};
 use serde::Deserialize;
 use std::path::Path;
-use std::time::{Duration, Instant};
+use std::time::Instant;
 
 #[derive(Deserialize)]
 struct Params {
@@ -18,41 +20,64 @@ struct Params {
     report_secs: f64,
 }
 
-/// Rate and latency so far.
-#[derive(Default)]
-struct Stats {
-    received: u64,
-    processed: u64,
-    skipped: u64,
-    rejected: u64,
-    infer: gazeflow_node::timing::Latencies,
+/// The model and its output; frames wait as the messages themselves (read in place from
+/// shared memory, only the newest is kept).
+struct Runner {
+    predictor: Predictor,
+    out: Output,
 }
 
-impl Stats {
-    fn line(&self, since: Instant) -> String {
+impl FrameModel for Runner {
+    type Frame = InputMessage;
+    type Companion = ();
+
+    fn file(
+        &mut self,
+        msg: InputMessage,
+        queue: &mut FrameQueue<InputMessage, ()>,
+        counts: &mut FrameCounts,
+    ) {
+        counts.received += 1;
+        queue.frame(msg.header.source_sequence, msg, counts);
+    }
+
+    fn process(
+        &mut self,
+        msg: InputMessage,
+        _: Option<()>,
+        counts: &mut FrameCounts,
+    ) -> Result<(), NodeError> {
+        let seq = msg.header.sequence;
+        let frame = match msg.image_view(PixelEncoding::Rgb8) {
+            Ok(v) => v,
+            Err(e) => {
+                counts.reject("frame", seq, &e);
+                return Ok(());
+            }
+        };
+        let (w, h) = frame.size();
+        let map_info = FrameInfo::packed(w as u32, h as u32, PixelEncoding::Mono8);
+        let t = Instant::now();
+        let mut map = vec![0u8; w * h];
+        if let Err(e) = self.predictor.predict(frame, &mut map) {
+            counts.reject("frame", seq, &e);
+            return Ok(());
+        }
+        self.out
+            .send_image(map_info, msg.lineage(), |dst| dst.copy_from_slice(&map))?;
+        counts.infer.since(t);
+        counts.processed += 1;
+        Ok(())
+    }
+
+    fn line(&self, counts: &FrameCounts, since: Instant, dropped: Dropped) -> String {
         format!(
-            "{} frames received, {} processed ({:.2} per s), {} skipped for newer ones, {} rejected; inference {}",
-            self.received,
-            self.processed,
-            self.processed as f64 / since.elapsed().as_secs_f64().max(1e-9),
-            self.skipped,
-            self.rejected,
-            self.infer.summary()
+            "{}, {} rejected; inference {}",
+            counts.head(since, "processed", dropped),
+            counts.rejected,
+            counts.infer.summary()
         )
     }
-}
-
-/// The newest frame: after one arrives, everything already waiting replaces it.
-fn newest(node: &mut Node, first: InputMessage, stats: &mut Stats) -> Result<InputMessage> {
-    let mut msg = first;
-    while let Some(ev) = node.recv_timeout(Duration::ZERO)? {
-        if let Event::Input(next) = ev {
-            stats.received += 1;
-            stats.skipped += 1;
-            msg = next;
-        }
-    }
-    Ok(msg)
 }
 
 fn main() -> Result<()> {
@@ -76,53 +101,14 @@ fn main() -> Result<()> {
         model.trainable_params(),
         p.backend
     );
-    let predictor = Predictor::new(model, cfg, dev);
-    let mut out = node
+    let out = node
         .take_output("attention")
         .context("attention-inference needs its `attention` output")?;
-    let mut stats = Stats::default();
-    let start = Instant::now();
-    let mut last = Instant::now();
-    let every = (p.report_secs > 0.0).then(|| Duration::from_secs_f64(p.report_secs));
-    while let Some(event) = node.recv()? {
-        let Event::Input(first) = event else { continue };
-        stats.received += 1;
-        let msg = newest(&mut node, first, &mut stats)?;
-        let (info, px) = match msg.image() {
-            Ok(v) => v,
-            Err(e) => {
-                stats.rejected += 1;
-                tracing::warn!("frame {} rejected: {e}", msg.header.sequence);
-                continue;
-            }
-        };
-        if info.encoding != PixelEncoding::Rgb8 {
-            stats.rejected += 1;
-            tracing::warn!(
-                "frame {} is {}, not rgb8",
-                msg.header.sequence,
-                info.encoding.name()
-            );
-            continue;
-        }
-        let (w, h) = (info.width as usize, info.height as usize);
-        let map_info = FrameInfo::packed(info.width, info.height, PixelEncoding::Mono8);
-        let t = Instant::now();
-        let mut map = vec![0u8; w * h];
-        if let Err(e) = predictor.predict(px, w, h, info.stride as usize, &mut map) {
-            stats.rejected += 1;
-            tracing::warn!("frame {} rejected: {e}", msg.header.sequence);
-            continue;
-        }
-        out.send_image(map_info, msg.lineage(), |dst| dst.copy_from_slice(&map))?;
-        stats.infer.since(t);
-        stats.processed += 1;
-        drop(msg);
-        if every.is_some_and(|d| last.elapsed() >= d) {
-            last = Instant::now();
-            tracing::info!("{}", stats.line(start));
-        }
-    }
-    tracing::info!("{}", stats.line(start));
+    let mut runner = Runner {
+        predictor: Predictor::new(model, cfg, dev),
+        out,
+    };
+    let every = frame_loop::report_period(p.report_secs);
+    frame_loop::run(&mut node, &mut runner, FrameQueue::alone(false), every)?;
     Ok(())
 }

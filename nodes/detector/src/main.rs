@@ -4,9 +4,10 @@
 use anyhow::{bail, Context, Result};
 use gazeflow_detect::decode::{DecodeOptions, Detection as Found};
 use gazeflow_detect::infer::{frame_sample, FrameDetector};
+use gazeflow_node::frame_loop::{self, FrameCounts, FrameModel, FrameQueue, OwnedFrame};
 use gazeflow_node::msg::{Detection, PixelEncoding};
-use gazeflow_node::pairing::{self, Pairing};
-use gazeflow_node::{Event, InputMessage, Lineage, Node, Output};
+use gazeflow_node::pairing::Dropped;
+use gazeflow_node::{InputMessage, Node, NodeError, Output};
 use serde::Deserialize;
 use std::path::Path;
 use std::time::{Duration, Instant};
@@ -21,71 +22,75 @@ struct Params {
     report_secs: f64,
 }
 
-/// A frame copied out of shared memory while it waits for its map.
-struct Frame {
-    rgb: Vec<u8>,
-    width: usize,
-    height: usize,
-    lineage: Lineage,
-}
-
-/// Rate, latency and what was dropped.
-#[derive(Default)]
-struct Stats {
-    received: u64,
-    processed: u64,
-    skipped: u64,
-    rejected: u64,
+/// The model and its output.
+struct Runner {
+    detector: FrameDetector,
+    out: Output,
     boxes: u64,
-    infer: gazeflow_node::timing::Latencies,
 }
 
-impl Stats {
-    fn line(&self, since: Instant, dropped: pairing::Dropped) -> String {
+impl FrameModel for Runner {
+    type Frame = OwnedFrame;
+    type Companion = Vec<u8>;
+
+    /// A 4-channel model's frames wait for their map; otherwise the newest frame replaces any
+    /// unprocessed one.
+    fn file(&mut self, msg: InputMessage, queue: &mut Queue, counts: &mut FrameCounts) {
+        let seq = msg.header.source_sequence;
+        if &*msg.input == "frame" {
+            counts.received += 1;
+            match OwnedFrame::copy_of(&msg, PixelEncoding::Rgb8) {
+                Ok(f) => queue.frame(seq, f, counts),
+                Err(e) => counts.reject("frame", msg.header.sequence, &e),
+            }
+        } else if queue.is_paired() {
+            match OwnedFrame::copy_of(&msg, PixelEncoding::Mono8) {
+                Ok(map) => queue.companion(seq, map.into_pixels()),
+                Err(e) => counts.reject("map", msg.header.sequence, &e),
+            }
+        }
+    }
+
+    /// Detects in `frame` (with `map` for a 4-channel model) and publishes the list.
+    fn process(
+        &mut self,
+        frame: OwnedFrame,
+        map: Option<Vec<u8>>,
+        counts: &mut FrameCounts,
+    ) -> Result<(), NodeError> {
+        let t = Instant::now();
+        let found = frame_sample(frame.view(), map.as_deref())
+            .and_then(|sample| self.detector.detect(&[&sample]));
+        let found = match found {
+            Ok(mut f) => f.pop().unwrap_or_default(),
+            Err(e) => {
+                counts.reject("frame", frame.lineage.source_sequence, &e);
+                return Ok(());
+            }
+        };
+        let list: Vec<Detection> = found.iter().map(to_message).collect();
+        self.out
+            .send(&Detection::encode_list(&list), frame.lineage)?;
+        counts.infer.since(t);
+        counts.processed += 1;
+        self.boxes += list.len() as u64;
+        Ok(())
+    }
+
+    fn line(&self, counts: &FrameCounts, since: Instant, dropped: Dropped) -> String {
         format!(
-            "{} frames received, {} processed ({:.2} per s), {} skipped for newer ones, {} without their map in time, {} stray maps, {} rejected; {:.2} boxes per frame; inference {}",
-            self.received,
-            self.processed,
-            self.processed as f64 / since.elapsed().as_secs_f64().max(1e-9),
-            self.skipped + dropped.for_newer,
+            "{}, {} without their map in time, {} stray maps, {} rejected; {:.2} boxes per frame; inference {}",
+            counts.head(since, "processed", dropped),
             dropped.unpaired,
             dropped.stray,
-            self.rejected,
-            self.boxes as f64 / self.processed.max(1) as f64,
-            self.infer.summary()
+            counts.rejected,
+            self.boxes as f64 / counts.processed.max(1) as f64,
+            counts.infer.summary()
         )
     }
 }
 
-/// The image's pixels without row padding, if it is `encoding`; `(width, height, pixels)`.
-fn packed(msg: &InputMessage, encoding: PixelEncoding) -> Result<(usize, usize, Vec<u8>), String> {
-    let (info, px) = msg.image().map_err(|e| e.to_string())?;
-    if info.encoding != encoding {
-        return Err(format!("{}, not {}", info.encoding.name(), encoding.name()));
-    }
-    let (w, h, stride) = (
-        info.width as usize,
-        info.height as usize,
-        info.stride as usize,
-    );
-    let row = w * encoding.bytes_per_pixel();
-    let mut out = Vec::with_capacity(row * h);
-    for y in 0..h {
-        out.extend_from_slice(&px[y * stride..y * stride + row]);
-    }
-    Ok((w, h, out))
-}
-
-/// The frame's pixels, packed, if it is an rgb8 frame.
-fn frame_of(msg: &InputMessage) -> Result<Frame, String> {
-    let (width, height, rgb) = packed(msg, PixelEncoding::Rgb8)?;
-    Ok(Frame {
-        rgb,
-        width,
-        height,
-        lineage: msg.lineage(),
-    })
-}
+type Queue = FrameQueue<OwnedFrame, Vec<u8>>;
 
 fn to_message(d: &Found) -> Detection {
     Detection {
@@ -95,68 +100,6 @@ fn to_message(d: &Found) -> Detection {
         y_px: d.bbox.y0,
         width_px: d.bbox.width(),
         height_px: d.bbox.height(),
-    }
-}
-
-struct Runner {
-    detector: FrameDetector,
-    out: Output,
-    stats: Stats,
-}
-
-impl Runner {
-    /// Detects in `frame` (with `map` for a 4-channel model) and publishes the list.
-    fn process(&mut self, frame: &Frame, map: Option<&[u8]>) -> Result<()> {
-        let t = Instant::now();
-        let found = frame_sample(&frame.rgb, frame.width, frame.height, frame.width * 3, map)
-            .and_then(|sample| self.detector.detect(&[&sample]));
-        let found = match found {
-            Ok(mut f) => f.pop().unwrap_or_default(),
-            Err(e) => {
-                self.stats.rejected += 1;
-                let seq = frame.lineage.source_sequence;
-                tracing::warn!("frame {seq} rejected: {e}");
-                return Ok(());
-            }
-        };
-        let list: Vec<Detection> = found.iter().map(to_message).collect();
-        self.out
-            .send(&Detection::encode_list(&list), frame.lineage)?;
-        self.stats.infer.since(t);
-        self.stats.processed += 1;
-        self.stats.boxes += list.len() as u64;
-        Ok(())
-    }
-}
-
-/// Files an arriving frame or map: a 4-channel model's frames wait for their map; otherwise
-/// the newest frame replaces any unprocessed one.
-fn take(
-    msg: &InputMessage,
-    four: bool,
-    stats: &mut Stats,
-    pairing: &mut Pairing<Frame, Vec<u8>>,
-    newest: &mut Option<Frame>,
-) {
-    let seq = msg.header.source_sequence;
-    if &*msg.input == "frame" {
-        stats.received += 1;
-        match frame_of(msg) {
-            Ok(f) if four => pairing.frame(seq, f, Instant::now()),
-            Ok(f) => stats.skipped += u64::from(newest.replace(f).is_some()),
-            Err(e) => {
-                stats.rejected += 1;
-                tracing::warn!("frame {} rejected: {e}", msg.header.sequence);
-            }
-        }
-    } else if four {
-        match packed(msg, PixelEncoding::Mono8) {
-            Ok((_, _, map)) => pairing.companion(seq, map),
-            Err(e) => {
-                stats.rejected += 1;
-                tracing::warn!("map {} rejected: {e}", msg.header.sequence);
-            }
-        }
     }
 }
 
@@ -204,52 +147,14 @@ fn main() -> Result<()> {
     let mut runner = Runner {
         detector,
         out,
-        stats: Stats::default(),
+        boxes: 0,
     };
-    let mut pairing: Pairing<Frame, Vec<u8>> =
-        Pairing::new(Duration::from_secs_f64(p.attention_wait_ms / 1e3));
-    let start = Instant::now();
-    let mut last = Instant::now();
-    let every = (p.report_secs > 0.0).then(|| Duration::from_secs_f64(p.report_secs));
-    let mut newest: Option<Frame> = None;
-    // Everything already queued is read before anything runs, so the newest frame (or the
-    // newest frame with its map) is the one processed.
-    let mut drained = false;
-    loop {
-        let timeout = if drained {
-            pairing
-                .next_deadline()
-                .map_or(Duration::from_millis(100), |d| {
-                    d.saturating_duration_since(Instant::now())
-                })
-        } else {
-            Duration::ZERO
-        };
-        match node.recv_timeout(timeout)? {
-            Some(Event::Input(msg)) => {
-                drained = false;
-                take(&msg, four, &mut runner.stats, &mut pairing, &mut newest);
-            }
-            Some(_) => drained = false,
-            None if node.is_finished() && newest.is_none() => break,
-            None => {
-                drained = true;
-                if let Some(f) = newest.take() {
-                    runner.process(&f, None)?;
-                    drained = false;
-                }
-                pairing.expire(Instant::now());
-                if let Some((_, f, map)) = pairing.take_ready() {
-                    runner.process(&f, Some(&map))?;
-                    drained = false;
-                }
-            }
-        }
-        if every.is_some_and(|d| last.elapsed() >= d) {
-            last = Instant::now();
-            tracing::info!("{}", runner.stats.line(start, pairing.dropped));
-        }
-    }
-    tracing::info!("{}", runner.stats.line(start, pairing.dropped));
+    let queue = if four {
+        FrameQueue::paired(Duration::from_secs_f64(p.attention_wait_ms / 1e3), false)
+    } else {
+        FrameQueue::alone(false)
+    };
+    let every = frame_loop::report_period(p.report_secs);
+    frame_loop::run(&mut node, &mut runner, queue, every)?;
     Ok(())
 }

@@ -6,7 +6,9 @@ use anyhow::{bail, Context, Result};
 use fast_image_resize::images::{TypedImage, TypedImageRef};
 use fast_image_resize::pixels::{U8x3, U8};
 use fast_image_resize::{PixelTrait, ResizeAlg, ResizeOptions, Resizer};
-use gazeflow_msg::{Detection, FrameInfo, GazePoint, Header, MessageKind, PixelEncoding};
+use gazeflow_msg::{
+    Detection, FrameInfo, GazePoint, Header, ImageView, MessageKind, PixelEncoding,
+};
 use gazeflow_record::{codec, ImageCodec};
 
 /// The live view's encoding settings (the node's params).
@@ -88,7 +90,6 @@ impl Look {
             PixelEncoding::Mono16 | PixelEncoding::Mono32f => return Ok(false),
         };
         let bpp = info.encoding.bytes_per_pixel();
-        let (w, h) = (info.width as usize, info.height as usize);
         let (nw, nh) = (
             (info.width / self.downscale).max(1),
             (info.height / self.downscale).max(1),
@@ -96,18 +97,7 @@ impl Look {
         let pixels = payload
             .get(gazeflow_msg::FRAME_INFO_LEN..info.payload_len())
             .context("frame shorter than its size says")?;
-        let row = w * bpp;
-        let packed: std::borrow::Cow<[u8]> = if info.stride as usize == row {
-            std::borrow::Cow::Borrowed(&pixels[..row * h])
-        } else {
-            let stride = info.stride as usize;
-            std::borrow::Cow::Owned(
-                (0..h)
-                    .flat_map(|y| &pixels[y * stride..y * stride + row])
-                    .copied()
-                    .collect(),
-            )
-        };
+        let packed = ImageView::of_frame(&info, pixels)?.to_packed();
         let mut out = vec![0u8; nw as usize * nh as usize * bpp];
         let (from, to) = (
             (info.width, info.height, &packed[..]),

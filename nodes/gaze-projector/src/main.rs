@@ -2,7 +2,7 @@
 
 use anyhow::{bail, Context, Result};
 use gazeflow_gaze::sync::RunClock;
-use gazeflow_node::msg::{GazePoint, PixelEncoding};
+use gazeflow_node::msg::{GazePoint, ImageView, PixelEncoding};
 use gazeflow_node::{Event, InputMessage, Lineage, Node, Output};
 use gazeflow_projector::calibration::Calibration;
 use gazeflow_projector::project::{
@@ -87,11 +87,11 @@ impl FailureLog {
     }
 }
 
-fn rgb_view(msg: &InputMessage) -> Result<(u32, u32, usize, &[u8]), String> {
+fn rgb_view(msg: &InputMessage) -> Result<ImageView<'_>, String> {
     let (info, px) = msg.image().map_err(|e| e.to_string())?;
     match info.encoding {
         PixelEncoding::Rgb8 | PixelEncoding::Bgr8 => {
-            Ok((info.width, info.height, info.stride as usize, px))
+            ImageView::of_frame(&info, px).map_err(|e| e.to_string())
         }
         other => Err(format!(
             "{} frames are not supported (rgb8 or bgr8)",
@@ -132,9 +132,9 @@ struct Loop {
 impl Loop {
     fn frame(&mut self, msg: &InputMessage) {
         match rgb_view(msg) {
-            Ok((w, h, stride, px)) => {
+            Ok(view) => {
                 let (seq, t) = (msg.header.source_sequence, msg.header.capture_ns);
-                self.proj.car_frame(seq, t, w, h, stride, px);
+                self.proj.car_frame(seq, t, view);
                 if let Some((file, clock)) = &mut self.recorded {
                     clock.car_frame(seq, t);
                     file.feed_until(clock, t + self.frame_ns, &mut self.proj);
@@ -149,7 +149,7 @@ impl Loop {
 
     fn scene(&mut self, msg: &InputMessage) {
         match rgb_view(msg) {
-            Ok((w, h, stride, px)) => {
+            Ok(view) => {
                 let t = match &mut self.recorded {
                     Some((_, clock)) => {
                         clock.scene_frame(msg.header.source_sequence, msg.header.capture_ns)
@@ -157,7 +157,7 @@ impl Loop {
                     None => Some(msg.header.capture_ns),
                 };
                 let res = match t {
-                    Some(t) => self.proj.scene_frame(t, w, h, stride, px),
+                    Some(t) => self.proj.scene_frame(t, view),
                     None => Err(SceneError::NoCarFrame),
                 };
                 if let Err(e) = res {

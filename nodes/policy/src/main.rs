@@ -4,14 +4,13 @@
 mod limits;
 
 use anyhow::{bail, Context, Result};
+use gazeflow_node::frame_loop::{self, FrameCounts, FrameModel, FrameQueue, OwnedFrame};
 use gazeflow_node::msg::{GazePoint, PixelEncoding};
-use gazeflow_node::pairing::{Dropped, Pairing, MAX_PENDING};
-use gazeflow_node::timing::Latencies;
-use gazeflow_node::{Event, InputMessage, Lineage, Node, Output};
+use gazeflow_node::pairing::Dropped;
+use gazeflow_node::{InputMessage, Node, NodeError, Output};
 use gazeflow_policy::Policy;
 use limits::Limits;
 use serde::Deserialize;
-use std::collections::VecDeque;
 use std::path::Path;
 use std::time::{Duration, Instant};
 
@@ -26,143 +25,72 @@ struct Params {
     report_secs: f64,
 }
 
-/// A frame copied out of shared memory while it waits for its points.
-struct Frame {
-    rgb: Vec<u8>,
-    width: usize,
-    height: usize,
-    stride: usize,
-    lineage: Lineage,
-}
-
-/// Rate, latency and what was dropped or clamped.
-#[derive(Default)]
-struct Stats {
-    received: u64,
-    processed: u64,
-    skipped: u64,
-    rejected: u64,
-    clamped: u64,
-    infer: Latencies,
-}
-
-impl Stats {
-    fn line(&self, since: Instant, dropped: Dropped) -> String {
-        format!(
-            "{} frames received, {} commands ({:.2} per s), {} skipped for newer ones, {} without their points in time, {} stray point lists, {} rejected, {} clamped to the limits; inference {}",
-            self.received,
-            self.processed,
-            self.processed as f64 / since.elapsed().as_secs_f64().max(1e-9),
-            self.skipped + dropped.for_newer,
-            dropped.unpaired,
-            dropped.stray,
-            self.rejected,
-            self.clamped,
-            self.infer.summary()
-        )
-    }
-}
-
-/// The frame's pixels, if it is an rgb8 frame.
-fn frame_of(msg: &InputMessage) -> Result<Frame, String> {
-    let (info, px) = msg.image().map_err(|e| e.to_string())?;
-    if info.encoding != PixelEncoding::Rgb8 {
-        return Err(format!("{}, not rgb8", info.encoding.name()));
-    }
-    Ok(Frame {
-        rgb: px.to_vec(),
-        width: info.width as usize,
-        height: info.height as usize,
-        stride: info.stride as usize,
-        lineage: msg.lineage(),
-    })
-}
-
+/// The policy, the car's limits and the output.
 struct Runner {
     policy: Policy,
     limits: Limits,
     out: Output,
-    stats: Stats,
+    clamped: u64,
 }
 
-impl Runner {
+type Queue = FrameQueue<OwnedFrame, Vec<(f32, f32)>>;
+
+impl FrameModel for Runner {
+    type Frame = OwnedFrame;
+    type Companion = Vec<(f32, f32)>;
+
+    /// A frame waits for its points when the policy draws marks; point lists are its
+    /// companions.
+    fn file(&mut self, msg: InputMessage, queue: &mut Queue, counts: &mut FrameCounts) {
+        let seq = msg.header.source_sequence;
+        if &*msg.input == "frame" {
+            counts.received += 1;
+            match OwnedFrame::copy_of(&msg, PixelEncoding::Rgb8) {
+                Ok(f) => queue.frame(seq, f, counts),
+                Err(e) => counts.reject("frame", msg.header.sequence, &e),
+            }
+        } else if queue.is_paired() {
+            match GazePoint::decode_list(msg.payload()) {
+                Ok(p) => queue.companion(seq, p.iter().map(|p| (p.x_px, p.y_px)).collect()),
+                Err(e) => counts.reject("points", msg.header.sequence, &e),
+            }
+        }
+    }
+
     /// Runs the policy on `frame` with its points and publishes the clamped command.
-    fn process(&mut self, frame: &Frame, points: &[(f32, f32)]) -> Result<()> {
+    fn process(
+        &mut self,
+        frame: OwnedFrame,
+        points: Option<Vec<(f32, f32)>>,
+        counts: &mut FrameCounts,
+    ) -> Result<(), NodeError> {
         let t = Instant::now();
-        let size = (frame.width, frame.height);
-        let raw = match self.policy.command(&frame.rgb, size, frame.stride, points) {
+        let points = points.unwrap_or_default();
+        let raw = match self.policy.command(frame.view(), &points) {
             Ok(c) => c,
             Err(e) => {
-                self.stats.rejected += 1;
-                let seq = frame.lineage.source_sequence;
-                tracing::warn!("frame {seq} rejected: {e}");
+                counts.reject("frame", frame.lineage.source_sequence, &e);
                 return Ok(());
             }
         };
         let (cmd, clamped) = self.limits.apply(raw);
-        self.stats.clamped += u64::from(clamped);
+        self.clamped += u64::from(clamped);
         self.out.send(&cmd.encode(), frame.lineage)?;
-        self.stats.infer.since(t);
-        self.stats.processed += 1;
+        counts.infer.since(t);
+        counts.processed += 1;
         Ok(())
     }
-}
 
-/// Frames waiting to be processed, and how they are chosen.
-struct Waiting {
-    /// A model with marks pairs frames with their points.
-    marks: bool,
-    /// Every frame in order (lockstep closed loop), else the newest.
-    every_frame: bool,
-    pairing: Pairing<Frame, Vec<(f32, f32)>>,
-    frames: VecDeque<Frame>,
-}
-
-impl Waiting {
-    /// The next frame to process and its points.
-    fn next(&mut self) -> Option<(Frame, Vec<(f32, f32)>)> {
-        if self.marks {
-            self.pairing.expire(Instant::now());
-            let ready = if self.every_frame {
-                self.pairing.take_oldest_ready()
-            } else {
-                self.pairing.take_ready()
-            };
-            return ready.map(|(_, f, p)| (f, p));
-        }
-        self.frames.pop_front().map(|f| (f, Vec::new()))
-    }
-}
-
-/// Files an arriving frame or point list.
-fn take(msg: &InputMessage, stats: &mut Stats, w: &mut Waiting) {
-    let seq = msg.header.source_sequence;
-    if &*msg.input == "frame" {
-        stats.received += 1;
-        match frame_of(msg) {
-            Ok(f) if w.marks => w.pairing.frame(seq, f, Instant::now()),
-            Ok(f) => {
-                if !w.every_frame || w.frames.len() >= MAX_PENDING {
-                    stats.skipped += w.frames.len() as u64;
-                    w.frames.clear();
-                }
-                w.frames.push_back(f);
-            }
-            Err(e) => {
-                stats.rejected += 1;
-                tracing::warn!("frame {} rejected: {e}", msg.header.sequence);
-            }
-        }
-    } else if w.marks {
-        match GazePoint::decode_list(msg.payload()) {
-            Ok(p) => w
-                .pairing
-                .companion(seq, p.iter().map(|p| (p.x_px, p.y_px)).collect()),
-            Err(e) => {
-                stats.rejected += 1;
-                tracing::warn!("points {} rejected: {e}", msg.header.sequence);
-            }
-        }
+    fn line(&self, counts: &FrameCounts, since: Instant, dropped: Dropped) -> String {
+        format!(
+            "{}, {} without their points in time, {} stray point lists, {} rejected, {} clamped to the limits; inference {}",
+            counts.head(since, "commands", dropped),
+            dropped.unpaired,
+            dropped.stray,
+            counts.rejected,
+            self.clamped,
+            counts.infer.summary()
+        )
     }
 }
 
@@ -209,51 +137,17 @@ fn main() -> Result<()> {
         policy,
         limits,
         out,
-        stats: Stats::default(),
+        clamped: 0,
     };
-    let wait = Duration::from_secs_f64(p.points_wait_ms / 1e3);
-    let mut w = Waiting {
-        marks,
-        every_frame: p.every_frame,
-        pairing: Pairing::new(wait),
-        frames: VecDeque::new(),
+    let queue = if marks {
+        FrameQueue::paired(
+            Duration::from_secs_f64(p.points_wait_ms / 1e3),
+            p.every_frame,
+        )
+    } else {
+        FrameQueue::alone(p.every_frame)
     };
-    let start = Instant::now();
-    let mut last = Instant::now();
-    let every = (p.report_secs > 0.0).then(|| Duration::from_secs_f64(p.report_secs));
-    // Everything already queued is read before anything runs, so the newest frame (or the
-    // newest frame with its points) is the one processed.
-    let mut drained = false;
-    loop {
-        let timeout = if drained {
-            w.pairing
-                .next_deadline()
-                .map_or(Duration::from_millis(100), |d| {
-                    d.saturating_duration_since(Instant::now())
-                })
-        } else {
-            Duration::ZERO
-        };
-        match node.recv_timeout(timeout)? {
-            Some(Event::Input(msg)) => {
-                drained = false;
-                take(&msg, &mut runner.stats, &mut w);
-            }
-            Some(_) => drained = false,
-            None if node.is_finished() && w.frames.is_empty() => break,
-            None => {
-                drained = true;
-                if let Some((f, points)) = w.next() {
-                    runner.process(&f, &points)?;
-                    drained = false;
-                }
-            }
-        }
-        if every.is_some_and(|d| last.elapsed() >= d) {
-            last = Instant::now();
-            tracing::info!("{}", runner.stats.line(start, w.pairing.dropped));
-        }
-    }
-    tracing::info!("{}", runner.stats.line(start, w.pairing.dropped));
+    let every = frame_loop::report_period(p.report_secs);
+    frame_loop::run(&mut node, &mut runner, queue, every)?;
     Ok(())
 }

@@ -5,27 +5,22 @@
 //! rows are 0 (no attention predicted there).
 
 use crate::config::Plan;
+use gazeflow_msg::ImageView;
 
 pub use gazeflow_nn::resnet::{MEAN, STD};
 /// The one map resampler, shared with the metrics (re-exported where the models used it).
 pub use gazeflow_saliency::resize_plane;
 
-/// An RGB8 frame (`stride` bytes per row) as the model's CHW input of size `plan.padded`.
-pub fn frame_to_input(
-    rgb: &[u8],
-    w: usize,
-    h: usize,
-    stride: usize,
-    plan: &Plan,
-) -> Option<Vec<f32>> {
-    let short = rgb.len() < stride * h.saturating_sub(1) + w * 3;
-    if stride < w * 3 || short || plan.crop.0 != w || plan.top + plan.crop.1 > h {
+/// An RGB8 frame as the model's CHW input of size `plan.padded`; `None` when it is not RGB8
+/// or not the size `plan` was made for.
+pub fn frame_to_input(frame: &ImageView<'_>, plan: &Plan) -> Option<Vec<f32>> {
+    if frame.bytes_per_pixel() != 3 || !fits(frame, plan) {
         return None;
     }
     let (sw, sh) = plan.scaled;
     let (pw, ph) = plan.padded;
     let mut out = vec![0.0f32; 3 * pw * ph];
-    for (c, scaled) in scaled_planes(rgb, stride, 3, plan).iter().enumerate() {
+    for (c, scaled) in scaled_planes(frame, plan).iter().enumerate() {
         let dst = &mut out[c * pw * ph..(c + 1) * pw * ph];
         for y in 0..sh {
             for x in 0..sw {
@@ -36,20 +31,27 @@ pub fn frame_to_input(
     Some(out)
 }
 
-/// Each channel of the crop of an interleaved 8-bit image (`stride` bytes per row) scaled to
-/// `plan.scaled`, in 0..255: the one scaling of model inputs, for inference and for training
-/// examples alike.
-fn scaled_planes(px: &[u8], stride: usize, channels: usize, plan: &Plan) -> Vec<Vec<f32>> {
+/// Whether `plan` was made for an image of this size (the crop is the full width and lies
+/// within the rows).
+fn fits(img: &ImageView<'_>, plan: &Plan) -> bool {
+    plan.crop.0 == img.width() && plan.top + plan.crop.1 <= img.height()
+}
+
+/// Each channel of the crop of an interleaved 8-bit image scaled to `plan.scaled`, in
+/// 0..255: the one scaling of model inputs, for inference and for training examples alike.
+/// The caller has checked that `plan` [`fits`] the image.
+fn scaled_planes(img: &ImageView<'_>, plan: &Plan) -> Vec<Vec<f32>> {
     let (cw, ch) = plan.crop;
     let (sw, sh) = plan.scaled;
+    let channels = img.bytes_per_pixel();
     if sw > 0 && sh > 0 && cw % sw == 0 && ch % sh == 0 {
-        return box_planes(px, stride, channels, plan, (cw / sw, ch / sh));
+        return box_planes(img, plan, (cw / sw, ch / sh));
     }
     (0..channels)
         .map(|c| {
             let mut plane = vec![0.0f32; cw * ch];
             for y in 0..ch {
-                let row = &px[(plan.top + y) * stride..];
+                let row = img.row(plan.top + y);
                 for x in 0..cw {
                     plane[y * cw + x] = f32::from(row[x * channels + c]);
                 }
@@ -63,14 +65,9 @@ fn scaled_planes(px: &[u8], stride: usize, channels: usize, plan: &Plan) -> Vec<
 /// (what `resize_plane`'s area average is at such a factor, bit for bit when the factors are
 /// powers of two, as the small preset's 4), summed in integers straight from the 8-bit rows.
 /// The general path's float plane of the whole crop per channel was most of the input's cost.
-fn box_planes(
-    px: &[u8],
-    stride: usize,
-    channels: usize,
-    plan: &Plan,
-    (kx, ky): (usize, usize),
-) -> Vec<Vec<f32>> {
+fn box_planes(img: &ImageView<'_>, plan: &Plan, (kx, ky): (usize, usize)) -> Vec<Vec<f32>> {
     let (cw, _) = plan.crop;
+    let channels = img.bytes_per_pixel();
     let (sw, sh) = plan.scaled;
     let mut planes = vec![vec![0.0f32; sw * sh]; channels];
     let mut sums = vec![0u32; cw * channels];
@@ -78,8 +75,7 @@ fn box_planes(
     for y in 0..sh {
         sums.fill(0);
         for r in 0..ky {
-            let start = (plan.top + y * ky + r) * stride;
-            let row = &px[start..start + cw * channels];
+            let row = img.row(plan.top + y * ky + r);
             for (s, &v) in sums.iter_mut().zip(row) {
                 *s += u32::from(v);
             }
@@ -109,25 +105,17 @@ pub fn map_to_target(map: &[f32], w: usize, h: usize, plan: &Plan) -> Vec<f32> {
     out
 }
 
-/// An 8-bit image of the full frame (`channels` interleaved, tightly packed) cropped and scaled
-/// to `plan.scaled`, still 8-bit: how training examples are kept in memory (a quarter of the
-/// bytes of the f32 input at the small model's scale).
-pub fn crop_scale_u8(
-    px: &[u8],
-    w: usize,
-    h: usize,
-    channels: usize,
-    plan: &Plan,
-) -> Option<Vec<u8>> {
-    if px.len() < w * h * channels || plan.crop.0 != w || plan.top + plan.crop.1 > h {
+/// An 8-bit image of the full frame (its channels interleaved) cropped and scaled to
+/// `plan.scaled`, still 8-bit: how training examples are kept in memory (a quarter of the
+/// bytes of the f32 input at the small model's scale). `None` when `plan` is for another size.
+pub fn crop_scale_u8(img: &ImageView<'_>, plan: &Plan) -> Option<Vec<u8>> {
+    if !fits(img, plan) {
         return None;
     }
     let (sw, sh) = plan.scaled;
+    let channels = img.bytes_per_pixel();
     let mut out = vec![0u8; sw * sh * channels];
-    for (c, scaled) in scaled_planes(px, w * channels, channels, plan)
-        .iter()
-        .enumerate()
-    {
+    for (c, scaled) in scaled_planes(img, plan).iter().enumerate() {
         for (i, v) in scaled.iter().enumerate() {
             out[i * channels + c] = v.round().clamp(0.0, 255.0) as u8;
         }
@@ -180,7 +168,8 @@ mod tests {
         // Mark one pixel below the crop line.
         let (x, y) = (100usize, 300usize);
         rgb[(y * 848 + x) * 3] = 255;
-        let input = frame_to_input(&rgb, 848, 480, 848 * 3, &plan).expect("input");
+        let view = ImageView::packed(&rgb, (848, 480), 3).expect("view");
+        let input = frame_to_input(&view, &plan).expect("input");
         assert_eq!(input.len(), 3 * 864 * 320);
         let at = |c: usize, x: usize, y: usize| input[c * 864 * 320 + y * 864 + x];
         assert!((at(0, x, y - 160) - (1.0 - MEAN[0]) / STD[0]).abs() < 1e-5);
@@ -191,7 +180,13 @@ mod tests {
         output_to_mono8(&out, 848, 480, &plan, &mut map);
         assert!(map[..160 * 848].iter().all(|&v| v == 0));
         assert!(map[160 * 848..].iter().all(|&v| v == 255));
-        assert!(frame_to_input(&rgb[..100], 848, 480, 848 * 3, &plan).is_none());
+        let other = InputGeometry::PAPER.plan(640, 480);
+        assert!(
+            frame_to_input(&view, &other).is_none(),
+            "a plan for another size"
+        );
+        let mono = ImageView::packed(&rgb[..848 * 480], (848, 480), 1).expect("view");
+        assert!(frame_to_input(&mono, &plan).is_none(), "not RGB8");
     }
 
     #[test]
@@ -211,7 +206,8 @@ mod tests {
             let (cw, ch) = plan.crop;
             let (sw, sh) = plan.scaled;
             assert_eq!((cw % sw, ch % sh), (0, 0), "an integer factor at {scale}");
-            let fast = box_planes(&px, w * 3, 3, &plan, (cw / sw, ch / sh));
+            let view = ImageView::packed(&px, (w, h), 3).expect("view");
+            let fast = box_planes(&view, &plan, (cw / sw, ch / sh));
             for (c, fast) in fast.iter().enumerate() {
                 let plane: Vec<f32> = (0..cw * ch)
                     .map(|i| f32::from(px[(plan.top * w + i) * 3 + c]))
@@ -237,7 +233,8 @@ mod tests {
         let mut mono = vec![0u8; 848 * 480];
         mono[..160 * 848].fill(200); // cropped away
         mono[(300 * 848)..(302 * 848)].fill(100); // rows 140..142 of the crop: row 70 scaled
-        let s = crop_scale_u8(&mono, 848, 480, 1, &plan).expect("scaled");
+        let view = ImageView::packed(&mono, (848, 480), 1).expect("view");
+        let s = crop_scale_u8(&view, &plan).expect("scaled");
         assert_eq!(s.len(), 424 * 160);
         assert!(
             s.iter().all(|&v| v == 0 || v == 100),
@@ -246,6 +243,10 @@ mod tests {
         assert!(s[70 * 424..71 * 424].iter().all(|&v| v == 100));
         assert_eq!(point_to_scaled(100.0, 300.0, &plan), Some((50, 70)));
         assert_eq!(point_to_scaled(100.0, 100.0, &plan), None);
-        assert!(crop_scale_u8(&mono[..10], 848, 480, 1, &plan).is_none());
+        let other = half.plan(424, 480);
+        assert!(
+            crop_scale_u8(&view, &other).is_none(),
+            "a plan for another size"
+        );
     }
 }

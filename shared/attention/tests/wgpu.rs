@@ -31,7 +31,8 @@ fn predict(name: &str, rgb: &[u8], w: usize, h: usize) -> Vec<u8> {
     let (model, cfg) = checkpoint::load(&shipped(), None, &device).expect("shipped checkpoint");
     let p = Predictor::new(model, cfg, device);
     let mut out = vec![0u8; w * h];
-    p.predict(rgb, w, h, w * 3, &mut out).expect("prediction");
+    let frame = gazeflow_msg::ImageView::packed(rgb, (w, h), 3).expect("view");
+    p.predict(frame, &mut out).expect("prediction");
     out
 }
 

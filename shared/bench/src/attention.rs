@@ -6,6 +6,7 @@ use anyhow::{Context, Result};
 use gazeflow_attention::predict::Predictor;
 use gazeflow_attention::train::{Example, TrainParams, Trainer};
 use gazeflow_attention::{backend, AttentionModel, ModelConfig};
+use gazeflow_msg::ImageView;
 use gazeflow_nn::burn::module::Module;
 use gazeflow_nn::burn::tensor::{Distribution, Tensor};
 use std::time::Instant;
@@ -62,7 +63,7 @@ pub fn main(args: &AttentionBench) -> Result<i32> {
         );
         let mut map = vec![0u8; WIDTH * HEIGHT];
         let ms = time_runs(frames, || {
-            predictor.predict(&rgb, WIDTH, HEIGHT, WIDTH * 3, &mut map)?;
+            predictor.predict(ImageView::packed(&rgb, (WIDTH, HEIGHT), 3)?, &mut map)?;
             Ok(())
         })?;
         cases.push(case("inference", preset, backend_name, &cfg, 1, ms));

@@ -11,6 +11,7 @@ use gazeflow_detect::infer::{fit, frame_sample, FrameDetector};
 use gazeflow_detect::train::Trainer;
 use gazeflow_detect::{Detector, DetectorConfig};
 use gazeflow_learn::detector_run::{train_epoch, RunParams};
+use gazeflow_msg::ImageView;
 use gazeflow_nn::burn::module::Module;
 use gazeflow_nn::burn::tensor::{Distribution, Tensor};
 use std::time::Instant;
@@ -42,14 +43,9 @@ fn frame(channels: usize) -> Sample {
         .map(|i| ((i * 31 + (i / (WIDTH * 3)) * 7) % 251) as u8)
         .collect();
     let map: Vec<u8> = (0..WIDTH * HEIGHT).map(|i| (i % 253) as u8).collect();
-    let mut s = frame_sample(
-        &rgb,
-        WIDTH,
-        HEIGHT,
-        WIDTH * 3,
-        (channels == 4).then_some(&map[..]),
-    )
-    .expect("the bench's own frame fits");
+    let view = ImageView::packed(&rgb, (WIDTH, HEIGHT), 3).expect("the bench's own frame fits");
+    let mut s = frame_sample(view, (channels == 4).then_some(&map[..]))
+        .expect("the bench's own frame fits");
     s.objects = vec![
         (0, BBox::from_centre(300.0, 300.0, 60.0, 50.0)),
         (1, BBox::from_centre(600.0, 280.0, 120.0, 80.0)),

@@ -5,6 +5,7 @@
 use super::{forward_ms, print_model_cases, time_runs, ModelBench, ModelCase};
 use anyhow::{Context, Result};
 use gazeflow_learn::policy_drive::drive_closed_loop;
+use gazeflow_msg::ImageView;
 use gazeflow_nn::burn::module::Module;
 use gazeflow_nn::burn::tensor::{Distribution, Tensor};
 use gazeflow_policy::examples::Example;
@@ -53,6 +54,7 @@ pub fn main(args: &PolicyBench) -> Result<i32> {
     let device = gazeflow_nn::backend::device(backend)?;
     device.seed(0);
     let px = frame();
+    let view = ImageView::packed(&px, (WIDTH, HEIGHT), 3)?;
     let points = [(300.0, 260.0), (520.0, 240.0), (424.0, 300.0)];
     let mut cases = Vec::new();
     for preset in presets {
@@ -60,7 +62,7 @@ pub fn main(args: &PolicyBench) -> Result<i32> {
             .with_context(|| format!("unknown preset `{preset}`"))?;
         let policy = Policy::new(PolicyModel::new(&cfg, &device), cfg.clone(), &device);
         let ms = time_runs(frames, || {
-            policy.command(&px, (WIDTH, HEIGHT), WIDTH * 3, &points)?;
+            policy.command(view, &points)?;
             Ok(())
         })?;
         cases.push(case("inference", preset, &cfg, backend, 1, ms));
@@ -74,7 +76,7 @@ pub fn main(args: &PolicyBench) -> Result<i32> {
         cases.push(case("forward_folded", preset, &cfg, backend, 1, ms));
     }
     let cfg = PolicyConfig::small(MarkSource::Recorded);
-    let ex = Example::from_frame(&px, (WIDTH, HEIGHT), WIDTH * 3, &points, (0.1, 1.5), &cfg)?;
+    let ex = Example::from_frame(view, &points, (0.1, 1.5), &cfg)?;
     let pool = vec![ex; batch * (steps + 1)];
     let params = TrainParams {
         epochs: 1,

@@ -4,6 +4,7 @@
 
 use super::percentile;
 use anyhow::Result;
+use gazeflow_msg::ImageView;
 use gazeflow_projector::project::{Mapping, Projector, ProjectorParams, SceneGaze};
 use gazeflow_projector::track::TrackParams;
 use gazeflow_sim::{Due, Sim, SimConfig};
@@ -58,25 +59,26 @@ impl Drive {
     }
 
     /// Feeds one simulator event; false at the end of the drive.
-    fn step(&mut self, frame: &mut [u8], scene: &mut [u8], frames: u64) -> bool {
+    fn step(&mut self, frame: &mut [u8], scene: &mut [u8], frames: u64) -> Result<bool> {
         let due = self.sim.advance();
         let t_ns = self.sim.event_time_ns();
         let (fw, fh) = (self.cfg.width, self.cfg.height);
         let (sw, sh) = (self.cfg.scene_width, self.cfg.scene_height);
         match due {
-            Due::Frame if self.frames >= frames => return false,
+            Due::Frame if self.frames >= frames => return Ok(false),
             Due::Frame => {
                 self.sim.render_frame(frame);
                 let t = Instant::now();
-                self.proj
-                    .car_frame(self.frames, t_ns, fw, fh, fw as usize * 3, frame);
+                let view = ImageView::packed(frame, (fw as usize, fh as usize), 3)?;
+                self.proj.car_frame(self.frames, t_ns, view);
                 self.busy += t.elapsed().as_secs_f64();
                 self.frames += 1;
             }
             Due::Scene => {
                 self.sim.render_scene(scene);
                 let t = Instant::now();
-                let _ = self.proj.scene_frame(t_ns, sw, sh, sw as usize * 3, scene);
+                let view = ImageView::packed(scene, (sw as usize, sh as usize), 3)?;
+                let _ = self.proj.scene_frame(t_ns, view);
                 self.busy += t.elapsed().as_secs_f64();
             }
             Due::Gaze => {
@@ -105,7 +107,7 @@ impl Drive {
             .map(|f| t_ns.saturating_sub(f.capture_ns) as f64 / 1e6);
         self.waits.extend(waits);
         self.compare(out);
-        true
+        Ok(true)
     }
 }
 
@@ -136,7 +138,7 @@ fn run_case(seed: u64, frames: u64, smoothing: f64, extrapolate_ms: f64) -> Resu
         busy: 0.0,
         frames: 0,
     };
-    while d.step(&mut frame, &mut scene, frames) {}
+    while d.step(&mut frame, &mut scene, frames)? {}
     let rest = d.proj.finish();
     d.compare(rest);
     d.errs.sort_by(f64::total_cmp);

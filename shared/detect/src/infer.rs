@@ -8,22 +8,17 @@ use crate::config::Letterbox;
 use crate::decode::{decode, to_frame, DecodeOptions, Detection, LevelData};
 use crate::{Detector, DetectorConfig};
 use burn::tensor::{Device, Tensor, TensorData};
+use gazeflow_msg::{ImageView, ViewError};
 
 /// Why a frame gave no detections.
 #[derive(Debug, thiserror::Error, PartialEq, Eq)]
 pub enum InferError {
-    /// The pixel buffer is shorter than its geometry says, or a stride is too small.
-    #[error("frame {width}x{height} (stride {stride}) does not fit its {len}-byte buffer")]
-    BadFrame {
-        /// Width.
-        width: usize,
-        /// Height.
-        height: usize,
-        /// Bytes per row.
-        stride: usize,
-        /// Bytes present.
-        len: usize,
-    },
+    /// The frame's pixels do not fit its geometry.
+    #[error(transparent)]
+    BadFrame(#[from] ViewError),
+    /// The frame has another pixel size than RGB8's 3 bytes.
+    #[error("frame of {0} bytes a pixel, not RGB8's 3")]
+    NotRgb8(usize),
     /// The attention map is missing for a 4-channel model or has another size than the frame.
     #[error("the model takes {channels} channels; attention map of {got} bytes for a {width}x{height} frame")]
     BadAttention {
@@ -38,29 +33,13 @@ pub enum InferError {
     },
 }
 
-/// A packed sample of an RGB8 frame (`stride` bytes per row) and, when given, its mono8
-/// attention map (`width * height` bytes) as the 4th channel; no objects.
-pub fn frame_sample(
-    rgb: &[u8],
-    width: usize,
-    height: usize,
-    stride: usize,
-    attention: Option<&[u8]>,
-) -> Result<Sample, InferError> {
-    let bad = || InferError::BadFrame {
-        width,
-        height,
-        stride,
-        len: rgb.len(),
-    };
-    let row = width.checked_mul(3).ok_or_else(bad)?;
-    let need = stride
-        .checked_mul(height.saturating_sub(1))
-        .and_then(|n| n.checked_add(row))
-        .ok_or_else(bad)?;
-    if stride < row || rgb.len() < need || width == 0 || height == 0 {
-        return Err(bad());
+/// A packed sample of an RGB8 frame and, when given, its mono8 attention map (`width *
+/// height` bytes) as the 4th channel; no objects.
+pub fn frame_sample(frame: ImageView<'_>, attention: Option<&[u8]>) -> Result<Sample, InferError> {
+    if frame.bytes_per_pixel() != 3 {
+        return Err(InferError::NotRgb8(frame.bytes_per_pixel()));
     }
+    let (width, height) = frame.size();
     if let Some(map) = attention {
         if map.len() != width * height {
             return Err(InferError::BadAttention {
@@ -73,8 +52,7 @@ pub fn frame_sample(
     }
     let channels = if attention.is_some() { 4 } else { 3 };
     let mut pixels = Vec::with_capacity(width * height * channels);
-    for y in 0..height {
-        let line = &rgb[y * stride..y * stride + row];
+    for (y, line) in frame.rows().enumerate() {
         match attention {
             None => pixels.extend_from_slice(line),
             Some(map) => {
@@ -200,17 +178,17 @@ mod tests {
     use super::*;
 
     #[test]
-    fn frames_pack_with_their_map_and_bad_geometry_is_refused() {
+    fn frames_pack_with_their_map_and_a_bad_map_or_encoding_is_refused() {
         let rgb: Vec<u8> = (0..2 * 8).map(|i| i as u8).collect(); // 2x2, stride 8
         let map = [200u8, 201, 202, 203];
-        let s = frame_sample(&rgb, 2, 2, 8, Some(&map)).expect("fits");
+        let view = ImageView::rgb8(&rgb, (2, 2), 8).expect("fits");
+        let s = frame_sample(view, Some(&map)).expect("fits");
         assert_eq!(s.channels, 4);
         assert_eq!(&s.pixels[..8], &[0, 1, 2, 200, 3, 4, 5, 201]);
         assert_eq!(&s.pixels[8..], &[8, 9, 10, 202, 11, 12, 13, 203]);
-        assert!(frame_sample(&rgb, 2, 2, 5, None).is_err(), "stride < 6");
-        assert!(frame_sample(&rgb[..13], 2, 2, 8, None).is_err(), "short");
-        assert!(frame_sample(&rgb, 2, 2, 8, Some(&map[..3])).is_err());
-        assert!(frame_sample(&rgb, usize::MAX, 2, 8, None).is_err());
+        assert!(frame_sample(view, Some(&map[..3])).is_err(), "short map");
+        let mono = ImageView::new(&rgb, (2, 2), 8, 1).expect("fits");
+        assert_eq!(frame_sample(mono, None).err(), Some(InferError::NotRgb8(1)));
     }
 
     #[test]

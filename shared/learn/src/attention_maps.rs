@@ -12,6 +12,7 @@
 use crate::LearnError;
 use gazeflow_attention::predict::Predictor;
 use gazeflow_attention::{checkpoint, ModelConfig};
+use gazeflow_msg::ImageView;
 use gazeflow_msg::{FrameInfo, Header, MessageKind, PixelEncoding, FRAME_INFO_LEN};
 use gazeflow_record::{RecordOptions, Recorder, Recording};
 use serde::{Deserialize, Serialize};
@@ -97,8 +98,8 @@ impl MapPredictor {
     /// The mono8 map (`width * height` bytes) of a packed RGB8 frame.
     pub fn predict(&self, rgb: &[u8], width: usize, height: usize) -> Result<Vec<u8>, LearnError> {
         let mut map = vec![0u8; width * height];
-        self.predictor
-            .predict(rgb, width, height, width * 3, &mut map)?;
+        let frame = ImageView::packed(rgb, (width, height), 3)?;
+        self.predictor.predict(frame, &mut map)?;
         Ok(map)
     }
 }

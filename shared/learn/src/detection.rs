@@ -14,6 +14,7 @@ use gazeflow_detect::augment::Sample;
 use gazeflow_detect::boxes::BBox;
 use gazeflow_detect::infer::{fit, frame_sample};
 use gazeflow_heatmap::HeatmapParams;
+use gazeflow_msg::ImageView;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
@@ -113,7 +114,7 @@ fn labelled(
     map: Option<&[u8]>,
     input: [usize; 2],
 ) -> Result<Sample, LearnError> {
-    let mut s = frame_sample(&f.rgb, f.width, f.height, f.width * 3, map)?;
+    let mut s = frame_sample(ImageView::packed(&f.rgb, (f.width, f.height), 3)?, map)?;
     s.objects = f
         .labels
         .iter()

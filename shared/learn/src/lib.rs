@@ -62,6 +62,9 @@ pub enum LearnError {
     /// The detector could not run on a frame.
     #[error(transparent)]
     Infer(#[from] gazeflow_detect::infer::InferError),
+    /// A frame's pixels do not fit its size.
+    #[error(transparent)]
+    Frame(#[from] gazeflow_msg::ViewError),
     /// A run's file is not the JSON it should be.
     #[error("{path}: {source}")]
     Json {

@@ -6,6 +6,7 @@
 
 use crate::attention_maps::{MapCache, MapPredictor};
 use crate::LearnError;
+use gazeflow_msg::ImageView;
 use gazeflow_policy::config::{MarkSource, PolicyConfig};
 use gazeflow_policy::examples::Example;
 use gazeflow_policy::input::predicted_points;
@@ -103,12 +104,17 @@ pub fn read_examples(
             _ => Vec::new(),
         };
         let cmd = (cmd.steering_rad, cmd.speed_mps);
-        match Example::from_frame(&f.rgb, size, f.width * 3, &points, cmd, opts.cfg) {
+        let example = ImageView::packed(&f.rgb, size, 3)
+            .map_err(|e| e.to_string())
+            .and_then(|v| {
+                Example::from_frame(v, &points, cmd, opts.cfg).map_err(|e| e.to_string())
+            });
+        match example {
             Ok(ex) => {
                 stats.points += ex.points.len();
                 examples.push(ex);
             }
-            Err(e) => failure = Some(unusable(&e.to_string())),
+            Err(e) => failure = Some(unusable(&e)),
         }
     })?;
     if let Some(e) = failure {

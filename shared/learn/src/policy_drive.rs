@@ -6,6 +6,7 @@
 
 use crate::attention_maps::MapPredictor;
 use crate::LearnError;
+use gazeflow_msg::ImageView;
 use gazeflow_msg::{DriveCommand, FrameInfo, GazePoint};
 use gazeflow_nn::augment::{seeded, unit, Rng};
 use gazeflow_policy::config::MarkSource;
@@ -161,8 +162,11 @@ impl<'a> PolicyDriver<'a> {
             },
             (MarkSource::Predicted, None) => Vec::new(),
         };
-        match policy.command(&rgb, self.size, self.size.0 * 3, &points) {
-            Ok((steering, speed)) => {
+        let command = ImageView::packed(&rgb, self.size, 3)
+            .ok()
+            .and_then(|frame| policy.command(frame, &points).ok());
+        match command {
+            Some((steering, speed)) => {
                 let c = Command {
                     steering_rad: steering.clamp(-MAX_STEERING_RAD, MAX_STEERING_RAD),
                     speed_mps: speed.clamp(0.0, MAX_SPEED_MPS),
@@ -174,7 +178,7 @@ impl<'a> PolicyDriver<'a> {
                 }
                 self.commands.insert(seq, c);
             }
-            Err(_) => self.stale_stops += 1,
+            None => self.stale_stops += 1,
         }
     }
 }

@@ -9,6 +9,7 @@ pub mod kinds;
 pub mod payload;
 pub mod time;
 pub mod validate;
+pub mod view;
 
 pub use header::{Header, HeaderError, HEADER_LEN, WIRE_VERSION};
 pub use kinds::{MessageKind, UnknownKind};
@@ -16,3 +17,4 @@ pub use payload::{
     Detection, DriveCommand, FrameInfo, GazePoint, PayloadError, PixelEncoding, FRAME_INFO_LEN,
 };
 pub use validate::{check_sample, Malformed};
+pub use view::{ImageView, ViewError};

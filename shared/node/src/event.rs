@@ -1,7 +1,9 @@
 //! What [`crate::Node::recv`] hands a node.
 
 use crate::output::Lineage;
-use gazeflow_msg::{FrameInfo, Header, PayloadError, FRAME_INFO_LEN, HEADER_LEN};
+use gazeflow_msg::{
+    FrameInfo, Header, ImageView, PayloadError, PixelEncoding, FRAME_INFO_LEN, HEADER_LEN,
+};
 use gazeflow_transport::ReceivedSample;
 use std::rc::Rc;
 
@@ -59,6 +61,13 @@ impl InputMessage {
         let p = self.payload();
         let info = FrameInfo::read_from(p)?;
         Ok((info, &p[FRAME_INFO_LEN..info.payload_len()]))
+    }
+
+    /// The payload as an image of `encoding`, its geometry checked; the reason for a person
+    /// (for the node's warning) when it is another encoding or malformed.
+    pub fn image_view(&self, encoding: PixelEncoding) -> Result<ImageView<'_>, String> {
+        let (info, px) = self.image().map_err(|e| e.to_string())?;
+        ImageView::of_encoding(&info, px, encoding)
     }
 
     /// Lineage to pass on to messages derived from this one.

@@ -12,6 +12,7 @@
 mod control;
 mod error;
 mod event;
+pub mod frame_loop;
 mod input;
 mod link;
 mod node;

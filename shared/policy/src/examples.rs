@@ -6,6 +6,7 @@
 use crate::config::{MarkSource, PolicyConfig};
 use crate::input::{draw_marks, scale_frame, scale_points, to_planes, InputError};
 use burn::tensor::{Device, Tensor, TensorData};
+use gazeflow_msg::ImageView;
 use gazeflow_nn::augment::{flip_h, hsv_jitter, seeded, unit, Hsv, Rng};
 
 /// One example at the policy's input size.
@@ -22,19 +23,16 @@ pub struct Example {
 }
 
 impl Example {
-    /// A frame (packed RGB8 rows of `stride` bytes) with its points in frame pixels and the
-    /// command at that frame.
+    /// An RGB8 frame with its points in frame pixels and the command at that frame.
     pub fn from_frame(
-        rgb: &[u8],
-        size: (usize, usize),
-        stride: usize,
+        frame: ImageView<'_>,
         points: &[(f32, f32)],
         (steering, speed): (f32, f32),
         cfg: &PolicyConfig,
     ) -> Result<Self, InputError> {
         Ok(Self {
-            rgb: scale_frame(rgb, size, stride, cfg.input)?,
-            points: scale_points(points, size, cfg.input),
+            rgb: scale_frame(frame, cfg.input)?,
+            points: scale_points(points, frame.size(), cfg.input),
             steering,
             speed,
         })

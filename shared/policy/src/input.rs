@@ -5,60 +5,30 @@
 use crate::config::MarkStyle;
 use fast_image_resize::images::{TypedImage, TypedImageRef};
 use fast_image_resize::{pixels::U8x3, FilterType, ResizeAlg, ResizeOptions, Resizer};
+use gazeflow_msg::{ImageView, ViewError};
 use gazeflow_nn::resnet::{MEAN, STD};
 
 /// Why a frame cannot be the policy's input.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum InputError {
-    /// The buffer is shorter than its size and stride say, or the size is zero.
-    #[error("frame {width}x{height} (stride {stride}) does not fit its {len} bytes")]
-    Size {
-        /// Width in pixels.
-        width: usize,
-        /// Height in pixels.
-        height: usize,
-        /// Bytes per row.
-        stride: usize,
-        /// Bytes given.
-        len: usize,
-    },
+    /// The frame's pixels do not fit its geometry.
+    #[error(transparent)]
+    Frame(#[from] ViewError),
+    /// The frame has another pixel size than RGB8's 3 bytes.
+    #[error("frame of {0} bytes a pixel, not RGB8's 3")]
+    NotRgb8(usize),
     /// The resizer refused the images.
     #[error("cannot scale the frame: {0}")]
     Resize(String),
 }
 
-/// `rgb` (packed RGB8 rows of `stride` bytes, `width` x `height`) scaled to `input`
-/// (width, height), packed RGB8.
-pub fn scale_frame(
-    rgb: &[u8],
-    (width, height): (usize, usize),
-    stride: usize,
-    input: [usize; 2],
-) -> Result<Vec<u8>, InputError> {
-    let bad = || InputError::Size {
-        width,
-        height,
-        stride,
-        len: rgb.len(),
-    };
-    let row = width.checked_mul(3).ok_or_else(bad)?;
-    let need = stride
-        .checked_mul(height.saturating_sub(1))
-        .and_then(|n| n.checked_add(row))
-        .ok_or_else(bad)?;
-    if width == 0 || height == 0 || stride < row || rgb.len() < need {
-        return Err(bad());
+/// An RGB8 `frame` scaled to `input` (width, height), packed RGB8.
+pub fn scale_frame(frame: ImageView<'_>, input: [usize; 2]) -> Result<Vec<u8>, InputError> {
+    if frame.bytes_per_pixel() != 3 {
+        return Err(InputError::NotRgb8(frame.bytes_per_pixel()));
     }
-    let packed: std::borrow::Cow<[u8]> = if stride == row {
-        std::borrow::Cow::Borrowed(&rgb[..row * height])
-    } else {
-        std::borrow::Cow::Owned(
-            (0..height)
-                .flat_map(|y| &rgb[y * stride..y * stride + row])
-                .copied()
-                .collect(),
-        )
-    };
+    let (width, height) = frame.size();
+    let packed = frame.to_packed();
     let resize = |e: &dyn std::fmt::Display| InputError::Resize(e.to_string());
     let (w32, h32) = (
         u32::try_from(width).map_err(|e| resize(&e))?,

@@ -6,6 +6,7 @@ use crate::examples::{planes, Example};
 use crate::input::InputError;
 use crate::model::PolicyModel;
 use burn::tensor::{Device, Tensor, TensorData};
+use gazeflow_msg::ImageView;
 
 /// A loaded policy on its device.
 pub struct Policy {
@@ -44,16 +45,14 @@ impl Policy {
         self.cfg.marks != MarkSource::None
     }
 
-    /// (steering rad, speed m/s) for a frame (packed RGB8 rows of `stride` bytes) and its
-    /// points in frame pixels; not clamped (the car's limits are the caller's).
+    /// (steering rad, speed m/s) for an RGB8 frame and its points in frame pixels; not
+    /// clamped (the car's limits are the caller's).
     pub fn command(
         &self,
-        rgb: &[u8],
-        size: (usize, usize),
-        stride: usize,
+        frame: ImageView<'_>,
         points: &[(f32, f32)],
     ) -> Result<(f32, f32), InputError> {
-        let ex = Example::from_frame(rgb, size, stride, points, (0.0, 0.0), &self.cfg)?;
+        let ex = Example::from_frame(frame, points, (0.0, 0.0), &self.cfg)?;
         let [w, h] = self.cfg.input;
         let mut x = vec![0.0f32; 3 * w * h];
         planes(&ex, &self.cfg, &mut x);

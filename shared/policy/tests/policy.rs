@@ -3,6 +3,7 @@
 //! budgets, a few steps that reduce the loss, and checkpoints that round-trip.
 
 use burn::tensor::{Device, Tensor};
+use gazeflow_msg::ImageView;
 use gazeflow_nn::params::trainable_params;
 use gazeflow_nn::resnet::{Depth, ResNet};
 use gazeflow_policy::config::{MarkSource, MarkStyle, PolicyConfig};
@@ -124,7 +125,7 @@ fn a_flip_mirrors_image_and_marks_and_negates_steering() {
 }
 
 #[test]
-fn a_frame_is_scaled_whole_and_bad_buffers_are_refused() {
+fn a_frame_is_scaled_whole_and_a_frame_not_rgb8_is_refused() {
     let (w, h, stride) = (64, 32, 64 * 3 + 8);
     let mut rgb = vec![0u8; stride * h];
     for y in 0..h {
@@ -132,13 +133,13 @@ fn a_frame_is_scaled_whole_and_bad_buffers_are_refused() {
             rgb[y * stride + x * 3] = if x < w / 2 { 0 } else { 200 };
         }
     }
-    let out = scale_frame(&rgb, (w, h), stride, [32, 16]).expect("scaled");
+    let view = ImageView::rgb8(&rgb, (w, h), stride).expect("view");
+    let out = scale_frame(view, [32, 16]).expect("scaled");
     assert_eq!(out.len(), 32 * 16 * 3);
     assert_eq!(out[0], 0);
     assert_eq!(out[(5 * 32 + 31) * 3], 200);
-    assert!(scale_frame(&rgb[..100], (w, h), stride, [32, 16]).is_err());
-    assert!(scale_frame(&rgb, (w, h), 10, [32, 16]).is_err());
-    assert!(scale_frame(&rgb, (usize::MAX, h), stride, [32, 16]).is_err());
+    let mono = ImageView::new(&rgb, (w, h), stride, 1).expect("view");
+    assert!(scale_frame(mono, [32, 16]).is_err());
 }
 
 #[test]
@@ -250,8 +251,8 @@ fn a_checkpoint_round_trips_and_a_broken_configuration_is_refused() {
     let (w, h) = (848, 480);
     let frame = vec![90u8; w * h * 3];
     let direct = {
-        let ex = Example::from_frame(&frame, (w, h), w * 3, &[(400.0, 300.0)], (0.0, 0.0), &cfg)
-            .expect("example");
+        let view = ImageView::packed(&frame, (w, h), 3).expect("view");
+        let ex = Example::from_frame(view, &[(400.0, 300.0)], (0.0, 0.0), &cfg).expect("example");
         let (x, _) = batch(&[ex], &[0], &cfg, None, &d);
         let y: Vec<f32> = model
             .forward(x)
@@ -261,7 +262,10 @@ fn a_checkpoint_round_trips_and_a_broken_configuration_is_refused() {
         cfg.output.denormalise([y[0], y[1]])
     };
     let loaded = policy
-        .command(&frame, (w, h), w * 3, &[(400.0, 300.0)])
+        .command(
+            ImageView::packed(&frame, (w, h), 3).expect("view"),
+            &[(400.0, 300.0)],
+        )
         .expect("command");
     assert!((direct.0 - loaded.0).abs() < 1e-5 && (direct.1 - loaded.1).abs() < 1e-5);
     let mut bad = cfg.clone();

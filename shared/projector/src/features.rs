@@ -2,6 +2,7 @@
 //! and spread over a grid, each described by a 256-bit BRIEF string on a fixed test pattern
 //! so descriptors from different runs and machines compare.
 
+use gazeflow_msg::ImageView;
 use image::GrayImage;
 use imageproc::binary_descriptors::brief::{brief, TestPair};
 use imageproc::corners::{corners_fast9, Corner};
@@ -193,15 +194,14 @@ fn test_pattern() -> Vec<TestPair> {
     pairs
 }
 
-/// Luma of packed RGB8 pixels (`stride` bytes per row) as a gray image.
-pub fn gray_from_rgb8(w: u32, h: u32, stride: usize, rgb: &[u8]) -> Option<GrayImage> {
-    let row = w as usize * 3;
-    if stride < row || rgb.len() < stride * (h as usize).saturating_sub(1) + row {
+/// Luma of RGB8 pixels as a gray image; `None` for another pixel size or a side beyond u32.
+pub fn gray_from_rgb8(frame: &ImageView<'_>) -> Option<GrayImage> {
+    let (w, h) = frame.size();
+    if frame.bytes_per_pixel() != 3 {
         return None;
     }
-    let mut out = GrayImage::new(w, h);
-    for (y, dst) in out.chunks_exact_mut(w as usize).enumerate() {
-        let src = &rgb[y * stride..y * stride + row];
+    let mut out = GrayImage::new(u32::try_from(w).ok()?, u32::try_from(h).ok()?);
+    for (dst, src) in out.chunks_exact_mut(w).zip(frame.rows()) {
         for (d, p) in dst.iter_mut().zip(src.chunks_exact(3)) {
             *d = ((77 * p[0] as u32 + 150 * p[1] as u32 + 29 * p[2] as u32 + 128) >> 8) as u8;
         }

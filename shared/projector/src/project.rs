@@ -8,6 +8,7 @@ use crate::features::gray_from_rgb8;
 use crate::register::{RegisterError, Registrar, Registration};
 use crate::track::{Track, TrackParams};
 use crate::Homography;
+use gazeflow_msg::ImageView;
 use image::GrayImage;
 use std::collections::VecDeque;
 
@@ -159,19 +160,12 @@ impl Projector {
         matches!(self.params.mapping, Mapping::Register(..))
     }
 
-    /// A car frame arrived (packed or strided rgb8).
-    pub fn car_frame(
-        &mut self,
-        sequence: u64,
-        capture_ns: u64,
-        w: u32,
-        h: u32,
-        stride: usize,
-        rgb: &[u8],
-    ) {
+    /// A car frame (rgb8) arrived.
+    pub fn car_frame(&mut self, sequence: u64, capture_ns: u64, frame: ImageView<'_>) {
         self.stats.frames += 1;
+        let (w, h) = (frame.width() as u32, frame.height() as u32);
         let gray = match self.params.mapping {
-            Mapping::Register(..) => gray_from_rgb8(w, h, stride, rgb),
+            Mapping::Register(..) => gray_from_rgb8(&frame),
             Mapping::Fixed(_) => None,
         };
         if let Mapping::Register(_, tp) = &self.params.mapping {
@@ -198,10 +192,7 @@ impl Projector {
     pub fn scene_frame(
         &mut self,
         capture_ns: u64,
-        w: u32,
-        h: u32,
-        stride: usize,
-        rgb: &[u8],
+        frame: ImageView<'_>,
     ) -> Result<Registration, SceneError> {
         self.stats.scenes += 1;
         let Mapping::Register(registrar, _) = &self.params.mapping else {
@@ -221,7 +212,8 @@ impl Projector {
         let Some(car) = on_screen else {
             return Err(SceneError::NoCarFrame);
         };
-        let scene = gray_from_rgb8(w, h, stride, rgb).ok_or(SceneError::BadImage(w, h))?;
+        let (w, h) = (frame.width() as u32, frame.height() as u32);
+        let scene = gray_from_rgb8(&frame).ok_or(SceneError::BadImage(w, h))?;
         let track = self.track.as_mut().ok_or(SceneError::NoCarFrame)?;
         let prior = track
             .latest()

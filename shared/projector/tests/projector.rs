@@ -1,6 +1,7 @@
 //! The projector's pairing of streams, without images: a fixed map, gaze windows per car frame,
 //! points outside the frame, late gaze, and a scene frame that cannot be registered.
 
+use gazeflow_msg::ImageView;
 use gazeflow_projector::project::{Mapping, Projector, ProjectorParams, SceneError, SceneGaze};
 use gazeflow_projector::Homography;
 
@@ -15,7 +16,8 @@ fn half_scale() -> Homography {
 
 fn frame(p: &mut Projector, seq: u64, t: u64) {
     let px = vec![0u8; (W * H * 3) as usize];
-    p.car_frame(seq, t, W, H, (W * 3) as usize, &px);
+    let view = ImageView::packed(&px, (W as usize, H as usize), 3).expect("view");
+    p.car_frame(seq, t, view);
 }
 
 fn gaze(t: u64, x: f32, y: f32) -> SceneGaze {
@@ -86,20 +88,19 @@ fn a_frame_goes_out_after_max_wait_frames_even_without_gaze() {
 fn an_unregistrable_scene_gives_a_reason_and_its_gaze_no_points() {
     let mut p = Projector::new(ProjectorParams::default());
     assert!(p.wants_scenes());
-    let blank = vec![128u8; 960 * 540 * 3];
+    let pixels = vec![128u8; 960 * 540 * 3];
+    let blank = ImageView::packed(&pixels, (960, 540), 3).expect("view");
     // No car frame yet.
-    assert_eq!(
-        p.scene_frame(5 * MS, 960, 540, 960 * 3, &blank),
-        Err(SceneError::NoCarFrame)
-    );
+    assert_eq!(p.scene_frame(5 * MS, blank), Err(SceneError::NoCarFrame));
     frame(&mut p, 0, 10 * MS);
     let e = p
-        .scene_frame(20 * MS, 960, 540, 960 * 3, &blank)
+        .scene_frame(20 * MS, blank)
         .expect_err("a flat image has nothing to match");
     assert!(e.to_string().contains("too few keypoints"), "{e}");
-    // A truncated scene buffer is rejected, not read out of bounds.
+    // A scene that is not rgb8 is rejected.
+    let mono = ImageView::packed(&pixels, (960, 540), 1).expect("view");
     assert_eq!(
-        p.scene_frame(25 * MS, 960, 540, 960 * 3, &blank[..1000]),
+        p.scene_frame(25 * MS, mono),
         Err(SceneError::BadImage(960, 540))
     );
     p.gaze(&[gaze(22 * MS, 480.0, 270.0)]);

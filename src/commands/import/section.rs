@@ -8,7 +8,7 @@ use super::write::{Of, Out, Writer};
 use super::{CarSource, Plan};
 use anyhow::Result;
 use gazeflow_heatmap::{Aggregator, HeatmapParams};
-use gazeflow_msg::GazePoint;
+use gazeflow_msg::{GazePoint, ImageView};
 use gazeflow_projector::project::{FrameGaze, Projector, ProjectorParams, SceneGaze};
 use std::collections::BTreeMap;
 use std::ops::Range;
@@ -71,9 +71,8 @@ impl Run<'_> {
             };
             self.heat = Some(Aggregator::new(p.width as usize, p.height as usize, hp));
         }
-        let stride = p.width as usize * 3;
-        self.projector
-            .car_frame(seq, capture_ns, p.width, p.height, stride, &p.rgb);
+        let view = ImageView::packed(&p.rgb, (p.width as usize, p.height as usize), 3)?;
+        self.projector.car_frame(seq, capture_ns, view);
         self.emit_ready()
     }
 
@@ -82,11 +81,9 @@ impl Run<'_> {
         let Some(capture_ns) = self.capture(rel) else {
             return Ok(());
         };
-        let stride = p.width as usize * 3;
+        let view = ImageView::packed(&p.rgb, (p.width as usize, p.height as usize), 3)?;
         // A failed registration is counted by the projector; the frame is kept all the same.
-        let _ = self
-            .projector
-            .scene_frame(capture_ns, p.width, p.height, stride, &p.rgb);
+        let _ = self.projector.scene_frame(capture_ns, view);
         let of = Of {
             sequence: self.scenes,
             capture_ns,

@@ -8,6 +8,7 @@ use gazeflow_attention::config::Plan;
 use gazeflow_attention::input::{crop_scale_u8, point_to_scaled};
 use gazeflow_attention::train::Example;
 use gazeflow_heatmap::HeatmapParams;
+use gazeflow_msg::ImageView;
 use std::path::{Path, PathBuf};
 
 /// Frames dropped between the training and validation part of a recording split by time.
@@ -76,12 +77,12 @@ fn read(
     let frames = gazeflow_dataset::for_each_frame(path, HeatmapParams::default(), |s| {
         on_frame();
         let plan = plan_for(s.width, s.height);
-        let this = crop_scale_u8(&s.attention, s.width, s.height, 1, &plan);
+        let size = (s.width, s.height);
+        let view = |px, channels| ImageView::packed(px, size, channels).ok();
+        let this = view(&s.attention, 1).and_then(|v| crop_scale_u8(&v, &plan));
         if index.is_multiple_of(every.max(1)) {
-            if let (Some(rgb), Some(target)) = (
-                crop_scale_u8(&s.rgb, s.width, s.height, 3, &plan),
-                this.clone(),
-            ) {
+            let rgb = view(&s.rgb, 3).and_then(|v| crop_scale_u8(&v, &plan));
+            if let (Some(rgb), Some(target)) = (rgb, this.clone()) {
                 let fixations = s
                     .gaze
                     .iter()
