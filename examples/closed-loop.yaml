@@ -3,7 +3,8 @@
 # The camera source's `command` input takes the policy's commands instead of the expert's (the
 # expert keeps publishing what it would have done, on camera/expert, for comparison). The
 # policy marks each frame with the driver's attention points from the gaze projector, as it was
-# trained (models/policy-small.bpk: Agent+Att, recorded marks; models/README.md).
+# trained (models/policy-small.bpk: Agent+Att, recorded marks, four DAgger rounds;
+# models/README.md).
 #
 # Lockstep pacing: frame N + 3 waits for the command of frame N (3 frames of actuation delay),
 # and the projector hands out a frame's points at the latest when two newer frames have come
