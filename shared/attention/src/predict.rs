@@ -24,7 +24,7 @@ pub enum PredictError {
     },
     /// The backend failed.
     #[error("model output unreadable: {0}")]
-    Backend(String),
+    Backend(#[source] burn::tensor::DataError),
 }
 
 /// A model ready to predict on a device.
@@ -70,7 +70,7 @@ impl Predictor {
             .forward(x)
             .into_data()
             .try_to_vec()
-            .map_err(|e| PredictError::Backend(format!("{e:?}")))?;
+            .map_err(PredictError::Backend)?;
         output_to_mono8(&y, w, h, &plan, out);
         Ok(())
     }

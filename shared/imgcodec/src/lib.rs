@@ -50,9 +50,12 @@ pub enum EncodeError {
         /// Height in pixels.
         height: u32,
     },
-    /// The encoder failed.
+    /// The JPEG encoder failed.
     #[error("{0}")]
-    Encoder(String),
+    Jpeg(#[from] jpeg_encoder::EncodingError),
+    /// The PNG encoder failed (boxed: the image crate's error is large).
+    #[error("{0}")]
+    Png(#[source] Box<image::ImageError>),
 }
 
 fn check(pixels: &[u8], width: u32, height: u32, layout: Layout) -> Result<(), EncodeError> {
@@ -91,7 +94,7 @@ pub fn jpeg(
     };
     jpeg_encoder::Encoder::new(out, quality.clamp(1, 100))
         .encode(pixels, w, h, colour)
-        .map_err(|e| EncodeError::Encoder(e.to_string()))
+        .map_err(EncodeError::from)
 }
 
 /// Appends `pixels` as a PNG file (lossless, fast compression) to `out`.
@@ -113,7 +116,7 @@ pub fn png(
         image::codecs::png::FilterType::Sub,
     )
     .write_image(pixels, width, height, colour)
-    .map_err(|e| EncodeError::Encoder(e.to_string()))
+    .map_err(|e| EncodeError::Png(Box::new(e)))
 }
 
 #[cfg(test)]

@@ -5,9 +5,27 @@ use gazeflow_transport::TransportError;
 /// Why the SDK could not do what was asked.
 #[derive(Debug, thiserror::Error)]
 pub enum NodeError {
-    /// `GAZEFLOW_NODE_CONFIG` is missing or unreadable.
+    /// `GAZEFLOW_NODE_CONFIG` is missing, or the settings name what this graph lacks.
     #[error("node settings: {0}")]
     Config(String),
+    /// The settings file named by `GAZEFLOW_NODE_CONFIG=@FILE` cannot be read.
+    #[error("node settings: {path}: {source}")]
+    ConfigFile {
+        /// The file.
+        path: String,
+        /// What the system said.
+        #[source]
+        source: std::io::Error,
+    },
+    /// The settings are not the JSON the launcher writes.
+    #[error("node settings: invalid GAZEFLOW_NODE_CONFIG: {0}")]
+    ConfigJson(#[source] serde_json::Error),
+    /// The node's own `node.yaml` (built into it) does not read.
+    #[error("node settings: {0}")]
+    Manifest(#[from] gazeflow_graph::manifest::ManifestError),
+    /// A port's message kind is not one this SDK knows.
+    #[error("node settings: {0}")]
+    Kind(#[from] gazeflow_msg::UnknownKind),
     /// A param is missing or has the wrong type.
     #[error("param `{name}`: {reason}")]
     Param {

@@ -131,13 +131,13 @@ pub fn config_from_env() -> Result<NodeConfig, NodeError> {
             ))
         })?;
     let text = match raw.strip_prefix('@') {
-        Some(path) => {
-            std::fs::read_to_string(path).map_err(|e| NodeError::Config(format!("{path}: {e}")))?
-        }
+        Some(path) => std::fs::read_to_string(path).map_err(|source| NodeError::ConfigFile {
+            path: path.to_string(),
+            source,
+        })?,
         None => raw,
     };
-    let config: NodeConfig = serde_json::from_str(&text)
-        .map_err(|e| NodeError::Config(format!("invalid {CONFIG_ENV}: {e}")))?;
+    let config: NodeConfig = serde_json::from_str(&text).map_err(NodeError::ConfigJson)?;
     init_log(&config.node_id);
     Ok(config)
 }
@@ -155,8 +155,7 @@ impl Node {
     /// Joins the graph with the settings in `GAZEFLOW_NODE_CONFIG`, answering `--describe` and
     /// `--help` from `manifest_yaml` (the node's `node.yaml`, usually via `include_str!`).
     pub fn from_env(manifest_yaml: &str) -> Result<Self, NodeError> {
-        let manifest = Manifest::from_yaml("node.yaml", manifest_yaml)
-            .map_err(|e| NodeError::Config(e.to_string()))?;
+        let manifest = Manifest::from_yaml("node.yaml", manifest_yaml)?;
         answer_cli(&manifest);
         let mut config = config_from_env()?;
         config.params = manifest.resolve_params(&config.params);

@@ -29,8 +29,7 @@ fn service_options(s: &ServiceSettings) -> ServiceOptions {
 }
 
 pub(crate) fn kind_of(name: &str) -> Result<MessageKind, NodeError> {
-    name.parse()
-        .map_err(|e: gazeflow_msg::UnknownKind| NodeError::Config(e.to_string()))
+    Ok(name.parse::<MessageKind>()?)
 }
 
 /// The output ports of `config`, with their counters.

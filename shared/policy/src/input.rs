@@ -17,9 +17,15 @@ pub enum InputError {
     /// The frame has another pixel size than RGB8's 3 bytes.
     #[error("frame of {0} bytes a pixel, not RGB8's 3")]
     NotRgb8(usize),
-    /// The resizer refused the images.
+    /// A side does not fit the resizer's u32.
+    #[error("frame side beyond u32: {0}")]
+    Side(#[from] std::num::TryFromIntError),
+    /// The resizer refused a buffer for its size.
     #[error("cannot scale the frame: {0}")]
-    Resize(String),
+    Buffer(#[from] fast_image_resize::ImageBufferError),
+    /// The resizer failed.
+    #[error("cannot scale the frame: {0}")]
+    Resize(#[from] fast_image_resize::ResizeError),
 }
 
 /// An RGB8 `frame` scaled to `input` (width, height), packed RGB8.
@@ -29,21 +35,15 @@ pub fn scale_frame(frame: ImageView<'_>, input: [usize; 2]) -> Result<Vec<u8>, I
     }
     let (width, height) = frame.size();
     let packed = frame.to_packed();
-    let resize = |e: &dyn std::fmt::Display| InputError::Resize(e.to_string());
-    let (w32, h32) = (
-        u32::try_from(width).map_err(|e| resize(&e))?,
-        u32::try_from(height).map_err(|e| resize(&e))?,
-    );
+    let (w32, h32) = (u32::try_from(width)?, u32::try_from(height)?);
     // The typed resize: `Resizer::resize` dispatches over every pixel type at run time, and
     // its code for all thirteen is compiled into each crate that calls it.
-    let src = TypedImageRef::<U8x3>::from_buffer(w32, h32, &packed).map_err(|e| resize(&e))?;
+    let src = TypedImageRef::<U8x3>::from_buffer(w32, h32, &packed)?;
     let mut out = vec![0u8; input[0] * input[1] * 3];
-    let (dw, dh) = (input[0] as u32, input[1] as u32);
-    let mut dst = TypedImage::<U8x3>::from_buffer(dw, dh, &mut out).map_err(|e| resize(&e))?;
+    let (dw, dh) = (u32::try_from(input[0])?, u32::try_from(input[1])?);
+    let mut dst = TypedImage::<U8x3>::from_buffer(dw, dh, &mut out)?;
     let opts = ResizeOptions::new().resize_alg(ResizeAlg::Convolution(FilterType::Bilinear));
-    Resizer::new()
-        .resize_typed(&src, &mut dst, &opts)
-        .map_err(|e| resize(&e))?;
+    Resizer::new().resize_typed(&src, &mut dst, &opts)?;
     Ok(out)
 }
 

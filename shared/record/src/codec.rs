@@ -150,10 +150,9 @@ pub fn decode(kind: MessageKind, data: &[u8]) -> Result<Sample, CodecError> {
 pub fn header_only(kind: MessageKind, data: &[u8]) -> Result<Header, CodecError> {
     let head = match kind {
         MessageKind::DriveCommand | MessageKind::Tick | MessageKind::Bytes => {
-            let v: serde_json::Value =
-                serde_json::from_slice(data).map_err(|e| CodecError::Json(e.to_string()))?;
+            let v: serde_json::Value = serde_json::from_slice(data)?;
             let s = v["gazeflow_header"].as_str().ok_or(CodecError::NoHeader)?;
-            B64.decode(s).map_err(|e| CodecError::Json(e.to_string()))?
+            B64.decode(s)?
         }
         _ => proto::find_bytes(data, HEADER_FIELD)?
             .ok_or(CodecError::NoHeader)?
@@ -171,15 +170,22 @@ pub fn header_only(kind: MessageKind, data: &[u8]) -> Result<Header, CodecError>
 }
 
 fn decode_json(kind: MessageKind, data: &[u8]) -> Result<(Vec<u8>, Vec<u8>), CodecError> {
-    let bad = |e: &dyn std::fmt::Display| CodecError::Json(e.to_string());
-    let v: serde_json::Value = serde_json::from_slice(data).map_err(|e| bad(&e))?;
-    let field = |name: &str| v.get(name).ok_or_else(|| bad(&format!("no `{name}`")));
+    let bad = |field: &str, what| CodecError::JsonField {
+        field: field.to_string(),
+        what,
+    };
+    let v: serde_json::Value = serde_json::from_slice(data)?;
+    let field = |name: &str| v.get(name).ok_or_else(|| bad(name, "is missing"));
     let b64 = |name: &str| -> Result<Vec<u8>, CodecError> {
-        let s = field(name)?.as_str().ok_or_else(|| bad(&"not a string"))?;
-        B64.decode(s).map_err(|e| bad(&e))
+        let s = field(name)?
+            .as_str()
+            .ok_or_else(|| bad(name, "is not a string"))?;
+        Ok(B64.decode(s)?)
     };
     let number = |name: &str| -> Result<f32, CodecError> {
-        let x = field(name)?.as_f64().ok_or_else(|| bad(&"not a number"))?;
+        let x = field(name)?
+            .as_f64()
+            .ok_or_else(|| bad(name, "is not a number"))?;
         Ok(x as f32)
     };
     let head = b64("gazeflow_header")?;
@@ -212,7 +218,7 @@ fn json_base(
 }
 
 fn json_into(out: &mut Vec<u8>, v: &serde_json::Value) -> Result<(), CodecError> {
-    serde_json::to_writer(out, v).map_err(|e| CodecError::Json(e.to_string()))
+    Ok(serde_json::to_writer(out, v)?)
 }
 
 fn annotation_tail(out: &mut Vec<u8>, stamp: u64, head: &[u8], payload: &[u8]) {

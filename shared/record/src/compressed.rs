@@ -5,7 +5,7 @@
 use crate::fields::{CodecError, HEADER_FIELD, PAYLOAD_FIELD};
 use crate::proto::{self, Value};
 use gazeflow_imgcodec::Layout;
-use gazeflow_msg::{FrameInfo, Header, PixelEncoding, FRAME_INFO_LEN, HEADER_LEN};
+use gazeflow_msg::{FrameInfo, Header, ImageView, PixelEncoding, FRAME_INFO_LEN, HEADER_LEN};
 
 /// How image messages (frames, attention maps) are stored.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -41,10 +41,6 @@ impl std::str::FromStr for ImageCodec {
     }
 }
 
-fn image_err(e: impl std::fmt::Display) -> CodecError {
-    CodecError::Image(e.to_string())
-}
-
 /// Encodes an image sample as `foxglove.CompressedImage` into `out` (cleared first).
 pub fn encode(
     header: &Header,
@@ -54,33 +50,22 @@ pub fn encode(
     out: &mut Vec<u8>,
 ) -> Result<(), CodecError> {
     out.clear();
-    let (w, h) = (info.width as usize, info.height as usize);
-    let bpp = info.encoding.bytes_per_pixel();
     let layout = match info.encoding {
         PixelEncoding::Rgb8 => Layout::Rgb,
         _ => Layout::Luma,
     };
     // Packed rows: drop any stride padding first.
-    let pixels = &payload[FRAME_INFO_LEN..info.payload_len()];
-    let packed: std::borrow::Cow<'_, [u8]> = if info.stride as usize == w * bpp {
-        pixels.into()
-    } else {
-        pixels
-            .chunks(info.stride as usize)
-            .flat_map(|row| &row[..w * bpp])
-            .copied()
-            .collect::<Vec<u8>>()
-            .into()
-    };
+    let pixels = payload.get(FRAME_INFO_LEN..).unwrap_or_default();
+    let packed = ImageView::of_frame(&info, pixels)?.to_packed();
     let mut data = Vec::with_capacity(packed.len() / 4);
-    let (w32, h32) = (w as u32, h as u32);
+    let (w32, h32) = (info.width, info.height);
     let format = match codec {
         ImageCodec::Jpeg(q) => {
-            gazeflow_imgcodec::jpeg(&packed, w32, h32, layout, q, &mut data).map_err(image_err)?;
+            gazeflow_imgcodec::jpeg(&packed, w32, h32, layout, q, &mut data)?;
             "jpeg"
         }
         ImageCodec::Png | ImageCodec::Raw => {
-            gazeflow_imgcodec::png(&packed, w32, h32, layout, &mut data).map_err(image_err)?;
+            gazeflow_imgcodec::png(&packed, w32, h32, layout, &mut data)?;
             "png"
         }
     };
@@ -118,14 +103,19 @@ pub fn decode(data: &[u8]) -> Result<(Vec<u8>, Vec<u8>), CodecError> {
     let head = head.ok_or(CodecError::NoHeader)?;
     let info_bytes = info.ok_or(CodecError::NoHeader)?;
     let info = FrameInfo::parse(info_bytes)?;
-    let img = image::load_from_memory(image.unwrap_or_default()).map_err(image_err)?;
+    let img = image::load_from_memory(image.unwrap_or_default())
+        .map_err(|e| CodecError::Decode(Box::new(e)))?;
     let pixels = match info.encoding {
         PixelEncoding::Rgb8 => img.to_rgb8().into_raw(),
         PixelEncoding::Mono8 => img.to_luma8().into_raw(),
-        other => return Err(image_err(format!("cannot hold {other:?} compressed"))),
+        other => {
+            return Err(CodecError::Image(format!(
+                "cannot hold {other:?} compressed"
+            )))
+        }
     };
     if pixels.len() != info.pixel_bytes() {
-        return Err(image_err(format!(
+        return Err(CodecError::Image(format!(
             "compressed image is {} bytes of pixels, header says {}x{}",
             pixels.len(),
             info.width,

@@ -27,8 +27,28 @@ pub enum CodecError {
     Wire(#[from] proto::WireError),
     /// JSON message is malformed.
     #[error("bad JSON message: {0}")]
-    Json(String),
-    /// A compressed image cannot be encoded or decoded.
+    Json(#[from] serde_json::Error),
+    /// A JSON message's base64 field does not decode.
+    #[error("bad JSON message: base64: {0}")]
+    Base64(#[from] base64::DecodeError),
+    /// A JSON message lacks a field, or it has another type.
+    #[error("bad JSON message: `{field}` {what}")]
+    JsonField {
+        /// The field.
+        field: String,
+        /// What is wrong with it.
+        what: &'static str,
+    },
+    /// An image's pixels do not fit its geometry.
+    #[error(transparent)]
+    Frame(#[from] gazeflow_msg::ViewError),
+    /// An image cannot be compressed.
+    #[error("image codec: {0}")]
+    Encode(#[from] gazeflow_imgcodec::EncodeError),
+    /// A compressed image does not decode (boxed: the image crate's error is large).
+    #[error("image codec: {0}")]
+    Decode(#[source] Box<image::ImageError>),
+    /// A compressed image does not match its info block.
     #[error("image codec: {0}")]
     Image(String),
     /// A stored message lacks the gazeflow header (not written by gazeflow).

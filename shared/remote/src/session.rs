@@ -8,16 +8,16 @@ use zenoh::{Config, Session, Wait};
 pub enum SessionError {
     /// A configuration zenoh refused.
     #[error("zenoh configuration: {0}")]
-    Config(String),
+    Config(#[source] zenoh::Error),
     /// zenoh could not open the session (an endpoint it cannot listen on, unreadable
     /// certificates).
     #[error("cannot open the zenoh session: {0}")]
-    Open(String),
+    Open(#[source] zenoh::Error),
 }
 
 /// The zenoh [`Config`] for a planned configuration (JSON of zenoh's own keys).
 pub fn config(json: &serde_json::Value) -> Result<Config, SessionError> {
-    Config::from_json5(&json.to_string()).map_err(|e| SessionError::Config(e.to_string()))
+    Config::from_json5(&json.to_string()).map_err(SessionError::Config)
 }
 
 /// Opens a session; returns once zenoh listens, while dialling goes on in the background (a
@@ -25,5 +25,5 @@ pub fn config(json: &serde_json::Value) -> Result<Config, SessionError> {
 pub fn open(json: &serde_json::Value) -> Result<Session, SessionError> {
     zenoh::open(config(json)?)
         .wait()
-        .map_err(|e| SessionError::Open(e.to_string()))
+        .map_err(SessionError::Open)
 }
