@@ -36,19 +36,9 @@ impl FrameModel for Runner {
     /// A 4-channel model's frames wait for their map; otherwise the newest frame replaces any
     /// unprocessed one.
     fn file(&mut self, msg: InputMessage, queue: &mut Queue, counts: &mut FrameCounts) {
-        let seq = msg.header.source_sequence;
-        if &*msg.input == "frame" {
-            counts.received += 1;
-            match OwnedFrame::copy_of(&msg, PixelEncoding::Rgb8) {
-                Ok(f) => queue.frame(seq, f, counts),
-                Err(e) => counts.reject("frame", msg.header.sequence, &e),
-            }
-        } else if queue.is_paired() {
-            match OwnedFrame::copy_of(&msg, PixelEncoding::Mono8) {
-                Ok(map) => queue.companion(seq, map.into_pixels()),
-                Err(e) => counts.reject("map", msg.header.sequence, &e),
-            }
-        }
+        frame_loop::file_frame_or(msg, queue, counts, "map", |m| {
+            OwnedFrame::copy_of(m, PixelEncoding::Mono8).map(OwnedFrame::into_pixels)
+        });
     }
 
     /// Detects in `frame` (with `map` for a 4-channel model) and publishes the list.
@@ -79,11 +69,9 @@ impl FrameModel for Runner {
 
     fn line(&self, counts: &FrameCounts, since: Instant, dropped: Dropped) -> String {
         format!(
-            "{}, {} without their map in time, {} stray maps, {} rejected; {:.2} boxes per frame; inference {}",
+            "{}, {}; {:.2} boxes per frame; inference {}",
             counts.head(since, "processed", dropped),
-            dropped.unpaired,
-            dropped.stray,
-            counts.rejected,
+            counts.paired(dropped, "map", "maps"),
             self.boxes as f64 / counts.processed.max(1) as f64,
             counts.infer.summary()
         )

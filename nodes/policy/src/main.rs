@@ -5,7 +5,7 @@ mod limits;
 
 use anyhow::{bail, Context, Result};
 use gazeflow_node::frame_loop::{self, FrameCounts, FrameModel, FrameQueue, OwnedFrame};
-use gazeflow_node::msg::{GazePoint, PixelEncoding};
+use gazeflow_node::msg::GazePoint;
 use gazeflow_node::pairing::Dropped;
 use gazeflow_node::{InputMessage, Node, NodeError, Output};
 use gazeflow_policy::Policy;
@@ -42,19 +42,10 @@ impl FrameModel for Runner {
     /// A frame waits for its points when the policy draws marks; point lists are its
     /// companions.
     fn file(&mut self, msg: InputMessage, queue: &mut Queue, counts: &mut FrameCounts) {
-        let seq = msg.header.source_sequence;
-        if &*msg.input == "frame" {
-            counts.received += 1;
-            match OwnedFrame::copy_of(&msg, PixelEncoding::Rgb8) {
-                Ok(f) => queue.frame(seq, f, counts),
-                Err(e) => counts.reject("frame", msg.header.sequence, &e),
-            }
-        } else if queue.is_paired() {
-            match GazePoint::decode_list(msg.payload()) {
-                Ok(p) => queue.companion(seq, p.iter().map(|p| (p.x_px, p.y_px)).collect()),
-                Err(e) => counts.reject("points", msg.header.sequence, &e),
-            }
-        }
+        frame_loop::file_frame_or(msg, queue, counts, "points", |m| {
+            let points = GazePoint::decode_list(m.payload()).map_err(|e| e.to_string())?;
+            Ok(points.iter().map(|p| (p.x_px, p.y_px)).collect())
+        });
     }
 
     /// Runs the policy on `frame` with its points and publishes the clamped command.
@@ -83,11 +74,9 @@ impl FrameModel for Runner {
 
     fn line(&self, counts: &FrameCounts, since: Instant, dropped: Dropped) -> String {
         format!(
-            "{}, {} without their points in time, {} stray point lists, {} rejected, {} clamped to the limits; inference {}",
+            "{}, {}, {} clamped to the limits; inference {}",
             counts.head(since, "commands", dropped),
-            dropped.unpaired,
-            dropped.stray,
-            counts.rejected,
+            counts.paired(dropped, "points", "point lists"),
             self.clamped,
             counts.infer.summary()
         )

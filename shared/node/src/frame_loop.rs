@@ -40,6 +40,15 @@ impl FrameCounts {
         )
     }
 
+    /// "N without their `companion` in time, S stray `companions`, R rejected": what a node
+    /// that pairs frames adds after [`FrameCounts::head`].
+    pub fn paired(&self, dropped: Dropped, companion: &str, companions: &str) -> String {
+        format!(
+            "{} without their {companion} in time, {} stray {companions}, {} rejected",
+            dropped.unpaired, dropped.stray, self.rejected
+        )
+    }
+
     /// Counts a refused message and says why in the log.
     pub fn reject(&mut self, what: &str, sequence: u64, why: &dyn std::fmt::Display) {
         self.rejected += 1;
@@ -177,6 +186,31 @@ impl<F, C> FrameQueue<F, C> {
             .map_or(Duration::from_millis(100), |d| {
                 d.saturating_duration_since(Instant::now())
             })
+    }
+}
+
+/// Files a message the way the detector and the policy do: one on the `frame` input is an RGB8
+/// frame, copied (counted received); any other, when frames wait for a companion, is read by
+/// `companion` (a `what` for the log: "map", "points"); what cannot be read is rejected.
+pub fn file_frame_or<C>(
+    msg: InputMessage,
+    queue: &mut FrameQueue<OwnedFrame, C>,
+    counts: &mut FrameCounts,
+    what: &str,
+    companion: impl FnOnce(&InputMessage) -> Result<C, String>,
+) {
+    let seq = msg.header.source_sequence;
+    if &*msg.input == "frame" {
+        counts.received += 1;
+        match OwnedFrame::copy_of(&msg, PixelEncoding::Rgb8) {
+            Ok(f) => queue.frame(seq, f, counts),
+            Err(e) => counts.reject("frame", msg.header.sequence, &e),
+        }
+    } else if queue.is_paired() {
+        match companion(&msg) {
+            Ok(c) => queue.companion(seq, c),
+            Err(e) => counts.reject(what, msg.header.sequence, &e),
+        }
     }
 }
 
