@@ -17,21 +17,10 @@ use std::time::Duration;
 fn link_that_drops_resumes_and_counts_the_loss() {
     let _one = serial();
     let pair = net_pair(1);
-    // zenoh 1.10.2 can wedge the car's session when the old transport's close races the
-    // workstation's redial (docs/remote.md, "Known limits"); the stream then never resumes and
-    // the workstation gives up. That is zenoh's, seen in one to three flaps of ten here: the
-    // flap is tried again then, up to three times in all.
-    let (mut car, mut ws, mut r) = flap_once(&pair, 0);
-    for attempt in 1..3 {
-        if !text(&ws).contains("unlinked for") {
-            break;
-        }
-        eprintln!(
-            "zenoh did not relink (the known race): flap {}",
-            attempt + 1
-        );
-        (car, ws, r) = flap_once(&pair, attempt);
-    }
+    // zenoh 1.10.2 can wedge the relink (docs/remote.md, "Known limits"): the bridge that
+    // sees its stream silent after the link came back opens a new session, and the stream
+    // resumes all the same.
+    let (car, ws, r) = flap_once(&pair);
     assert!(car.status.success() && ws.status.success());
     let t = text(&ws);
     assert!(t.contains("link to machine car lost"), "{t}");
@@ -52,14 +41,68 @@ fn link_that_drops_resumes_and_counts_the_loss() {
     }
 }
 
+#[test]
+#[ignore = "needs root for network namespaces; run with --include-ignored (CI does)"]
+fn a_link_that_flaps_again_and_again_resumes_every_time() {
+    let _one = serial();
+    let pair = net_pair(4);
+    let dir = TestDir::new("remote-flaps");
+    let report = dir.path.join("report.json");
+    let (name, frames) = ("rm_flaps", 1500);
+    let file = dir.write("g.yaml", &flap_graph(name, frames, &report));
+    let give_up = ["--remote-give-up", "8"];
+    let car = start(&dir.path, &file, "car", Some(&pair.a), &give_up);
+    let ws = start(&dir.path, &file, "ws", Some(&pair.b), &give_up);
+    let ws_graph = format!("{name}-ws");
+    let received = |v: &GraphView| port(&node(v, "check").inputs, "frame").count;
+    let mut seen = received(&wait_for_input(&dir.path, &ws_graph, "check", "frame", 30));
+    // Three outages of different lengths, each once frames flow again after the last one:
+    // every relink must carry the stream again (a wedged one is mended by a new session).
+    for (k, secs) in [4.0, 2.5, 5.0].into_iter().enumerate() {
+        pair.link_down();
+        std::thread::sleep(Duration::from_secs_f64(secs));
+        pair.link_up();
+        let resumed = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+            wait_for_view(&dir.path, &ws_graph, Duration::from_secs(20), |v| {
+                received(v) > seen + 30
+            })
+        }));
+        let Ok(view) = resumed else {
+            // Both launchers' output says why (printed by `finish`).
+            let _ = (finish(car, "car"), finish(ws, "ws"));
+            panic!("flap {k} ({secs} s): the stream did not resume within 20 s");
+        };
+        eprintln!("flap {k}: {seen} -> {} frames", received(&view));
+        seen = received(&view);
+    }
+    let (car, ws) = (finish(car, "car"), finish(ws, "ws"));
+    assert!(car.status.success() && ws.status.success());
+    let t = text(&ws);
+    // 2.5 s is inside zenoh's 3 s lease: that outage may pass without a relink.
+    assert!(t.matches("link to machine car lost").count() >= 2, "{t}");
+    let r = read_report(&report);
+    assert_eq!(r["corrupt"], 0, "{r}");
+    assert_eq!(
+        r["last_sequence"],
+        frames - 1,
+        "the stream ran to its end: {r}"
+    );
+    let gaps = r["gaps"].as_u64().unwrap_or(0);
+    assert_eq!(
+        r["frames"].as_u64().unwrap_or(0) + gaps,
+        u64::from(frames),
+        "{r}"
+    );
+}
+
 /// 450 frames at 30 fps from the car to the workstation, the link cut for 5 s after 60 of
 /// them: both launchers' output and frame-check's report. The workstation gives up on a link
 /// that stays down for 8 s (an outage of 5 s is 3 s unlinked, then a redial within 1 s).
-fn flap_once(pair: &netns::NetPair, attempt: u32) -> (Output, Output, serde_json::Value) {
-    let dir = TestDir::new(&format!("remote-flap-{attempt}"));
+fn flap_once(pair: &netns::NetPair) -> (Output, Output, serde_json::Value) {
+    let dir = TestDir::new("remote-flap");
     let report = dir.path.join("report.json");
-    let name = format!("rm_flap{attempt}");
-    let file = dir.write("g.yaml", &flap_graph(&name, 450, &report));
+    let name = "rm_flap";
+    let file = dir.write("g.yaml", &flap_graph(name, 450, &report));
     let give_up = ["--remote-give-up", "8"];
     let car = start(&dir.path, &file, "car", Some(&pair.a), &give_up);
     let ws = start(&dir.path, &file, "ws", Some(&pair.b), &give_up);

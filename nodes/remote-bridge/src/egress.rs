@@ -34,11 +34,14 @@ struct Mailbox {
 
 type Shared = Arc<(Mutex<Mailbox>, Condvar)>;
 
+/// The stream's publisher, which a new session replaces under the sender thread.
+type Current = Arc<Mutex<Arc<Publisher<'static>>>>;
+
 /// One outgoing stream.
 pub struct Egress {
     /// Its plan.
     pub edge: EgressEdge,
-    publisher: Arc<Publisher<'static>>,
+    publisher: Current,
     mailbox: Shared,
     sender: Option<JoinHandle<()>>,
     /// Messages accepted so far (the next one's link sequence).
@@ -48,22 +51,9 @@ pub struct Egress {
 }
 
 impl Egress {
-    /// Declares the stream's publisher (images are batched, small messages go out at once)
-    /// and starts its sender thread.
+    /// Declares the stream's publisher and starts its sender thread.
     pub fn declare(session: &Session, edge: EgressEdge) -> Result<Self> {
-        let image = matches!(edge.kind.as_str(), "frame" | "attention_map");
-        let publisher = session
-            .declare_publisher(edge.key.clone())
-            .congestion_control(CongestionControl::Block)
-            .priority(if image {
-                Priority::Data
-            } else {
-                Priority::InteractiveHigh
-            })
-            .express(!image)
-            .wait()
-            .map_err(|e| anyhow!("cannot publish {}: {e}", edge.key))?;
-        let publisher = Arc::new(publisher);
+        let publisher: Current = Arc::new(Mutex::new(Arc::new(publish(session, &edge)?)));
         let mailbox: Shared = Default::default();
         let (p, m, key) = (publisher.clone(), mailbox.clone(), edge.key.clone());
         let sender = std::thread::Builder::new()
@@ -79,13 +69,28 @@ impl Egress {
         })
     }
 
+    /// Publishes on `session` from now on (a new session after a wedged relink); what is
+    /// queued goes out on it.
+    pub fn rebind(&mut self, session: &Session) -> Result<()> {
+        let fresh = Arc::new(publish(session, &self.edge)?);
+        if let Ok(mut p) = self.publisher.lock() {
+            *p = fresh;
+        }
+        Ok(())
+    }
+
+    fn current(&self) -> Option<Arc<Publisher<'static>>> {
+        self.publisher.lock().ok().map(|p| p.clone())
+    }
+
     /// Whether some subscriber elsewhere listens.
     pub fn matched(&self) -> bool {
-        self.publisher
-            .matching_status()
-            .wait()
-            .map(|m| m.matching())
-            .unwrap_or(false)
+        self.current().is_some_and(|p| {
+            p.matching_status()
+                .wait()
+                .map(|m| m.matching())
+                .unwrap_or(false)
+        })
     }
 
     /// Packs one message (header + payload as in shared memory) and queues it.
@@ -197,11 +202,12 @@ impl Egress {
             std::thread::sleep(Duration::from_millis(100));
             if self.matched() {
                 taken = 0;
-                let _ = self
-                    .publisher
-                    .put(ZBytes::from(Vec::new()))
-                    .attachment(ZBytes::from(end.to_bytes().to_vec()))
-                    .wait();
+                if let Some(p) = self.current() {
+                    let _ = p
+                        .put(ZBytes::from(Vec::new()))
+                        .attachment(ZBytes::from(end.to_bytes().to_vec()))
+                        .wait();
+                }
             } else if readers_linked() {
                 taken += 1;
             } else {
@@ -221,7 +227,23 @@ fn settled(peer: &crate::links::Peer) -> bool {
     peer.up && peer.since.is_some_and(|t| t.elapsed() >= SETTLED)
 }
 
-fn send_loop(publisher: &Publisher<'static>, mailbox: &Shared, key: &str) {
+/// The stream's zenoh publisher: images are batched, small messages go out at once.
+fn publish(session: &Session, edge: &EgressEdge) -> Result<Publisher<'static>> {
+    let image = matches!(edge.kind.as_str(), "frame" | "attention_map");
+    session
+        .declare_publisher(edge.key.clone())
+        .congestion_control(CongestionControl::Block)
+        .priority(if image {
+            Priority::Data
+        } else {
+            Priority::InteractiveHigh
+        })
+        .express(!image)
+        .wait()
+        .map_err(|e| anyhow!("cannot publish {}: {e}", edge.key))
+}
+
+fn send_loop(publisher: &Current, mailbox: &Shared, key: &str) {
     let (lock, cv) = &**mailbox;
     let mut last_error = Instant::now() - Duration::from_secs(2);
     loop {
@@ -242,6 +264,9 @@ fn send_loop(publisher: &Publisher<'static>, mailbox: &Shared, key: &str) {
             }
         };
         let (wire, att) = item;
+        let Some(publisher) = publisher.lock().ok().map(|p| p.clone()) else {
+            return;
+        };
         let r = publisher
             .put(ZBytes::from(wire))
             .attachment(ZBytes::from(att.to_bytes().to_vec()))

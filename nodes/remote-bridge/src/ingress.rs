@@ -42,6 +42,8 @@ pub struct Ingress {
     pub last_sample: Instant,
     /// Dropped at the end: the sending bridge sees it unmatched and knows the end arrived.
     subscriber: Option<Subscriber<()>>,
+    /// Its slot in the shared queue.
+    index: usize,
 }
 
 /// Declares the subscriber of stream `index`; its samples go to `queue`.
@@ -51,6 +53,26 @@ pub fn declare(
     index: usize,
     queue: &Queue,
 ) -> Result<Ingress> {
+    let subscriber = subscribe(session, &edge, index, queue)?;
+    Ok(Ingress {
+        edge,
+        output: None,
+        counter: None,
+        ended: false,
+        last_sample: Instant::now(),
+        subscriber: Some(subscriber),
+        index,
+    })
+}
+
+/// The stream's zenoh subscriber: the callback only queues the sample and wakes the main
+/// thread.
+fn subscribe(
+    session: &Session,
+    edge: &IngressEdge,
+    index: usize,
+    queue: &Queue,
+) -> Result<Subscriber<()>> {
     let q = queue.clone();
     let cap = match edge.reliability {
         Reliability::Latest => LATEST_QUEUE,
@@ -58,7 +80,7 @@ pub fn declare(
     };
     let reliable = edge.reliability == Reliability::Reliable;
     let waker = Waker::default();
-    let subscriber = session
+    session
         .declare_subscriber(edge.key.clone())
         .callback(move |sample| {
             let (lock, cv) = &*q;
@@ -78,15 +100,7 @@ pub fn declare(
             waker.wake();
         })
         .wait()
-        .map_err(|e| anyhow!("cannot subscribe to {}: {e}", edge.key))?;
-    Ok(Ingress {
-        edge,
-        output: None,
-        counter: None,
-        ended: false,
-        last_sample: Instant::now(),
-        subscriber: Some(subscriber),
-    })
+        .map_err(|e| anyhow!("cannot subscribe to {}: {e}", edge.key))
 }
 
 /// Takes every queued sample, oldest first, with its stream index.
@@ -171,8 +185,16 @@ impl Ingress {
         }
     }
 
-    /// A raw message zenoh reassembled from fragments: copied piece by piece straight into
-    /// the loan, so it is still the one copy.
+    /// Subscribes on `session` from now on (a new session after a wedged relink).
+    pub fn rebind(&mut self, session: &Session, queue: &Queue) -> Result<()> {
+        if self.ended {
+            return Ok(());
+        }
+        self.subscriber = None;
+        self.subscriber = Some(subscribe(session, &self.edge, self.index, queue)?);
+        Ok(())
+    }
+
     /// Ends the stream for the readers here and stops listening to it.
     pub fn end(&mut self) {
         if let (false, Some(out)) = (self.ended, self.output.as_mut()) {
@@ -182,6 +204,8 @@ impl Ingress {
         }
     }
 
+    /// A raw message zenoh reassembled from fragments: copied piece by piece straight into
+    /// the loan, so it is still the one copy.
     fn forward_fragments(&mut self, payload: &ZBytes) -> Result<()> {
         let Some(out) = self.output.as_mut() else {
             return Ok(());

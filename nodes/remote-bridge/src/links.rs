@@ -5,6 +5,8 @@
 //! relinks: the readers learn of the end even when the streams' own end markers were lost.
 
 use gazeflow_graph::remote::{ended_key, presence_key};
+use gazeflow_remote::zenoh::liveliness::LivelinessToken;
+use gazeflow_remote::zenoh::pubsub::Subscriber;
 use gazeflow_remote::zenoh::sample::SampleKind;
 use gazeflow_remote::zenoh::{Session, Wait};
 use std::collections::BTreeMap;
@@ -22,6 +24,8 @@ pub struct Peer {
     pub up: bool,
     /// Times the link went down after being up.
     pub losses: u32,
+    /// When it last went down.
+    pub lost_at: Option<Instant>,
     /// When this machine heard that the peer's graph has ended.
     pub ended: Option<Instant>,
 }
@@ -29,14 +33,15 @@ pub struct Peer {
 /// Peers by machine name, updated by zenoh's liveliness callbacks.
 pub type Peers = Arc<Mutex<BTreeMap<String, Peer>>>;
 
-/// Watches the peers' presence tokens; the returned subscriber must be kept alive.
-pub fn watch(
-    session: &Session,
-    graph: &str,
-    machine: &str,
-    peers: BTreeMap<String, Vec<String>>,
-) -> anyhow::Result<(Peers, impl Sized)> {
-    let state: Peers = Arc::new(Mutex::new(
+/// This machine's presence and its watch on the peers' tokens, alive as long as it is kept.
+pub struct Presence {
+    _watches: (Subscriber<()>, Subscriber<()>),
+    _token: LivelinessToken,
+}
+
+/// The peers (by name, with the endpoints this machine dials), none linked yet.
+pub fn peers(peers: BTreeMap<String, Vec<String>>) -> Peers {
+    Arc::new(Mutex::new(
         peers
             .into_iter()
             .map(|(name, dials)| {
@@ -47,12 +52,23 @@ pub fn watch(
                         since: None,
                         up: false,
                         losses: 0,
+                        lost_at: None,
                         ended: None,
                     },
                 )
             })
             .collect(),
-    ));
+    ))
+}
+
+/// Watches the peers' presence and end tokens on `session` into `state`, and announces this
+/// machine.
+pub fn watch(
+    session: &Session,
+    graph: &str,
+    machine: &str,
+    state: &Peers,
+) -> anyhow::Result<Presence> {
     let prefix = presence_key(graph, "");
     let cb_state = state.clone();
     let sub = session
@@ -95,24 +111,40 @@ pub fn watch(
                     p.up = false;
                     p.losses += 1;
                     p.since = Some(now);
+                    p.lost_at = Some(now);
                 }
                 _ => {}
             }
         })
         .wait()
         .map_err(|e| anyhow::anyhow!("cannot watch peers: {e}"))?;
-    let ends = watch_ends(session, graph, &state)?;
+    let ends = watch_ends(session, graph, state)?;
     let token = session
         .liveliness()
         .declare_token(presence_key(graph, machine))
         .wait()
         .map_err(|e| anyhow::anyhow!("cannot announce this machine: {e}"))?;
-    Ok((state, (sub, ends, token)))
+    Ok(Presence {
+        _watches: (sub, ends),
+        _token: token,
+    })
+}
+
+/// Takes every linked peer as lost now, without counting a loss: this machine is replacing
+/// its session, and the new one's watch sees the peers come back.
+pub fn mark_down(state: &Peers) {
+    let Ok(mut peers) = state.lock() else { return };
+    let now = Instant::now();
+    for p in peers.values_mut().filter(|p| p.up) {
+        p.up = false;
+        p.since = Some(now);
+        p.lost_at = Some(now);
+    }
 }
 
 /// Marks a peer's graph ended when its end token appears (also one declared before this
 /// bridge started, or while the link was down: history and zenoh's replay on relink).
-fn watch_ends(session: &Session, graph: &str, state: &Peers) -> anyhow::Result<impl Sized> {
+fn watch_ends(session: &Session, graph: &str, state: &Peers) -> anyhow::Result<Subscriber<()>> {
     let prefix = ended_key(graph, "");
     let state = state.clone();
     session

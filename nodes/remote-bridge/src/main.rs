@@ -6,7 +6,9 @@
 //! `--remote-wait`) until every peer machine is linked and every outgoing stream has its
 //! subscriber, printing what is missing and why; only then join the start-up barrier, so no
 //! first frame is lost to a peer that is still starting. After that a link that drops is
-//! redialled by zenoh while the graph runs on; what the gap lost is counted per stream.
+//! redialled by zenoh while the graph runs on; what the gap lost is counted per stream. A
+//! relink that zenoh wedges (the streams stay silent though the link is back) is mended with
+//! a new session ([`mend`]).
 //!
 //! End: every outgoing stream sends its end marker, and the bridge declares that this
 //! machine's graph has ended (a liveliness token zenoh replays on relink). A stream from
@@ -17,6 +19,7 @@
 mod egress;
 mod ingress;
 mod links;
+mod mend;
 
 use anyhow::{Context, Result};
 use gazeflow_graph::remote::BridgeParams;
@@ -37,12 +40,8 @@ fn main() -> Result<()> {
         .and_then(|v| v.parse::<f64>().ok())
         .unwrap_or(params.start_wait_s);
     let session = gazeflow_remote::session::open(&params.zenoh)?;
-    let (peers, _presence) = links::watch(
-        &session,
-        &params.graph,
-        &params.machine,
-        params.peers.clone(),
-    )?;
+    let peers = links::peers(params.peers.clone());
+    let presence = links::watch(&session, &params.graph, &params.machine, &peers)?;
     let queue: ingress::Queue = Default::default();
     if let Ok(mut q) = queue.0.lock() {
         q.resize_with(params.ingress.len(), Default::default);
@@ -64,18 +63,18 @@ fn main() -> Result<()> {
         inc.counter = node.link_counter(&inc.edge.output);
     }
     let give_up = Duration::from_secs_f64(params.give_up_s.max(0.0));
+    let mut link = mend::Link::new(session, presence);
     pump(
         &mut node,
-        &mut incoming,
-        &mut outgoing,
-        &queue,
+        (&mut incoming, &mut outgoing),
+        (&mut link, &queue, &params),
         (&peers, give_up),
     )?;
     // The graph here is stopping: its streams end for the readers elsewhere too.
     for out in &mut outgoing {
         out.end();
     }
-    let ended = match links::announce_end(&session, &params.graph, &params.machine) {
+    let ended = match links::announce_end(link.session(), &params.graph, &params.machine) {
         Ok(token) => Some(token),
         Err(e) => {
             tracing::warn!("{e:#}");
@@ -89,31 +88,17 @@ fn main() -> Result<()> {
     drop(outgoing);
     drop(ended);
     drop(node);
-    close(session);
+    mend::close(link.session());
+    drop(link);
     Ok(())
-}
-
-/// Closes the session, waiting at most a second: over a link that is down, zenoh's close
-/// waits out its own timeout (10 s), longer than the launcher's grace, and the peers notice
-/// the end by the lease anyway.
-fn close(session: gazeflow_remote::zenoh::Session) {
-    let (done, closed) = std::sync::mpsc::channel();
-    std::thread::spawn(move || {
-        let _ = gazeflow_remote::zenoh::Wait::wait(session.close());
-        let _ = done.send(());
-    });
-    if closed.recv_timeout(Duration::from_secs(1)).is_err() {
-        tracing::info!("the zenoh session did not close within 1 s (a link is down); leaving");
-    }
 }
 
 /// Moves samples both ways until the graph here stops: this machine's outputs to zenoh, the
 /// peers' samples into loans; errors are logged at most once a second.
 fn pump(
     node: &mut Node,
-    incoming: &mut [ingress::Ingress],
-    outgoing: &mut [egress::Egress],
-    queue: &ingress::Queue,
+    (incoming, outgoing): (&mut [ingress::Ingress], &mut [egress::Egress]),
+    (link, queue, params): (&mut mend::Link, &ingress::Queue, &BridgeParams),
     (peers, give_up): (&links::Peers, Duration),
 ) -> Result<()> {
     let mut last_note = Instant::now() - Duration::from_secs(1);
@@ -154,6 +139,17 @@ fn pump(
         if last_note.elapsed() > Duration::from_millis(500) {
             node.set_note(Some(links::summary(peers)));
             end_orphans(incoming, peers, give_up);
+            let why = link
+                .settled()
+                .then(|| mend::wedged(incoming, peers))
+                .flatten();
+            if let Some(why) = why.or_else(|| link.stuck_redial(peers)) {
+                tracing::warn!("{why}: opening a new zenoh session");
+                let streams = (&mut *incoming, &mut *outgoing);
+                if let Err(e) = link.reopen(params, peers, streams, queue) {
+                    report(e);
+                }
+            }
             last_note = Instant::now();
         }
     }
