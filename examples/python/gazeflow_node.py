@@ -41,6 +41,9 @@ DRAIN_TIMEOUT_S = 10.0  # longest wait at exit for readers to take what was sent
 # Rust uses `publish_subscribe::<[u8]>()` with user header `()`. Slice[c_uint8] gives the same
 # type details: type name "u8", dynamic, size 1, align 1, and Python's default user header "()".
 PAYLOAD_TYPE = iox2.Slice[ctypes.c_uint8]
+# Samples one reader may hold at once: shared/transport/src/lib.rs MAX_BORROWED (a machine bridge
+# lends frames to zenoh); every participant of a service must agree on it.
+MAX_BORROWED = 5
 
 
 class MalformedError(ValueError):
@@ -120,7 +123,8 @@ def open_services(node, service, settings, block):
     data = (node.service_builder(name).publish_subscribe(PAYLOAD_TYPE)
             .max_publishers(2).max_subscribers(readers)
             .subscriber_max_buffer_size(max(settings["max_queue"], 1))
-            .history_size(0).enable_safe_overflow(not block).open_or_create())
+            .history_size(0).subscriber_max_borrowed_samples(MAX_BORROWED)
+            .enable_safe_overflow(not block).open_or_create())
     event = (node.service_builder(name).event()
              .max_notifiers(2).max_listeners(readers).open_or_create())
     return data, event

@@ -11,3 +11,4 @@ params:
   report: {type: string, default: "", doc: "write a JSON summary to this file at the end"}
   pattern_sequence: {type: string, values: [own, source], default: own, doc: "which number the pattern is checked against: own (the frame's sequence) or source (its source frame's, after a relay)"}
   digests: {type: bool, default: false, doc: "add each frame's source sequence, capture time and xxh3-64 payload digest to the report (compare runs byte for byte)"}
+  arrivals: {type: bool, default: false, doc: "add each frame's send time (publish_ns) and arrival time to the report, to line up with the bridges' stage stamps (GAZEFLOW_BRIDGE_STAMPS)"}

@@ -129,6 +129,9 @@ pub enum BenchCommand {
         /// Rate of the shaped link, Mbit/s.
         #[arg(long, default_value_t = 100)]
         rate_mbit: u32,
+        /// Only the case of this name, or the cases whose names contain it (`flood`, `shaped`).
+        #[arg(long)]
+        only: Option<String>,
     },
     /// One-way latency between two processes over the SDK, per payload size.
     Transport {

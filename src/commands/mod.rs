@@ -182,7 +182,14 @@ fn bench(which: BenchCommand) -> Result<i32> {
             frames,
             quality,
             rate_mbit,
-        } => gazeflow_bench::remote::main(json, frames, quality, rate_mbit),
+            only,
+        } => gazeflow_bench::remote::main(&gazeflow_bench::remote::RemoteBench {
+            json,
+            frames,
+            quality,
+            mbit: rate_mbit,
+            only,
+        }),
         BenchCommand::Transport {
             json,
             count,

@@ -14,6 +14,7 @@ struct Params {
     report: String,
     min_fps: f64,
     digests: bool,
+    arrivals: bool,
     pattern_sequence: String,
 }
 
@@ -40,6 +41,10 @@ struct Report {
     /// (geometry and pixels), for comparing two runs byte for byte.
     #[serde(skip_serializing_if = "Vec::is_empty")]
     digests: Vec<Digest>,
+    /// Per frame, when asked: `[publish_ns, arrival_ns]` (the writer's send time, which keys
+    /// the bridges' stage stamps, and this node's arrival), for a breakdown by stage.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    arrivals: Vec<[u64; 2]>,
 }
 
 #[derive(Serialize)]
@@ -75,7 +80,10 @@ impl Report {
         }
         self.last_arrival_ns = now;
         self.bytes += msg.payload().len() as u64;
-        latencies_us.push(msg.transport_latency_ns() as f64 / 1e3);
+        latencies_us.push(now.saturating_sub(msg.header.publish_ns) as f64 / 1e3);
+        if p.arrivals {
+            self.arrivals.push([msg.header.publish_ns, now]);
+        }
         if p.digests {
             self.digests.push(Digest {
                 source_sequence: msg.header.source_sequence,

@@ -1,17 +1,22 @@
 //! Streams leaving this machine: each bridge input is a local output some node elsewhere
-//! reads. The main thread packs a message straight out of shared memory into its wire buffer
-//! (a copy for raw, the codec's output otherwise) and hands it to the stream's sender thread,
-//! which puts it on zenoh without copying it again.
+//! reads. A raw message is lent to zenoh as it lies in shared memory (the sample itself goes
+//! to the sender thread, and zenoh copies it once into its batches); a compressed one is the
+//! codec's output. The stream's sender thread puts it on zenoh. At most [`LEND`] samples are
+//! lent at once (the reader's share of the writer's pool); beyond that a raw message is
+//! copied, so a queue of them never holds the writer's slots.
 //!
 //! Latest-wins streams keep one message waiting: a newer one replaces it (the receiver counts
 //! the replaced one as lost, by the link sequence), so a slow link carries whole, fresh frames
 //! instead of zenoh dropping fragments of many. Reliable streams queue up to `RELIABLE_QUEUE`
-//! (8) packed messages for their sender thread and then hold the main thread, so back-pressure
+//! (2) messages for their sender thread and then hold the main thread, so back-pressure
 //! reaches the bridge's input queue and, through a `block` policy, the producer.
 
 use crate::links::Peers;
+use crate::stamps::{self, Stage};
 use anyhow::{anyhow, Result};
-use gazeflow_graph::remote::{EgressEdge, Reliability};
+use bytes::Bytes;
+use gazeflow_graph::remote::{Codec, EgressEdge, Reliability};
+use gazeflow_node::{InputMessage, ReceivedSample};
 use gazeflow_remote::codec;
 use gazeflow_remote::wire::Attachment;
 use gazeflow_remote::zenoh::bytes::ZBytes;
@@ -19,16 +24,42 @@ use gazeflow_remote::zenoh::pubsub::Publisher;
 use gazeflow_remote::zenoh::qos::{CongestionControl, Priority};
 use gazeflow_remote::zenoh::{Session, Wait};
 use std::collections::VecDeque;
+use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::{Arc, Condvar, Mutex};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
-/// Messages a reliable stream queues for its sender thread.
-const RELIABLE_QUEUE: usize = 8;
+/// Samples lent to zenoh at once: within the reader's borrow limit, with the one it is
+/// reading and one to spare.
+const LEND: usize = 3;
+const _: () = assert!(LEND + 2 <= gazeflow_node::MAX_BORROWED);
+
+/// Messages a reliable stream queues for its sender thread: with the one being put, every
+/// one of them can be lent, and one waiting keeps the sender busy.
+const RELIABLE_QUEUE: usize = LEND - 1;
+
+/// A sample lent to zenoh; it goes back to the writer's pool when zenoh drops it.
+struct Lent {
+    sample: ReceivedSample,
+    count: Arc<AtomicUsize>,
+}
+
+impl AsRef<[u8]> for Lent {
+    fn as_ref(&self) -> &[u8] {
+        self.sample.bytes()
+    }
+}
+
+impl Drop for Lent {
+    fn drop(&mut self) {
+        self.count.fetch_sub(1, Ordering::AcqRel);
+    }
+}
 
 #[derive(Default)]
 struct Mailbox {
-    queue: VecDeque<(Vec<u8>, Attachment)>,
+    /// Packed messages with their writer's send time (for [`stamps`]).
+    queue: VecDeque<(ZBytes, Attachment, u64)>,
     closed: bool,
 }
 
@@ -46,6 +77,8 @@ pub struct Egress {
     sender: Option<JoinHandle<()>>,
     /// Messages accepted so far (the next one's link sequence).
     link_seq: u64,
+    /// Samples lent to zenoh right now.
+    lent: Arc<AtomicUsize>,
     /// The end was sent.
     pub ended: bool,
 }
@@ -65,6 +98,7 @@ impl Egress {
             mailbox,
             sender: Some(sender),
             link_seq: 0,
+            lent: Arc::default(),
             ended: false,
         })
     }
@@ -93,28 +127,54 @@ impl Egress {
         })
     }
 
-    /// Packs one message (header + payload as in shared memory) and queues it.
-    pub fn send(&mut self, message: &[u8]) -> Result<()> {
-        let seq = self.link_seq;
-        self.link_seq += 1;
-        let (used, wire) = codec::encode(self.edge.codec, message)
-            .map_err(|e| anyhow!("{}: {e}", self.edge.input))?;
-        let att = Attachment {
-            codec: used.id(),
-            end: false,
-            link_seq: seq,
+    /// Queues one message: raw, the sample itself while fewer than [`LEND`] are lent, else
+    /// packed (a copy, or the codec's output).
+    pub fn send(&mut self, msg: InputMessage) -> Result<()> {
+        let publish_ns = msg.header.publish_ns;
+        let len = msg.bytes().len();
+        if self.edge.codec != Codec::Raw || self.lent.load(Ordering::Acquire) >= LEND {
+            return self.send_packed(msg.bytes(), publish_ns);
+        }
+        self.lent.fetch_add(1, Ordering::AcqRel);
+        let lent = Lent {
+            sample: msg.into_sample(),
+            count: self.lent.clone(),
         };
-        self.push(wire, att);
+        let wire = ZBytes::from(Bytes::from_owner(lent).slice(..len));
+        let att = self.next_attachment(Codec::Raw);
+        stamps::mark(publish_ns, Stage::Packed);
+        self.push(wire, att, publish_ns);
         Ok(())
     }
 
-    fn push(&self, wire: Vec<u8>, att: Attachment) {
+    fn next_attachment(&mut self, used: Codec) -> Attachment {
+        let seq = self.link_seq;
+        self.link_seq += 1;
+        Attachment {
+            codec: used.id(),
+            end: false,
+            link_seq: seq,
+        }
+    }
+
+    /// Packs one message (header + payload as in shared memory, sent by its writer at
+    /// `publish_ns`) and queues it.
+    fn send_packed(&mut self, message: &[u8], publish_ns: u64) -> Result<()> {
+        let (used, wire) = codec::encode(self.edge.codec, message)
+            .map_err(|e| anyhow!("{}: {e}", self.edge.input))?;
+        let att = self.next_attachment(used);
+        stamps::mark(publish_ns, Stage::Packed);
+        self.push(ZBytes::from(wire), att, publish_ns);
+        Ok(())
+    }
+
+    fn push(&self, wire: ZBytes, att: Attachment, publish_ns: u64) {
         let (lock, cv) = &*self.mailbox;
         let Ok(mut mb) = lock.lock() else { return };
         match self.edge.reliability {
             Reliability::Latest if !att.end => {
                 // Replace what waits; an end is never replaced.
-                if mb.queue.back().is_some_and(|(_, a)| !a.end) {
+                if mb.queue.back().is_some_and(|(_, a, _)| !a.end) {
                     mb.queue.pop_back();
                 }
             }
@@ -127,7 +187,7 @@ impl Egress {
                 }
             }
         }
-        mb.queue.push_back((wire, att));
+        mb.queue.push_back((wire, att, publish_ns));
         cv.notify_all();
     }
 
@@ -142,7 +202,7 @@ impl Egress {
             end: true,
             link_seq: self.link_seq,
         };
-        self.push(Vec::new(), att);
+        self.push(ZBytes::new(), att, 0);
     }
 
     /// Sends what is queued (for at most `limit`), then stops the sender thread. An end sent
@@ -263,14 +323,16 @@ fn send_loop(publisher: &Current, mailbox: &Shared, key: &str) {
                 };
             }
         };
-        let (wire, att) = item;
+        let (wire, att, publish_ns) = item;
         let Some(publisher) = publisher.lock().ok().map(|p| p.clone()) else {
             return;
         };
+        stamps::mark(publish_ns, Stage::PutStart);
         let r = publisher
-            .put(ZBytes::from(wire))
+            .put(wire)
             .attachment(ZBytes::from(att.to_bytes().to_vec()))
             .wait();
+        stamps::mark(publish_ns, Stage::PutEnd);
         if let Err(e) = r {
             if last_error.elapsed() > Duration::from_secs(1) {
                 tracing::warn!("{key}: {e}");

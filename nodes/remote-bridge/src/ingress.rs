@@ -3,6 +3,7 @@
 //! then unpacks straight into a loan (one copy for raw, one decode otherwise) and publishes it
 //! with the writer's own header, under the writer's own service name.
 
+use crate::stamps::{self, Stage};
 use anyhow::{anyhow, Result};
 use gazeflow_graph::remote::{IngressEdge, Reliability};
 use gazeflow_msg::time::now_ns;
@@ -25,8 +26,19 @@ const LATEST_QUEUE: usize = 2;
 /// Samples a reliable stream queues before zenoh's receive thread waits (back-pressure).
 const RELIABLE_QUEUE: usize = 64;
 
-/// Samples waiting for the main thread, per stream.
-pub type Queue = Arc<(Mutex<Vec<VecDeque<Sample>>>, Condvar)>;
+/// Samples waiting for the main thread, per stream, each with its arrival (ns).
+pub type Queue = Arc<(Mutex<Vec<VecDeque<(Sample, u64)>>>, Condvar)>;
+
+/// A sample the main thread took, with when it arrived and when it was taken (ns, for
+/// [`stamps`]).
+pub struct Taken {
+    /// Its stream's index.
+    pub stream: usize,
+    /// The sample.
+    pub sample: Sample,
+    /// When zenoh's callback queued it and when the main thread took it.
+    pub times: [u64; 2],
+}
 
 /// One incoming stream.
 pub struct Ingress {
@@ -83,6 +95,7 @@ fn subscribe(
     session
         .declare_subscriber(edge.key.clone())
         .callback(move |sample| {
+            let arrived = now_ns();
             let (lock, cv) = &*q;
             let Ok(mut queues) = lock.lock() else { return };
             if reliable {
@@ -95,7 +108,7 @@ fn subscribe(
             } else if queues[index].len() >= cap {
                 queues[index].pop_front();
             }
-            queues[index].push_back(sample);
+            queues[index].push_back((sample, arrived));
             cv.notify_all();
             waker.wake();
         })
@@ -103,15 +116,20 @@ fn subscribe(
         .map_err(|e| anyhow!("cannot subscribe to {}: {e}", edge.key))
 }
 
-/// Takes every queued sample, oldest first, with its stream index.
-pub fn take_all(queue: &Queue) -> Vec<(usize, Sample)> {
+/// Takes every queued sample, oldest first per stream.
+pub fn take_all(queue: &Queue) -> Vec<Taken> {
     let (lock, cv) = &**queue;
     let Ok(mut queues) = lock.lock() else {
         return Vec::new();
     };
+    let now = now_ns();
     let mut out = Vec::new();
     for (i, q) in queues.iter_mut().enumerate() {
-        out.extend(q.drain(..).map(|s| (i, s)));
+        out.extend(q.drain(..).map(|(sample, arrived)| Taken {
+            stream: i,
+            sample,
+            times: [arrived, now],
+        }));
     }
     cv.notify_all();
     out
@@ -129,7 +147,8 @@ pub fn wait(queue: &Queue, timeout: Duration) {
 
 impl Ingress {
     /// Publishes one sample here; a malformed one is counted and dropped whole.
-    pub fn handle(&mut self, sample: &Sample) -> Result<()> {
+    pub fn handle(&mut self, taken: &Taken) -> Result<()> {
+        let sample = &taken.sample;
         if self.ended {
             return Ok(());
         }
@@ -156,7 +175,7 @@ impl Ingress {
         };
         let payload = sample.payload();
         if att.codec == 0 && payload.slices().nth(1).is_some() {
-            return self.forward_fragments(payload);
+            return self.forward_fragments(payload, taken.times);
         }
         // Contiguous (fragmented raw frames take the path above, compressed ones are small).
         let wire = payload.to_bytes();
@@ -173,11 +192,16 @@ impl Ingress {
             return Err(anyhow!("{}: {e}", self.edge.key));
         }
         let kind = header.kind();
+        let sent = header.publish_ns;
         match out.try_forward_with(&header, header.payload_len as usize, |buf| {
             codec::decode_into(att.codec, body, buf)?;
+            stamps::mark(sent, Stage::Unpacked);
             check_decoded(kind, buf)
         })? {
-            Ok(()) => Ok(()),
+            Ok(()) => {
+                stamp(sent, taken.times);
+                Ok(())
+            }
             Err(e) => {
                 self.malformed();
                 Err(anyhow!("{}: {e}", self.edge.key))
@@ -206,7 +230,7 @@ impl Ingress {
 
     /// A raw message zenoh reassembled from fragments: copied piece by piece straight into
     /// the loan, so it is still the one copy.
-    fn forward_fragments(&mut self, payload: &ZBytes) -> Result<()> {
+    fn forward_fragments(&mut self, payload: &ZBytes, times: [u64; 2]) -> Result<()> {
         let Some(out) = self.output.as_mut() else {
             return Ok(());
         };
@@ -258,10 +282,14 @@ impl Ingress {
                 buf[at..at + s.len()].copy_from_slice(s);
                 at += s.len();
             }
+            stamps::mark(header.publish_ns, Stage::Unpacked);
             check_decoded(header.kind(), buf)
         })?;
         match copied {
-            Ok(()) => Ok(()),
+            Ok(()) => {
+                stamp(header.publish_ns, times);
+                Ok(())
+            }
             Err(e) => {
                 self.malformed();
                 Err(anyhow!("{}: {e}", self.edge.key))
@@ -274,6 +302,12 @@ impl Ingress {
             c.malformed();
         }
     }
+}
+
+/// Notes when a published message arrived and was taken from the queue.
+fn stamp(publish_ns: u64, [arrived, unqueued]: [u64; 2]) {
+    stamps::mark_at(publish_ns, Stage::Arrived, arrived);
+    stamps::mark_at(publish_ns, Stage::Unqueued, unqueued);
 }
 
 /// The decoded payload must hold its kind's layout before it is published here, exactly as

@@ -20,6 +20,7 @@ mod egress;
 mod ingress;
 mod links;
 mod mend;
+mod stamps;
 
 use anyhow::{Context, Result};
 use gazeflow_graph::remote::BridgeParams;
@@ -90,6 +91,7 @@ fn main() -> Result<()> {
     drop(node);
     mend::close(link.session());
     drop(link);
+    stamps::write(&params.machine);
     Ok(())
 }
 
@@ -119,7 +121,8 @@ fn pump(
         match event {
             Some(Event::Input(msg)) => {
                 if let Some(out) = outgoing.iter_mut().find(|o| *o.edge.input == *msg.input) {
-                    if let Err(e) = out.send(msg.bytes()) {
+                    stamps::mark(msg.header.publish_ns, stamps::Stage::Taken);
+                    if let Err(e) = out.send(msg) {
                         report(e);
                     }
                 }
@@ -131,8 +134,8 @@ fn pump(
             }
             _ => {}
         }
-        for (i, sample) in ingress::take_all(queue) {
-            if let Err(e) = incoming[i].handle(&sample) {
+        for taken in ingress::take_all(queue) {
+            if let Err(e) = incoming[taken.stream].handle(&taken) {
                 report(e);
             }
         }

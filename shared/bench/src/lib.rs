@@ -20,6 +20,7 @@ pub mod policy;
 pub mod projector;
 pub mod remote;
 pub mod sim;
+mod stages;
 pub mod transport;
 
 #[cfg(feature = "learn")]

@@ -9,7 +9,7 @@
 //! the frame's size (`nodes/remote-bridge/src/bin/zenoh-peer.rs`), so each gazeflow row is read
 //! against its engine as a ratio of two runs minutes apart.
 
-use crate::netns;
+use crate::{netns, stages};
 use anyhow::{bail, Context, Result};
 use serde::Serialize;
 use std::path::Path;
@@ -113,7 +113,7 @@ fn specs(frames: u64, quality: u8, mbit: u32) -> Vec<Spec> {
 
 fn graph_text(spec: &Spec, addr: &str, port: u16, report: &Path) -> String {
     format!(
-        "name: bench_remote\nmachines:\n  a: {{listen: tcp/{addr}:{port}}}\n  b: {{connect: tcp/{addr}:{port}}}\nnodes:\n  - id: cam\n    {}\n  - id: check\n    path: frame-check\n    machine: b\n    inputs:\n      frame: {{source: cam/frame, codec: {}, reliability: {}, queue_size: 4}}\n    params: {{check_content: {}, report: \"{}\"}}\n",
+        "name: bench_remote\nmachines:\n  a: {{listen: tcp/{addr}:{port}}}\n  b: {{connect: tcp/{addr}:{port}}}\nnodes:\n  - id: cam\n    {}\n  - id: check\n    path: frame-check\n    machine: b\n    inputs:\n      frame: {{source: cam/frame, codec: {}, reliability: {}, queue_size: 4}}\n    params: {{check_content: {}, arrivals: true, report: \"{}\"}}\n",
         spec.source,
         spec.codec,
         spec.reliability,
@@ -122,9 +122,17 @@ fn graph_text(spec: &Spec, addr: &str, port: u16, report: &Path) -> String {
     )
 }
 
-fn launcher(ns: Option<&str>, file: &Path, machine: &str) -> Result<std::process::Child> {
+fn launcher(
+    ns: Option<&str>,
+    file: &Path,
+    machine: &str,
+    stamps: Option<&Path>,
+) -> Result<std::process::Child> {
     let exe = std::env::current_exe()?;
     let mut cmd = in_ns(ns, &exe);
+    if let Some(dir) = stamps {
+        cmd.env("GAZEFLOW_BRIDGE_STAMPS", dir);
+    }
     cmd.arg("run").arg(file).args([
         "--machine",
         machine,
@@ -156,9 +164,21 @@ fn link(pair: Option<&netns::NetPair>, shaped_mbit: Option<u32>) -> Result<Strin
     })
 }
 
-fn run_case(spec: &Spec, pair: Option<&netns::NetPair>, dir: &Path, port: u16) -> Result<Case> {
+/// Runs one gazeflow case; raw cases on an unshaped link also stamp each stage, and their
+/// breakdown is added to `stages`.
+fn run_case(
+    spec: &Spec,
+    pair: Option<&netns::NetPair>,
+    (dir, port): (&Path, u16),
+    stages: &mut Vec<stages::StageRow>,
+) -> Result<Case> {
     let report = dir.join("report.json");
     let _ = std::fs::remove_file(&report);
+    let stamps = (spec.codec == "raw" && spec.shaped_mbit.is_none()).then(|| dir.join("stamps"));
+    if let Some(s) = &stamps {
+        let _ = std::fs::remove_dir_all(s);
+        std::fs::create_dir_all(s)?;
+    }
     let addr = if pair.is_some() {
         netns::ADDR_A
     } else {
@@ -167,8 +187,8 @@ fn run_case(spec: &Spec, pair: Option<&netns::NetPair>, dir: &Path, port: u16) -
     let file = dir.join("bench-remote.yaml");
     std::fs::write(&file, graph_text(spec, addr, port, &report))?;
     let link = link(pair, spec.shaped_mbit)?;
-    let a = launcher(pair.map(|p| p.a.as_str()), &file, "a")?;
-    let b = launcher(pair.map(|p| p.b.as_str()), &file, "b")?;
+    let a = launcher(pair.map(|p| p.a.as_str()), &file, "a", stamps.as_deref())?;
+    let b = launcher(pair.map(|p| p.b.as_str()), &file, "b", stamps.as_deref())?;
     let out_a = a.wait_with_output()?;
     let out_b = b.wait_with_output()?;
     if !out_a.status.success() || !out_b.status.success() {
@@ -178,6 +198,9 @@ fn run_case(spec: &Spec, pair: Option<&netns::NetPair>, dir: &Path, port: u16) -
             String::from_utf8_lossy(&out_a.stderr),
             String::from_utf8_lossy(&out_b.stderr)
         );
+    }
+    if let Some(s) = &stamps {
+        stages.extend(stages::breakdown(spec.name, s, &report)?);
     }
     scored(spec, spec.name, link, &report)
 }
@@ -309,8 +332,30 @@ fn in_ns(ns: Option<&str>, program: &Path) -> Command {
     cmd
 }
 
+/// What `gazeflow bench remote` is told.
+#[derive(Debug, Clone)]
+pub struct RemoteBench {
+    /// One JSON object per case.
+    pub json: bool,
+    /// Frames per case (the flood sends three times as many).
+    pub frames: u64,
+    /// JPEG quality.
+    pub quality: u8,
+    /// Rate of the shaped link, Mbit/s.
+    pub mbit: u32,
+    /// Only the cases whose name contains this (repeat one case without the rest).
+    pub only: Option<String>,
+}
+
 /// Runs the cases and prints a table (or JSON lines).
-pub fn main(json: bool, frames: u64, quality: u8, mbit: u32) -> Result<i32> {
+pub fn main(opts: &RemoteBench) -> Result<i32> {
+    let RemoteBench {
+        json,
+        frames,
+        quality,
+        mbit,
+        ..
+    } = *opts;
     let ws = gazeflow_graph::resolve::find_workspace(&std::env::current_dir()?)
         .context("run the benchmark from the gazeflow checkout (it builds the node binaries)")?;
     tracing::info!("[bench] building release node binaries");
@@ -335,8 +380,14 @@ pub fn main(json: bool, frames: u64, quality: u8, mbit: u32) -> Result<i32> {
     let dir = ws.join(".gazeflow").join("bench-remote");
     std::fs::create_dir_all(&dir)?;
     let mut cases = Vec::new();
-    for (i, spec) in specs(frames, quality, mbit).iter().enumerate() {
-        if spec.shaped_mbit.is_some() && pair.is_none() {
+    let mut breakdown = Vec::new();
+    let all = specs(frames, quality, mbit);
+    for (i, spec) in all.iter().enumerate() {
+        let wanted = opts.only.as_deref().is_none_or(|o| {
+            // A whole name picks that case alone, else every name containing the text.
+            spec.name == o || (!all.iter().any(|s| s.name == o) && spec.name.contains(o))
+        });
+        if !wanted || (spec.shaped_mbit.is_some() && pair.is_none()) {
             continue;
         }
         let port = 17447 + 2 * i as u16;
@@ -355,7 +406,7 @@ pub fn main(json: bool, frames: u64, quality: u8, mbit: u32) -> Result<i32> {
         let (zenoh_p50, zenoh_mb) =
             zenoh.map_or((None, None), |z| (Some(z.p50_us), Some(z.mb_per_s)));
         tracing::info!("[bench] {}", spec.name);
-        let mut case = run_case(spec, pair.as_ref(), &dir, port)?;
+        let mut case = run_case(spec, pair.as_ref(), (&dir, port), &mut breakdown)?;
         match spec.target {
             "p50 <= 1.3x zenoh" => {
                 case.vs_zenoh = zenoh_p50.map(|z| case.p50_us / z.max(1e-9));
@@ -369,6 +420,9 @@ pub fn main(json: bool, frames: u64, quality: u8, mbit: u32) -> Result<i32> {
         }
         if json {
             println!("{}", serde_json::to_string(&case)?);
+            for row in breakdown.iter().filter(|r| r.case == spec.name) {
+                println!("{}", serde_json::to_string(row)?);
+            }
         }
         cases.push(case);
         std::thread::sleep(Duration::from_millis(500));
@@ -398,6 +452,7 @@ pub fn main(json: bool, frames: u64, quality: u8, mbit: u32) -> Result<i32> {
                 c.p99_us / 1e3
             );
         }
+        stages::print(&breakdown);
     }
     Ok(0)
 }

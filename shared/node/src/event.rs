@@ -56,6 +56,13 @@ impl InputMessage {
         &self.sample.bytes()[..HEADER_LEN + self.header.payload_len as usize]
     }
 
+    /// The sample itself, to hand to another thread (a bridge lends it to zenoh without
+    /// copying); the writer's slot stays taken until it is dropped, and a reader holds at most
+    /// [`gazeflow_transport::MAX_BORROWED`] at once, this one included.
+    pub fn into_sample(self) -> ReceivedSample {
+        self.sample
+    }
+
     /// The payload as an image: geometry and pixel bytes.
     pub fn image(&self) -> Result<(FrameInfo, &[u8]), PayloadError> {
         let p = self.payload();

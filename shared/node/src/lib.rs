@@ -32,6 +32,7 @@ pub use error::NodeError;
 pub use event::{Event, InputMessage};
 pub use gazeflow_graph::runtime::NodeConfig;
 pub use gazeflow_msg as msg;
+pub use gazeflow_transport::{ReceivedSample, MAX_BORROWED};
 pub use link::{LinkCounter, Waker};
 pub use node::{config_from_env, request_stop, Node};
 pub use output::{Lineage, Output};

@@ -27,5 +27,12 @@ pub use publisher::{LoanedSample, Publisher};
 pub use session::Session;
 pub use subscriber::{ReceivedSample, Subscriber};
 
-/// The iceoryx2 service flavour used between processes.
-pub type Ipc = iceoryx2::prelude::ipc::Service;
+/// The iceoryx2 service flavour used between processes: the thread-safe one, so a received
+/// sample can be handed to another thread (the machine bridge lends a frame to zenoh's sender
+/// instead of copying it). Its shared memory is the same as plain `ipc`'s; only the ports'
+/// bookkeeping inside a process sits behind a mutex.
+pub type Ipc = iceoryx2::prelude::ipc_threadsafe::Service;
+
+/// Samples one reader may hold at once: one it reads, up to three a machine bridge has lent to
+/// zenoh while they are on the wire, and one spare (each reader's share of the writer's pool).
+pub const MAX_BORROWED: usize = 5;

@@ -75,6 +75,7 @@ impl Session {
             .max_subscribers(opts.max_readers.max(1))
             .subscriber_max_buffer_size(opts.max_queue.max(1))
             .history_size(0)
+            .subscriber_max_borrowed_samples(crate::MAX_BORROWED)
             .enable_safe_overflow(opts.policy == OverflowPolicy::DropOldest)
             .open_or_create()
             .map_err(|e| fail(Box::new(e)))?;
