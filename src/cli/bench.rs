@@ -132,6 +132,10 @@ pub enum BenchCommand {
         /// Only the case of this name, or the cases whose names contain it (`flood`, `shaped`).
         #[arg(long)]
         only: Option<String>,
+        /// Runs of each case (a raw one each time right after zenoh alone); from 2 on, the
+        /// median of the gazeflow / zenoh ratios is the verdict (this machine's speed drifts).
+        #[arg(long, default_value_t = 1)]
+        repeat: usize,
     },
     /// One-way latency between two processes over the SDK, per payload size.
     Transport {

@@ -183,12 +183,14 @@ fn bench(which: BenchCommand) -> Result<i32> {
             quality,
             rate_mbit,
             only,
+            repeat,
         } => gazeflow_bench::remote::main(&gazeflow_bench::remote::RemoteBench {
             json,
             frames,
             quality,
             mbit: rate_mbit,
             only,
+            repeat,
         }),
         BenchCommand::Transport {
             json,

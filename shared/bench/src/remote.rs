@@ -345,6 +345,9 @@ pub struct RemoteBench {
     pub mbit: u32,
     /// Only the cases whose name contains this (repeat one case without the rest).
     pub only: Option<String>,
+    /// Times each case runs (each raw one right after its zenoh-alone row); with 2 or more the
+    /// median ratio to zenoh is reported.
+    pub repeat: usize,
 }
 
 /// Runs the cases and prints a table (or JSON lines).
@@ -381,6 +384,7 @@ pub fn main(opts: &RemoteBench) -> Result<i32> {
     std::fs::create_dir_all(&dir)?;
     let mut cases = Vec::new();
     let mut breakdown = Vec::new();
+    let mut summaries = Vec::new();
     let all = specs(frames, quality, mbit);
     for (i, spec) in all.iter().enumerate() {
         let wanted = opts.only.as_deref().is_none_or(|o| {
@@ -391,41 +395,18 @@ pub fn main(opts: &RemoteBench) -> Result<i32> {
             continue;
         }
         let port = 17447 + 2 * i as u16;
-        let zenoh = if spec.codec == "raw" && spec.shaped_mbit.is_none() {
-            tracing::info!("[bench] zenoh-raw: {}", spec.name);
-            let z = zenoh_case(spec, pair.as_ref(), &dir, port + 1)?;
+        let mut ratios = Vec::new();
+        for _ in 0..opts.repeat.max(1) {
+            let rows = measure(spec, pair.as_ref(), (&dir, port), &mut breakdown, json)?;
+            ratios.extend(rows.last().and_then(|c| c.vs_zenoh));
+            cases.extend(rows);
+        }
+        if let Some(summary) = summarise(spec, &ratios) {
             if json {
-                println!("{}", serde_json::to_string(&z)?);
+                println!("{}", serde_json::to_string(&summary)?);
             }
-            cases.push(z);
-            std::thread::sleep(Duration::from_millis(500));
-            cases.last()
-        } else {
-            None
-        };
-        let (zenoh_p50, zenoh_mb) =
-            zenoh.map_or((None, None), |z| (Some(z.p50_us), Some(z.mb_per_s)));
-        tracing::info!("[bench] {}", spec.name);
-        let mut case = run_case(spec, pair.as_ref(), (&dir, port), &mut breakdown)?;
-        match spec.target {
-            "p50 <= 1.3x zenoh" => {
-                case.vs_zenoh = zenoh_p50.map(|z| case.p50_us / z.max(1e-9));
-                case.met = case.vs_zenoh.map(|r| r <= 1.3);
-            }
-            ">= 0.85x zenoh MB/s" => {
-                case.vs_zenoh = zenoh_mb.map(|z| case.mb_per_s / z.max(1e-9));
-                case.met = case.vs_zenoh.map(|r| r >= 0.85);
-            }
-            _ => {}
+            summaries.push(summary);
         }
-        if json {
-            println!("{}", serde_json::to_string(&case)?);
-            for row in breakdown.iter().filter(|r| r.case == spec.name) {
-                println!("{}", serde_json::to_string(row)?);
-            }
-        }
-        cases.push(case);
-        std::thread::sleep(Duration::from_millis(500));
     }
     if !json {
         println!(
@@ -453,6 +434,95 @@ pub fn main(opts: &RemoteBench) -> Result<i32> {
             );
         }
         stages::print(&breakdown);
+        for r in &summaries {
+            println!(
+                "\n{}: gazeflow / zenoh over {} pairs: median {:.2}x (min {:.2}, max {:.2}); target {}: {}",
+                r.case, r.runs, r.vs_zenoh_median, r.vs_zenoh_min, r.vs_zenoh_max, r.target,
+                if r.met { "met" } else { "MISSED" }
+            );
+        }
     }
     Ok(0)
+}
+
+/// One case after its zenoh-alone row (raw, unshaped): both rows, the gazeflow one with its
+/// ratio to zenoh; its stage rows go to `breakdown`.
+fn measure(
+    spec: &Spec,
+    pair: Option<&netns::NetPair>,
+    (dir, port): (&Path, u16),
+    breakdown: &mut Vec<stages::StageRow>,
+    json: bool,
+) -> Result<Vec<Case>> {
+    let mut rows = Vec::new();
+    if spec.codec == "raw" && spec.shaped_mbit.is_none() {
+        tracing::info!("[bench] zenoh-raw: {}", spec.name);
+        let z = zenoh_case(spec, pair, dir, port + 1)?;
+        if json {
+            println!("{}", serde_json::to_string(&z)?);
+        }
+        rows.push(z);
+        std::thread::sleep(Duration::from_millis(500));
+    }
+    let (zenoh_p50, zenoh_mb) = rows
+        .first()
+        .map_or((None, None), |z| (Some(z.p50_us), Some(z.mb_per_s)));
+    tracing::info!("[bench] {}", spec.name);
+    let before = breakdown.len();
+    let mut case = run_case(spec, pair, (dir, port), breakdown)?;
+    match spec.target {
+        "p50 <= 1.3x zenoh" => {
+            case.vs_zenoh = zenoh_p50.map(|z| case.p50_us / z.max(1e-9));
+            case.met = case.vs_zenoh.map(|r| r <= 1.3);
+        }
+        ">= 0.85x zenoh MB/s" => {
+            case.vs_zenoh = zenoh_mb.map(|z| case.mb_per_s / z.max(1e-9));
+            case.met = case.vs_zenoh.map(|r| r >= 0.85);
+        }
+        _ => {}
+    }
+    if json {
+        println!("{}", serde_json::to_string(&case)?);
+        for row in &breakdown[before..] {
+            println!("{}", serde_json::to_string(row)?);
+        }
+    }
+    rows.push(case);
+    std::thread::sleep(Duration::from_millis(500));
+    Ok(rows)
+}
+
+/// The ratios of repeated pairs (zenoh alone, then gazeflow, minutes apart on a machine whose
+/// speed drifts): the median is the figure the target is read against.
+#[derive(Debug, Serialize)]
+struct Summary {
+    case: String,
+    runs: usize,
+    vs_zenoh_median: f64,
+    vs_zenoh_min: f64,
+    vs_zenoh_max: f64,
+    target: String,
+    met: bool,
+}
+
+fn summarise(spec: &Spec, ratios: &[f64]) -> Option<Summary> {
+    if ratios.len() < 2 {
+        return None;
+    }
+    let mut sorted = ratios.to_vec();
+    sorted.sort_by(f64::total_cmp);
+    let median = gazeflow_stats::quantile_sorted(&sorted, 0.5);
+    Some(Summary {
+        case: format!("pairs: {}", spec.name),
+        runs: sorted.len(),
+        vs_zenoh_median: median,
+        vs_zenoh_min: sorted[0],
+        vs_zenoh_max: sorted[sorted.len() - 1],
+        target: spec.target.into(),
+        met: if spec.target.starts_with("p50") {
+            median <= 1.3
+        } else {
+            median >= 0.85
+        },
+    })
 }
