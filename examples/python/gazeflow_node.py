@@ -43,7 +43,7 @@ DRAIN_TIMEOUT_S = 10.0  # longest wait at exit for readers to take what was sent
 PAYLOAD_TYPE = iox2.Slice[ctypes.c_uint8]
 # Samples one reader may hold at once: shared/transport/src/lib.rs MAX_BORROWED (a machine bridge
 # lends frames to zenoh); every participant of a service must agree on it.
-MAX_BORROWED = 3
+MAX_BORROWED = 5
 
 
 class MalformedError(ValueError):

@@ -1,9 +1,9 @@
 //! Streams leaving this machine: each bridge input is a local output some node elsewhere
 //! reads. A raw message is lent to zenoh as it lies in shared memory (the sample itself goes
 //! to the sender thread, and zenoh copies it once into its batches); a compressed one is the
-//! codec's output. The stream's sender thread puts it on zenoh. At most [`LEND`] sample is
-//! lent at once (within the reader's share of the writer's pool); while it is, a raw message
-//! is copied, so a queue of them never holds the writer's slots.
+//! codec's output. The stream's sender thread puts it on zenoh. At most [`LEND`] samples are
+//! lent at once (within the reader's share of the writer's pool); beyond that a raw message
+//! is copied.
 //!
 //! Latest-wins streams keep one message waiting: a newer one replaces it (the receiver counts
 //! the replaced one as lost, by the link sequence), so a slow link carries whole, fresh frames
@@ -29,11 +29,11 @@ use std::sync::{Arc, Condvar, Mutex};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
-/// Samples lent to zenoh at once: one, so a frame that finds the sender idle (the latency
-/// case: 30 fps) crosses without a copy on this machine, while a backlog (a flood) is copied
-/// and frees the writer's slots at once. Measured on the 2-core machine: lending every
-/// queued frame (3) did not carry more than copying them (BENCHMARKS.md).
-const LEND: usize = 1;
+/// Samples lent to zenoh at once: the one being put and the two queued behind it, within the
+/// reader's borrow limit with the one it reads and one to spare. Measured on the 2-core
+/// machine, 6 interleaved floods: lending 3 carried more than lending 1 and copying the
+/// backlog in 5 of 6 (median 0.77x zenoh's against 0.60x; BENCHMARKS.md).
+const LEND: usize = 3;
 const _: () = assert!(LEND + 2 <= gazeflow_node::MAX_BORROWED);
 
 /// Messages a reliable stream queues for its sender thread (one waiting keeps it busy; a

@@ -33,6 +33,7 @@ pub use subscriber::{ReceivedSample, Subscriber};
 /// bookkeeping inside a process sits behind a mutex.
 pub type Ipc = iceoryx2::prelude::ipc_threadsafe::Service;
 
-/// Samples one reader may hold at once: one it reads, one a machine bridge has lent to zenoh
-/// while it is on the wire, and one spare (each reader's share of the writer's pool).
-pub const MAX_BORROWED: usize = 3;
+/// Samples one reader may hold at once: one it reads, up to three a machine bridge has lent to
+/// zenoh while they are on the wire or queued for it, and one spare (each reader's share of
+/// the writer's pool).
+pub const MAX_BORROWED: usize = 5;
