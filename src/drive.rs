@@ -28,6 +28,7 @@ impl SimRecordArgs {
             epoch_ns: self.epoch_ns,
             node: self.node.clone(),
             fixed_lighting: self.fixed_lighting,
+            gaze_seed: self.gaze_seed,
         })
     }
 }

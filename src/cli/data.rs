@@ -110,4 +110,8 @@ pub struct SimRecordArgs {
     /// (±15 %) off, so the frames are as painted.
     #[arg(long)]
     pub fixed_lighting: bool,
+    /// Another driver's eyes on the same drive: the same frames, car and head motion as
+    /// `--seed`, the gaze drawn from this seed (`gazeflow eval observers` compares drivers).
+    #[arg(long)]
+    pub gaze_seed: Option<u64>,
 }

@@ -71,6 +71,24 @@ pub struct EvalAttentionArgs {
     pub json: bool,
 }
 
+/// Options of `gazeflow eval observers`.
+#[cfg(feature = "learn")]
+#[derive(Debug, clap::Args)]
+pub struct EvalObserversArgs {
+    /// Recordings of the same drives by different drivers (`gazeflow sim record --seed S
+    /// --gaze-seed G`): files whose frames are the same are one drive's drivers, at least two
+    /// a drive.
+    #[arg(long, num_args = 2.., required = true)]
+    pub data: Vec<std::path::PathBuf>,
+    /// Use one frame in N.
+    #[arg(long, default_value_t = 3)]
+    pub every: usize,
+    /// One JSON object per drive and number of other drivers, and one per number over all
+    /// drives.
+    #[arg(long)]
+    pub json: bool,
+}
+
 #[cfg(feature = "learn")]
 /// Models `gazeflow eval` evaluates.
 #[derive(Debug, Subcommand)]
@@ -87,4 +105,8 @@ pub enum EvalCommand {
     /// stale-command stops and the offline error against the expert on the same frames, per
     /// drive and in total; the expert's own drives are the reference rows.
     Policy(EvalPolicyArgs),
+    /// The ceiling of any attention model: how well other drivers' gaze on the same drive
+    /// predicts one driver's (CC and NSS against the mean map of 1, 2, ... other drivers, and
+    /// the split-half estimate for infinitely many), per drive and over them.
+    Observers(EvalObserversArgs),
 }

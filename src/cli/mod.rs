@@ -26,7 +26,9 @@ pub use detector::{EvalDetectorArgs, ExperimentBrightnessArgs, TrainDetectorArgs
 pub use graph::{GraphArgs, GraphFormat, RunArgs};
 pub use import::{ImportCommand, ImportRunArgs};
 #[cfg(feature = "learn")]
-pub use learn::{EvalAttentionArgs, EvalCommand, ExperimentCommand, TrainCommand};
+pub use learn::{
+    EvalAttentionArgs, EvalCommand, EvalObserversArgs, ExperimentCommand, TrainCommand,
+};
 #[cfg(feature = "learn")]
 pub use policy::{EvalPolicyArgs, ExperimentBudgetArgs, TrainPolicyArgs};
 use std::path::PathBuf;

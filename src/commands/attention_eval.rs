@@ -43,8 +43,17 @@ impl Sums {
     }
 }
 
-fn as_f32(map: &[u8]) -> Vec<f32> {
+pub(crate) fn as_f32(map: &[u8]) -> Vec<f32> {
     map.iter().map(|&v| f32::from(v)).collect()
+}
+
+/// The frame's gaze samples as pixels (NSS's fixations), those off the frame's top-left left out.
+pub(crate) fn fixations(f: &gazeflow_dataset::FrameSample) -> Vec<(usize, usize)> {
+    f.gaze
+        .iter()
+        .filter(|(x, y)| x.is_finite() && y.is_finite() && *x >= 0.0 && *y >= 0.0)
+        .map(|&(x, y)| (x as usize, y as usize))
+        .collect()
 }
 
 /// Adds one frame's scores at every brightness to `sums`.
@@ -56,12 +65,7 @@ fn score_frame(
 ) -> Result<()> {
     let target = as_f32(&f.attention);
     let clean = as_f32(clean);
-    let fixations: Vec<(usize, usize)> = f
-        .gaze
-        .iter()
-        .filter(|(x, y)| x.is_finite() && y.is_finite() && *x >= 0.0 && *y >= 0.0)
-        .map(|&(x, y)| (x as usize, y as usize))
-        .collect();
+    let fixations = fixations(f);
     for (b, s) in factors.iter().zip(sums.iter_mut()) {
         let map = if *b == 1.0 {
             clean.clone()

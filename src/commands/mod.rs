@@ -1,7 +1,6 @@
 //! One function per subcommand; each returns the process exit code.
 
 #[cfg(feature = "learn")]
-#[cfg(feature = "learn")]
 mod attention_eval;
 mod detector;
 #[cfg(feature = "learn")]
@@ -13,6 +12,8 @@ mod import;
 mod inspect;
 pub(crate) mod mcap;
 mod metrics;
+#[cfg(feature = "learn")]
+mod observers;
 #[cfg(feature = "learn")]
 mod policy;
 #[cfg(feature = "learn")]
@@ -129,6 +130,7 @@ fn eval(which: EvalCommand) -> Result<i32> {
         EvalCommand::Attention(args) => attention_eval::main(&args),
         EvalCommand::Detector(args) => detector::eval::main(&args),
         EvalCommand::Policy(args) => policy::eval::main(&args),
+        EvalCommand::Observers(args) => observers::main(&args),
     }
 }
 

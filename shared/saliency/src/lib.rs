@@ -3,6 +3,7 @@
 //! models?"): KLD, CC, NSS and SIM. Plain `f32` maps, no model crates, so training, the CLI and
 //! anyone's scripts compute the same numbers.
 
+pub mod observers;
 mod resample;
 pub use resample::resize_plane;
 

@@ -68,6 +68,12 @@ pub struct SimConfig {
     /// still counted. Interactive imitation drives its policies this way, so a mistake costs a
     /// few frames rather than the rest of the drive.
     pub safety_reset: bool,
+    /// Another driver's eyes on the same drive: with a seed here, where the eyes look, for
+    /// how long, when they blink and the tracker's noise are drawn from it, while the track,
+    /// obstacles, lighting, head motion and car stay those of `seed`. Several drivers on one
+    /// drive tell how far one driver's gaze predicts another's: the ceiling of any
+    /// attention model. `None`: the drive's own eyes.
+    pub gaze_seed: Option<u64>,
 }
 
 impl Default for SimConfig {
@@ -85,6 +91,7 @@ impl Default for SimConfig {
             lighting: Lighting::default(),
             expert: ExpertStyle::default(),
             safety_reset: false,
+            gaze_seed: None,
         }
     }
 }
@@ -225,7 +232,11 @@ impl Sim {
         let head = HeadMotion::generate(&mut rng);
         let scene_cam = SceneCamera::new(cfg.scene_width, cfg.scene_height);
         let scene = SceneRenderer::new(scene_cam, rng.random());
-        let eyes = GazeModel::new(rng.random(), scene_cam.f);
+        let own_eyes: u64 = rng.random();
+        let eyes_seed = cfg.gaze_seed.map_or(own_eyes, |g| {
+            own_eyes ^ g.wrapping_mul(0x9E37_79B9_7F4A_7C15)
+        });
+        let eyes = GazeModel::new(eyes_seed, scene_cam.f);
         let vehicle = Vehicle::at_start(&track);
         let k = Intrinsics::c930e(cfg.width, cfg.height);
         Ok(Self {

@@ -11,39 +11,76 @@ fn fnv(hash: &mut u64, bytes: &[u8]) {
     }
 }
 
-fn digest(seed: u64, frames: u64) -> u64 {
-    let mut sim = Sim::new(SimConfig {
-        seed,
-        ..SimConfig::default()
-    })
-    .expect("valid config");
+/// Digests of a drive's car frames (with labels and commands) and of everything else it
+/// sends (scene views, gaze), over its first `frames` frames.
+fn digests(cfg: SimConfig, frames: u64) -> (u64, u64) {
+    let mut sim = Sim::new(cfg).expect("valid config");
     let mut frame = vec![0u8; sim.frame_len()];
     let mut view = vec![0u8; sim.scene_len()];
-    let mut h = 0xcbf2_9ce4_8422_2325;
+    let (mut car, mut eyes) = (0xcbf2_9ce4_8422_2325, 0xcbf2_9ce4_8422_2325);
     loop {
         match sim.advance() {
             Due::Frame => {
                 let t = sim.render_frame(&mut frame);
-                fnv(&mut h, &frame);
-                fnv(&mut h, format!("{:?}{:?}", t.labels, t.command).as_bytes());
+                fnv(&mut car, &frame);
+                fnv(
+                    &mut car,
+                    format!("{:?}{:?}", t.labels, t.command).as_bytes(),
+                );
                 if t.index + 1 >= frames {
-                    return h;
+                    return (car, eyes);
                 }
             }
             Due::Scene => {
                 sim.render_scene(&mut view);
-                fnv(&mut h, &view);
+                fnv(&mut eyes, &view);
             }
-            Due::Gaze => fnv(&mut h, format!("{:?}", sim.gaze()).as_bytes()),
+            Due::Gaze => fnv(&mut eyes, format!("{:?}", sim.gaze()).as_bytes()),
         }
     }
+}
+
+fn digest(seed: u64, frames: u64) -> (u64, u64) {
+    digests(
+        SimConfig {
+            seed,
+            ..SimConfig::default()
+        },
+        frames,
+    )
 }
 
 #[test]
 fn the_same_seed_gives_identical_bytes_and_another_seed_does_not() {
     let a = digest(11, 12);
     assert_eq!(a, digest(11, 12), "two drives with seed 11 differ");
-    assert_ne!(a, digest(12, 12), "seeds 11 and 12 gave the same drive");
+    assert_ne!(a.0, digest(12, 12).0, "seeds 11 and 12 gave the same drive");
+}
+
+/// Another driver on the same drive: the same car frames, other eyes; the same gaze seed
+/// twice gives the same eyes.
+#[test]
+fn a_gaze_seed_changes_the_eyes_and_nothing_the_car_sees() {
+    let with = |gaze_seed| {
+        digests(
+            SimConfig {
+                seed: 11,
+                scene_fps: 0.0,
+                gaze_seed,
+                ..SimConfig::default()
+            },
+            40,
+        )
+    };
+    let (own, other) = (with(None), with(Some(1)));
+    assert_eq!(own.0, other.0, "the car frames changed with the driver");
+    assert_ne!(own.1, other.1, "another gaze seed gave the same gaze");
+    assert_eq!(other, with(Some(1)), "the same gaze seed gave other eyes");
+    assert_ne!(
+        other.1,
+        with(Some(2)).1,
+        "gaze seeds 1 and 2 gave the same gaze"
+    );
 }
 
 #[test]

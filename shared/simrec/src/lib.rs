@@ -54,6 +54,8 @@ pub struct DriveOptions {
     pub node: String,
     /// The simulator's per-drive exposure and tint variation off.
     pub fixed_lighting: bool,
+    /// Another driver's eyes on the same drive (`SimConfig::gaze_seed`).
+    pub gaze_seed: Option<u64>,
 }
 
 impl DriveOptions {
@@ -70,6 +72,7 @@ impl DriveOptions {
             epoch_ns: None,
             node: "camera".into(),
             fixed_lighting: false,
+            gaze_seed: None,
         }
     }
 }
@@ -158,6 +161,7 @@ pub fn sim_config(args: &DriveOptions) -> SimConfig {
             },
             ..Lighting::default()
         },
+        gaze_seed: args.gaze_seed,
         ..SimConfig::default()
     }
 }
