@@ -34,9 +34,57 @@ fn main() {
     let code = match commands::dispatch(cli) {
         Ok(code) => code,
         Err(e) => {
-            tracing::error!("{e:#}");
+            tracing::error!("{}", chain_text(&e));
             1
         }
     };
     std::process::exit(code);
+}
+
+/// The error and its causes, `: `-joined as anyhow's `{:#}`, leaving out a cause whose text
+/// ends the line already: a library error that names its source in its own message (`{path}:
+/// {source}`) would otherwise print the system's words twice.
+fn chain_text(e: &anyhow::Error) -> String {
+    let mut text = String::new();
+    for cause in e.chain() {
+        let part = cause.to_string();
+        if text.ends_with(&part) {
+            continue;
+        }
+        if !text.is_empty() {
+            text.push_str(": ");
+        }
+        text.push_str(&part);
+    }
+    text
+}
+
+#[cfg(test)]
+mod tests {
+    use super::chain_text;
+    use anyhow::Context;
+
+    #[test]
+    fn a_cause_already_in_the_message_is_printed_once() {
+        #[derive(Debug)]
+        struct Named {
+            source: std::io::Error,
+        }
+        impl std::fmt::Display for Named {
+            fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+                write!(f, "model.bpk: {}", self.source)
+            }
+        }
+        impl std::error::Error for Named {
+            fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
+                Some(&self.source)
+            }
+        }
+        let io = std::io::Error::new(std::io::ErrorKind::NotFound, "no such file");
+        let e = anyhow::Error::from(Named { source: io });
+        assert_eq!(chain_text(&e), "model.bpk: no such file");
+        let e: anyhow::Result<()> = Err(anyhow::anyhow!("bad byte")).context("cannot read a.mcap");
+        let e = e.expect_err("an error");
+        assert_eq!(chain_text(&e), "cannot read a.mcap: bad byte");
+    }
 }

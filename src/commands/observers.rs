@@ -13,13 +13,16 @@ use std::collections::BTreeMap;
 use std::hash::{Hash, Hasher};
 use std::path::{Path, PathBuf};
 
+/// A driver's map of one frame and the fixations it was made from.
+type Seen = (Vec<u8>, Vec<(usize, usize)>);
+
 /// One recording's kept frames: the map and fixations by frame sequence.
 struct Driver {
     path: PathBuf,
     /// Identifies the frames: the same for every driver of one drive.
     drive: u64,
     width: usize,
-    frames: BTreeMap<u64, (Vec<u8>, Vec<(usize, usize)>)>,
+    frames: BTreeMap<u64, Seen>,
 }
 
 fn read_driver(path: &Path, every: usize) -> Result<Driver> {
