@@ -6,6 +6,14 @@ mod common;
 use common::*;
 use std::time::Duration;
 
+/// The command's `--json` output, one object a line.
+fn json_rows(out: &std::process::Output) -> Vec<serde_json::Value> {
+    String::from_utf8_lossy(&out.stdout)
+        .lines()
+        .map(|l| serde_json::from_str(l).expect("one JSON object a line"))
+        .collect()
+}
+
 #[test]
 fn eval_attention_scores_each_recording_and_brightness_against_the_gaze() {
     let dir = TestDir::new("eval-attention");
@@ -30,10 +38,7 @@ fn eval_attention_scores_each_recording_and_brightness_against_the_gaze() {
     let out = run_with_timeout(gazeflow(&dir.path, &args), Duration::from_secs(600));
     let t = text(&out);
     assert!(out.status.success(), "{t}");
-    let rows: Vec<serde_json::Value> = String::from_utf8_lossy(&out.stdout)
-        .lines()
-        .map(|l| serde_json::from_str(l).expect("one JSON object a line"))
-        .collect();
+    let rows = json_rows(&out);
     // Two recordings and the summary, at each of two factors.
     assert_eq!(rows.len(), 6, "{t}");
     for r in rows.iter().filter(|r| r["recording"] != "all") {
@@ -105,10 +110,7 @@ fn eval_observers_groups_drivers_by_drive_and_scores_each_against_the_others() {
     let out = run_with_timeout(gazeflow(&dir.path, &args), Duration::from_secs(300));
     let t = text(&out);
     assert!(out.status.success(), "{t}");
-    let rows: Vec<serde_json::Value> = String::from_utf8_lossy(&out.stdout)
-        .lines()
-        .map(|l| serde_json::from_str(l).expect("one JSON object a line"))
-        .collect();
+    let rows = json_rows(&out);
     let of = |drive: &str| -> Vec<&serde_json::Value> {
         rows.iter()
             .filter(|r| r["drive"].as_str().is_some_and(|d| d.ends_with(drive)))
