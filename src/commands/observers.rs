@@ -125,16 +125,22 @@ fn group(args: &crate::cli::EvalObserversArgs) -> Result<Vec<DriveRow>> {
     Ok(rows)
 }
 
+/// Mean and interval over the drives of a per-drive figure (drives without it left out).
+fn over(
+    rows: &[DriveRow],
+    f: &dyn Fn(&DriveRow) -> Option<f64>,
+) -> Option<gazeflow_stats::Summary> {
+    let v: Vec<f64> = rows.iter().filter_map(f).collect();
+    gazeflow_stats::Summary::of(&v)
+}
+
 /// Runs the command.
 pub fn main(args: &crate::cli::EvalObserversArgs) -> Result<i32> {
     anyhow::ensure!(args.every > 0, "--every must be at least 1");
     let rows = group(args)?;
     let most = rows.iter().map(|r| r.drivers - 1).max().unwrap_or(0);
     let fewest = rows.iter().map(|r| r.drivers - 1).min().unwrap_or(0);
-    let over = |f: &dyn Fn(&DriveRow) -> Option<f64>| {
-        let v: Vec<f64> = rows.iter().filter_map(f).collect();
-        gazeflow_stats::Summary::of(&v)
-    };
+    let over = |f: &dyn Fn(&DriveRow) -> Option<f64>| over(&rows, f);
     let infinite = over(&DriveRow::infinite);
     if args.json {
         print_json(&rows, most, infinite)?;
@@ -198,10 +204,11 @@ fn print_json(
         println!("{line}");
     }
     for k in 1..=most {
-        let v: Vec<f64> = rows.iter().filter_map(|r| r.curve.cc_mean(k)).collect();
-        let n: Vec<f64> = rows.iter().filter_map(|r| r.curve.nss_mean(k)).collect();
-        let line = serde_json::json!({"drive": "all", "others": k, "drives": v.len(),
-            "cc": gazeflow_stats::Summary::of(&v), "nss": gazeflow_stats::Summary::of(&n)});
+        let cc = over(rows, &|r| r.curve.cc_mean(k));
+        let nss = over(rows, &|r| r.curve.nss_mean(k));
+        let drives = cc.as_ref().map_or(0, |s| s.n);
+        let line = serde_json::json!({"drive": "all", "others": k, "drives": drives,
+            "cc": cc, "nss": nss});
         println!("{line}");
     }
     let line = serde_json::json!({"drive": "all", "others": "infinite", "cc": infinite});
