@@ -182,6 +182,7 @@ pub fn plan_machine(
     local
         .nodes
         .retain(|n| machine_of(graph, n) == Some(machine));
+    block_reliable_readers(graph, machine, &mut local);
     let edges = crossing_edges(graph);
     let mut bridge = bridge_node(machine);
     let mut egress = Vec::new();
@@ -285,6 +286,27 @@ fn bridge_node(machine: &str) -> NodeSpec {
         machine: Some(machine.to_string()),
         cpus: Vec::new(),
         locs: Default::default(),
+    }
+}
+
+/// Readers here of a `reliable` stream written on another machine block their local writer
+/// (this machine's bridge) instead of dropping the oldest, so "no loss while linked" holds up
+/// to the node itself and not only across the wire; the bridge's input on the writer's
+/// machine blocks the same way ([`egress_input`]).
+fn block_reliable_readers(graph: &Graph, machine: &str, local: &mut Graph) {
+    for reader in &mut local.nodes {
+        for input in reader.inputs.values_mut() {
+            let Source::Node { node, .. } = &input.source else {
+                continue;
+            };
+            let remote = graph
+                .node(node)
+                .and_then(|w| machine_of(graph, w))
+                .is_some_and(|m| m != machine);
+            if remote && reliability_of(input) == Reliability::Reliable {
+                input.policy = QueuePolicy::Block;
+            }
+        }
     }
 }
 

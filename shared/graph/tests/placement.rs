@@ -3,7 +3,7 @@
 
 use gazeflow_graph::placement::{bridge_id, plan_machine};
 use gazeflow_graph::remote::{Codec, Reliability};
-use gazeflow_graph::Source;
+use gazeflow_graph::{QueuePolicy, Source};
 use std::path::Path;
 
 const GRAPH: &str = r#"name: demo
@@ -79,6 +79,38 @@ fn each_machine_runs_its_nodes_and_one_bridge() {
     assert_eq!(b.peers["car"], ["tls/10.0.0.1:7448"]);
     assert_eq!(b.ingress[0].key, "gazeflow/demo/camera/frame/jpeg");
     assert_eq!(b.egress[0].key, "gazeflow/demo/attention/attention/png");
+}
+
+/// A `reliable` reader on the receiving machine blocks its local writer (the bridge), so its
+/// queue never drops the oldest; a `latest` reader there keeps dropping.
+#[test]
+fn reliable_readers_block_on_the_receiving_machine() {
+    let text = GRAPH.replace(
+        "frame: {source: camera/frame, codec: jpeg, quality: 80}",
+        "frame: {source: camera/frame, codec: jpeg, quality: 80, reliability: reliable}",
+    );
+    let loaded =
+        gazeflow_graph::load_texts(Path::new("/cfg/g.yaml"), &[("g.yaml".into(), text)], &[]);
+    assert!(!loaded.has_errors(), "{}", loaded.render());
+    let g = loaded.graph.expect("graph");
+    let ws = plan_machine(&g, "workstation", 30.0).expect("ws plan");
+    let attention = ws.local.node("attention").expect("attention here");
+    assert_eq!(attention.inputs["frame"].policy, QueuePolicy::Block);
+    let car = plan_machine(&g, "car", 30.0).expect("car plan");
+    let log = car.local.node("log").expect("log on the car");
+    assert_eq!(
+        log.inputs["map"].policy,
+        QueuePolicy::Block,
+        "explicit block kept"
+    );
+    assert_eq!(
+        log.inputs["frame"].policy,
+        QueuePolicy::DropOldest,
+        "a local edge keeps its policy"
+    );
+    let latest = plan_machine(&graph(), "workstation", 30.0).expect("ws plan");
+    let attention = latest.local.node("attention").expect("attention here");
+    assert_eq!(attention.inputs["frame"].policy, QueuePolicy::DropOldest);
 }
 
 #[test]
