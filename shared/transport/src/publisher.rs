@@ -6,8 +6,10 @@ use crate::session::Session;
 use crate::Ipc;
 use iceoryx2::port::notifier::Notifier;
 use iceoryx2::port::publisher::Publisher as IoxPublisher;
+use iceoryx2::port::{BackpressureAction, BackpressureInfo};
 use iceoryx2::prelude::*;
 use iceoryx2::sample_mut::SampleMut;
+use std::time::Duration;
 
 /// Writes samples of one output into shared memory.
 pub struct Publisher {
@@ -31,6 +33,23 @@ pub struct LoanedSample<'a> {
     owner: &'a Publisher,
 }
 
+/// Polls of a full reader's queue before a blocked writer starts to sleep between them.
+const SPINS_BEFORE_SLEEP: u64 = 32;
+
+/// How long a blocked writer sleeps between polls of a full reader's queue.
+const BLOCKED_POLL: Duration = Duration::from_micros(50);
+
+/// A `Block` writer whose reader's queue is full waits for room: a few quick polls, then
+/// short sleeps. iceoryx2's own wait yields 10,000 times before it sleeps, which kept a
+/// flooding source on a core for the whole of every wait, the core its reader (a bridge
+/// putting to zenoh) needed on a small machine.
+fn wait_politely(info: &BackpressureInfo) -> BackpressureAction {
+    if info.retries > SPINS_BEFORE_SLEEP {
+        std::thread::sleep(BLOCKED_POLL);
+    }
+    BackpressureAction::Retry
+}
+
 impl Publisher {
     pub(crate) fn create(
         session: &Session,
@@ -47,14 +66,17 @@ impl Publisher {
             OverflowPolicy::Block => BackpressureStrategy::RetryUntilDelivered,
             OverflowPolicy::DropOldest => BackpressureStrategy::DiscardData,
         };
-        let publisher = data
+        let builder = data
             .publisher_builder()
             .initial_max_slice_len(initial_len.max(64))
             .allocation_strategy(AllocationStrategy::PowerOfTwo)
             .backpressure_strategy(backpressure)
-            .max_loaned_samples(2)
-            .create()
-            .map_err(|e| port(Box::new(e)))?;
+            .max_loaned_samples(2);
+        let builder = match opts.policy {
+            OverflowPolicy::Block => builder.set_backpressure_handler(wait_politely),
+            OverflowPolicy::DropOldest => builder,
+        };
+        let publisher = builder.create().map_err(|e| port(Box::new(e)))?;
         let notifier = event
             .notifier_builder()
             .create()
