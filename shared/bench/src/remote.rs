@@ -128,7 +128,8 @@ fn launcher(
     machine: &str,
     stamps: Option<&Path>,
 ) -> Result<std::process::Child> {
-    let exe = std::env::current_exe()?;
+    // The build above may have replaced the running binary, whose own path is then gone.
+    let exe = release_binary("gazeflow")?;
     let mut cmd = in_ns(ns, &exe);
     if let Some(dir) = stamps {
         cmd.env("GAZEFLOW_BRIDGE_STAMPS", dir);
@@ -270,7 +271,7 @@ fn zenoh_case(spec: &Spec, pair: Option<&netns::NetPair>, dir: &Path, port: u16)
         Ok(path)
     };
     let (ca, cb) = (config("a")?, config("b")?);
-    let bin = peer_binary()?;
+    let bin = release_binary("zenoh-peer")?;
     let key = "gazeflow/bench_zenoh_raw/frame";
     let fps = if spec.name.contains("flood") {
         "0"
@@ -303,11 +304,11 @@ fn zenoh_case(spec: &Spec, pair: Option<&netns::NetPair>, dir: &Path, port: u16)
     Ok(case)
 }
 
-/// The release `zenoh-peer` the benchmark built.
-fn peer_binary() -> Result<std::path::PathBuf> {
+/// The release binary `name` the benchmark built.
+fn release_binary(name: &str) -> Result<std::path::PathBuf> {
     let ws = gazeflow_graph::resolve::find_workspace(&std::env::current_dir()?)
         .context("run the benchmark from the gazeflow checkout")?;
-    let bin = gazeflow_graph::resolve::target_dir(&ws, "release").join("zenoh-peer");
+    let bin = gazeflow_graph::resolve::target_dir(&ws, "release").join(name);
     anyhow::ensure!(
         bin.exists(),
         "no {} (the build did not make it)",
