@@ -3,7 +3,8 @@
 //! to the sender thread, and zenoh copies it once into its batches); a compressed one is the
 //! codec's output. The stream's sender thread puts it on zenoh. At most [`LEND`] samples are
 //! lent at once (within the reader's share of the writer's pool); beyond that a raw message
-//! is copied.
+//! is copied (a latest-wins stream under a slow link; a reliable one waits for room before
+//! it packs, so a flood is lent, not copied).
 //!
 //! Latest-wins streams keep one message waiting: a newer one replaces it (the receiver counts
 //! the replaced one as lost, by the link sequence), so a slow link carries whole, fresh frames
@@ -25,7 +26,7 @@ use gazeflow_remote::zenoh::qos::{CongestionControl, Priority};
 use gazeflow_remote::zenoh::{Session, Wait};
 use std::collections::VecDeque;
 use std::sync::atomic::{AtomicUsize, Ordering};
-use std::sync::{Arc, Condvar, Mutex};
+use std::sync::{Arc, Condvar, Mutex, MutexGuard};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
@@ -134,6 +135,14 @@ impl Egress {
     pub fn send(&mut self, msg: InputMessage) -> Result<()> {
         let publish_ns = msg.header.publish_ns;
         let len = msg.bytes().len();
+        if self.edge.reliability == Reliability::Reliable {
+            // Waiting here, not after packing, frees a lent sample first: a flood's messages
+            // are then lent, not copied (about half of them were copied before).
+            let (lock, cv) = &*self.mailbox;
+            if let Ok(mb) = lock.lock() {
+                drop(wait_for_room(mb, cv));
+            }
+        }
         if self.edge.codec != Codec::Raw || self.lent.load(Ordering::Acquire) >= LEND {
             return self.send_packed(msg.bytes(), publish_ns);
         }
@@ -180,14 +189,10 @@ impl Egress {
                     mb.queue.pop_back();
                 }
             }
-            _ => {
-                while mb.queue.len() >= RELIABLE_QUEUE && !mb.closed {
-                    match cv.wait_timeout(mb, Duration::from_millis(100)) {
-                        Ok((g, _)) => mb = g,
-                        Err(_) => return,
-                    }
-                }
-            }
+            _ => match wait_for_room(mb, cv) {
+                Some(g) => mb = g,
+                None => return,
+            },
         }
         mb.queue.push_back((wire, att, publish_ns));
         cv.notify_all();
@@ -277,6 +282,18 @@ impl Egress {
             }
         }
     }
+}
+
+/// Holds the caller while a reliable stream's queue is full and open; `None` if the lock was
+/// poisoned (the sender thread panicked).
+fn wait_for_room<'a>(
+    mut mb: MutexGuard<'a, Mailbox>,
+    cv: &Condvar,
+) -> Option<MutexGuard<'a, Mailbox>> {
+    while mb.queue.len() >= RELIABLE_QUEUE && !mb.closed {
+        mb = cv.wait_timeout(mb, Duration::from_millis(100)).ok()?.0;
+    }
+    Some(mb)
 }
 
 /// How long a reader's machine must have been linked before its missing subscriber is taken

@@ -29,7 +29,7 @@ pub struct StageRow {
 /// (see the bridge's `Stage`), 8 frame-check's arrival. All but the put sum to the total.
 const STAGES: [(&str, usize, usize); 10] = [
     ("shared memory: source to car bridge", 0, 1),
-    ("pack on the car (copy or codec)", 1, 2),
+    ("pack on the car (reliable: after waiting for room)", 1, 2),
     ("hand-off to the sender thread", 2, 3),
     ("wire: put start to zenoh's callback", 3, 5),
     ("  of which zenoh's put call", 3, 4),
