@@ -3,7 +3,7 @@
 //! hue shifted by the gain's fraction of a turn). Randomness comes from one seeded generator,
 //! [`Rng`] (rand_pcg's PCG), so a run repeats for its seed.
 
-use rand::{Rng as _, SeedableRng};
+use rand::{RngExt as _, SeedableRng};
 
 /// The seeded generator of every model's shuffling and augmentation.
 pub type Rng = rand_pcg::Pcg64Mcg;

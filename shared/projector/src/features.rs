@@ -171,7 +171,7 @@ fn spread(corners: &mut Vec<Corner>, w: u32, h: u32, grid: (u32, u32), max: usiz
 /// The BRIEF test pairs: Gaussian around the patch centre (sigma 6.6 in a 32-pixel patch, as
 /// Calonder et al.), drawn once from a fixed seed.
 fn test_pattern() -> Vec<TestPair> {
-    use rand::{Rng, SeedableRng};
+    use rand::{RngExt, SeedableRng};
     let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(0x0123_4567_89AB_CDEF);
     let mut uniform = move || rng.random::<f64>();
     let mut gauss = move || {

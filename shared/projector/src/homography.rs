@@ -2,7 +2,7 @@
 //! matches between the scene view and the car frame into a homography.
 
 use nalgebra::{SMatrix, SVector, SymmetricEigen};
-use rand::{Rng, SeedableRng};
+use rand::{RngExt, SeedableRng};
 use rand_pcg::Pcg64Mcg;
 
 /// A 3x3 projective map of pixel coordinates, row-major, `h[8]` not necessarily 1.

@@ -5,7 +5,7 @@ use crate::gaze::{Looker, Target};
 use crate::track::Track;
 use crate::Shown;
 use glam::Vec2;
-use rand::Rng;
+use rand::RngExt;
 use rand_pcg::Pcg64Mcg;
 
 pub(crate) struct Eyes<'a> {

@@ -4,7 +4,7 @@
 //! eye-tracker noise.
 
 use glam::{Mat3, Vec2, Vec3};
-use rand::Rng;
+use rand::RngExt;
 use rand_distr::{Distribution, Exp, Normal};
 use rand_pcg::Pcg64Mcg;
 

@@ -27,7 +27,7 @@ use expert::{Command, Expert, ExpertStyle, Vehicle};
 use gaze::GazeModel;
 use glam::{Mat3, Vec2, Vec3};
 use lighting::{Lighting, Lut};
-use rand::{Rng, SeedableRng};
+use rand::{RngExt, SeedableRng};
 use rand_pcg::Pcg64Mcg;
 use render::{Label, Renderer, View};
 use scene::{HeadMotion, SceneCamera, SceneRenderer};

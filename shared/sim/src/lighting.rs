@@ -1,7 +1,7 @@
 //! Exposure and colour cast of the camera image: the knob experiments turn to test robustness
 //! to lighting, applied through per-channel lookup tables at no cost per pixel.
 
-use rand::Rng;
+use rand::RngExt;
 
 /// Lighting of one drive.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -38,7 +38,7 @@ pub struct Lut {
 
 impl Lighting {
     /// Draws this drive's actual gains from the configured ones and the jitter.
-    pub fn draw(&self, rng: &mut impl Rng) -> [f32; 3] {
+    pub fn draw(&self, rng: &mut impl RngExt) -> [f32; 3] {
         let j = self.jitter.clamp(0.0, 0.9);
         let mut vary = |amount: f32| {
             if amount > 0.0 {

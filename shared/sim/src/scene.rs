@@ -5,7 +5,7 @@
 
 use crate::texture::{hash, hash_unit, pack};
 use glam::{Mat3, Vec2, Vec3};
-use rand::Rng;
+use rand::RngExt;
 
 /// Monitor picture width (metres), a 24-inch screen.
 const MONITOR_WIDTH: f32 = 0.53;
@@ -27,7 +27,7 @@ pub struct HeadMotion {
 
 impl HeadMotion {
     /// Draws a driver's head motion.
-    pub fn generate(rng: &mut impl Rng) -> Self {
+    pub fn generate(rng: &mut impl RngExt) -> Self {
         // Amplitudes: yaw, pitch, roll (radians), then x, y, z (metres).
         let amp = [0.06, 0.045, 0.03, 0.03, 0.02, 0.03];
         let mut axes = [[(0.0, 0.0, 0.0); 2]; 6];

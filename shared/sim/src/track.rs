@@ -1,7 +1,7 @@
 //! The race track: a closed centre line with a fixed width, generated from a seed, inside a room.
 
 use glam::Vec2;
-use rand::Rng;
+use rand::RngExt;
 
 /// Spacing of the resampled centre line (metres).
 const STEP: f32 = 0.02;
@@ -29,7 +29,7 @@ pub struct Track {
 impl Track {
     /// Draws a track layout. Layouts are rejected and redrawn until they are drivable: no
     /// curve tighter than the car can take, no two stretches of track touching.
-    pub fn generate(rng: &mut impl Rng) -> Self {
+    pub fn generate(rng: &mut impl RngExt) -> Self {
         loop {
             if let Some(track) = Self::try_generate(rng) {
                 return track;
@@ -37,7 +37,7 @@ impl Track {
         }
     }
 
-    fn try_generate(rng: &mut impl Rng) -> Option<Self> {
+    fn try_generate(rng: &mut impl RngExt) -> Option<Self> {
         let room_w = rng.random_range(9.0..13.0f32);
         let room_h = rng.random_range(6.5..9.0f32);
         let half_width = rng.random_range(0.7..0.9f32);

@@ -3,7 +3,7 @@
 
 use crate::track::Track;
 use glam::{Vec2, Vec3};
-use rand::Rng;
+use rand::RngExt;
 
 /// Label class of an obstacle, as the detector learns it.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -79,7 +79,7 @@ impl Default for ObstacleCounts {
 
 impl Walls {
     /// Draws walls and windows for `track`'s room.
-    pub fn generate(track: &Track, rng: &mut impl Rng) -> Self {
+    pub fn generate(track: &Track, rng: &mut impl RngExt) -> Self {
         let size = track.room.max - track.room.min;
         let mut windows = Vec::new();
         for wall in 0..4u8 {
@@ -117,7 +117,11 @@ impl Walls {
 
 /// Places obstacles along the track, spaced so that the ego car can always pass, and none
 /// within the first metres where the ego car starts.
-pub fn place_obstacles(track: &Track, counts: ObstacleCounts, rng: &mut impl Rng) -> Vec<Obstacle> {
+pub fn place_obstacles(
+    track: &Track,
+    counts: ObstacleCounts,
+    rng: &mut impl RngExt,
+) -> Vec<Obstacle> {
     let mut out = Vec::new();
     let usable = track.length() - 4.0;
     let slots = counts.boxes.max(1);
