@@ -1,6 +1,14 @@
 //! The one resampler of single-channel `f32` planes: attention maps, model inputs and outputs.
 //! Area averaging when shrinking (no aliasing: a downscaled map keeps its mass where it was),
 //! bilinear on pixel centres when growing, separable (rows, then columns).
+//!
+//! Why not `fast_image_resize` (a dependency of the projector and the policy input): measured
+//! on random planes (2026-12-24), its `Box` filter weighs whole source pixels by their centres
+//! rather than by their overlap, so at a non-integer factor (848x480 to 64x36) it differs from
+//! the area average by up to 1.3e-2 (no output value equal; 1,316 of 2,304 mono8 values
+//! differ), which moves the saliency metrics; at integer factors it agrees within 1.2e-7 but
+//! not bit for bit (`Bilinear` 212x80 to 848x320: 8 of 271,360 mono8 pixels move by one),
+//! which would change the attention maps of experiment cells already run.
 
 /// Resamples a `sw` x `sh` single-channel plane to `dw` x `dh`.
 pub fn resize_plane(src: &[f32], sw: usize, sh: usize, dw: usize, dh: usize) -> Vec<f32> {
