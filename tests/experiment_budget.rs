@@ -20,11 +20,30 @@ fn the_ci_scale_writes_its_cells_table_and_figures_and_resumes() {
         "--out",
         out.to_str().expect("utf8"),
     ];
+    // A budget the scale does not have is refused before anything runs.
+    let mut wrong = args.to_vec();
+    wrong.extend(["--budgets", "0.3"]);
+    let o = run_with_timeout(gazeflow(&dir.path, &wrong), Duration::from_secs(120));
+    assert!(!o.status.success(), "{}", text(&o));
+    assert!(text(&o).contains("no cells at budget 0.3"), "{}", text(&o));
+    // The first two cells of one budget alone.
     let mut first = args.to_vec();
-    first.extend(["--cells", "2"]);
+    first.extend(["--cells", "2", "--budgets", "0.5"]);
     let o = run_with_timeout(gazeflow(&dir.path, &first), Duration::from_secs(900));
     assert!(o.status.success(), "{}", text(&o));
     assert!(text(&o).contains("2 of 14 cells done"), "{}", text(&o));
+    let mut names: Vec<String> = std::fs::read_dir(out.join("cells"))
+        .expect("cells")
+        .filter_map(|e| e.ok())
+        .map(|e| e.file_name().to_string_lossy().into_owned())
+        .collect();
+    names.sort();
+    assert_eq!(
+        names,
+        ["agent-att-b0.50-seed0.json", "agent-noatt-b0.50-seed0.json"],
+        "{}",
+        text(&o)
+    );
     let o = run_with_timeout(gazeflow(&dir.path, &args), Duration::from_secs(900));
     let t = text(&o);
     assert!(o.status.success(), "{t}");

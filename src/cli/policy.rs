@@ -125,6 +125,10 @@ pub struct ExperimentBudgetArgs {
     /// Run at most this many cells, then write the results of those done and stop.
     #[arg(long)]
     pub cells: Option<usize>,
+    /// Run only the cells at these budgets (comma-separated, e.g. `0.25`), seed-major as
+    /// always: one arm's reading complete before the rest. The results cover every cell done.
+    #[arg(long, value_delimiter = ',')]
+    pub budgets: Vec<f64>,
     /// Device: flex (CPU) or wgpu.
     #[arg(long, default_value = "flex")]
     pub backend: String,

@@ -13,7 +13,7 @@ use crate::commands::policy::dagger::{drive_round, RoundDrives};
 use crate::commands::policy::data::{read_all, speed_stats, Sets};
 use crate::commands::policy::eval::total;
 use crate::commands::policy::train::{config, run, RunSpec};
-use anyhow::{Context, Result};
+use anyhow::{bail, Context, Result};
 use gazeflow_learn::policy_drive::{drive_closed_loop, DriveResult};
 use gazeflow_learn::policy_report::{Recipe, Report, Setup};
 use gazeflow_policy::config::OutputScale;
@@ -71,27 +71,45 @@ pub fn budget(args: &ExperimentBudgetArgs) -> Result<i32> {
     std::fs::create_dir_all(out.join("cells"))
         .with_context(|| format!("cannot create {}", out.display()))?;
     let cells = scale.cells();
-    let todo: Vec<_> = cells
+    let selected =
+        |b: f64| args.budgets.is_empty() || args.budgets.iter().any(|x| (x - b).abs() < 1e-9);
+    if let Some(b) = args
+        .budgets
         .iter()
-        .filter(|(s, b, a)| !cell_file(&out, a, *b, *s).exists())
-        .take(args.cells.unwrap_or(usize::MAX))
+        .find(|&&b| !cells.iter().any(|c| (c.1 - b).abs() < 1e-9))
+    {
+        bail!("scale {} has no cells at budget {b}", scale.name);
+    }
+    let left: Vec<_> = cells
+        .iter()
+        .filter(|(s, b, a)| selected(*b) && !cell_file(&out, a, *b, *s).exists())
         .collect();
+    let todo: Vec<_> = left.iter().take(args.cells.unwrap_or(usize::MAX)).collect();
     if !todo.is_empty() {
         let drives = out.join("drives");
         let train = record_drives(&scale.train_seeds, scale.frames, false, &drives)?;
         let val = record_drives(&scale.val_seeds, scale.frames, false, &drives)?;
         let data = read_data(&scale, &train, &val)?;
-        for (seed, budget, agent) in todo {
+        for &&&(seed, budget, agent) in &todo {
             tracing::info!("== cell: {} at budget {budget}, seed {seed}", agent.name);
-            let cell = run_cell(&scale, agent, *budget, *seed, &data, &out, &args.backend)?;
-            let file = cell_file(&out, agent, *budget, *seed);
+            let cell = run_cell(&scale, &agent, budget, seed, &data, &out, &args.backend)?;
+            let file = cell_file(&out, &agent, budget, seed);
             super::write_json(&file, &cell)?;
             tracing::info!("   {}", file.display());
         }
     }
     let done: Vec<BudgetCell> = super::load_json(&out.join("cells"))?;
     println!("{}", results::write(&out, &scale, &done)?);
-    super::say_remaining(done.len(), cells.len());
+    if left.len() > todo.len() {
+        super::say_remaining(done.len(), cells.len());
+    } else if !args.budgets.is_empty() && done.len() < cells.len() {
+        println!(
+            "{} of {} cells done; every cell at budgets {:?} is done",
+            done.len(),
+            cells.len(),
+            args.budgets
+        );
+    }
     Ok(0)
 }
 
