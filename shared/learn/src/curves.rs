@@ -15,15 +15,7 @@ pub fn save(
     columns: usize,
 ) -> Result<(), LearnError> {
     let run = RunFolder::new(dir);
-    let path = run.report();
-    let text = serde_json::to_string_pretty(report).map_err(|source| LearnError::Json {
-        path: path.display().to_string(),
-        source,
-    })?;
-    std::fs::write(&path, text).map_err(|source| LearnError::Io {
-        path: path.display().to_string(),
-        source,
-    })?;
+    crate::run::write_json(&run.report(), report)?;
     gazeflow_plot::save_png(charts, columns, (520, 340), &run.curves())?;
     Ok(())
 }

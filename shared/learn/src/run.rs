@@ -86,16 +86,21 @@ impl RunFolder {
 
     /// Records a finished epoch (call it after every other file of the epoch is written).
     pub fn write_progress(&self, p: Progress) -> Result<(), LearnError> {
-        let path = self.progress_file();
-        let text = serde_json::to_string_pretty(&p).map_err(|source| LearnError::Json {
-            path: path.display().to_string(),
-            source,
-        })?;
-        std::fs::write(&path, text).map_err(|source| LearnError::Io {
-            path: path.display().to_string(),
-            source,
-        })
+        write_json(&self.progress_file(), &p)
     }
+}
+
+/// Writes `value` as pretty JSON to `path`: every file of a run folder is written this way, so
+/// its errors name the file alike.
+pub fn write_json(path: &Path, value: &impl serde::Serialize) -> Result<(), LearnError> {
+    let text = serde_json::to_string_pretty(value).map_err(|source| LearnError::Json {
+        path: path.display().to_string(),
+        source,
+    })?;
+    std::fs::write(path, text).map_err(|source| LearnError::Io {
+        path: path.display().to_string(),
+        source,
+    })
 }
 
 #[cfg(test)]
