@@ -21,7 +21,7 @@ use gazeflow_policy::examples::{budget_subset, Example};
 use gazeflow_policy::train::TrainParams;
 use gazeflow_policy::{MarkSource, Policy, PolicyConfig};
 use results::BudgetCell;
-use scale::{Agent, BudgetScale, DaggerPlan};
+use scale::{same_budget, Agent, BudgetScale, DaggerPlan};
 use std::path::{Path, PathBuf};
 
 /// Actuation delay of the closed-loop drives (frames), as in `examples/closed-loop.yaml`.
@@ -72,11 +72,11 @@ pub fn budget(args: &ExperimentBudgetArgs) -> Result<i32> {
         .with_context(|| format!("cannot create {}", out.display()))?;
     let cells = scale.cells();
     let selected =
-        |b: f64| args.budgets.is_empty() || args.budgets.iter().any(|x| (x - b).abs() < 1e-9);
+        |b: f64| args.budgets.is_empty() || args.budgets.iter().any(|&x| same_budget(x, b));
     if let Some(b) = args
         .budgets
         .iter()
-        .find(|&&b| !cells.iter().any(|c| (c.1 - b).abs() < 1e-9))
+        .find(|&&b| !cells.iter().any(|c| same_budget(c.1, b)))
     {
         bail!("scale {} has no cells at budget {b}", scale.name);
     }
@@ -84,13 +84,17 @@ pub fn budget(args: &ExperimentBudgetArgs) -> Result<i32> {
         .iter()
         .filter(|(s, b, a)| selected(*b) && !cell_file(&out, a, *b, *s).exists())
         .collect();
-    let todo: Vec<_> = left.iter().take(args.cells.unwrap_or(usize::MAX)).collect();
+    let todo: Vec<_> = left
+        .iter()
+        .copied()
+        .take(args.cells.unwrap_or(usize::MAX))
+        .collect();
     if !todo.is_empty() {
         let drives = out.join("drives");
         let train = record_drives(&scale.train_seeds, scale.frames, false, &drives)?;
         let val = record_drives(&scale.val_seeds, scale.frames, false, &drives)?;
         let data = read_data(&scale, &train, &val)?;
-        for &&&(seed, budget, agent) in &todo {
+        for &&(seed, budget, agent) in &todo {
             tracing::info!("== cell: {} at budget {budget}, seed {seed}", agent.name);
             let cell = run_cell(&scale, &agent, budget, seed, &data, &out, &args.backend)?;
             let file = cell_file(&out, &agent, budget, seed);

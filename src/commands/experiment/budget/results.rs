@@ -169,7 +169,7 @@ pub struct Diff {
 fn cells_of<'a>(cells: &'a [BudgetCell], agent: &Agent, b: f64) -> Vec<&'a BudgetCell> {
     let mut v: Vec<&BudgetCell> = cells
         .iter()
-        .filter(|c| c.agent == agent.id && (c.budget - b).abs() < 1e-9)
+        .filter(|c| c.agent == agent.id && super::scale::same_budget(c.budget, b))
         .collect();
     v.sort_by_key(|c| c.seed);
     v

@@ -136,6 +136,11 @@ pub enum EpochRule {
     PerBudget(&'static [(f64, usize)]),
 }
 
+/// Whether two budgets are the same one (they are written as decimals in files and flags).
+pub fn same_budget(a: f64, b: f64) -> bool {
+    (a - b).abs() < 1e-9
+}
+
 /// How big the experiment is.
 #[derive(Debug, Clone)]
 pub struct BudgetScale {
@@ -316,7 +321,7 @@ impl BudgetScale {
             EpochRule::PerBudget(table) => {
                 let e = table
                     .iter()
-                    .find(|(b, _)| (b - budget).abs() < 1e-9)
+                    .find(|(b, _)| same_budget(*b, budget))
                     .map_or(12, |&(_, e)| e);
                 (e, (e / 2).max(1))
             }
@@ -333,7 +338,7 @@ impl BudgetScale {
         for s in seeds {
             for b in BUDGETS {
                 for arm in &self.arms {
-                    if arm.seeds.contains(&s) && arm.budgets.iter().any(|x| (x - b).abs() < 1e-9) {
+                    if arm.seeds.contains(&s) && arm.budgets.iter().any(|&x| same_budget(x, b)) {
                         cells.push((s, b, arm.agent));
                     }
                 }
