@@ -1,7 +1,7 @@
 //! `gazeflow sim record`: a simulated drive into an MCAP file (written by `gazeflow-simrec`).
 
 use crate::cli::SimRecordArgs;
-use anyhow::{Context, Result};
+use anyhow::Result;
 use gazeflow_simrec::DriveOptions;
 
 /// Runs the command.
@@ -17,11 +17,7 @@ impl SimRecordArgs {
             out: self.out.clone(),
             frames: self.frames,
             seed: self.seed,
-            compression: self
-                .compression
-                .parse()
-                .map_err(anyhow::Error::msg)
-                .context("--compression")?,
+            compression: self.compression,
             no_scene: self.no_scene,
             boxes: self.boxes,
             cars: self.cars,

@@ -220,11 +220,11 @@ fn a_split_by_time_keeps_a_gap_and_bad_input_is_named() {
         &dir,
         &[&a, "--out", run.to_str().expect("utf8"), "--preset", "huge"],
     );
-    assert!(
-        text(&out).contains("unknown preset `huge`"),
-        "{}",
-        text(&out)
-    );
+    // A closed set: refused while parsing, with the names it could have been.
+    let t = text(&out);
+    assert!(!out.status.success(), "{t}");
+    assert!(t.contains("invalid value 'huge' for '--preset"), "{t}");
+    assert!(t.contains("small, resnet18, resnet34"), "{t}");
 }
 
 #[test]

@@ -153,7 +153,7 @@ fn predicted_marks_come_from_the_attention_model_and_bad_input_is_named() {
     );
     bad(
         &["train", "policy", &a, "--val", &b, "--preset", "huge"],
-        "unknown preset",
+        "[possible values: small, paper]",
     );
     let nothing = dir.path.join("missing.mcap");
     bad(

@@ -1,6 +1,7 @@
 //! Options of `gazeflow train attention`.
 
 use super::train::TrainArgs;
+use super::values::AttentionPreset;
 
 /// Options of `gazeflow train attention`.
 #[derive(Debug, clap::Args)]
@@ -22,7 +23,7 @@ pub struct TrainAttentionArgs {
     pub val_split: f64,
     /// Model: small (CPU real time), resnet18, resnet34 (the paper's).
     #[arg(long, default_value = "small")]
-    pub preset: String,
+    pub preset: AttentionPreset,
     /// Input size: the scale of the cropped frame fed to the model (default: the preset's;
     /// 1.0 = the paper's 848x320 crop, small uses 0.25).
     #[arg(long)]

@@ -89,7 +89,7 @@ pub struct SimRecordArgs {
     pub seed: u64,
     /// Chunk compression: zstd, lz4 or none.
     #[arg(long, default_value = "zstd")]
-    pub compression: String,
+    pub compression: gazeflow_record::Compression,
     /// Leave out the glasses' scene view (the largest stream).
     #[arg(long)]
     pub no_scene: bool,

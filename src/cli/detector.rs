@@ -1,6 +1,7 @@
 //! Options of `gazeflow train detector` and `gazeflow eval detector`.
 
 use super::train::TrainArgs;
+use super::values::{Backend, DetectorPreset, Regime, Scale};
 use gazeflow_learn::attention_maps::AttentionChannel;
 use std::path::PathBuf;
 
@@ -20,7 +21,7 @@ pub struct TrainDetectorArgs {
     pub train: TrainArgs,
     /// Model: small (CPU, 320x192) or tiny (YOLOv7-tiny at 640x384, the paper-scale model).
     #[arg(long, default_value = "small")]
-    pub preset: String,
+    pub preset: DetectorPreset,
     /// The 4th input channel: predicted (the attention model run over each frame, the
     /// paper's Att-YOLOv7), recorded (the heatmap aggregator's map from the recorded gaze) or
     /// none (the 3-channel YOLOv7 baseline).
@@ -64,7 +65,7 @@ pub struct EvalDetectorArgs {
     pub brightness: Vec<f32>,
     /// The attention channel of a 4-channel model: predicted (the default) or recorded.
     #[arg(long)]
-    pub attention: Option<String>,
+    pub attention: Option<AttentionChannel>,
     /// The attention model for predicted maps (default: models/attention-small.bpk).
     #[arg(long)]
     pub attention_model: Option<PathBuf>,
@@ -73,7 +74,7 @@ pub struct EvalDetectorArgs {
     pub every: usize,
     /// Device: flex (CPU) or wgpu.
     #[arg(long, default_value = "flex")]
-    pub backend: String,
+    pub backend: Backend,
     /// One JSON object per brightness instead of the table.
     #[arg(long)]
     pub json: bool,
@@ -87,12 +88,12 @@ pub struct ExperimentBrightnessArgs {
     /// oracle arm and both regimes, four test drives) or paper (YOLOv7-tiny at 640x384, 300
     /// epochs: a GPU).
     #[arg(long, default_value = "cpu2")]
-    pub scale: String,
+    pub scale: Scale,
     /// Run only this regime's cells: paper (YOLOv7's HSV value gain and the simulator's
     /// per-drive lighting, as the paper trained) or ood (both off, so every brightness but
     /// 100 % lies outside training); default: every regime of the scale.
     #[arg(long)]
-    pub regime: Option<String>,
+    pub regime: Option<Regime>,
     /// The experiment folder (drives, runs, cells, results); default
     /// experiments/brightness-SCALE.
     #[arg(long)]
@@ -105,5 +106,5 @@ pub struct ExperimentBrightnessArgs {
     pub attention_model: PathBuf,
     /// Device: flex (CPU) or wgpu.
     #[arg(long, default_value = "flex")]
-    pub backend: String,
+    pub backend: Backend,
 }

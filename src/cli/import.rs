@@ -43,7 +43,7 @@ pub struct ImportRunArgs {
     pub command_max_age_ms: u64,
     /// How frames are stored: raw, jpeg (quality 90) or png.
     #[arg(long, default_value = "jpeg")]
-    pub codec: String,
+    pub codec: gazeflow_record::ImageCodec,
     /// Leave the glasses' scene frames out (the projected gaze is kept; about half the size).
     #[arg(long)]
     pub no_scene: bool,

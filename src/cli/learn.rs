@@ -1,5 +1,6 @@
 //! The learning commands: `train`, `eval`, `experiment` (the `learn` feature).
 
+use super::values::Backend;
 use super::{
     EvalDetectorArgs, EvalPolicyArgs, ExperimentBrightnessArgs, ExperimentBudgetArgs,
     TrainAttentionArgs, TrainDetectorArgs, TrainPolicyArgs,
@@ -65,7 +66,7 @@ pub struct EvalAttentionArgs {
     pub brightness: Vec<f32>,
     /// Device: flex (CPU) or wgpu.
     #[arg(long, default_value = "flex")]
-    pub backend: String,
+    pub backend: Backend,
     /// One JSON object per recording and brightness, and one per brightness over them all.
     #[arg(long)]
     pub json: bool,

@@ -17,6 +17,8 @@ mod policy;
 #[cfg(feature = "learn")]
 mod train;
 #[cfg(feature = "learn")]
+pub mod values;
+#[cfg(feature = "learn")]
 pub use attention::TrainAttentionArgs;
 pub use bench::BenchCommand;
 use clap::{Parser, Subcommand};

@@ -1,6 +1,8 @@
 //! Options of the model benchmarks (`gazeflow bench attention|detector|policy`): one set every
 //! model benchmark shares, flattened into each with its own defaults.
 
+use super::values::{AttentionPreset, Backend, PolicyPreset};
+
 /// What every model benchmark is told (each sets its own counts' defaults).
 #[derive(Debug, Clone, clap::Args)]
 pub struct ModelBenchArgs {
@@ -9,7 +11,7 @@ pub struct ModelBenchArgs {
     pub json: bool,
     /// Device: flex (CPU) or wgpu (GPU, needs the `wgpu` feature).
     #[arg(long, default_value = "flex")]
-    pub backend: String,
+    pub backend: Backend,
     /// Timed frames per configuration (after one warm-up frame).
     #[arg(long)]
     pub frames: usize,
@@ -26,7 +28,7 @@ impl ModelBenchArgs {
     pub fn options(&self) -> gazeflow_bench::ModelBench {
         gazeflow_bench::ModelBench {
             json: self.json,
-            backend: self.backend.clone(),
+            backend: self.backend.name().into(),
             frames: self.frames,
             steps: self.steps,
             batch: self.batch,
@@ -39,8 +41,8 @@ impl AttentionBenchArgs {
     pub fn options(&self) -> gazeflow_bench::attention::AttentionBench {
         gazeflow_bench::attention::AttentionBench {
             model: self.model.options(),
-            presets: self.presets.clone(),
-            train: self.train.clone(),
+            presets: self.presets.iter().map(|p| p.name().into()).collect(),
+            train: self.train.iter().map(|p| p.name().into()).collect(),
         }
     }
 }
@@ -50,7 +52,7 @@ impl PolicyBenchArgs {
     pub fn options(&self) -> gazeflow_bench::policy::PolicyBench {
         gazeflow_bench::policy::PolicyBench {
             model: self.model.options(),
-            presets: self.presets.clone(),
+            presets: self.presets.iter().map(|p| p.name().into()).collect(),
             loop_frames: self.loop_frames,
         }
     }
@@ -68,10 +70,10 @@ pub struct AttentionBenchArgs {
     pub model: ModelBenchArgs,
     /// Configurations to time for inference.
     #[arg(long, value_delimiter = ',', default_value = "small,resnet18,resnet34")]
-    pub presets: Vec<String>,
+    pub presets: Vec<AttentionPreset>,
     /// Configurations to time one training step of.
     #[arg(long, value_delimiter = ',', default_value = "small")]
-    pub train: Vec<String>,
+    pub train: Vec<AttentionPreset>,
 }
 
 /// Options of `gazeflow bench detector`.
@@ -98,7 +100,7 @@ pub struct PolicyBenchArgs {
     pub model: ModelBenchArgs,
     /// Configurations to time for inference.
     #[arg(long, value_delimiter = ',', default_value = "small,paper")]
-    pub presets: Vec<String>,
+    pub presets: Vec<PolicyPreset>,
     /// Frames of the closed-loop drive.
     #[arg(long, default_value_t = 300)]
     pub loop_frames: u64,

@@ -1,6 +1,7 @@
 //! Options of `gazeflow train policy`.
 
 use super::train::TrainArgs;
+use super::values::{Backend, PolicyPreset, Scale};
 use gazeflow_policy::MarkSource;
 use std::path::PathBuf;
 
@@ -21,7 +22,7 @@ pub struct TrainPolicyArgs {
     pub train: TrainArgs,
     /// Model: small (CPU: ResNet18 at quarter width, 160x90) or paper (ResNet18, 320x180).
     #[arg(long, default_value = "small")]
-    pub preset: String,
+    pub preset: PolicyPreset,
     /// Attention marks drawn into the frame: recorded (the frame's gaze points: the paper's
     /// Agent+Att), predicted (peaks of the attention model's map) or none (Agent−Att).
     #[arg(long, default_value = "recorded")]
@@ -105,7 +106,7 @@ pub struct EvalPolicyArgs {
     pub attention_model: PathBuf,
     /// Device: flex (CPU) or wgpu (GPU, needs the `wgpu` feature).
     #[arg(long, default_value = "flex")]
-    pub backend: String,
+    pub backend: Backend,
     /// One JSON object per drive and one per total, one per line.
     #[arg(long)]
     pub json: bool,
@@ -118,7 +119,7 @@ pub struct ExperimentBudgetArgs {
     /// seeds), cpu2 (more epochs at small budgets, five seeds at 0.05-0.25, the marks-only and
     /// large-mark controls) or paper (16,000 samples, the paper preset, 100 epochs: a GPU).
     #[arg(long, default_value = "cpu2")]
-    pub scale: String,
+    pub scale: Scale,
     /// The experiment folder (drives, runs, cells, results); default experiments/budget-SCALE.
     #[arg(long)]
     pub out: Option<PathBuf>,
@@ -131,5 +132,5 @@ pub struct ExperimentBudgetArgs {
     pub budgets: Vec<f64>,
     /// Device: flex (CPU) or wgpu.
     #[arg(long, default_value = "flex")]
-    pub backend: String,
+    pub backend: Backend,
 }

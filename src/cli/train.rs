@@ -1,6 +1,7 @@
 //! The options every `gazeflow train` command shares, flattened into each command's own
 //! (`#[command(flatten)]`); each command sets its defaults and the recordings it wants.
 
+use super::values::Backend;
 use std::path::PathBuf;
 
 /// Recordings, held-out recordings, sampling, epochs, batch, seed, device, run folder and
@@ -28,7 +29,7 @@ pub struct TrainArgs {
     pub seed: u64,
     /// Device: flex (CPU) or wgpu (GPU, needs the `wgpu` feature).
     #[arg(long, default_value = "flex")]
-    pub backend: String,
+    pub backend: Backend,
     /// The run folder.
     #[arg(long)]
     pub out: PathBuf,
@@ -63,7 +64,7 @@ mod tests {
         let t = &d.train;
         assert_eq!((t.every, t.epochs, t.batch, t.seed), (3, 100, 16, 0));
         assert_eq!(
-            (t.out.to_str(), t.backend.as_str(), t.resume),
+            (t.out.to_str(), t.backend.name(), t.resume),
             (Some("runs/detector"), "flex", false)
         );
         let TrainCommand::Policy(p) = train(&["policy", "a.mcap", "--epochs", "2", "--resume"])

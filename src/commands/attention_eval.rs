@@ -129,7 +129,7 @@ pub fn main(args: &crate::cli::EvalAttentionArgs) -> Result<i32> {
         !args.brightness.is_empty() && args.brightness.iter().all(|b| b.is_finite() && *b > 0.0),
         "--brightness needs positive factors"
     );
-    let device = gazeflow_nn::backend::device(&args.backend)?;
+    let device = gazeflow_nn::backend::device(args.backend.name())?;
     let predictor = MapPredictor::load(&args.model, &device)?;
     let mut rows = Vec::new();
     for path in &args.data {

@@ -38,7 +38,7 @@ pub struct Evaluation<'a> {
     /// Brightness factors.
     pub brightness: &'a [f32],
     /// The attention channel (default: predicted for 4 channels, none for 3).
-    pub attention: Option<&'a str>,
+    pub attention: Option<AttentionChannel>,
     /// The attention model for predicted maps.
     pub attention_model: &'a Path,
     /// One frame in this many.
@@ -63,7 +63,7 @@ pub fn evaluate(e: &Evaluation, mut each: impl FnMut(&Scored)) -> Result<Vec<Sco
     let channel = match (e.attention, cfg.in_channels) {
         (None, 4) => AttentionChannel::Predicted,
         (None, _) => AttentionChannel::None,
-        (Some(a), _) => a.parse().map_err(anyhow::Error::msg)?,
+        (Some(a), _) => a,
     };
     if channel.channels() != cfg.in_channels {
         bail!(
@@ -111,10 +111,10 @@ pub fn main(args: &EvalDetectorArgs) -> Result<i32> {
         model: &args.model,
         data: &args.data,
         brightness: &args.brightness,
-        attention: args.attention.as_deref(),
+        attention: args.attention,
         attention_model: &attention_model,
         every: args.every,
-        backend: &args.backend,
+        backend: args.backend.name(),
         map_of_unperturbed: false,
     };
     evaluate(&e, |s| {

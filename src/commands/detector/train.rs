@@ -84,7 +84,7 @@ fn start(
             report,
         });
     }
-    let cfg = DetectorConfig::preset(&args.preset, channel.channels(), 2)
+    let cfg = DetectorConfig::preset(args.preset.name(), channel.channels(), 2)
         .with_context(|| format!("unknown preset `{}` (small, tiny)", args.preset))?;
     // The same seed gives the same initial weights.
     device.seed(args.train.seed);
@@ -128,7 +128,7 @@ fn describe(
         args.train.backend
     );
     let setup = Setup {
-        preset: args.preset.clone(),
+        preset: args.preset.name().into(),
         attention: channel.name().into(),
         attention_model: predictor_hash.map(|h| (args.attention_model.display().to_string(), h)),
         mosaic: run.augment.mosaic,
@@ -140,7 +140,7 @@ fn describe(
             seed: run.seed,
             every: args.train.every,
             parameters,
-            backend: args.train.backend.clone(),
+            backend: args.train.backend.name().into(),
         },
         train: train_stats,
         val: val_stats,
@@ -164,7 +164,7 @@ fn summary(args: &TrainDetectorArgs, report: &Report) {
 pub fn main(args: &TrainDetectorArgs) -> Result<i32> {
     let channel = args.attention;
     let run = run_params(args)?;
-    let device = gazeflow_nn::backend::device(&args.train.backend)?;
+    let device = gazeflow_nn::backend::device(args.train.backend.name())?;
     let Start {
         trainer,
         cfg,

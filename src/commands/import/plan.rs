@@ -205,7 +205,7 @@ fn video_start(facts: &bag_data::BagFacts, bag: Option<&Bag>) -> u64 {
 
 /// Reads what every section shares.
 pub fn make(args: &ImportRunArgs, run: &RunFile, notes: &mut Notes) -> Result<Plan> {
-    let codec: ImageCodec = args.codec.parse().map_err(anyhow::Error::msg)?;
+    let codec: ImageCodec = args.codec;
     let bag = open_bag(run, notes);
     let facts = match &bag {
         Some(b) => bag_data::read(b, args.command_topic.as_deref())?,

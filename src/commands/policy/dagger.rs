@@ -137,7 +137,7 @@ pub fn main(args: &TrainPolicyArgs) -> Result<i32> {
                 seeds: &seeds,
                 frames: args.dagger.drive_frames,
                 delay: args.dagger.delay,
-                backend: &args.train.backend,
+                backend: args.train.backend.name(),
                 attention_model: &args.attention_model,
             };
             let (paths, results) = drive_round(&drives_of, &policy, &dir.join("drives"))?;
@@ -172,7 +172,7 @@ pub fn main(args: &TrainPolicyArgs) -> Result<i32> {
                 seeds: &args.dagger.select_seeds,
                 frames: args.dagger.drive_frames,
                 delay: args.dagger.delay,
-                backend: &args.train.backend,
+                backend: args.train.backend.name(),
                 attention_model: &args.attention_model,
             };
             round.selection = Some(select::choose(&dir, &d)?);

@@ -123,7 +123,7 @@ pub fn main(args: &EvalPolicyArgs) -> Result<i32> {
     if args.seeds.is_empty() || args.frames == 0 || args.delay == 0 {
         bail!("give at least one seed, and --frames and --delay of at least 1");
     }
-    let device = gazeflow_nn::backend::device(&args.backend)?;
+    let device = gazeflow_nn::backend::device(args.backend.name())?;
     let policy = Policy::load(&args.model, &device)
         .with_context(|| format!("policy model {}", args.model.display()))?;
     let predictor = super::data::predictor(policy.config(), &args.attention_model, &device)?;

@@ -164,7 +164,7 @@ pub fn spec(
         bail!("--lr must be in 0..1 (got {})", args.lr);
     }
     Ok(RunSpec {
-        preset: args.preset.clone(),
+        preset: args.preset.name().into(),
         params: TrainParams {
             epochs,
             batch: args.train.batch,
@@ -173,7 +173,7 @@ pub fn spec(
             seed: args.train.seed,
             ..TrainParams::default()
         },
-        backend: args.train.backend.clone(),
+        backend: args.train.backend.name().into(),
         out: out.to_path_buf(),
         resume,
         stop_after: args.train.stop_after,
@@ -191,7 +191,7 @@ pub fn train_on(
     val: &[PathBuf],
 ) -> Result<Report> {
     let cfg = config(spec, args.marks)?;
-    let device = gazeflow_nn::backend::device(&args.train.backend)?;
+    let device = gazeflow_nn::backend::device(args.train.backend.name())?;
     let src = Source {
         recordings,
         val,
@@ -215,7 +215,7 @@ pub fn train_on(
         args.train.backend
     );
     let setup = Setup {
-        preset: args.preset.clone(),
+        preset: args.preset.name().into(),
         marks: cfg.marks.name().into(),
         attention_model: sets
             .predictor_hash
@@ -231,7 +231,7 @@ pub fn train_on(
             seed: args.train.seed,
             every: args.train.every,
             parameters: 0,
-            backend: args.train.backend.clone(),
+            backend: args.train.backend.name().into(),
         },
         train: sets.train_stats.clone(),
         val: sets.val_stats.clone(),

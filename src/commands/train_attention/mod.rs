@@ -29,7 +29,7 @@ struct Start {
 
 /// Runs the command; exit code 0 when the run finished.
 pub fn attention(args: &TrainAttentionArgs) -> Result<i32> {
-    let device = backend::device(&args.train.backend).map_err(anyhow::Error::msg)?;
+    let device = backend::device(args.train.backend.name()).map_err(anyhow::Error::msg)?;
     let files = RunFolder::new(&args.train.out);
     let start = if args.train.resume {
         resumed(args, &files, &device)?
@@ -134,7 +134,7 @@ fn resumed(args: &TrainAttentionArgs, files: &RunFolder, device: &Device) -> Res
 
 /// A new run: the preset with the command's changes, from scratch or from `--init`.
 fn fresh(args: &TrainAttentionArgs, device: &Device) -> Result<Start> {
-    let mut cfg = ModelConfig::preset(&args.preset).with_context(|| {
+    let mut cfg = ModelConfig::preset(args.preset.name()).with_context(|| {
         format!(
             "unknown preset `{}` (small, resnet18, resnet34)",
             args.preset

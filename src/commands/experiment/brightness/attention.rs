@@ -53,7 +53,7 @@ pub fn scores(plan: &Plan, regime: Regime) -> Result<AttentionScores> {
         "== the attention model's maps at each brightness ({} regime)",
         regime.id()
     );
-    let device = gazeflow_nn::backend::device(&plan.args.backend)?;
+    let device = gazeflow_nn::backend::device(plan.args.backend.name())?;
     let predictor = MapPredictor::load(&plan.args.attention_model, &device)?;
     let mut per_drive = Vec::new();
     for path in &plan.drives(regime).test {

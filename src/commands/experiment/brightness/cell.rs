@@ -77,12 +77,12 @@ pub fn train_args(
             epochs,
             batch: plan.scale.batch,
             seed,
-            backend: plan.args.backend.clone(),
+            backend: plan.args.backend,
             resume: gazeflow_learn::run::RunFolder::new(&run).can_resume(),
             stop_after: None,
             out: run,
         },
-        preset: plan.scale.preset.into(),
+        preset: plan.scale.preset,
         attention: variant.attention,
         attention_model: plan.args.attention_model.clone(),
         no_mosaic: !variant.mosaic,
@@ -116,10 +116,10 @@ pub fn run(
             data: &plan.drives(regime).test,
             brightness: &BRIGHTNESS,
             // The arm's own channel: a 4-channel checkpoint alone would be read as predicted.
-            attention: Some(variant.attention.name()),
+            attention: Some(variant.attention),
             attention_model: &plan.args.attention_model,
             every: plan.scale.test_every,
-            backend: &plan.args.backend,
+            backend: plan.args.backend.name(),
             map_of_unperturbed,
         };
         let tag = if map_of_unperturbed {

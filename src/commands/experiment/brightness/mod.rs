@@ -70,8 +70,8 @@ fn drives(scale: &Scale, out: &Path, regime: Regime) -> Result<Drives> {
 
 /// Runs the command; exit code 0 (also while cells remain: the output says how many).
 pub fn main(args: &ExperimentBrightnessArgs) -> Result<i32> {
-    let scale = Scale::named(&args.scale)?;
-    let only = args.regime.as_deref().map(Regime::named).transpose()?;
+    let scale = Scale::named(args.scale.name())?;
+    let only = args.regime.map(|r| Regime::named(r.name())).transpose()?;
     if let Some(r) = only.filter(|r| !scale.regimes.contains(r)) {
         anyhow::bail!("the {} scale has no {} regime", scale.name, r.id());
     }

@@ -1,5 +1,6 @@
 //! The experiment's sizes, its arms and its training regimes.
 
+use crate::cli::values::DetectorPreset;
 use anyhow::{bail, Result};
 use gazeflow_learn::attention_maps::AttentionChannel;
 
@@ -146,7 +147,7 @@ pub struct Scale {
     /// One test frame in this many.
     pub test_every: usize,
     /// Detector preset.
-    pub preset: &'static str,
+    pub preset: DetectorPreset,
     /// Epochs per model.
     pub epochs: Epochs,
     /// Warm-up epochs.
@@ -182,7 +183,7 @@ impl Scale {
                 frames: 36,
                 every: 6,
                 test_every: 6,
-                preset: "small",
+                preset: DetectorPreset::Small,
                 epochs: Epochs::Curve { max: 2, seed: 100 },
                 warmup_epochs: 1.0,
                 batch: 4,
@@ -200,7 +201,7 @@ impl Scale {
                 frames: 1800,
                 every: 12,
                 test_every: 12,
-                preset: "small",
+                preset: DetectorPreset::Small,
                 epochs: Epochs::Fixed(10),
                 warmup_epochs: 3.0,
                 batch: 16,
@@ -218,7 +219,7 @@ impl Scale {
                 frames: 1800,
                 every: 12,
                 test_every: 6,
-                preset: "small",
+                preset: DetectorPreset::Small,
                 epochs: Epochs::Curve { max: 30, seed: 100 },
                 warmup_epochs: 3.0,
                 batch: 16,
@@ -235,7 +236,7 @@ impl Scale {
                 frames: 1800,
                 every: 3,
                 test_every: 3,
-                preset: "tiny",
+                preset: DetectorPreset::Tiny,
                 epochs: Epochs::Fixed(300),
                 warmup_epochs: 3.0,
                 batch: 16,

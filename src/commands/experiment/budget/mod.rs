@@ -63,7 +63,7 @@ fn cell_file(out: &Path, agent: &Agent, budget: f64, seed: u64) -> PathBuf {
 
 /// Runs the command.
 pub fn budget(args: &ExperimentBudgetArgs) -> Result<i32> {
-    let scale = BudgetScale::named(&args.scale)?;
+    let scale = BudgetScale::named(args.scale.name())?;
     let out = args
         .out
         .clone()
@@ -96,7 +96,15 @@ pub fn budget(args: &ExperimentBudgetArgs) -> Result<i32> {
         let data = read_data(&scale, &train, &val)?;
         for &&(seed, budget, agent) in &todo {
             tracing::info!("== cell: {} at budget {budget}, seed {seed}", agent.name);
-            let cell = run_cell(&scale, &agent, budget, seed, &data, &out, &args.backend)?;
+            let cell = run_cell(
+                &scale,
+                &agent,
+                budget,
+                seed,
+                &data,
+                &out,
+                args.backend.name(),
+            )?;
             let file = cell_file(&out, &agent, budget, seed);
             super::write_json(&file, &cell)?;
             tracing::info!("   {}", file.display());
