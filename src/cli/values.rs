@@ -91,9 +91,11 @@ closed_set! {
 closed_set! {
     /// What the brightness experiment's detectors train under.
     Regime {
-        /// YOLOv7's HSV value gain and the simulator's per-drive lighting, as the paper trained.
+        /// The paper's: YOLOv7's HSV value gain (brightness x0.6 to x1.4) and the simulator's
+        /// per-drive lighting (+-15 %), so 75-125 % lie inside the training distribution.
         Paper = "paper",
-        /// Both off: every brightness but 100 % lies outside training.
+        /// Out of distribution: the value gain off and one lighting for every drive, so every
+        /// factor but 100 % is a brightness no detector saw.
         Ood = "ood",
     }
 }

@@ -41,7 +41,7 @@ pub struct AttentionScores {
 /// The scores of `regime`'s test drives, from `attention-REGIME.json` when it was made with
 /// the current attention model, else computed and written there.
 pub fn scores(plan: &Plan, regime: Regime) -> Result<AttentionScores> {
-    let file = plan.out.join(format!("attention-{}.json", regime.id()));
+    let file = plan.out.join(format!("attention-{}.json", regime.name()));
     if let Ok(text) = std::fs::read_to_string(&file) {
         let s: AttentionScores = serde_json::from_str(&text)
             .with_context(|| format!("{}: not attention scores", file.display()))?;
@@ -51,7 +51,7 @@ pub fn scores(plan: &Plan, regime: Regime) -> Result<AttentionScores> {
     }
     tracing::info!(
         "== the attention model's maps at each brightness ({} regime)",
-        regime.id()
+        regime.name()
     );
     let device = gazeflow_nn::backend::device(plan.args.backend.name())?;
     let predictor = MapPredictor::load(&plan.args.attention_model, &device)?;
@@ -79,7 +79,7 @@ pub fn scores(plan: &Plan, regime: Regime) -> Result<AttentionScores> {
         });
     }
     let s = AttentionScores {
-        regime: regime.id().into(),
+        regime: regime.name().into(),
         attention_hash: plan.attention_hash.to_string(),
         frames: per_drive.iter().map(|d| d[0].frames).sum(),
         rows,

@@ -45,7 +45,7 @@ pub struct Cell {
 }
 
 fn paper() -> String {
-    Regime::Paper.id().into()
+    Regime::Paper.name().into()
 }
 
 /// The arm's training command for `seed` in `regime`, resuming its run folder.
@@ -142,7 +142,7 @@ pub fn run(
         variant: variant.id.into(),
         seed,
         scale: plan.scale.name.into(),
-        regime: regime.id().into(),
+        regime: regime.name().into(),
         epochs: Some(epochs),
         val_map50_95,
         attention_model: predicted.then(|| plan.args.attention_model.display().to_string()),

@@ -57,7 +57,7 @@ pub fn done(plan: &Plan, regime: Regime) -> bool {
 }
 
 fn file(plan: &Plan, regime: Regime) -> std::path::PathBuf {
-    plan.out.join(format!("curve-{}.json", regime.id()))
+    plan.out.join(format!("curve-{}.json", regime.name()))
 }
 
 /// The epochs of `regime`'s cells: the scale's fixed number, or the curve's choice (running
@@ -75,11 +75,14 @@ pub fn epochs(plan: &Plan, regime: Regime) -> Result<(usize, Option<Curve>)> {
     }
     tracing::info!(
         "== curve ({} regime): {} for {max} epochs, seed {seed}, scored on the validation drives",
-        regime.id(),
+        regime.name(),
         YOLOV7_NO_MOSAIC.name
     );
     let mut t = super::cell::train_args(plan, regime, &YOLOV7_NO_MOSAIC, seed, max);
-    t.train.out = plan.out.join("runs").join(format!("curve-{}", regime.id()));
+    t.train.out = plan
+        .out
+        .join("runs")
+        .join(format!("curve-{}", regime.name()));
     t.train.resume = gazeflow_learn::run::RunFolder::new(&t.train.out).can_resume();
     crate::commands::detector::train::main(&t)?;
     let report = Report::load(&t.train.out)
@@ -87,7 +90,7 @@ pub fn epochs(plan: &Plan, regime: Regime) -> Result<(usize, Option<Curve>)> {
     let map50_95: Vec<f64> = report.epochs.iter().map(|e| e.val.map50_95).collect();
     let chosen = choose(&map50_95).context("the curve run has no epochs")?;
     let curve = Curve {
-        regime: regime.id().into(),
+        regime: regime.name().into(),
         seed,
         max_epochs: max,
         map50: report.epochs.iter().map(|e| e.val.map50).collect(),
@@ -100,7 +103,7 @@ pub fn epochs(plan: &Plan, regime: Regime) -> Result<(usize, Option<Curve>)> {
     super::super::write_json(&file, &curve)?;
     tracing::info!(
         "   {} regime: {chosen} epochs a cell ({})",
-        regime.id(),
+        regime.name(),
         file.display()
     );
     Ok((chosen, Some(curve)))

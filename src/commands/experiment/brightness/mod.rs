@@ -71,9 +71,9 @@ fn drives(scale: &Scale, out: &Path, regime: Regime) -> Result<Drives> {
 /// Runs the command; exit code 0 (also while cells remain: the output says how many).
 pub fn main(args: &ExperimentBrightnessArgs) -> Result<i32> {
     let scale = Scale::named(args.scale.name())?;
-    let only = args.regime.map(|r| Regime::named(r.name())).transpose()?;
+    let only = args.regime;
     if let Some(r) = only.filter(|r| !scale.regimes.contains(r)) {
-        anyhow::bail!("the {} scale has no {} regime", scale.name, r.id());
+        anyhow::bail!("the {} scale has no {} regime", scale.name, r.name());
     }
     let out = args
         .out
@@ -135,7 +135,7 @@ pub fn main(args: &ExperimentBrightnessArgs) -> Result<i32> {
             variant.name,
             variant.attention.name(),
             if variant.mosaic { "on" } else { "off" },
-            regime.id()
+            regime.name()
         );
         let cell = cell::run(&plan, *regime, variant, *seed, epochs)?;
         write_json(&file, &cell)?;
@@ -187,13 +187,13 @@ fn write(plan: &Plan, cells: &[Cell]) -> Result<String> {
     let mut curves = Vec::new();
     let mut maps = Vec::new();
     for &r in &scale.regimes {
-        let curve_file = plan.out.join(format!("curve-{}.json", r.id()));
+        let curve_file = plan.out.join(format!("curve-{}.json", r.name()));
         let curve: Option<curve::Curve> = std::fs::read_to_string(&curve_file)
             .ok()
             .and_then(|t| serde_json::from_str(&t).ok());
         curves.push(curve);
         // The maps are scored once the regime has a cell, so an empty experiment stays quick.
-        let any = cells.iter().any(|c| c.regime == r.id());
+        let any = cells.iter().any(|c| c.regime == r.name());
         maps.push(if any {
             Some(attention::scores(plan, r)?)
         } else {

@@ -124,13 +124,13 @@ pub fn rows(scale: &Scale, cells: &[Cell]) -> Vec<Row> {
     ];
     for regime in &scale.regimes {
         for v in &scale.variants {
-            let mine = of(cells, regime.id(), v.id);
+            let mine = of(cells, regime.name(), v.id);
             for m in measures {
                 for b in BRIGHTNESS {
                     let vals: Vec<f64> = mine.iter().filter_map(|c| value(c, b, m)).collect();
                     if let Some(value) = Summary::of(&vals) {
                         rows.push(Row {
-                            regime: regime.id().into(),
+                            regime: regime.name().into(),
                             variant: v.id.into(),
                             model: v.name.into(),
                             brightness: b,
@@ -165,7 +165,7 @@ fn paired_cells(a: &[&Cell], b: &[&Cell], br: f32, m: (Measure, Measure)) -> Opt
 pub fn diffs(scale: &Scale, cells: &[Cell]) -> Vec<Diff> {
     let mut out = Vec::new();
     for regime in &scale.regimes {
-        let r = regime.id();
+        let r = regime.name();
         for v in scale.variants.iter().filter(|v| v.baseline.is_some()) {
             let arm = of(cells, r, v.id);
             let mut push = |baseline: &str, measure: Measure, b: f32, diff: Option<Summary>| {

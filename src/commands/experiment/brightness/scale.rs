@@ -64,26 +64,11 @@ pub const ORACLE_NO_MOSAIC: Variant = Variant {
     baseline: Some("yolov7-no-mosaic"),
 };
 
-/// What the detectors see in training.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Regime {
-    /// The paper's: YOLOv7's HSV value gain (brightness ×0.6 to ×1.4) and the simulator's
-    /// per-drive lighting (±15 %), so 75-125 % lie inside the training distribution.
-    Paper,
-    /// Out of distribution: the value gain off and one lighting for every drive, so every
-    /// factor but 100 % is a brightness no detector saw.
-    Ood,
-}
+/// What the detectors see in training (the command line's closed set; what each means for
+/// training is here).
+pub use crate::cli::values::Regime;
 
 impl Regime {
-    /// Its name on the command line, in file names and in the tables.
-    pub fn id(self) -> &'static str {
-        match self {
-            Self::Paper => "paper",
-            Self::Ood => "ood",
-        }
-    }
-
     /// The augmentation's HSV value gain.
     pub fn hsv_value(self) -> f32 {
         match self {
@@ -102,15 +87,6 @@ impl Regime {
         match self {
             Self::Paper => format!("{}-seed{seed}.json", variant.id),
             Self::Ood => format!("ood-{}-seed{seed}.json", variant.id),
-        }
-    }
-
-    /// The regime named `id`.
-    pub fn named(id: &str) -> Result<Self> {
-        match id {
-            "paper" => Ok(Self::Paper),
-            "ood" => Ok(Self::Ood),
-            other => bail!("unknown regime `{other}` (paper, ood)"),
         }
     }
 }
@@ -301,6 +277,6 @@ mod tests {
             .iter()
             .all(|t| !s.train_seeds.contains(t) && !s.val_seeds.contains(t)));
         assert_eq!(Regime::Paper.cell_name(&YOLOV7, 2), "yolov7-seed2.json");
-        assert!(Scale::named("gpu").is_err() && Regime::named("dark").is_err());
+        assert!(Scale::named("gpu").is_err());
     }
 }

@@ -32,7 +32,7 @@ fn measure_table(scale: &Scale, rows: &[Row], regime: Regime, m: Measure) -> Str
     for v in &scale.variants {
         let line: Vec<String> = BRIGHTNESS
             .iter()
-            .map(|&b| cell_text(find(rows, regime.id(), v, m, b).map(|r| &r.value)))
+            .map(|&b| cell_text(find(rows, regime.name(), v, m, b).map(|r| &r.value)))
             .collect();
         if line.iter().all(|c| c == "–") {
             continue;
@@ -54,7 +54,7 @@ fn diff_table(scale: &Scale, diffs: &[Diff], regime: Regime) -> String {
                     diffs
                         .iter()
                         .find(|d| {
-                            d.regime == regime.id()
+                            d.regime == regime.name()
                                 && d.arm == v.id
                                 && d.measure == m
                                 && d.brightness == b
@@ -136,7 +136,7 @@ pub fn markdown(
         let r = s.regime;
         t += &format!(
             "\n## Regime `{}`: HSV value gain {}, {}\n\n",
-            r.id(),
+            r.name(),
             r.hsv_value(),
             if r.fixed_lighting() {
                 "one lighting for every drive"
@@ -188,7 +188,7 @@ pub fn figures(out: &Path, scale: &Scale, rows: &[Row], diffs: &[Diff]) -> Resul
             title: format!(
                 "Detection under brightness changes (scale {}, regime {})",
                 scale.name,
-                regime.id()
+                regime.name()
             ),
             y_label: "mAP@.5:.95 (test drives), 95 % interval".into(),
             categories: scale.variants.iter().map(|v| v.name.to_string()).collect(),
@@ -200,7 +200,7 @@ pub fn figures(out: &Path, scale: &Scale, rows: &[Row], diffs: &[Diff]) -> Resul
                         .variants
                         .iter()
                         .map(|v| {
-                            find(rows, regime.id(), v, Measure::Map50_95, b)
+                            find(rows, regime.name(), v, Measure::Map50_95, b)
                                 .map(|r| (r.value.mean, r.value.half_width()))
                         })
                         .collect(),
@@ -228,7 +228,7 @@ pub fn figures(out: &Path, scale: &Scale, rows: &[Row], diffs: &[Diff]) -> Resul
         y_label: "difference in mAP@.5:.95, 95 % interval".into(),
         categories: pairs
             .iter()
-            .map(|(r, v)| format!("{} ({})", v.name, r.id()))
+            .map(|(r, v)| format!("{} ({})", v.name, r.name()))
             .collect(),
         series: BRIGHTNESS
             .iter()
@@ -240,7 +240,7 @@ pub fn figures(out: &Path, scale: &Scale, rows: &[Row], diffs: &[Diff]) -> Resul
                         diffs
                             .iter()
                             .find(|d| {
-                                d.regime == r.id()
+                                d.regime == r.name()
                                     && d.arm == v.id
                                     && d.measure == Measure::Map50_95
                                     && d.brightness == b
