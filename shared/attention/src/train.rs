@@ -11,7 +11,8 @@ use burn::nn::loss::{Reduction, SmoothL1LossConfig};
 use burn::optim::AdamWConfig;
 use burn::tensor::Device;
 use gazeflow_nn::augment::seeded;
-use gazeflow_nn::optimise::{epoch_seed, shuffled, Optimised};
+pub use gazeflow_nn::optimise::ModelTrainer;
+use gazeflow_nn::optimise::{epoch_seed, shuffled, total_steps, Optimised};
 use std::path::Path;
 
 /// The learning rate at `step` of `total`: linear warm-up, then cosine down to 1% of the peak.
@@ -33,6 +34,14 @@ pub struct Trainer {
     run: Optimised<AttentionModel>,
     params: TrainParams,
     plan: Plan,
+}
+
+impl ModelTrainer for Trainer {
+    type Model = AttentionModel;
+
+    fn optimised(&self) -> &Optimised<AttentionModel> {
+        &self.run
+    }
 }
 
 impl Trainer {
@@ -59,24 +68,9 @@ impl Trainer {
         Ok(self)
     }
 
-    /// Where the run stands.
-    pub fn progress(&self) -> Progress {
-        self.run.progress()
-    }
-
     /// Total steps of the whole run over `n` examples.
     pub fn total_steps(&self, n: usize) -> usize {
-        n.div_ceil(self.params.batch.max(1)) * self.params.epochs
-    }
-
-    /// The model as it is now, in inference mode on the plain device.
-    pub fn model(&self) -> AttentionModel {
-        self.run.model()
-    }
-
-    /// Writes AdamW's state (moments and step counts) for [`Trainer::resume`].
-    pub fn save_optimizer(&self, path: &Path) -> Result<(), OptimizerFileError> {
-        self.run.save_optimizer(path)
+        total_steps(n, self.params.batch, self.params.epochs)
     }
 
     /// One pass over `train` (shuffled, augmented), then validation on `val`; `each_step(step,
@@ -85,27 +79,26 @@ impl Trainer {
         &mut self,
         train: &[Example],
         val: &[Example],
-        mut each_step: impl FnMut(usize, usize, f64),
+        each_step: impl FnMut(usize, usize, f64),
     ) -> EpochReport {
-        let epoch = self.run.progress().epochs_done + 1;
-        let total = self.total_steps(train.len());
-        let mut rng = seeded(epoch_seed(self.params.seed, epoch));
+        // One generator for the order and then the augmentation, in that order.
+        let mut rng = seeded(epoch_seed(self.params.seed, self.run.next_epoch()));
         let order = shuffled(&mut rng, train.len());
         let loss_fn = SmoothL1LossConfig::new().init();
         let ad = self.run.autodiff_device().clone();
         let (plan, params) = (&self.plan, &self.params);
-        let pass = self.run.pass(
+        self.run.epoch(
             &order,
             params.batch,
-            |step| learning_rate(params, step, total),
+            params.epochs,
+            |step, total| learning_rate(params, step, total),
             |model, _, chunk| {
                 let (x, t) = batch(train, chunk, plan, params, Some(&mut rng), &ad);
                 loss_fn.forward_with_reduction(model.forward(x), t, Reduction::Mean)
             },
-            |step, loss| each_step(step, total, loss),
-        );
-        let val = validate(&self.run.model(), val, plan, params, self.run.device());
-        pass.report(epoch, val)
+            each_step,
+            |model, device| validate(model, val, plan, params, device),
+        )
     }
 }
 

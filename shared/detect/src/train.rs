@@ -17,6 +17,7 @@ use burn::optim::momentum::MomentumConfig;
 use burn::optim::SgdConfig;
 use burn::tensor::{Device, Tensor};
 use gazeflow_nn::checkpoint::OptimizerFileError;
+pub use gazeflow_nn::optimise::ModelTrainer;
 use gazeflow_nn::optimise::Optimised;
 pub use gazeflow_nn::schedule::Progress;
 use std::collections::HashMap;
@@ -182,6 +183,14 @@ pub struct Trainer {
     cfg: DetectorConfig,
 }
 
+impl ModelTrainer for Trainer {
+    type Model = Detector;
+
+    fn optimised(&self) -> &Optimised<Detector> {
+        &self.run
+    }
+}
+
 impl Trainer {
     /// Starts from `model`'s weights on `device` (its autodiff twin runs the steps).
     pub fn new(
@@ -229,24 +238,9 @@ impl Trainer {
         self.ema.updates()
     }
 
-    /// The raw (non-averaged) weights, in inference mode.
-    pub fn model(&self) -> Detector {
-        self.run.model()
-    }
-
-    /// Where the run stands.
-    pub fn progress(&self) -> Progress {
-        self.run.progress()
-    }
-
     /// Marks an epoch finished.
     pub fn end_epoch(&mut self) {
         self.run.end_epoch();
-    }
-
-    /// Writes the optimiser's state (momenta) for a resumed run.
-    pub fn save_optimizer(&self, path: &Path) -> Result<(), OptimizerFileError> {
-        self.run.save_optimizer(path)
     }
 
     /// Continues a run that stopped at `progress`: `self` was made from the raw weights saved

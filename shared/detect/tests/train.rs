@@ -4,6 +4,7 @@
 use burn::tensor::{Device, Distribution, Tensor};
 use gazeflow_detect::assign::Target;
 use gazeflow_detect::boxes::BBox;
+use gazeflow_detect::train::ModelTrainer;
 use gazeflow_detect::train::{learning_rate, TrainParams, Trainer};
 use gazeflow_detect::{Detector, DetectorConfig};
 

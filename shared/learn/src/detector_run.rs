@@ -13,6 +13,7 @@ use gazeflow_detect::train::{learning_rate, TrainParams, Trainer};
 use gazeflow_detect::{Detector, DetectorConfig};
 use gazeflow_nn::augment::seeded;
 use gazeflow_nn::optimise::shuffled;
+use gazeflow_nn::optimise::ModelTrainer;
 use serde::{Deserialize, Serialize};
 
 /// How a run trains.

@@ -14,6 +14,32 @@ use burn::optim::{GradientsParams, ModuleOptimizer};
 use burn::tensor::{Device, Tensor};
 use std::path::Path;
 
+/// A model's trainer built on [`Optimised`]: where the run stands, the model as it is now and
+/// the optimiser's file are answered the same way by every trainer, here once; each trainer
+/// says only where its [`Optimised`] is.
+pub trait ModelTrainer {
+    /// The model trained.
+    type Model: Module;
+
+    /// The model and its optimiser.
+    fn optimised(&self) -> &Optimised<Self::Model>;
+
+    /// Where the run stands.
+    fn progress(&self) -> Progress {
+        self.optimised().progress()
+    }
+
+    /// The model as it is now (the raw weights), in inference mode on the plain device.
+    fn model(&self) -> Self::Model {
+        self.optimised().model()
+    }
+
+    /// Writes the optimiser's state for the trainer's `resume`.
+    fn save_optimizer(&self, path: &Path) -> Result<(), OptimizerFileError> {
+        self.optimised().save_optimizer(path)
+    }
+}
+
 /// A model in training.
 pub struct Optimised<M> {
     model: M,
@@ -102,6 +128,38 @@ impl<M: Module> Optimised<M> {
         self.progress.epochs_done += 1;
     }
 
+    /// The epoch a pass now trains (1-based).
+    pub fn next_epoch(&self) -> usize {
+        self.progress.epochs_done + 1
+    }
+
+    /// One epoch of a run of `epochs` over `order`: the [`Optimised::pass`] at the learning
+    /// rate `lr(step, total)` of the run's `total` steps (`each_step(step, total, loss)` after
+    /// each), then `validate(model, device)` on the weights it leaves, in inference mode.
+    #[allow(clippy::too_many_arguments)]
+    pub fn epoch<V>(
+        &mut self,
+        order: &[usize],
+        batch: usize,
+        epochs: usize,
+        lr: impl Fn(usize, usize) -> f64,
+        loss: impl FnMut(&M, usize, &[usize]) -> Tensor<1>,
+        mut each_step: impl FnMut(usize, usize, f64),
+        validate: impl FnOnce(&M, &Device) -> V,
+    ) -> EpochReport<V> {
+        let epoch = self.next_epoch();
+        let total = total_steps(order.len(), batch, epochs);
+        let pass = self.pass(
+            order,
+            batch,
+            |s| lr(s, total),
+            loss,
+            |s, l| each_step(s, total, l),
+        );
+        let val = validate(&self.model(), &self.device);
+        pass.report(epoch, val)
+    }
+
     /// One epoch's pass over `order` in batches of `batch`: `loss(model, k, chunk)` is the
     /// mean loss of the `k`-th batch, stepped at the learning rate `lr(step)`, and
     /// `each_step(step, loss)` hears of every step; the epoch is then marked finished.
@@ -132,6 +190,11 @@ impl<M: Module> Optimised<M> {
         self.end_epoch();
         pass
     }
+}
+
+/// Optimiser steps of a run of `epochs` over `n` examples in batches of `batch`.
+pub fn total_steps(n: usize, batch: usize, epochs: usize) -> usize {
+    n.div_ceil(batch.max(1)) * epochs
 }
 
 /// The seed of epoch `epoch` (1-based) of a run seeded `seed`: its order and augmentation, so

@@ -11,7 +11,8 @@ use burn::optim::AdamWConfig;
 use burn::tensor::Device;
 use gazeflow_nn::augment::seeded;
 pub use gazeflow_nn::checkpoint::OptimizerFileError;
-use gazeflow_nn::optimise::{epoch_seed, shuffled, Optimised};
+pub use gazeflow_nn::optimise::ModelTrainer;
+use gazeflow_nn::optimise::{epoch_seed, shuffled, total_steps, Optimised};
 use std::path::Path;
 
 /// How to train.
@@ -113,6 +114,14 @@ pub struct Trainer {
     params: TrainParams,
 }
 
+impl ModelTrainer for Trainer {
+    type Model = PolicyModel;
+
+    fn optimised(&self) -> &Optimised<PolicyModel> {
+        &self.run
+    }
+}
+
 impl Trainer {
     /// Starts training `model` from its current weights.
     pub fn new(
@@ -142,24 +151,9 @@ impl Trainer {
         Ok(self)
     }
 
-    /// Writes AdamW's state for [`Trainer::resume`].
-    pub fn save_optimizer(&self, path: &Path) -> Result<(), OptimizerFileError> {
-        self.run.save_optimizer(path)
-    }
-
-    /// Where the run stands.
-    pub fn progress(&self) -> Progress {
-        self.run.progress()
-    }
-
-    /// The model as it is now, in inference mode on the plain device.
-    pub fn model(&self) -> PolicyModel {
-        self.run.model()
-    }
-
     /// Steps of the whole run over `n` examples.
     pub fn total_steps(&self, n: usize) -> usize {
-        n.div_ceil(self.params.batch.max(1)) * self.params.epochs
+        total_steps(n, self.params.batch, self.params.epochs)
     }
 
     /// One pass over `train` (shuffled, augmented), then validation on `val`; `each_step(step,
@@ -168,26 +162,25 @@ impl Trainer {
         &mut self,
         train: &[Example],
         val: &[Example],
-        mut each_step: impl FnMut(usize, usize, f64),
+        each_step: impl FnMut(usize, usize, f64),
     ) -> EpochReport {
-        let epoch = self.run.progress().epochs_done + 1;
-        let total = self.total_steps(train.len());
-        let seed = epoch_seed(self.params.seed, epoch);
+        // The epoch's seed orders it; each batch's augmentation has a seed of its own from it.
+        let seed = epoch_seed(self.params.seed, self.run.next_epoch());
         let order = shuffled(&mut seeded(seed), train.len());
         let ad = self.run.autodiff_device().clone();
         let (cfg, params) = (&self.cfg, &self.params);
-        let pass = self.run.pass(
+        self.run.epoch(
             &order,
             params.batch,
-            |step| learning_rate(params, step, total),
+            params.epochs,
+            |step, total| learning_rate(params, step, total),
             |model, k, chunk| {
                 let aug = Some((params.augment, seed ^ ((k as u64) << 40)));
                 let (x, t) = batch(train, chunk, cfg, aug, &ad);
                 MseLoss::new().forward(model.forward(x), t, Reduction::Mean)
             },
-            |step, loss| each_step(step, total, loss),
-        );
-        let val = validate(&self.run.model(), cfg, val, params.batch, self.run.device());
-        pass.report(epoch, val)
+            each_step,
+            |model, device| validate(model, cfg, val, params.batch, device),
+        )
     }
 }

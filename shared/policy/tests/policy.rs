@@ -9,7 +9,7 @@ use gazeflow_nn::resnet::{Depth, ResNet};
 use gazeflow_policy::config::{MarkSource, MarkStyle, PolicyConfig};
 use gazeflow_policy::examples::{batch, budget_subset, planes, Example};
 use gazeflow_policy::input::{draw_marks, peaks, scale_frame};
-use gazeflow_policy::train::{validate, TrainParams, Trainer};
+use gazeflow_policy::train::{validate, ModelTrainer, TrainParams, Trainer};
 use gazeflow_policy::{Policy, PolicyModel};
 
 fn cpu() -> Device {

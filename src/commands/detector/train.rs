@@ -11,7 +11,7 @@ use crate::cli::TrainDetectorArgs;
 use anyhow::{bail, Context, Result};
 use gazeflow_detect::augment::{AugmentParams, Sample};
 use gazeflow_detect::checkpoint;
-use gazeflow_detect::train::{TrainParams, Trainer};
+use gazeflow_detect::train::{ModelTrainer, TrainParams, Trainer};
 use gazeflow_detect::{Detector, DetectorConfig};
 use gazeflow_learn::attention_maps::AttentionChannel;
 use gazeflow_learn::detector_report::{table, Recipe, Report, Setup};

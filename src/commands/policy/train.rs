@@ -14,7 +14,7 @@ use gazeflow_learn::run::RunFolder;
 use gazeflow_learn::tasks::PolicyTask;
 use gazeflow_policy::checkpoint;
 use gazeflow_policy::config::{MarkSource, OutputScale, PolicyConfig};
-use gazeflow_policy::train::{TrainParams, Trainer};
+use gazeflow_policy::train::{ModelTrainer, TrainParams, Trainer};
 use gazeflow_policy::PolicyModel;
 use std::path::{Path, PathBuf};
 

@@ -7,6 +7,7 @@ use crate::LearnError;
 use gazeflow_attention::checkpoint;
 use gazeflow_attention::train::{EpochReport, Example, Trainer};
 use gazeflow_attention::ModelConfig;
+use gazeflow_nn::optimise::ModelTrainer;
 
 /// An attention run on its examples.
 pub struct AttentionTask<'a> {

@@ -11,6 +11,7 @@ use gazeflow_detect::augment::Sample;
 use gazeflow_detect::checkpoint;
 use gazeflow_detect::train::{learning_rate, Trainer};
 use gazeflow_detect::DetectorConfig;
+use gazeflow_nn::optimise::ModelTrainer;
 use gazeflow_nn::Device;
 use std::time::Instant;
 

@@ -5,6 +5,7 @@ use crate::fit::{Progress, Task};
 use crate::policy_report::EpochRow;
 use crate::run::RunFolder;
 use crate::LearnError;
+use gazeflow_nn::optimise::ModelTrainer;
 use gazeflow_policy::checkpoint;
 use gazeflow_policy::config::PolicyConfig;
 use gazeflow_policy::examples::Example;
