@@ -17,19 +17,29 @@ pub use gazeflow_nn::schedule::Progress;
 use std::ops::DerefMut;
 use std::time::Instant;
 
-/// A model being trained, one epoch at a time.
-pub trait Task {
-    /// One epoch's row of `report.json`.
-    type Row: EpochRow;
-
-    /// Decimals of the running loss on the progress bar.
-    const LOSS_DIGITS: usize = 4;
-
+/// Where a run stands and which files keep it: the half of a [`Task`] most models answer
+/// the same way (`crate::tasks::ModelTask` does it once for them).
+pub trait RunState {
     /// Where the run stands.
     fn progress(&self) -> Progress;
 
     /// Optimiser steps of the whole run.
     fn total_steps(&self) -> usize;
+
+    /// Writes what a resumed run needs besides `progress.json` (`last.bpk`, the optimiser).
+    fn save(&self, files: &RunFolder) -> Result<(), LearnError>;
+
+    /// Writes `best.bpk`.
+    fn save_best(&self, files: &RunFolder) -> Result<(), LearnError>;
+}
+
+/// A model being trained, one epoch at a time.
+pub trait Task: RunState {
+    /// One epoch's row of `report.json`.
+    type Row: EpochRow;
+
+    /// Decimals of the running loss on the progress bar.
+    const LOSS_DIGITS: usize = 4;
 
     /// Trains one epoch and validates it; `each_step(step, total, loss)` after every step.
     fn epoch(
@@ -42,12 +52,6 @@ pub trait Task {
 
     /// Whether `new` is better held out than `best` (`best.bpk` follows it).
     fn better(new: &Self::Row, best: &Self::Row) -> bool;
-
-    /// Writes what a resumed run needs besides `progress.json` (`last.bpk`, the optimiser).
-    fn save(&self, files: &RunFolder) -> Result<(), LearnError>;
-
-    /// Writes `best.bpk`.
-    fn save_best(&self, files: &RunFolder) -> Result<(), LearnError>;
 }
 
 /// How far a run goes this time.

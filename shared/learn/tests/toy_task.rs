@@ -4,7 +4,7 @@
 //! one does.
 
 use gazeflow_learn::curves::{epoch_chart, epoch_series, Curves};
-use gazeflow_learn::fit::{fit, Progress, Span, Task};
+use gazeflow_learn::fit::{fit, Progress, RunState, Span, Task};
 use gazeflow_learn::report::{EpochLog, EpochRow};
 use gazeflow_learn::run::RunFolder;
 use gazeflow_learn::LearnError;
@@ -77,9 +77,7 @@ fn read(path: PathBuf) -> f64 {
     text.parse().expect("a number")
 }
 
-impl Task for Toy {
-    type Row = Row;
-
+impl RunState for Toy {
     fn progress(&self) -> Progress {
         self.progress
     }
@@ -87,6 +85,18 @@ impl Task for Toy {
     fn total_steps(&self) -> usize {
         EPOCHS * STEPS
     }
+
+    fn save(&self, files: &RunFolder) -> Result<(), LearnError> {
+        write(files.last(), self.w)
+    }
+
+    fn save_best(&self, files: &RunFolder) -> Result<(), LearnError> {
+        write(files.best(), self.w)
+    }
+}
+
+impl Task for Toy {
+    type Row = Row;
 
     fn epoch(&mut self, each_step: &mut dyn FnMut(usize, usize, f64)) -> Result<Row, LearnError> {
         let mut loss = 0.0;
@@ -110,14 +120,6 @@ impl Task for Toy {
 
     fn better(new: &Row, best: &Row) -> bool {
         new.val < best.val
-    }
-
-    fn save(&self, files: &RunFolder) -> Result<(), LearnError> {
-        write(files.last(), self.w)
-    }
-
-    fn save_best(&self, files: &RunFolder) -> Result<(), LearnError> {
-        write(files.best(), self.w)
     }
 }
 

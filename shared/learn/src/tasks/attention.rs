@@ -1,37 +1,32 @@
 //! The attention model's task: the paper's recipe (Smooth L1, AdamW) over maps of recorded
 //! gaze, KLD/CC/NSS/SIM held out, `best.bpk` by the highest held-out CC.
 
-use crate::fit::{Progress, Task};
-use crate::run::RunFolder;
+use super::{ModelTask, Trains};
+use crate::fit::Task;
 use crate::LearnError;
-use gazeflow_attention::checkpoint;
 use gazeflow_attention::train::{EpochReport, Example, Trainer};
-use gazeflow_attention::ModelConfig;
-use gazeflow_nn::optimise::ModelTrainer;
+use gazeflow_attention::{checkpoint, AttentionModel, ModelConfig};
+use std::path::Path;
 
 /// An attention run on its examples.
-pub struct AttentionTask<'a> {
-    /// The run's trainer.
-    pub trainer: Trainer,
-    /// The model's configuration (saved beside its weights).
-    pub cfg: ModelConfig,
-    /// Training examples.
-    pub train: &'a [Example],
-    /// Held-out examples.
-    pub val: &'a [Example],
+pub type AttentionTask<'a> = ModelTask<'a, Trainer>;
+
+impl Trains for Trainer {
+    type Config = ModelConfig;
+    type Example = Example;
+
+    fn steps(&self, n: usize) -> usize {
+        self.total_steps(n)
+    }
+
+    fn save_weights(m: &AttentionModel, cfg: &ModelConfig, path: &Path) -> Result<(), LearnError> {
+        Ok(checkpoint::save(m, cfg, path)?)
+    }
 }
 
 impl Task for AttentionTask<'_> {
     type Row = EpochReport;
     const LOSS_DIGITS: usize = 5;
-
-    fn progress(&self) -> Progress {
-        self.trainer.progress()
-    }
-
-    fn total_steps(&self) -> usize {
-        self.trainer.total_steps(self.train.len())
-    }
 
     fn epoch(
         &mut self,
@@ -49,18 +44,5 @@ impl Task for AttentionTask<'_> {
 
     fn better(new: &EpochReport, best: &EpochReport) -> bool {
         new.val.cc > best.val.cc
-    }
-
-    fn save(&self, files: &RunFolder) -> Result<(), LearnError> {
-        checkpoint::save(&self.trainer.model(), &self.cfg, &files.last())?;
-        Ok(self.trainer.save_optimizer(&files.optimizer())?)
-    }
-
-    fn save_best(&self, files: &RunFolder) -> Result<(), LearnError> {
-        Ok(checkpoint::save(
-            &self.trainer.model(),
-            &self.cfg,
-            &files.best(),
-        )?)
     }
 }

@@ -4,7 +4,7 @@
 
 use crate::detector_report::EpochRow;
 use crate::detector_run::{score, steps_per_epoch, train_epoch, RunParams};
-use crate::fit::{Progress, Task};
+use crate::fit::{Progress, RunState, Task};
 use crate::run::RunFolder;
 use crate::LearnError;
 use gazeflow_detect::augment::Sample;
@@ -31,9 +31,7 @@ pub struct DetectorTask<'a> {
     pub val: &'a [Sample],
 }
 
-impl Task for DetectorTask<'_> {
-    type Row = EpochRow;
-
+impl RunState for DetectorTask<'_> {
     fn progress(&self) -> Progress {
         self.trainer.progress()
     }
@@ -41,6 +39,24 @@ impl Task for DetectorTask<'_> {
     fn total_steps(&self) -> usize {
         steps_per_epoch(self.train.len(), self.run.batch) * self.run.epochs
     }
+
+    fn save(&self, files: &RunFolder) -> Result<(), LearnError> {
+        checkpoint::save(self.trainer.ema(), &self.cfg, &files.last())?;
+        checkpoint::save(&self.trainer.model(), &self.cfg, &files.raw())?;
+        Ok(self.trainer.save_optimizer(&files.optimizer())?)
+    }
+
+    fn save_best(&self, files: &RunFolder) -> Result<(), LearnError> {
+        Ok(checkpoint::save(
+            self.trainer.ema(),
+            &self.cfg,
+            &files.best(),
+        )?)
+    }
+}
+
+impl Task for DetectorTask<'_> {
+    type Row = EpochRow;
 
     fn epoch(
         &mut self,
@@ -82,19 +98,5 @@ impl Task for DetectorTask<'_> {
 
     fn better(new: &EpochRow, best: &EpochRow) -> bool {
         new.val.map50_95 > best.val.map50_95
-    }
-
-    fn save(&self, files: &RunFolder) -> Result<(), LearnError> {
-        checkpoint::save(self.trainer.ema(), &self.cfg, &files.last())?;
-        checkpoint::save(&self.trainer.model(), &self.cfg, &files.raw())?;
-        Ok(self.trainer.save_optimizer(&files.optimizer())?)
-    }
-
-    fn save_best(&self, files: &RunFolder) -> Result<(), LearnError> {
-        Ok(checkpoint::save(
-            self.trainer.ema(),
-            &self.cfg,
-            &files.best(),
-        )?)
     }
 }

@@ -1,38 +1,34 @@
 //! The imitation policy's task: AdamW epochs over its examples, the held-out MSE per output,
 //! `best.bpk` by the lowest held-out MSE.
 
-use crate::fit::{Progress, Task};
+use super::{ModelTask, Trains};
+use crate::fit::Task;
 use crate::policy_report::EpochRow;
-use crate::run::RunFolder;
 use crate::LearnError;
-use gazeflow_nn::optimise::ModelTrainer;
-use gazeflow_policy::checkpoint;
 use gazeflow_policy::config::PolicyConfig;
 use gazeflow_policy::examples::Example;
 use gazeflow_policy::train::Trainer;
+use gazeflow_policy::{checkpoint, PolicyModel};
+use std::path::Path;
 
 /// A policy run on its examples.
-pub struct PolicyTask<'a> {
-    /// The run's trainer.
-    pub trainer: Trainer,
-    /// The model's configuration (saved beside its weights).
-    pub cfg: PolicyConfig,
-    /// Training examples.
-    pub train: &'a [Example],
-    /// Held-out examples.
-    pub val: &'a [Example],
+pub type PolicyTask<'a> = ModelTask<'a, Trainer>;
+
+impl Trains for Trainer {
+    type Config = PolicyConfig;
+    type Example = Example;
+
+    fn steps(&self, n: usize) -> usize {
+        self.total_steps(n)
+    }
+
+    fn save_weights(m: &PolicyModel, cfg: &PolicyConfig, path: &Path) -> Result<(), LearnError> {
+        Ok(checkpoint::save(m, cfg, path)?)
+    }
 }
 
 impl Task for PolicyTask<'_> {
     type Row = EpochRow;
-
-    fn progress(&self) -> Progress {
-        self.trainer.progress()
-    }
-
-    fn total_steps(&self) -> usize {
-        self.trainer.total_steps(self.train.len())
-    }
 
     fn epoch(
         &mut self,
@@ -58,18 +54,5 @@ impl Task for PolicyTask<'_> {
 
     fn better(new: &EpochRow, best: &EpochRow) -> bool {
         new.val.mse < best.val.mse
-    }
-
-    fn save(&self, files: &RunFolder) -> Result<(), LearnError> {
-        checkpoint::save(&self.trainer.model(), &self.cfg, &files.last())?;
-        Ok(self.trainer.save_optimizer(&files.optimizer())?)
-    }
-
-    fn save_best(&self, files: &RunFolder) -> Result<(), LearnError> {
-        Ok(checkpoint::save(
-            &self.trainer.model(),
-            &self.cfg,
-            &files.best(),
-        )?)
     }
 }
