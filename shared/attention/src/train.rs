@@ -8,12 +8,12 @@ pub use crate::examples::{batch, Example, TrainParams};
 use crate::model::AttentionModel;
 pub use crate::validation::{validate, ScoreSum, Validation};
 use burn::nn::loss::{Reduction, SmoothL1LossConfig};
-use burn::optim::AdamWConfig;
-use burn::tensor::Device;
-use gazeflow_nn::augment::seeded;
+use burn::tensor::{Device, Tensor};
+use gazeflow_nn::adamw::{AdamW, Recipe, RunShape};
+use gazeflow_nn::augment::Rng;
+pub use gazeflow_nn::checkpoint::OptimizerFileError;
 pub use gazeflow_nn::optimise::ModelTrainer;
-use gazeflow_nn::optimise::{epoch_seed, shuffled, total_steps, Optimised};
-use std::path::Path;
+pub use gazeflow_nn::schedule::Progress;
 
 /// The learning rate at `step` of `total`: linear warm-up, then cosine down to 1% of the peak.
 pub fn learning_rate(p: &TrainParams, step: usize, total: usize) -> f64 {
@@ -23,84 +23,58 @@ pub fn learning_rate(p: &TrainParams, step: usize, total: usize) -> f64 {
 /// One epoch's outcome: its validation scores beside the loss, speed and learning rate.
 pub type EpochReport = gazeflow_nn::optimise::EpochReport<Validation>;
 
-pub use gazeflow_nn::schedule::Progress;
-
-pub use gazeflow_nn::checkpoint::OptimizerFileError;
-
-/// A training run in progress: the model being optimised (AdamW) and its recipe, so it can stop
-/// after any epoch and resume bit for bit (every epoch draws its order and augmentation from a
-/// generator seeded by the run's seed and the epoch).
-pub struct Trainer {
-    run: Optimised<AttentionModel>,
-    params: TrainParams,
-    plan: Plan,
+/// The attention model's recipe: its crop and map sizes and its numbers.
+#[derive(Debug, Clone)]
+pub struct AttentionRecipe {
+    /// The input and map sizes.
+    pub plan: Plan,
+    /// The numbers and the augmentation.
+    pub params: TrainParams,
 }
 
-impl ModelTrainer for Trainer {
+impl Recipe for AttentionRecipe {
     type Model = AttentionModel;
+    type Example = Example;
+    type Validation = Validation;
 
-    fn optimised(&self) -> &Optimised<AttentionModel> {
-        &self.run
-    }
-}
-
-impl Trainer {
-    /// Starts training `model` from its current weights.
-    pub fn new(model: AttentionModel, plan: &Plan, params: &TrainParams, device: &Device) -> Self {
-        let optim = AdamWConfig::new()
-            .with_weight_decay(params.weight_decay)
-            .with_epsilon(1e-8)
-            .init();
-        Self {
-            run: Optimised::new(model, optim, device),
-            params: params.clone(),
-            plan: *plan,
+    fn shape(&self) -> RunShape {
+        let p = &self.params;
+        RunShape {
+            epochs: p.epochs,
+            batch: p.batch,
+            seed: p.seed,
+            weight_decay: p.weight_decay,
         }
     }
 
-    /// Continues a run: the optimiser state saved by [`Trainer::save_optimizer`] and where it stood.
-    pub fn resume(
-        mut self,
-        optimizer: &Path,
-        progress: Progress,
-    ) -> Result<Self, OptimizerFileError> {
-        self.run = self.run.resume(optimizer, progress)?;
-        Ok(self)
+    fn learning_rate(&self, step: usize, total: usize) -> f64 {
+        learning_rate(&self.params, step, total)
     }
 
-    /// Total steps of the whole run over `n` examples.
-    pub fn total_steps(&self, n: usize) -> usize {
-        total_steps(n, self.params.batch, self.params.epochs)
-    }
-
-    /// One pass over `train` (shuffled, augmented), then validation on `val`; `each_step(step,
-    /// total, loss)` after every optimiser step.
-    pub fn epoch(
-        &mut self,
+    /// Smooth L1 against the maps; the epoch's generator, after the order, flips and jitters
+    /// each example in turn.
+    fn loss(
+        &self,
+        model: &AttentionModel,
         train: &[Example],
-        val: &[Example],
-        each_step: impl FnMut(usize, usize, f64),
-    ) -> EpochReport {
-        // One generator for the order and then the augmentation, in that order.
-        let mut rng = seeded(epoch_seed(self.params.seed, self.run.next_epoch()));
-        let order = shuffled(&mut rng, train.len());
-        let loss_fn = SmoothL1LossConfig::new().init();
-        let ad = self.run.autodiff_device().clone();
-        let (plan, params) = (&self.plan, &self.params);
-        self.run.epoch(
-            &order,
-            params.batch,
-            params.epochs,
-            |step, total| learning_rate(params, step, total),
-            |model, _, chunk| {
-                let (x, t) = batch(train, chunk, plan, params, Some(&mut rng), &ad);
-                loss_fn.forward_with_reduction(model.forward(x), t, Reduction::Mean)
-            },
-            each_step,
-            |model, device| validate(model, val, plan, params, device),
-        )
+        chunk: &[usize],
+        _: usize,
+        rng: &mut Rng,
+        _: u64,
+        device: &Device,
+    ) -> Tensor<1> {
+        let (x, t) = batch(train, chunk, &self.plan, &self.params, Some(rng), device);
+        let loss = SmoothL1LossConfig::new().init();
+        loss.forward_with_reduction(model.forward(x), t, Reduction::Mean)
+    }
+
+    fn validate(&self, model: &AttentionModel, val: &[Example], device: &Device) -> Validation {
+        validate(model, val, &self.plan, &self.params, device)
     }
 }
+
+/// A training run in progress: the attention model being optimised (AdamW) with its recipe.
+pub type Trainer = AdamW<AttentionRecipe>;
 
 /// Trains `model` for `params.epochs`, calling `each_epoch` after every epoch (to print, save
 /// a checkpoint, or stop by returning false) and `each_step(step, total, loss)` per step.
@@ -115,7 +89,11 @@ pub fn train(
     mut each_step: impl FnMut(usize, usize, f64),
     mut each_epoch: impl FnMut(&AttentionModel, &EpochReport) -> bool,
 ) -> AttentionModel {
-    let mut t = Trainer::new(model, plan, params, device);
+    let recipe = AttentionRecipe {
+        plan: *plan,
+        params: params.clone(),
+    };
+    let mut t = Trainer::new(model, recipe, device);
     while t.progress().epochs_done < params.epochs {
         let report = t.epoch(train, val, &mut each_step);
         if !each_epoch(&t.model(), &report) {

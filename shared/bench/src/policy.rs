@@ -9,7 +9,7 @@ use gazeflow_msg::ImageView;
 use gazeflow_nn::burn::module::Module;
 use gazeflow_nn::burn::tensor::{Distribution, Tensor};
 use gazeflow_policy::examples::Example;
-use gazeflow_policy::train::{TrainParams, Trainer};
+use gazeflow_policy::train::{PolicyRecipe, TrainParams, Trainer};
 use gazeflow_policy::{MarkSource, Policy, PolicyConfig, PolicyModel};
 use std::time::Instant;
 
@@ -83,7 +83,14 @@ pub fn main(args: &PolicyBench) -> Result<i32> {
         batch,
         ..TrainParams::default()
     };
-    let mut trainer = Trainer::new(PolicyModel::new(&cfg, &device), &cfg, &params, &device);
+    let mut trainer = Trainer::new(
+        PolicyModel::new(&cfg, &device),
+        PolicyRecipe {
+            cfg: cfg.clone(),
+            params: params.clone(),
+        },
+        &device,
+    );
     let mut ms = Vec::with_capacity(steps);
     let mut last = Instant::now();
     trainer.epoch(&pool, &[], |step, _, _| {

@@ -1,6 +1,8 @@
 //! What every gazeflow model shares in burn, so the attention model, the detector and the
 //! policy accept the same backend names, store their weights one way and augment their images
 //! with one seeded generator:
+//! - [`adamw`]: the one trainer of the models that learn with AdamW over examples (the
+//!   attention model, the policy), each model's [`adamw::Recipe`] beside it;
 //! - [`alloc`]: the C allocator told to keep freed memory (tensors are reused sizes);
 //! - [`augment`]: flip and YOLOv7's HSV jitter, and the seeded generator (rand_pcg's PCG);
 //! - [`backend`]: the burn device by name (flex on the CPU; wgpu on a GPU with the `wgpu`
@@ -18,6 +20,7 @@
 //! - [`schedule`]: warm-up + cosine learning rates and a run's position, for resuming;
 //! - [`pytorch`]: weights from and to PyTorch `state_dict`s (safetensors), renamed per model.
 
+pub mod adamw;
 pub mod alloc;
 pub mod augment;
 pub mod backend;

@@ -7,13 +7,11 @@ use crate::config::PolicyConfig;
 pub use crate::examples::{batch, budget_subset, Augment, Example};
 use crate::model::PolicyModel;
 use burn::nn::loss::{MseLoss, Reduction};
-use burn::optim::AdamWConfig;
-use burn::tensor::Device;
-use gazeflow_nn::augment::seeded;
+use burn::tensor::{Device, Tensor};
+use gazeflow_nn::adamw::{AdamW, Recipe, RunShape};
+use gazeflow_nn::augment::Rng;
 pub use gazeflow_nn::checkpoint::OptimizerFileError;
 pub use gazeflow_nn::optimise::ModelTrainer;
-use gazeflow_nn::optimise::{epoch_seed, shuffled, total_steps, Optimised};
-use std::path::Path;
 
 /// How to train.
 #[derive(Debug, Clone, PartialEq)]
@@ -105,82 +103,57 @@ pub type EpochReport = gazeflow_nn::optimise::EpochReport<Validation>;
 
 pub use gazeflow_nn::schedule::Progress;
 
-/// A run in progress: the model being optimised (AdamW) and its recipe; every epoch draws its
-/// order and augmentation from the run's seed and the epoch, so a run stopped after any epoch
-/// resumes bit for bit.
-pub struct Trainer {
-    run: Optimised<PolicyModel>,
-    cfg: PolicyConfig,
-    params: TrainParams,
+/// The policy's recipe: its configuration (input size, marks, output scale) and its numbers.
+#[derive(Debug, Clone)]
+pub struct PolicyRecipe {
+    /// The model's configuration.
+    pub cfg: PolicyConfig,
+    /// The numbers and the augmentation.
+    pub params: TrainParams,
 }
 
-impl ModelTrainer for Trainer {
+impl Recipe for PolicyRecipe {
     type Model = PolicyModel;
+    type Example = Example;
+    type Validation = Validation;
 
-    fn optimised(&self) -> &Optimised<PolicyModel> {
-        &self.run
-    }
-}
-
-impl Trainer {
-    /// Starts training `model` from its current weights.
-    pub fn new(
-        model: PolicyModel,
-        cfg: &PolicyConfig,
-        params: &TrainParams,
-        device: &Device,
-    ) -> Self {
-        let optim = AdamWConfig::new()
-            .with_weight_decay(params.weight_decay)
-            .with_epsilon(1e-8)
-            .init();
-        Self {
-            run: Optimised::new(model, optim, device),
-            cfg: cfg.clone(),
-            params: params.clone(),
+    fn shape(&self) -> RunShape {
+        let p = &self.params;
+        RunShape {
+            epochs: p.epochs,
+            batch: p.batch,
+            seed: p.seed,
+            weight_decay: p.weight_decay,
         }
     }
 
-    /// Continues a run from the optimiser state of [`Trainer::save_optimizer`].
-    pub fn resume(
-        mut self,
-        optimizer: &Path,
-        progress: Progress,
-    ) -> Result<Self, OptimizerFileError> {
-        self.run = self.run.resume(optimizer, progress)?;
-        Ok(self)
+    fn learning_rate(&self, step: usize, total: usize) -> f64 {
+        learning_rate(&self.params, step, total)
     }
 
-    /// Steps of the whole run over `n` examples.
-    pub fn total_steps(&self, n: usize) -> usize {
-        total_steps(n, self.params.batch, self.params.epochs)
-    }
-
-    /// One pass over `train` (shuffled, augmented), then validation on `val`; `each_step(step,
-    /// total, loss)` after every optimiser step.
-    pub fn epoch(
-        &mut self,
+    /// MSE on the normalised outputs; each batch's augmentation has its own seed from the
+    /// epoch's and its place in the epoch.
+    fn loss(
+        &self,
+        model: &PolicyModel,
         train: &[Example],
-        val: &[Example],
-        each_step: impl FnMut(usize, usize, f64),
-    ) -> EpochReport {
-        // The epoch's seed orders it; each batch's augmentation has a seed of its own from it.
-        let seed = epoch_seed(self.params.seed, self.run.next_epoch());
-        let order = shuffled(&mut seeded(seed), train.len());
-        let ad = self.run.autodiff_device().clone();
-        let (cfg, params) = (&self.cfg, &self.params);
-        self.run.epoch(
-            &order,
-            params.batch,
-            params.epochs,
-            |step, total| learning_rate(params, step, total),
-            |model, k, chunk| {
-                let aug = Some((params.augment, seed ^ ((k as u64) << 40)));
-                let (x, t) = batch(train, chunk, cfg, aug, &ad);
-                MseLoss::new().forward(model.forward(x), t, Reduction::Mean)
-            },
-            each_step,
-            |model, device| validate(model, cfg, val, params.batch, device),
-        )
+        chunk: &[usize],
+        k: usize,
+        _: &mut Rng,
+        seed: u64,
+        device: &Device,
+    ) -> Tensor<1> {
+        let aug = Some((self.params.augment, seed ^ ((k as u64) << 40)));
+        let (x, t) = batch(train, chunk, &self.cfg, aug, device);
+        MseLoss::new().forward(model.forward(x), t, Reduction::Mean)
+    }
+
+    fn validate(&self, model: &PolicyModel, val: &[Example], device: &Device) -> Validation {
+        validate(model, &self.cfg, val, self.params.batch, device)
     }
 }
+
+/// A run in progress: the policy being optimised (AdamW) with its recipe; every epoch draws
+/// its order and augmentation from the run's seed and the epoch, so a run stopped after any
+/// epoch resumes bit for bit.
+pub type Trainer = AdamW<PolicyRecipe>;
