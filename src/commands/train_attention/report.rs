@@ -67,6 +67,9 @@ impl Report {
     }
 }
 
+/// One held-out score of a validation.
+type Score = fn(&Validation) -> f64;
+
 impl Curves for Report {
     const COLUMNS: usize = 2;
 
@@ -81,44 +84,28 @@ impl Curves for Report {
             },
         };
         let b = self.baselines.as_ref();
-        let chart = epoch_chart;
-        vec![
-            chart(
-                "Smooth L1 loss",
-                "loss",
-                vec![
-                    series("train", &|e| e.train_loss),
-                    series("validation", &|e| e.val.loss),
-                ],
-            ),
-            chart(
-                "CC (held out, higher is better)",
-                "CC",
-                vec![
-                    series("model", &|e| e.val.cc),
-                    flat("centre bias", b.map(|b| b.centre_bias.cc)),
-                    flat("previous map", b.map(|b| b.previous_map.cc)),
-                ],
-            ),
-            chart(
-                "NSS (held out, higher is better)",
-                "NSS",
-                vec![
-                    series("model", &|e| e.val.nss),
-                    flat("centre bias", b.map(|b| b.centre_bias.nss)),
-                    flat("previous map", b.map(|b| b.previous_map.nss)),
-                ],
-            ),
-            chart(
-                "KLD (held out, lower is better)",
-                "KLD",
-                vec![
-                    series("model", &|e| e.val.kld),
-                    flat("centre bias", b.map(|b| b.centre_bias.kld)),
-                    flat("previous map", b.map(|b| b.previous_map.kld)),
-                ],
-            ),
-        ]
+        let held_out: [(&str, &str, Score); 3] = [
+            ("CC (held out, higher is better)", "CC", |v| v.cc),
+            ("NSS (held out, higher is better)", "NSS", |v| v.nss),
+            ("KLD (held out, lower is better)", "KLD", |v| v.kld),
+        ];
+        let loss = epoch_chart(
+            "Smooth L1 loss",
+            "loss",
+            vec![
+                series("train", &|e| e.train_loss),
+                series("validation", &|e| e.val.loss),
+            ],
+        );
+        let scores = held_out.into_iter().map(|(title, y, m)| {
+            let series = vec![
+                series("model", &|e| m(&e.val)),
+                flat("centre bias", b.map(|b| m(&b.centre_bias))),
+                flat("previous map", b.map(|b| m(&b.previous_map))),
+            ];
+            epoch_chart(title, y, series)
+        });
+        std::iter::once(loss).chain(scores).collect()
     }
 }
 
