@@ -162,7 +162,8 @@ pub struct Diff {
     pub measure: Measure,
     /// The seeds' differences.
     pub diff: Summary,
-    /// The same relative to the baseline's value of each seed, in per cent.
+    /// The same relative to the baseline's value of each seed, in per cent; none where the
+    /// baseline is not above 0 in every seed.
     pub relative_percent: Option<Summary>,
 }
 
@@ -211,14 +212,21 @@ fn diff(cells: &[BudgetCell], (arm, base): (Agent, Agent), b: f64, m: Measure) -
         }
     }
     let diff = paired(&x, &y)?;
-    let rel: Vec<f64> = x.iter().zip(&y).map(|(p, q)| 100.0 * (p - q) / q).collect();
+    // A share of the baseline means something only where the baseline is above 0 in every
+    // seed (distance along the centre line is negative for a car that drove backwards).
+    let relative_percent = if y.iter().all(|&q| q > 0.0) {
+        let rel: Vec<f64> = x.iter().zip(&y).map(|(p, q)| 100.0 * (p - q) / q).collect();
+        Summary::of(&rel)
+    } else {
+        None
+    };
     Some(Diff {
         arm: arm.name.into(),
         baseline: base.name.into(),
         budget: b,
         measure: m,
         diff,
-        relative_percent: Summary::of(&rel),
+        relative_percent,
     })
 }
 
@@ -279,7 +287,7 @@ fn markdown(scale: &BudgetScale, rows: &[Row], diffs: &[Diff], cells: usize) -> 
             t += &format!("| {} | {b} | {} |\n", a.name, line.join(" | "));
         }
     }
-    t += "\nDifferences, paired by seed (`*`: the interval excludes 0; below it, the same relative to the baseline):\n\n";
+    t += "\nDifferences, paired by seed (`*`: the interval excludes 0; below it, the same relative to the baseline, where the baseline is above 0 in every seed):\n\n";
     t += &measure_header("agent − baseline | budget");
     for (arm, base) in PAIRS {
         for b in BUDGETS {
@@ -402,4 +410,54 @@ pub fn write(out: &Path, scale: &BudgetScale, cells: &[BudgetCell]) -> Result<St
     );
     save_grouped_png(&drive, (960, 560), &out.join("figure-drive.png"))?;
     Ok(md)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::commands::experiment::budget::scale::{ATT, NOATT};
+
+    /// A committed cell with a drive, as each agent's at budget 0.25, seed 0.
+    fn pair() -> (BudgetCell, BudgetCell) {
+        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("experiments/budget-cpu2/cells");
+        let cell = std::fs::read_dir(dir)
+            .expect("committed cells")
+            .filter_map(|f| std::fs::read_to_string(f.ok()?.path()).ok())
+            .filter_map(|t| serde_json::from_str::<BudgetCell>(&t).ok())
+            .find(|c| c.drive.is_some())
+            .expect("a cell with a drive");
+        let mut a = BudgetCell {
+            agent: ATT.id.into(),
+            budget: 0.25,
+            seed: 0,
+            ..cell
+        };
+        let mut b = BudgetCell {
+            agent: NOATT.id.into(),
+            ..a.clone()
+        };
+        a.drive.as_mut().expect("drive").progress_m = 30.0;
+        b.drive.as_mut().expect("drive").progress_m = 20.0;
+        (a, b)
+    }
+
+    #[test]
+    fn a_share_of_the_baseline_only_where_the_baseline_is_above_zero() {
+        let (a, mut b) = pair();
+        let d = diff(
+            &[a.clone(), b.clone()],
+            (ATT, NOATT),
+            0.25,
+            Measure::ProgressM,
+        );
+        let d = d.expect("one seed");
+        assert!((d.diff.mean - 10.0).abs() < 1e-9);
+        let rel = d.relative_percent.expect("baseline above 0");
+        assert!((rel.mean - 50.0).abs() < 1e-9);
+        // The baseline drove backwards: the difference stays, the share is not given.
+        b.drive.as_mut().expect("drive").progress_m = -20.0;
+        let d = diff(&[a, b], (ATT, NOATT), 0.25, Measure::ProgressM).expect("one seed");
+        assert!((d.diff.mean - 50.0).abs() < 1e-9);
+        assert!(d.relative_percent.is_none());
+    }
 }
