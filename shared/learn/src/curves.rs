@@ -1,7 +1,7 @@
 //! What every training run leaves in its folder besides checkpoints: `report.json` and the
 //! curves of its epochs as `curves.png`, written the same way for every model.
 
-use crate::report::EpochRow;
+use crate::report::Epoch;
 use crate::run::RunFolder;
 use crate::LearnError;
 use gazeflow_plot::{Chart, Series};
@@ -45,9 +45,9 @@ pub fn epoch_chart(title: &str, y: &str, series: Vec<Series>) -> Chart {
 }
 
 /// One curve of a report: `f` of each row against the row's epoch.
-pub fn epoch_series<R: EpochRow>(rows: &[R], name: &str, f: impl Fn(&R) -> f64) -> Series {
+pub fn epoch_series<R>(rows: &[Epoch<R>], name: &str, f: impl Fn(&R) -> f64) -> Series {
     Series {
         name: name.into(),
-        points: rows.iter().map(|e| (e.epoch() as f64, f(e))).collect(),
+        points: rows.iter().map(|e| (e.epoch as f64, f(&e.row))).collect(),
     }
 }

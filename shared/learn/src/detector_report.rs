@@ -36,11 +36,9 @@ fn default_hsv_value() -> f32 {
     0.4
 }
 
-/// One epoch.
+/// One epoch (its number beside it: `crate::report::Epoch`).
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct EpochRow {
-    /// 1-based.
-    pub epoch: usize,
     /// Mean training loss.
     pub loss: EpochLoss,
     /// Learning rate at the epoch's end.
@@ -53,12 +51,6 @@ pub struct EpochRow {
 
 /// The whole report: the set-up and the epochs (`crate::report`).
 pub type Report = crate::report::Report<Setup, EpochRow>;
-
-impl crate::report::EpochRow for EpochRow {
-    fn epoch(&self) -> usize {
-        self.epoch
-    }
-}
 
 impl Curves for Report {
     fn charts(&self) -> Vec<Chart> {

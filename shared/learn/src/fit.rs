@@ -10,7 +10,7 @@
 //! they must stay bit for bit what they were for runs and experiment cells to resume.
 
 use crate::curves::Curves;
-use crate::report::{EpochLog, EpochRow};
+use crate::report::{Epoch, EpochLog};
 use crate::run::RunFolder;
 use crate::LearnError;
 pub use gazeflow_nn::schedule::Progress;
@@ -35,20 +35,21 @@ pub trait RunState {
 
 /// A model being trained, one epoch at a time.
 pub trait Task: RunState {
-    /// One epoch's row of `report.json`.
-    type Row: EpochRow;
+    /// One epoch's row of `report.json` (beside the epoch's number, [`Epoch`]).
+    type Row;
 
     /// Decimals of the running loss on the progress bar.
     const LOSS_DIGITS: usize = 4;
 
-    /// Trains one epoch and validates it; `each_step(step, total, loss)` after every step.
+    /// Trains one epoch and validates it; `each_step(step, total, loss)` after every step. The
+    /// epoch's number is where the run stands after it.
     fn epoch(
         &mut self,
         each_step: &mut dyn FnMut(usize, usize, f64),
     ) -> Result<Self::Row, LearnError>;
 
     /// The epoch's printed line.
-    fn line(row: &Self::Row) -> String;
+    fn line(row: &Epoch<Self::Row>) -> String;
 
     /// Whether `new` is better held out than `best` (`best.bpk` follows it).
     fn better(new: &Self::Row, best: &Self::Row) -> bool;
@@ -105,10 +106,14 @@ where
             }
             bar.set_message(s);
         })?;
+        let row = Epoch {
+            epoch: task.progress().epochs_done,
+            row,
+        };
         bar.suspend(|| println!("{}", T::line(&row)));
         task.save(files)?;
         files.write_progress(task.progress())?;
-        if report.record(row, T::better) {
+        if report.record(row.epoch, row.row, T::better) {
             task.save_best(files)?;
         }
         report.train_secs += started.elapsed().as_secs_f64();

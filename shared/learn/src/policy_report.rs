@@ -33,11 +33,9 @@ pub struct Setup {
     pub val: Vec<PolicyRecordingStats>,
 }
 
-/// One epoch.
+/// One epoch (its number beside it: `crate::report::Epoch`).
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct EpochRow {
-    /// 1-based.
-    pub epoch: usize,
     /// Mean training loss (MSE in training units, augmented examples).
     pub loss: f64,
     /// Learning rate at the epoch's end.
@@ -50,12 +48,6 @@ pub struct EpochRow {
 
 /// The whole report: the set-up and the epochs (`crate::report`).
 pub type Report = crate::report::Report<Setup, EpochRow>;
-
-impl crate::report::EpochRow for EpochRow {
-    fn epoch(&self) -> usize {
-        self.epoch
-    }
-}
 
 /// The paper's measure, read from a policy run's report.
 pub trait LastEpochs {

@@ -11,17 +11,30 @@ use serde::{Deserialize, Serialize};
 use std::ops::{Deref, DerefMut};
 use std::path::Path;
 
-/// One epoch's row.
-pub trait EpochRow {
-    /// Its epoch, 1-based.
-    fn epoch(&self) -> usize;
+/// One finished epoch in a report: its number beside the model's own row, flattened, so
+/// `report.json` keeps one flat object per epoch (`{"epoch": 3, "loss": ..}`). It dereferences
+/// to the row, so `e.val` reads the same as before.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Epoch<R> {
+    /// 1-based.
+    pub epoch: usize,
+    /// What the model says of it.
+    #[serde(flatten)]
+    pub row: R,
+}
+
+impl<R> Deref for Epoch<R> {
+    type Target = R;
+    fn deref(&self) -> &R {
+        &self.row
+    }
 }
 
 /// The epochs of a run so far.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct EpochLog<R> {
     /// One row per finished epoch, in order.
-    pub epochs: Vec<R>,
+    pub epochs: Vec<Epoch<R>>,
     /// The epoch `best.bpk` is from.
     pub best_epoch: Option<usize>,
     /// Seconds spent training, over every resumed part.
@@ -38,23 +51,22 @@ impl<R> Default for EpochLog<R> {
     }
 }
 
-impl<R: EpochRow> EpochLog<R> {
+impl<R> EpochLog<R> {
     /// The best epoch's row.
-    pub fn best(&self) -> Option<&R> {
+    pub fn best(&self) -> Option<&Epoch<R>> {
         let b = self.best_epoch?;
-        self.epochs.iter().find(|e| e.epoch() == b)
+        self.epochs.iter().find(|e| e.epoch == b)
     }
 
-    /// Puts in `row`, dropping rows of its epoch and later ones (a resumed run does them
-    /// again); true when it is the new best, as `better(row, best so far)` says (the first
-    /// row always is).
-    pub fn record(&mut self, row: R, better: impl Fn(&R, &R) -> bool) -> bool {
-        let epoch = row.epoch();
+    /// Puts in `row` as epoch `epoch`, dropping rows of that epoch and later ones (a resumed
+    /// run does them again); true when it is the new best, as `better(row, best so far)` says
+    /// (the first row always is).
+    pub fn record(&mut self, epoch: usize, row: R, better: impl Fn(&R, &R) -> bool) -> bool {
         let best = self
             .best()
-            .is_none_or(|b| b.epoch() >= epoch || better(&row, b));
-        self.epochs.retain(|e| e.epoch() < epoch);
-        self.epochs.push(row);
+            .is_none_or(|b| b.epoch >= epoch || better(&row, b));
+        self.epochs.retain(|e| e.epoch < epoch);
+        self.epochs.push(Epoch { epoch, row });
         if best {
             self.best_epoch = Some(epoch);
         }
@@ -98,14 +110,6 @@ impl<S: Default, R> Default for Report<S, R> {
             setup: S::default(),
             log: EpochLog::default(),
         }
-    }
-}
-
-/// The attention model's epochs are rows like any other (its report is its own, with the log
-/// flattened into it).
-impl EpochRow for gazeflow_attention::train::EpochReport {
-    fn epoch(&self) -> usize {
-        self.epoch
     }
 }
 
@@ -167,58 +171,21 @@ mod tests {
 
     #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
     struct Row {
-        epoch: usize,
         score: f64,
-    }
-
-    impl EpochRow for Row {
-        fn epoch(&self) -> usize {
-            self.epoch
-        }
     }
 
     #[test]
     fn the_best_row_follows_the_rule_and_a_resumed_epoch_replaces_its_row() {
         let mut log = EpochLog::default();
         let higher = |a: &Row, b: &Row| a.score > b.score;
-        assert!(log.record(
-            Row {
-                epoch: 1,
-                score: 0.2
-            },
-            higher
-        ));
-        assert!(log.record(
-            Row {
-                epoch: 2,
-                score: 0.5
-            },
-            higher
-        ));
-        assert!(!log.record(
-            Row {
-                epoch: 3,
-                score: 0.4
-            },
-            higher
-        ));
+        assert!(log.record(1, Row { score: 0.2 }, higher));
+        assert!(log.record(2, Row { score: 0.5 }, higher));
+        assert!(!log.record(3, Row { score: 0.4 }, higher));
         assert_eq!(log.best().map(|r| r.epoch), Some(2));
         // Resumed after epoch 1: epochs 2 and 3 are done again, and the old best goes with them.
-        assert!(log.record(
-            Row {
-                epoch: 2,
-                score: 0.3
-            },
-            higher
-        ));
+        assert!(log.record(2, Row { score: 0.3 }, higher));
         assert_eq!((log.epochs.len(), log.best_epoch), (2, Some(2)));
-        assert!(!log.record(
-            Row {
-                epoch: 3,
-                score: 0.1
-            },
-            higher
-        ));
+        assert!(!log.record(3, Row { score: 0.1 }, higher));
     }
 
     #[test]
@@ -227,13 +194,7 @@ mod tests {
             setup: "s".into(),
             log: EpochLog::default(),
         };
-        r.record(
-            Row {
-                epoch: 1,
-                score: 0.1,
-            },
-            |a, b| a.score < b.score,
-        );
+        r.record(1, Row { score: 0.1 }, |a, b| a.score < b.score);
         r.train_secs = 2.5;
         let v = serde_json::to_value(&r).expect("json");
         let keys: Vec<&str> = v
@@ -246,6 +207,11 @@ mod tests {
         for k in ["setup", "epochs", "best_epoch", "train_secs"] {
             assert!(keys.contains(&k), "{k}: {v}");
         }
+        // Each epoch is one flat object: its number beside the row's own keys.
+        assert_eq!(
+            v["epochs"][0],
+            serde_json::json!({"epoch": 1, "score": 0.1})
+        );
         let back: Report<String, Row> = serde_json::from_value(v).expect("reads back");
         assert_eq!(back, r);
     }

@@ -5,7 +5,7 @@
 
 use gazeflow_learn::curves::{epoch_chart, epoch_series, Curves};
 use gazeflow_learn::fit::{fit, Progress, RunState, Span, Task};
-use gazeflow_learn::report::{EpochLog, EpochRow};
+use gazeflow_learn::report::{Epoch, EpochLog};
 use gazeflow_learn::run::RunFolder;
 use gazeflow_learn::LearnError;
 use gazeflow_plot::Chart;
@@ -18,15 +18,8 @@ const EPOCHS: usize = 6;
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 struct Row {
-    epoch: usize,
     loss: f64,
     val: f64,
-}
-
-impl EpochRow for Row {
-    fn epoch(&self) -> usize {
-        self.epoch
-    }
 }
 
 #[derive(Debug, Default, Serialize, Deserialize)]
@@ -108,13 +101,12 @@ impl Task for Toy {
         }
         self.progress.epochs_done += 1;
         Ok(Row {
-            epoch: self.progress.epochs_done,
             loss,
             val: (self.w - 2.5).powi(2),
         })
     }
 
-    fn line(row: &Row) -> String {
+    fn line(row: &Epoch<Row>) -> String {
         format!("epoch {} held out {:.4}", row.epoch, row.val)
     }
 

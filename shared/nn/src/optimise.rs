@@ -147,7 +147,6 @@ impl<M: Module> Optimised<M> {
         mut each_step: impl FnMut(usize, usize, f64),
         validate: impl FnOnce(&M, &Device) -> V,
     ) -> EpochReport<V> {
-        let epoch = self.next_epoch();
         let total = total_steps(order.len(), batch, epochs);
         let pass = self.pass(
             order,
@@ -157,7 +156,7 @@ impl<M: Module> Optimised<M> {
             |s, l| each_step(s, total, l),
         );
         let val = validate(&self.model(), &self.device);
-        pass.report(epoch, val)
+        pass.report(val)
     }
 
     /// One epoch's pass over `order` in batches of `batch`: `loss(model, k, chunk)` is the
@@ -219,9 +218,8 @@ pub struct Pass {
 
 impl Pass {
     /// The epoch's row, with `val` its held-out scores.
-    pub fn report<V>(&self, epoch: usize, val: V) -> EpochReport<V> {
+    pub fn report<V>(&self, val: V) -> EpochReport<V> {
         EpochReport {
-            epoch,
             train_loss: self.loss_sum / self.examples.max(1) as f64,
             val,
             examples_per_s: self.examples as f64 / self.secs.max(1e-9),
@@ -234,8 +232,6 @@ impl Pass {
 /// attention model's and the policy's; the detector's adds its loss parts).
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct EpochReport<V> {
-    /// Epoch number (1-based).
-    pub epoch: usize,
     /// Mean training loss.
     pub train_loss: f64,
     /// Held-out scores.

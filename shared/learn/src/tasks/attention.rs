@@ -3,6 +3,7 @@
 
 use super::{ModelTask, Trains};
 use crate::fit::Task;
+use crate::report::Epoch;
 use crate::LearnError;
 use gazeflow_attention::train::{EpochReport, Example, Trainer};
 use gazeflow_attention::{checkpoint, AttentionModel, ModelConfig};
@@ -35,7 +36,7 @@ impl Task for AttentionTask<'_> {
         Ok(self.trainer.epoch(self.train, self.val, each_step))
     }
 
-    fn line(e: &EpochReport) -> String {
+    fn line(e: &Epoch<EpochReport>) -> String {
         format!(
             "epoch {:>3}  train loss {:.5}  val loss {:.5}  CC {:.3}  NSS {:.3}  KLD {:.3}  SIM {:.3}  {:.1} examples/s  lr {:.2e}",
             e.epoch, e.train_loss, e.val.loss, e.val.cc, e.val.nss, e.val.kld, e.val.sim, e.examples_per_s, e.lr

@@ -5,6 +5,7 @@
 use crate::detector_report::EpochRow;
 use crate::detector_run::{score, steps_per_epoch, train_epoch, RunParams};
 use crate::fit::{Progress, RunState, Task};
+use crate::report::Epoch;
 use crate::run::RunFolder;
 use crate::LearnError;
 use gazeflow_detect::augment::Sample;
@@ -75,7 +76,6 @@ impl Task for DetectorTask<'_> {
         let spe = steps_per_epoch(self.train.len(), run.batch);
         let progress = self.trainer.progress();
         Ok(EpochRow {
-            epoch: progress.epochs_done,
             loss,
             lr: learning_rate(
                 &run.recipe,
@@ -88,7 +88,7 @@ impl Task for DetectorTask<'_> {
         })
     }
 
-    fn line(row: &EpochRow) -> String {
+    fn line(row: &Epoch<EpochRow>) -> String {
         format!(
             "epoch {:>3}  loss {:.4} (box {:.4}, obj {:.4}, cls {:.4})  val mAP@.5 {:.3}  mAP@.5:.95 {:.3}  {:.1} samples/s  lr {:.2e}",
             row.epoch, row.loss.total, row.loss.boxes, row.loss.objectness, row.loss.classes,

@@ -4,6 +4,7 @@
 use super::{ModelTask, Trains};
 use crate::fit::Task;
 use crate::policy_report::EpochRow;
+use crate::report::Epoch;
 use crate::LearnError;
 use gazeflow_policy::config::PolicyConfig;
 use gazeflow_policy::examples::Example;
@@ -36,7 +37,6 @@ impl Task for PolicyTask<'_> {
     ) -> Result<EpochRow, LearnError> {
         let r = self.trainer.epoch(self.train, self.val, each_step);
         Ok(EpochRow {
-            epoch: r.epoch,
             loss: r.train_loss,
             lr: r.lr,
             val: r.val,
@@ -44,7 +44,7 @@ impl Task for PolicyTask<'_> {
         })
     }
 
-    fn line(row: &EpochRow) -> String {
+    fn line(row: &Epoch<EpochRow>) -> String {
         format!(
             "epoch {:>3}  loss {:.4}  held out MSE {:.4} (steering {:.5} rad², speed {:.4} (m/s)²)  {:.0} examples/s  lr {:.2e}",
             row.epoch, row.loss, row.val.mse, row.val.steering_mse, row.val.speed_mse,
