@@ -11,15 +11,7 @@ use gazeflow_nn::burn::module::Module;
 use gazeflow_nn::burn::tensor::{Distribution, Tensor};
 use std::time::Instant;
 
-const WIDTH: usize = 848;
-const HEIGHT: usize = 480;
-
-/// A frame with structure in it (content does not change the cost).
-fn frame() -> Vec<u8> {
-    (0..WIDTH * HEIGHT * 3)
-        .map(|i| ((i * 31 + (i / (WIDTH * 3)) * 7) % 251) as u8)
-        .collect()
-}
+use crate::model_case::{camera_frame as frame, HEIGHT, WIDTH};
 
 fn case(
     case: &'static str,

@@ -16,8 +16,7 @@ use gazeflow_nn::burn::module::Module;
 use gazeflow_nn::burn::tensor::{Distribution, Tensor};
 use std::time::Instant;
 
-const WIDTH: usize = 848;
-const HEIGHT: usize = 480;
+use crate::model_case::{camera_frame, HEIGHT, WIDTH};
 
 fn case(
     case: &'static str,
@@ -39,9 +38,7 @@ fn case(
 
 /// A frame and map with structure in them, and two objects (content does not change the cost).
 fn frame(channels: usize) -> Sample {
-    let rgb: Vec<u8> = (0..WIDTH * HEIGHT * 3)
-        .map(|i| ((i * 31 + (i / (WIDTH * 3)) * 7) % 251) as u8)
-        .collect();
+    let rgb = camera_frame();
     let map: Vec<u8> = (0..WIDTH * HEIGHT).map(|i| (i % 253) as u8).collect();
     let view = ImageView::packed(&rgb, (WIDTH, HEIGHT), 3).expect("the bench's own frame fits");
     let mut s = frame_sample(view, (channels == 4).then_some(&map[..]))

@@ -2,6 +2,18 @@
 
 use super::percentile;
 
+/// The camera's frame size every model benchmark feeds (the car camera's 848x480).
+pub const WIDTH: usize = 848;
+/// See [`WIDTH`].
+pub const HEIGHT: usize = 480;
+
+/// An RGB camera frame with structure in it (its content does not change the cost).
+pub fn camera_frame() -> Vec<u8> {
+    (0..WIDTH * HEIGHT * 3)
+        .map(|i| ((i * 31 + (i / (WIDTH * 3)) * 7) % 251) as u8)
+        .collect()
+}
+
 /// One timed case of a model benchmark (attention, detector): the same keys and table for
 /// every model.
 #[derive(serde::Serialize)]

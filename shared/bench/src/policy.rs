@@ -13,14 +13,7 @@ use gazeflow_policy::train::{PolicyRecipe, TrainParams, Trainer};
 use gazeflow_policy::{MarkSource, Policy, PolicyConfig, PolicyModel};
 use std::time::Instant;
 
-const WIDTH: usize = 848;
-const HEIGHT: usize = 480;
-
-fn frame() -> Vec<u8> {
-    (0..WIDTH * HEIGHT * 3)
-        .map(|i| ((i * 31 + (i / (WIDTH * 3)) * 7) % 251) as u8)
-        .collect()
-}
+use crate::model_case::{camera_frame as frame, HEIGHT, WIDTH};
 
 fn case(
     case: &'static str,
