@@ -4,6 +4,7 @@
 use crate::config::Plan;
 use crate::input::{MEAN, STD};
 use burn::tensor::{Device, Tensor, TensorData};
+use gazeflow_nn::adamw::Augmentation;
 use gazeflow_nn::augment::{flip_h, hsv_jitter, unit, Hsv, Rng};
 
 /// One training example, already cropped and scaled to the model's input (`plan.scaled`).
@@ -17,38 +18,32 @@ pub struct Example {
     pub fixations: Vec<(usize, usize)>,
 }
 
-/// How to train.
-#[derive(Debug, Clone)]
-pub struct TrainParams {
-    /// Passes over the training examples.
-    pub epochs: usize,
-    /// Examples per step.
-    pub batch: usize,
-    /// Peak learning rate.
-    pub lr: f64,
-    /// AdamW weight decay.
-    pub weight_decay: f32,
-    /// Steps of linear warm-up before the cosine decay.
-    pub warmup_steps: usize,
-    /// Seed of shuffling and augmentation.
-    pub seed: u64,
+/// How to train: AdamW's numbers and this model's augmentation.
+pub type TrainParams = gazeflow_nn::adamw::TrainParams<Augment>;
+
+/// The attention model's augmentation.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Augment {
     /// Colour jitter.
     pub hsv: Hsv,
     /// Flip probability.
     pub flip: f32,
 }
 
-impl Default for TrainParams {
-    fn default() -> Self {
-        Self {
+impl Augmentation for Augment {
+    /// The paper's recipe.
+    fn defaults() -> TrainParams {
+        TrainParams {
             epochs: 60,
             batch: 16,
             lr: 3e-4,
             weight_decay: 5e-5,
             warmup_steps: 50,
             seed: 0,
-            hsv: Hsv::default(),
-            flip: 0.5,
+            augment: Augment {
+                hsv: Hsv::default(),
+                flip: 0.5,
+            },
         }
     }
 }
@@ -74,11 +69,11 @@ pub fn batch(
         let mut rgb = ex.rgb.clone();
         let mut target = ex.target.clone();
         if let Some(r) = rng.as_deref_mut() {
-            if unit(r) < params.flip {
+            if unit(r) < params.augment.flip {
                 flip_h(&mut rgb, sw, 3);
                 flip_h(&mut target, sw, 1);
             }
-            hsv_jitter(&mut rgb, 3, params.hsv, r);
+            hsv_jitter(&mut rgb, 3, params.augment.hsv, r);
         }
         for c in 0..3 {
             let plane = &mut x[(b * 3 + c) * pw * ph..(b * 3 + c + 1) * pw * ph];

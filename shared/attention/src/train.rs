@@ -4,12 +4,12 @@
 //! jitter; validation per epoch with KLD, CC, NSS and SIM; a checkpoint per epoch.
 
 use crate::config::Plan;
-pub use crate::examples::{batch, Example, TrainParams};
+pub use crate::examples::{batch, Augment, Example, TrainParams};
 use crate::model::AttentionModel;
 pub use crate::validation::{validate, ScoreSum, Validation};
 use burn::nn::loss::{Reduction, SmoothL1LossConfig};
 use burn::tensor::{Device, Tensor};
-use gazeflow_nn::adamw::{AdamW, Recipe, RunShape};
+use gazeflow_nn::adamw::{AdamW, Recipe};
 use gazeflow_nn::augment::Rng;
 pub use gazeflow_nn::checkpoint::OptimizerFileError;
 pub use gazeflow_nn::optimise::ModelTrainer;
@@ -23,58 +23,47 @@ pub fn learning_rate(p: &TrainParams, step: usize, total: usize) -> f64 {
 /// One epoch's outcome: its validation scores beside the loss, speed and learning rate.
 pub type EpochReport = gazeflow_nn::optimise::EpochReport<Validation>;
 
-/// The attention model's recipe: its crop and map sizes and its numbers.
-#[derive(Debug, Clone)]
-pub struct AttentionRecipe {
-    /// The input and map sizes.
-    pub plan: Plan,
-    /// The numbers and the augmentation.
-    pub params: TrainParams,
-}
-
-impl Recipe for AttentionRecipe {
+/// The attention model's recipe is its plan (the crop and map sizes) with the paper's loss.
+impl Recipe for Plan {
     type Model = AttentionModel;
     type Example = Example;
     type Validation = Validation;
+    type Augment = Augment;
 
-    fn shape(&self) -> RunShape {
-        let p = &self.params;
-        RunShape {
-            epochs: p.epochs,
-            batch: p.batch,
-            seed: p.seed,
-            weight_decay: p.weight_decay,
-        }
-    }
-
-    fn learning_rate(&self, step: usize, total: usize) -> f64 {
-        learning_rate(&self.params, step, total)
+    fn learning_rate(&self, p: &TrainParams, step: usize, total: usize) -> f64 {
+        learning_rate(p, step, total)
     }
 
     /// Smooth L1 against the maps; the epoch's generator, after the order, flips and jitters
     /// each example in turn.
     fn loss(
         &self,
+        p: &TrainParams,
         model: &AttentionModel,
         train: &[Example],
         chunk: &[usize],
-        _: usize,
+        _: (usize, u64),
         rng: &mut Rng,
-        _: u64,
         device: &Device,
     ) -> Tensor<1> {
-        let (x, t) = batch(train, chunk, &self.plan, &self.params, Some(rng), device);
+        let (x, t) = batch(train, chunk, self, p, Some(rng), device);
         let loss = SmoothL1LossConfig::new().init();
         loss.forward_with_reduction(model.forward(x), t, Reduction::Mean)
     }
 
-    fn validate(&self, model: &AttentionModel, val: &[Example], device: &Device) -> Validation {
-        validate(model, val, &self.plan, &self.params, device)
+    fn validate(
+        &self,
+        p: &TrainParams,
+        model: &AttentionModel,
+        val: &[Example],
+        device: &Device,
+    ) -> Validation {
+        validate(model, val, self, p, device)
     }
 }
 
 /// A training run in progress: the attention model being optimised (AdamW) with its recipe.
-pub type Trainer = AdamW<AttentionRecipe>;
+pub type Trainer = AdamW<Plan>;
 
 /// Trains `model` for `params.epochs`, calling `each_epoch` after every epoch (to print, save
 /// a checkpoint, or stop by returning false) and `each_step(step, total, loss)` per step.
@@ -89,11 +78,7 @@ pub fn train(
     mut each_step: impl FnMut(usize, usize, f64),
     mut each_epoch: impl FnMut(&AttentionModel, &EpochReport) -> bool,
 ) -> AttentionModel {
-    let recipe = AttentionRecipe {
-        plan: *plan,
-        params: params.clone(),
-    };
-    let mut t = Trainer::new(model, recipe, device);
+    let mut t = Trainer::new(model, *plan, params.clone(), device);
     while t.progress().epochs_done < params.epochs {
         let report = t.epoch(train, val, &mut each_step);
         if !each_epoch(&t.model(), &report) {

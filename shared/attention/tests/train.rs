@@ -3,7 +3,7 @@
 
 use burn::tensor::Device;
 use gazeflow_attention::config::{Depth, InputGeometry, ModelConfig};
-use gazeflow_attention::train::{learning_rate, train, validate, Example, TrainParams};
+use gazeflow_attention::train::{learning_rate, train, validate, Augment, Example, TrainParams};
 use gazeflow_attention::AttentionModel;
 use gazeflow_nn::augment::Hsv;
 
@@ -71,11 +71,13 @@ fn a_few_epochs_fit_better_than_the_start() {
         batch: 4,
         lr: 3e-3,
         warmup_steps: 1,
-        flip: 0.0,
-        hsv: Hsv {
-            h: 0.0,
-            s: 0.0,
-            v: 0.0,
+        augment: Augment {
+            flip: 0.0,
+            hsv: Hsv {
+                h: 0.0,
+                s: 0.0,
+                v: 0.0,
+            },
         },
         ..TrainParams::default()
     };

@@ -4,7 +4,7 @@
 use super::{forward_ms, print_model_cases, time_runs, ModelBench, ModelCase};
 use anyhow::{Context, Result};
 use gazeflow_attention::predict::Predictor;
-use gazeflow_attention::train::{AttentionRecipe, Example, TrainParams, Trainer};
+use gazeflow_attention::train::{Example, TrainParams, Trainer};
 use gazeflow_attention::{backend, AttentionModel, ModelConfig};
 use gazeflow_msg::ImageView;
 use gazeflow_nn::burn::module::Module;
@@ -86,10 +86,8 @@ pub fn main(args: &AttentionBench) -> Result<i32> {
         let examples = vec![example; params.batch * (steps + 1)];
         let mut trainer = Trainer::new(
             AttentionModel::new(&cfg, &device),
-            AttentionRecipe {
-                plan,
-                params: params.clone(),
-            },
+            plan,
+            params.clone(),
             &device,
         );
         let mut ms = Vec::with_capacity(steps);

@@ -9,7 +9,7 @@ use gazeflow_msg::ImageView;
 use gazeflow_nn::burn::module::Module;
 use gazeflow_nn::burn::tensor::{Distribution, Tensor};
 use gazeflow_policy::examples::Example;
-use gazeflow_policy::train::{PolicyRecipe, TrainParams, Trainer};
+use gazeflow_policy::train::{TrainParams, Trainer};
 use gazeflow_policy::{MarkSource, Policy, PolicyConfig, PolicyModel};
 use std::time::Instant;
 
@@ -78,10 +78,8 @@ pub fn main(args: &PolicyBench) -> Result<i32> {
     };
     let mut trainer = Trainer::new(
         PolicyModel::new(&cfg, &device),
-        PolicyRecipe {
-            cfg: cfg.clone(),
-            params: params.clone(),
-        },
+        cfg.clone(),
+        params.clone(),
         &device,
     );
     let mut ms = Vec::with_capacity(steps);

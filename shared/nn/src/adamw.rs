@@ -1,7 +1,7 @@
 //! The trainer of every model that learns with AdamW over examples in shuffled batches (the
-//! attention model, the policy): one implementation of starting, resuming and the epoch, with
-//! each model's [`Recipe`] saying what is its own (its numbers, one batch's loss, the held-out
-//! score).
+//! attention model, the policy): one implementation of starting, resuming and the epoch, one
+//! [`TrainParams`] of the numbers they share with the model's own augmentation in it, and each
+//! model's [`Recipe`] (its configuration: the schedule, one batch's loss, the held-out score).
 //!
 //! An epoch's generator is seeded by the run's seed and the epoch ([`epoch_seed`]); it orders
 //! the epoch, and is then the recipe's for the augmentation, so a run stopped after any epoch
@@ -16,17 +16,36 @@ use burn::optim::AdamWConfig;
 use burn::tensor::{Device, Tensor};
 use std::path::Path;
 
-/// The numbers of a run the loop needs.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct RunShape {
+/// How a run trains: the numbers every AdamW model has, and the model's own augmentation `A`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TrainParams<A> {
     /// Passes over the training examples.
     pub epochs: usize,
     /// Examples per step.
     pub batch: usize,
-    /// Seed of every epoch's order and augmentation.
-    pub seed: u64,
+    /// Peak learning rate.
+    pub lr: f64,
     /// AdamW's weight decay.
     pub weight_decay: f32,
+    /// Steps of linear warm-up before the cosine decay.
+    pub warmup_steps: usize,
+    /// Seed of every epoch's order and augmentation.
+    pub seed: u64,
+    /// The model's augmentation.
+    pub augment: A,
+}
+
+/// A model's augmentation, which also names the model's default recipe (a model crate cannot
+/// implement `Default` for this crate's [`TrainParams`] itself).
+pub trait Augmentation: Sized {
+    /// The model's default numbers with this augmentation.
+    fn defaults() -> TrainParams<Self>;
+}
+
+impl<A: Augmentation> Default for TrainParams<A> {
+    fn default() -> Self {
+        A::defaults()
+    }
 }
 
 /// What a model trains on and how: the rest of [`AdamW`]'s loop.
@@ -37,31 +56,31 @@ pub trait Recipe {
     type Example;
     /// The held-out scores of an epoch.
     type Validation;
-
-    /// The run's numbers.
-    fn shape(&self) -> RunShape;
+    /// The model's augmentation.
+    type Augment;
 
     /// The learning rate at `step` of the run's `total`.
-    fn learning_rate(&self, step: usize, total: usize) -> f64;
+    fn learning_rate(&self, p: &TrainParams<Self::Augment>, step: usize, total: usize) -> f64;
 
-    /// The mean loss of the `k`-th batch of the epoch, `chunk` indexing `train`, with its
-    /// inputs on `device` (the autodiff device); `rng` is the epoch's generator after the
-    /// order was drawn, `seed` the epoch's seed.
+    /// The mean loss of one batch of the epoch, `chunk` indexing `train`, with its inputs on
+    /// `device` (the autodiff device); `place` is the batch's index in the epoch and the
+    /// epoch's seed, `rng` the epoch's generator after the order was drawn.
     #[allow(clippy::too_many_arguments)]
     fn loss(
         &self,
+        p: &TrainParams<Self::Augment>,
         model: &Self::Model,
         train: &[Self::Example],
         chunk: &[usize],
-        k: usize,
+        place: (usize, u64),
         rng: &mut Rng,
-        seed: u64,
         device: &Device,
     ) -> Tensor<1>;
 
     /// The held-out scores of `model` (inference mode) on `val`.
     fn validate(
         &self,
+        p: &TrainParams<Self::Augment>,
         model: &Self::Model,
         val: &[Self::Example],
         device: &Device,
@@ -73,6 +92,7 @@ pub trait Recipe {
 pub struct AdamW<R: Recipe> {
     run: Optimised<R::Model>,
     recipe: R,
+    params: TrainParams<R::Augment>,
 }
 
 impl<R: Recipe> ModelTrainer for AdamW<R> {
@@ -85,14 +105,20 @@ impl<R: Recipe> ModelTrainer for AdamW<R> {
 
 impl<R: Recipe> AdamW<R> {
     /// Starts training `model` from its current weights; steps run on `device`'s autodiff twin.
-    pub fn new(model: R::Model, recipe: R, device: &Device) -> Self {
+    pub fn new(
+        model: R::Model,
+        recipe: R,
+        params: TrainParams<R::Augment>,
+        device: &Device,
+    ) -> Self {
         let optim = AdamWConfig::new()
-            .with_weight_decay(recipe.shape().weight_decay)
+            .with_weight_decay(params.weight_decay)
             .with_epsilon(1e-8)
             .init();
         Self {
             run: Optimised::new(model, optim, device),
             recipe,
+            params,
         }
     }
 
@@ -112,10 +138,14 @@ impl<R: Recipe> AdamW<R> {
         &self.recipe
     }
 
+    /// The run's numbers.
+    pub fn params(&self) -> &TrainParams<R::Augment> {
+        &self.params
+    }
+
     /// Steps of the whole run over `n` examples.
     pub fn total_steps(&self, n: usize) -> usize {
-        let s = self.recipe.shape();
-        total_steps(n, s.batch, s.epochs)
+        total_steps(n, self.params.batch, self.params.epochs)
     }
 
     /// One pass over `train` (shuffled, augmented by the recipe), then validation on `val`;
@@ -126,20 +156,20 @@ impl<R: Recipe> AdamW<R> {
         val: &[R::Example],
         each_step: impl FnMut(usize, usize, f64),
     ) -> EpochReport<R::Validation> {
-        let s = self.recipe.shape();
-        let seed = epoch_seed(s.seed, self.run.next_epoch());
+        let p = &self.params;
+        let seed = epoch_seed(p.seed, self.run.next_epoch());
         let mut rng = seeded(seed);
         let order = shuffled(&mut rng, train.len());
         let ad = self.run.autodiff_device().clone();
         let recipe = &self.recipe;
         self.run.epoch(
             &order,
-            s.batch,
-            s.epochs,
-            |step, total| recipe.learning_rate(step, total),
-            |model, k, chunk| recipe.loss(model, train, chunk, k, &mut rng, seed, &ad),
+            p.batch,
+            p.epochs,
+            |step, total| recipe.learning_rate(p, step, total),
+            |model, k, chunk| recipe.loss(p, model, train, chunk, (k, seed), &mut rng, &ad),
             each_step,
-            |model, device| recipe.validate(model, val, device),
+            |model, device| recipe.validate(p, model, val, device),
         )
     }
 }

@@ -8,33 +8,18 @@ pub use crate::examples::{batch, budget_subset, Augment, Example};
 use crate::model::PolicyModel;
 use burn::nn::loss::{MseLoss, Reduction};
 use burn::tensor::{Device, Tensor};
-use gazeflow_nn::adamw::{AdamW, Recipe, RunShape};
+use gazeflow_nn::adamw::{AdamW, Augmentation, Recipe};
 use gazeflow_nn::augment::Rng;
 pub use gazeflow_nn::checkpoint::OptimizerFileError;
 pub use gazeflow_nn::optimise::ModelTrainer;
 
-/// How to train.
-#[derive(Debug, Clone, PartialEq)]
-pub struct TrainParams {
-    /// Passes over the training examples.
-    pub epochs: usize,
-    /// Examples per step.
-    pub batch: usize,
-    /// Peak learning rate.
-    pub lr: f64,
-    /// AdamW weight decay.
-    pub weight_decay: f32,
-    /// Steps of linear warm-up.
-    pub warmup_steps: usize,
-    /// Seed of the order and the augmentation.
-    pub seed: u64,
-    /// Augmentation.
-    pub augment: Augment,
-}
+/// How to train: AdamW's numbers and the policy's augmentation.
+pub type TrainParams = gazeflow_nn::adamw::TrainParams<Augment>;
 
-impl Default for TrainParams {
-    fn default() -> Self {
-        Self {
+impl Augmentation for Augment {
+    /// Our recipe (the paper names only the loss).
+    fn defaults() -> TrainParams {
+        TrainParams {
             epochs: 30,
             batch: 32,
             lr: 1e-3,
@@ -103,57 +88,46 @@ pub type EpochReport = gazeflow_nn::optimise::EpochReport<Validation>;
 
 pub use gazeflow_nn::schedule::Progress;
 
-/// The policy's recipe: its configuration (input size, marks, output scale) and its numbers.
-#[derive(Debug, Clone)]
-pub struct PolicyRecipe {
-    /// The model's configuration.
-    pub cfg: PolicyConfig,
-    /// The numbers and the augmentation.
-    pub params: TrainParams,
-}
-
-impl Recipe for PolicyRecipe {
+/// The policy's recipe is its configuration (input size, marks, output scale) with MSE.
+impl Recipe for PolicyConfig {
     type Model = PolicyModel;
     type Example = Example;
     type Validation = Validation;
+    type Augment = Augment;
 
-    fn shape(&self) -> RunShape {
-        let p = &self.params;
-        RunShape {
-            epochs: p.epochs,
-            batch: p.batch,
-            seed: p.seed,
-            weight_decay: p.weight_decay,
-        }
-    }
-
-    fn learning_rate(&self, step: usize, total: usize) -> f64 {
-        learning_rate(&self.params, step, total)
+    fn learning_rate(&self, p: &TrainParams, step: usize, total: usize) -> f64 {
+        learning_rate(p, step, total)
     }
 
     /// MSE on the normalised outputs; each batch's augmentation has its own seed from the
     /// epoch's and its place in the epoch.
     fn loss(
         &self,
+        p: &TrainParams,
         model: &PolicyModel,
         train: &[Example],
         chunk: &[usize],
-        k: usize,
+        (k, seed): (usize, u64),
         _: &mut Rng,
-        seed: u64,
         device: &Device,
     ) -> Tensor<1> {
-        let aug = Some((self.params.augment, seed ^ ((k as u64) << 40)));
-        let (x, t) = batch(train, chunk, &self.cfg, aug, device);
+        let aug = Some((p.augment, seed ^ ((k as u64) << 40)));
+        let (x, t) = batch(train, chunk, self, aug, device);
         MseLoss::new().forward(model.forward(x), t, Reduction::Mean)
     }
 
-    fn validate(&self, model: &PolicyModel, val: &[Example], device: &Device) -> Validation {
-        validate(model, &self.cfg, val, self.params.batch, device)
+    fn validate(
+        &self,
+        p: &TrainParams,
+        model: &PolicyModel,
+        val: &[Example],
+        device: &Device,
+    ) -> Validation {
+        validate(model, self, val, p.batch, device)
     }
 }
 
 /// A run in progress: the policy being optimised (AdamW) with its recipe; every epoch draws
 /// its order and augmentation from the run's seed and the epoch, so a run stopped after any
 /// epoch resumes bit for bit.
-pub type Trainer = AdamW<PolicyRecipe>;
+pub type Trainer = AdamW<PolicyConfig>;

@@ -9,7 +9,7 @@ use gazeflow_nn::resnet::{Depth, ResNet};
 use gazeflow_policy::config::{MarkSource, MarkStyle, PolicyConfig};
 use gazeflow_policy::examples::{batch, budget_subset, planes, Example};
 use gazeflow_policy::input::{draw_marks, peaks, scale_frame};
-use gazeflow_policy::train::{validate, ModelTrainer, PolicyRecipe, TrainParams, Trainer};
+use gazeflow_policy::train::{validate, ModelTrainer, TrainParams, Trainer};
 use gazeflow_policy::{Policy, PolicyModel};
 
 fn cpu() -> Device {
@@ -221,14 +221,7 @@ fn a_few_steps_reduce_the_loss_on_a_fixed_batch() {
     };
     let model = PolicyModel::new(&cfg, &d);
     let before = validate(&model, &cfg, &data, 32, &d).mse;
-    let mut t = Trainer::new(
-        model,
-        PolicyRecipe {
-            cfg: cfg.clone(),
-            params: params.clone(),
-        },
-        &d,
-    );
+    let mut t = Trainer::new(model, cfg.clone(), params.clone(), &d);
     for _ in 0..params.epochs {
         t.epoch(&data, &[], |_, _, _| {});
     }

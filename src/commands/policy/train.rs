@@ -14,7 +14,7 @@ use gazeflow_learn::run::RunFolder;
 use gazeflow_learn::tasks::PolicyTask;
 use gazeflow_policy::checkpoint;
 use gazeflow_policy::config::{MarkSource, OutputScale, PolicyConfig};
-use gazeflow_policy::train::{ModelTrainer, PolicyRecipe, TrainParams, Trainer};
+use gazeflow_policy::train::{ModelTrainer, TrainParams, Trainer};
 use gazeflow_policy::PolicyModel;
 use std::path::{Path, PathBuf};
 
@@ -56,14 +56,6 @@ pub fn config(spec: &RunSpec, marks: MarkSource) -> Result<PolicyConfig> {
         .with_context(|| format!("unknown preset `{}` (small, paper)", spec.preset))
 }
 
-/// The recipe of `spec`'s run of a model configured `cfg`.
-fn recipe(cfg: &PolicyConfig, spec: &RunSpec) -> PolicyRecipe {
-    PolicyRecipe {
-        cfg: cfg.clone(),
-        params: spec.params.clone(),
-    }
-}
-
 /// The trainer of a new run (seeded weights, output scaled to the training speeds) or of the
 /// run in `spec.out`.
 fn start(
@@ -76,14 +68,14 @@ fn start(
         let files = RunFolder::new(&spec.out);
         let (model, cfg) = checkpoint::load(&files.last(), device)?;
         let progress = files.read_progress().context("--resume")?;
-        let trainer =
-            Trainer::new(model, recipe(&cfg, spec), device).resume(&files.optimizer(), progress)?;
+        let trainer = Trainer::new(model, cfg.clone(), spec.params.clone(), device)
+            .resume(&files.optimizer(), progress)?;
         return Ok((trainer, cfg, Report::load(&spec.out).unwrap_or_default()));
     }
     if let Some(init) = &spec.init {
         let (model, cfg) = checkpoint::load(init, device)
             .with_context(|| format!("no policy to start from at {}", init.display()))?;
-        let trainer = Trainer::new(model, recipe(&cfg, spec), device);
+        let trainer = Trainer::new(model, cfg.clone(), spec.params.clone(), device);
         return Ok((trainer, cfg, Report::default()));
     }
     cfg.output = spec.output.unwrap_or_else(|| {
@@ -98,7 +90,7 @@ fn start(
     device.seed(spec.params.seed);
     let model = PolicyModel::new(&cfg, device);
     Ok((
-        Trainer::new(model, recipe(&cfg, spec), device),
+        Trainer::new(model, cfg.clone(), spec.params.clone(), device),
         cfg,
         Report::default(),
     ))

@@ -8,7 +8,7 @@ mod report;
 
 use crate::cli::TrainAttentionArgs;
 use anyhow::{bail, Context, Result};
-use gazeflow_attention::train::{validate, AttentionRecipe, Progress, TrainParams, Trainer};
+use gazeflow_attention::train::{validate, Progress, TrainParams, Trainer};
 use gazeflow_attention::{backend, checkpoint, AttentionModel, Device, ModelConfig};
 use gazeflow_learn::curves::Curves;
 use gazeflow_learn::fit::{fit, Span};
@@ -71,14 +71,7 @@ pub fn attention(args: &TrainAttentionArgs) -> Result<i32> {
         previous_map: baseline::score(&set.val, plan.scaled, baseline::previous),
     });
 
-    let mut trainer = Trainer::new(
-        model,
-        AttentionRecipe {
-            plan,
-            params: params.clone(),
-        },
-        &device,
-    );
+    let mut trainer = Trainer::new(model, plan, params.clone(), &device);
     if args.train.resume {
         trainer = trainer
             .resume(&files.optimizer(), progress)
