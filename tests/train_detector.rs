@@ -112,24 +112,22 @@ fn a_run_with_predicted_attention_reports_caches_resumes_and_evaluates() {
 
     // Evaluation per brightness, one JSON object each.
     let last = out_dir.join("last.bpk");
-    let out = cli(
-        &dir,
-        &[
-            "eval",
-            "detector",
-            "--model",
-            last.to_str().expect("utf8"),
-            "--data",
-            &b,
-            "--brightness",
-            "0.75,1",
-            "--every",
-            "6",
-            "--json",
-            "--attention-model",
-            &model,
-        ],
-    );
+    let eval = [
+        "eval",
+        "detector",
+        "--model",
+        last.to_str().expect("utf8"),
+        "--data",
+        &b,
+        "--brightness",
+        "0.75,1",
+        "--every",
+        "6",
+        "--json",
+        "--attention-model",
+        &model,
+    ];
+    let out = cli(&dir, &eval);
     let t = text(&out);
     assert!(out.status.success(), "{t}");
     let rows: Vec<serde_json::Value> = String::from_utf8_lossy(&out.stdout)
@@ -140,6 +138,24 @@ fn a_run_with_predicted_attention_reports_caches_resumes_and_evaluates() {
     assert_eq!(rows[0]["brightness"], 0.75);
     assert_eq!(rows[1]["attention"], "predicted");
     assert!(rows.iter().all(|r| r["frames"].as_u64() == Some(8)), "{t}");
+    // The darkened frames' maps went to a cache of their own: a second evaluation predicts
+    // nothing and scores the same.
+    assert!(t.contains("attention maps predicted and cached"), "{t}");
+    let darkened = std::fs::read_dir(&dir.path)
+        .expect("test dir")
+        .filter_map(|e| e.ok())
+        .filter(|e| e.file_name().to_string_lossy().contains("-brightness0.75."))
+        .count();
+    assert_eq!(darkened, 1, "one cache for the darkened frames of b.mcap");
+    let again = cli(&dir, &eval);
+    let t = text(&again);
+    assert!(again.status.success(), "{t}");
+    assert!(!t.contains("attention maps predicted"), "{t}");
+    let rows_again: Vec<serde_json::Value> = String::from_utf8_lossy(&again.stdout)
+        .lines()
+        .filter_map(|l| serde_json::from_str(l).ok())
+        .collect();
+    assert_eq!(rows_again, rows);
 }
 
 #[test]

@@ -88,6 +88,16 @@ fn check<'a>(path: &Path, opts: &ReadOptions<'a>) -> Result<Option<&'a MapPredic
     }
 }
 
+/// The cache a read's maps go to: the model's own for maps of frames as recorded, one per
+/// brightness for perturbed frames (the maps differ, and each is as deterministic as the other).
+fn cache_key(hash: &str, opts: &ReadOptions) -> String {
+    if opts.brightness == 1.0 || opts.map_of_unperturbed {
+        hash.to_owned()
+    } else {
+        format!("{hash}-brightness{}", opts.brightness)
+    }
+}
+
 /// The attention channel of one (perturbed) frame.
 fn attention_of(
     f: &mut gazeflow_dataset::FrameSample,
@@ -139,10 +149,7 @@ pub fn read_samples(
     on_frame: &mut dyn FnMut(),
 ) -> Result<(Vec<Sample>, RecordingStats), LearnError> {
     let predictor = check(path, opts)?;
-    // Maps of the frames as recorded are cached; perturbed frames get fresh ones.
-    let mut cache = predictor
-        .filter(|_| opts.brightness == 1.0 || opts.map_of_unperturbed)
-        .map(|p| MapCache::open(path, p.hash()));
+    let mut cache = predictor.map(|p| MapCache::open(path, &cache_key(p.hash(), opts)));
     let mut stats = RecordingStats {
         path: path.display().to_string(),
         ..RecordingStats::default()

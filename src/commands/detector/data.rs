@@ -50,15 +50,9 @@ pub fn read_all(
         "detection data",
         |path, tick| Ok(read_samples(path, opts, tick)?),
         |path, st: &RecordingStats| {
-            // Only maps of frames as recorded are cached; perturbed frames get fresh ones.
-            let cached = if opts.brightness == 1.0 {
-                " and cached"
-            } else {
-                ""
-            };
             (st.predicted > 0).then(|| {
                 format!(
-                    "{}: {} attention maps predicted{cached}",
+                    "{}: {} attention maps predicted and cached",
                     path.display(),
                     st.predicted
                 )
