@@ -94,16 +94,19 @@ pub enum Measure {
     BeforeOffTrackM,
     /// Closed loop: metres along the centre line.
     ProgressM,
+    /// Closed loop: times the car left the track (the safety driver put it back each time).
+    OffTrackEvents,
 }
 
 impl Measure {
     /// Every measure, in the tables' order.
-    pub const ALL: [Measure; 5] = [
+    pub const ALL: [Measure; 6] = [
         Self::Mse,
         Self::SteeringMse,
         Self::SpeedMse,
         Self::BeforeOffTrackM,
         Self::ProgressM,
+        Self::OffTrackEvents,
     ];
 
     /// Its name in the tables.
@@ -114,6 +117,7 @@ impl Measure {
             Self::SpeedMse => "speed MSE ((m/s)²)",
             Self::BeforeOffTrackM => "metres before off-track",
             Self::ProgressM => "metres along the centre line",
+            Self::OffTrackEvents => "off-track events",
         }
     }
 
@@ -124,13 +128,14 @@ impl Measure {
             Self::SpeedMse => Some(c.speed_mse_last_k),
             Self::BeforeOffTrackM => c.drive.as_ref().map(|d| d.progress_before_off_track_m),
             Self::ProgressM => c.drive.as_ref().map(|d| d.progress_m),
+            Self::OffTrackEvents => c.drive.as_ref().map(|d| d.off_track_events as f64),
         }
     }
 
     /// Decimals in the tables.
     fn digits(self) -> usize {
         match self {
-            Self::BeforeOffTrackM | Self::ProgressM => 1,
+            Self::BeforeOffTrackM | Self::ProgressM | Self::OffTrackEvents => 1,
             _ => 4,
         }
     }
@@ -459,5 +464,22 @@ mod tests {
         let d = diff(&[a, b], (ATT, NOATT), 0.25, Measure::ProgressM).expect("one seed");
         assert!((d.diff.mean - 50.0).abs() < 1e-9);
         assert!(d.relative_percent.is_none());
+    }
+
+    #[test]
+    fn off_track_events_are_read_from_the_drive_and_paired() {
+        let (mut a, mut b) = pair();
+        a.drive.as_mut().expect("drive").off_track_events = 1;
+        b.drive.as_mut().expect("drive").off_track_events = 4;
+        let cells = [a, b];
+        let d = diff(&cells, (ATT, NOATT), 0.25, Measure::OffTrackEvents).expect("one seed");
+        assert!((d.diff.mean + 3.0).abs() < 1e-9);
+        let rel = d.relative_percent.expect("baseline above 0");
+        assert!((rel.mean + 75.0).abs() < 1e-9);
+        let t = measure_header("agent");
+        assert!(
+            t.ends_with(" off-track events |\n|---|---|---|---|---|---|---|---|\n"),
+            "{t}"
+        );
     }
 }
