@@ -94,7 +94,7 @@ pub enum Measure {
     BeforeOffTrackM,
     /// Closed loop: metres along the centre line.
     ProgressM,
-    /// Closed loop: times the car left the track (the safety driver put it back each time).
+    /// Closed loop: times the car left the track (these drives have no safety driver).
     OffTrackEvents,
 }
 
