@@ -136,7 +136,11 @@ fn the_ci_scale_writes_its_cells_table_and_figures_and_resumes() {
         .iter()
         .filter(|d| d["arm"] == "Agent+Att" && d["baseline"] == "Agent-Att")
         .collect();
-    assert_eq!(main.len(), 5 * 5, "{json}");
+    assert_eq!(main.len(), 5 * 6, "{json}");
+    assert!(
+        main.iter().any(|d| d["measure"] == "off_track_events"),
+        "{json}"
+    );
     // The DAgger agents are compared with each other and with their behaviour cloning.
     for (arm, base) in [
         ("Agent+Att DAgger", "Agent-Att DAgger"),
