@@ -20,6 +20,14 @@ fn json(path: &Path) -> serde_json::Value {
 
 const SMALL: &[&str] = &["--every", "6", "--batch", "4", "--warmup-epochs", "1"];
 
+/// The JSON objects a command printed, one a line.
+fn json_lines(out: &std::process::Output) -> Vec<serde_json::Value> {
+    String::from_utf8_lossy(&out.stdout)
+        .lines()
+        .filter_map(|l| serde_json::from_str(l).ok())
+        .collect()
+}
+
 fn attention_model() -> String {
     workspace()
         .join("models/attention-small.bpk")
@@ -130,10 +138,7 @@ fn a_run_with_predicted_attention_reports_caches_resumes_and_evaluates() {
     let out = cli(&dir, &eval);
     let t = text(&out);
     assert!(out.status.success(), "{t}");
-    let rows: Vec<serde_json::Value> = String::from_utf8_lossy(&out.stdout)
-        .lines()
-        .filter_map(|l| serde_json::from_str(l).ok())
-        .collect();
+    let rows = json_lines(&out);
     assert_eq!(rows.len(), 2, "{t}");
     assert_eq!(rows[0]["brightness"], 0.75);
     assert_eq!(rows[1]["attention"], "predicted");
@@ -151,11 +156,7 @@ fn a_run_with_predicted_attention_reports_caches_resumes_and_evaluates() {
     let t = text(&again);
     assert!(again.status.success(), "{t}");
     assert!(!t.contains("attention maps predicted"), "{t}");
-    let rows_again: Vec<serde_json::Value> = String::from_utf8_lossy(&again.stdout)
-        .lines()
-        .filter_map(|l| serde_json::from_str(l).ok())
-        .collect();
-    assert_eq!(rows_again, rows);
+    assert_eq!(json_lines(&again), rows);
 }
 
 #[test]
