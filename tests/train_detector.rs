@@ -20,6 +20,20 @@ fn json(path: &Path) -> serde_json::Value {
 
 const SMALL: &[&str] = &["--every", "6", "--batch", "4", "--warmup-epochs", "1"];
 
+/// `gazeflow eval detector` of `model` on `data`, then `rest`.
+fn eval_detector<'a>(model: &'a std::path::Path, data: &'a str, rest: &[&'a str]) -> Vec<&'a str> {
+    let mut args = vec![
+        "eval",
+        "detector",
+        "--model",
+        model.to_str().expect("utf8"),
+        "--data",
+        data,
+    ];
+    args.extend_from_slice(rest);
+    args
+}
+
 /// The JSON objects a command printed, one a line.
 fn json_lines(out: &std::process::Output) -> Vec<serde_json::Value> {
     String::from_utf8_lossy(&out.stdout)
@@ -120,21 +134,19 @@ fn a_run_with_predicted_attention_reports_caches_resumes_and_evaluates() {
 
     // Evaluation per brightness, one JSON object each.
     let last = out_dir.join("last.bpk");
-    let eval = [
-        "eval",
-        "detector",
-        "--model",
-        last.to_str().expect("utf8"),
-        "--data",
+    let eval = eval_detector(
+        &last,
         &b,
-        "--brightness",
-        "0.75,1",
-        "--every",
-        "6",
-        "--json",
-        "--attention-model",
-        &model,
-    ];
+        &[
+            "--brightness",
+            "0.75,1",
+            "--every",
+            "6",
+            "--json",
+            "--attention-model",
+            &model,
+        ],
+    );
     let out = cli(&dir, &eval);
     let t = text(&out);
     assert!(out.status.success(), "{t}");
@@ -195,16 +207,7 @@ fn the_baseline_has_three_channels_and_bad_input_is_named() {
     let last = out_dir.join("last.bpk");
     let out = cli(
         &dir,
-        &[
-            "eval",
-            "detector",
-            "--model",
-            last.to_str().expect("utf8"),
-            "--data",
-            &b,
-            "--attention",
-            "recorded",
-        ],
+        &eval_detector(&last, &b, &["--attention", "recorded"]),
     );
     assert_eq!(out.status.code(), Some(1), "{}", text(&out));
     assert!(
