@@ -251,6 +251,8 @@ pub fn figures(out: &Path, scale: &Scale, rows: &[Row], diffs: &[Diff]) -> Resul
             })
             .collect(),
     };
-    save_grouped_png(&fig, (1100, 560), &out.join("figure-diff.png"))?;
+    // Room for each arm's label under its group ("Att-YOLOv7 w/o Mosaic (paper)").
+    let width = (fig.categories.len() as u32 * 230).max(1100);
+    save_grouped_png(&fig, (width, 560), &out.join("figure-diff.png"))?;
     Ok(())
 }
