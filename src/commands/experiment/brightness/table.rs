@@ -175,40 +175,67 @@ pub fn markdown(
     t
 }
 
+/// The figures' measures and their files' suffixes: overall, then each class.
+const FIGURED: [(Measure, &str); 3] = [
+    (Measure::Map50_95, ""),
+    (Measure::Class(0), "-box"),
+    (Measure::Class(1), "-car"),
+];
+
 /// `figure.png` (the paper regime; `figure-ood.png` for the other): arms on the x axis,
-/// mAP@.5:.95 with 95 % intervals, one series per brightness; `figure-diff.png`: each
-/// 4-channel arm's paired difference to its baseline.
+/// mAP@.5:.95 with 95 % intervals, one series per brightness, and the same per class
+/// (`figure-box.png`, `figure-ood-car.png`, ...); `figure-diff.png` (and `-box`, `-car`):
+/// each 4-channel arm's paired difference to its baseline.
 pub fn figures(out: &Path, scale: &Scale, rows: &[Row], diffs: &[Diff]) -> Result<()> {
-    for &regime in &scale.regimes {
-        let file = match regime {
-            Regime::Paper => "figure.png",
-            Regime::Ood => "figure-ood.png",
-        };
-        let fig = Grouped {
-            title: format!(
-                "Detection under brightness changes (scale {}, regime {})",
-                scale.name,
-                regime.name()
-            ),
-            y_label: "mAP@.5:.95 (test drives), 95 % interval".into(),
-            categories: scale.variants.iter().map(|v| v.name.to_string()).collect(),
-            series: BRIGHTNESS
-                .iter()
-                .map(|&b| GroupedSeries {
-                    name: format!("brightness {:.0}%", b * 100.0),
-                    values: scale
-                        .variants
-                        .iter()
-                        .map(|v| {
-                            find(rows, regime.name(), v, Measure::Map50_95, b)
-                                .map(|r| (r.value.mean, r.value.half_width()))
-                        })
-                        .collect(),
-                })
-                .collect(),
-        };
-        save_grouped_png(&fig, (1100, 560), &out.join(file))?;
+    for (measure, suffix) in FIGURED {
+        for &regime in &scale.regimes {
+            let stem = match regime {
+                Regime::Paper => "figure",
+                Regime::Ood => "figure-ood",
+            };
+            let fig = score_figure(scale, rows, regime, measure);
+            save_grouped_png(&fig, (1100, 560), &out.join(format!("{stem}{suffix}.png")))?;
+        }
+        let fig = diff_figure(scale, diffs, measure);
+        // Room for each arm's label under its group ("Att-YOLOv7 w/o Mosaic (paper)").
+        let width = (fig.categories.len() as u32 * 230).max(1100);
+        save_grouped_png(
+            &fig,
+            (width, 560),
+            &out.join(format!("figure-diff{suffix}.png")),
+        )?;
     }
+    Ok(())
+}
+
+fn score_figure(scale: &Scale, rows: &[Row], regime: Regime, measure: Measure) -> Grouped {
+    Grouped {
+        title: format!(
+            "Detection under brightness changes: {} (scale {}, regime {})",
+            measure.label(),
+            scale.name,
+            regime.name()
+        ),
+        y_label: format!("{} (test drives), 95 % interval", measure.label()),
+        categories: scale.variants.iter().map(|v| v.name.to_string()).collect(),
+        series: BRIGHTNESS
+            .iter()
+            .map(|&b| GroupedSeries {
+                name: format!("brightness {:.0}%", b * 100.0),
+                values: scale
+                    .variants
+                    .iter()
+                    .map(|v| {
+                        find(rows, regime.name(), v, measure, b)
+                            .map(|r| (r.value.mean, r.value.half_width()))
+                    })
+                    .collect(),
+            })
+            .collect(),
+    }
+}
+
+fn diff_figure(scale: &Scale, diffs: &[Diff], measure: Measure) -> Grouped {
     let pairs: Vec<(Regime, &super::scale::Variant)> = scale
         .regimes
         .iter()
@@ -220,12 +247,13 @@ pub fn figures(out: &Path, scale: &Scale, rows: &[Row], diffs: &[Diff]) -> Resul
                 .map(move |v| (r, v))
         })
         .collect();
-    let fig = Grouped {
+    Grouped {
         title: format!(
-            "4-channel arm − its 3-channel baseline, paired by seed (scale {})",
+            "4-channel arm − its 3-channel baseline, paired by seed: {} (scale {})",
+            measure.label(),
             scale.name
         ),
-        y_label: "difference in mAP@.5:.95, 95 % interval".into(),
+        y_label: format!("difference in {}, 95 % interval", measure.label()),
         categories: pairs
             .iter()
             .map(|(r, v)| format!("{} ({})", v.name, r.name()))
@@ -242,7 +270,7 @@ pub fn figures(out: &Path, scale: &Scale, rows: &[Row], diffs: &[Diff]) -> Resul
                             .find(|d| {
                                 d.regime == r.name()
                                     && d.arm == v.id
-                                    && d.measure == Measure::Map50_95
+                                    && d.measure == measure
                                     && d.brightness == b
                             })
                             .map(|d| (d.diff.mean, d.diff.half_width()))
@@ -250,9 +278,5 @@ pub fn figures(out: &Path, scale: &Scale, rows: &[Row], diffs: &[Diff]) -> Resul
                     .collect(),
             })
             .collect(),
-    };
-    // Room for each arm's label under its group ("Att-YOLOv7 w/o Mosaic (paper)").
-    let width = (fig.categories.len() as u32 * 230).max(1100);
-    save_grouped_png(&fig, (width, 560), &out.join("figure-diff.png"))?;
-    Ok(())
+    }
 }
