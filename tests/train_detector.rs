@@ -261,11 +261,13 @@ fn bench_detector_prints_one_json_object_per_case() {
         .lines()
         .map(|l| serde_json::from_str(l).expect("one JSON object per line"))
         .collect();
-    // Three inference cases for each of small and tiny with 3 and 4 channels, then a training
-    // step of small with each.
-    assert_eq!(lines.len(), 3 * 4 + 2, "{lines:?}");
+    // Three inference cases for each of small and tiny with 3 and 4 channels, then one
+    // sample's augmentation and a training step of small with each.
+    assert_eq!(lines.len(), 3 * 4 + 2 + 2, "{lines:?}");
     let steps: Vec<_> = lines.iter().filter(|l| l["case"] == "train_step").collect();
     assert_eq!(steps.len(), 2);
+    let augments = lines.iter().filter(|l| l["case"] == "augment").count();
+    assert_eq!(augments, 2, "{lines:?}");
     for s in &steps {
         assert_eq!(
             (s["preset"].as_str(), s["batch"].as_u64()),
@@ -276,6 +278,33 @@ fn bench_detector_prints_one_json_object_per_case() {
         assert!(l["ms_per_frame"].as_f64().is_some_and(|v| v > 0.0), "{l}");
         assert!(l["params"].as_u64().is_some_and(|p| p > 100_000), "{l}");
     }
+    // `--presets` picks the inference presets; the training rows stay.
+    let small = run_with_timeout(
+        gazeflow(
+            &dir.path,
+            &[
+                "bench",
+                "detector",
+                "--json",
+                "--presets",
+                "small",
+                "--frames",
+                "1",
+                "--steps",
+                "1",
+                "--batch",
+                "2",
+            ],
+        ),
+        Duration::from_secs(600),
+    );
+    assert!(small.status.success(), "{}", text(&small));
+    let cases: Vec<serde_json::Value> = String::from_utf8_lossy(&small.stdout)
+        .lines()
+        .map(|l| serde_json::from_str(l).expect("one JSON object per line"))
+        .collect();
+    assert_eq!(cases.len(), 3 * 2 + 2 + 2, "{cases:?}");
+    assert!(cases.iter().all(|l| l["preset"] == "small"), "{cases:?}");
     // A count of zero is refused, not timed.
     let zero = run_with_timeout(
         gazeflow(&dir.path, &["bench", "detector", "--steps", "0"]),

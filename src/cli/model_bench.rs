@@ -86,6 +86,9 @@ pub struct DetectorBenchArgs {
     /// What every model benchmark is told.
     #[command(flatten)]
     pub model: ModelBenchArgs,
+    /// Configurations to time for inference.
+    #[arg(long, value_delimiter = ',', default_value = "small,tiny", value_parser = ["small", "tiny"])]
+    pub presets: Vec<String>,
 }
 
 /// Options of `gazeflow bench policy`.

@@ -152,6 +152,7 @@ fn bench(which: BenchCommand) -> Result<i32> {
         BenchCommand::Detector(args) => {
             gazeflow_bench::detector::main(&gazeflow_bench::detector::DetectorBench {
                 model: args.model.options(),
+                presets: args.presets.clone(),
             })
         }
         #[cfg(feature = "learn")]

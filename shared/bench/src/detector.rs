@@ -1,10 +1,11 @@
 //! Detector speed: inference per 848x480 frame (pack, letterbox, forward, decode, NMS, back to
-//! frame pixels: the node's path) for `tiny` and `small` with 3 and 4 channels, and one
+//! frame pixels: the node's path) for `tiny` and `small` with 3 and 4 channels, one training
+//! sample's augmentation (Mosaic, affine, flip, HSV; on the CPU, beside the step) and one
 //! training step (augmentation included) at batch 16.
 
 use super::{forward_ms, print_model_cases, time_runs, ModelBench, ModelCase};
 use anyhow::{Context, Result};
-use gazeflow_detect::augment::Sample;
+use gazeflow_detect::augment::{augment, AugmentParams, Sample};
 use gazeflow_detect::boxes::BBox;
 use gazeflow_detect::decode::DecodeOptions;
 use gazeflow_detect::infer::{fit, frame_sample, FrameDetector};
@@ -12,6 +13,7 @@ use gazeflow_detect::train::Trainer;
 use gazeflow_detect::{Detector, DetectorConfig};
 use gazeflow_learn::detector_run::{train_epoch, RunParams};
 use gazeflow_msg::ImageView;
+use gazeflow_nn::augment::seeded;
 use gazeflow_nn::burn::module::Module;
 use gazeflow_nn::burn::tensor::{Distribution, Tensor};
 use std::time::Instant;
@@ -55,6 +57,8 @@ fn frame(channels: usize) -> Sample {
 pub struct DetectorBench {
     /// What every model benchmark is told.
     pub model: ModelBench,
+    /// The presets timed for inference (`small`, `tiny`).
+    pub presets: Vec<String>,
 }
 
 /// Entry point of `gazeflow bench detector`.
@@ -62,7 +66,7 @@ pub fn main(args: &DetectorBench) -> Result<i32> {
     let (json, backend, frames, steps, batch) = args.model.parts()?;
     let device = gazeflow_nn::backend::device(backend)?;
     let mut cases = Vec::new();
-    for preset in ["small", "tiny"] {
+    for preset in &args.presets {
         for channels in [3, 4] {
             let cfg = DetectorConfig::preset(preset, channels, 2).context("preset")?;
             let det = FrameDetector::new(
@@ -94,6 +98,12 @@ pub fn main(args: &DetectorBench) -> Result<i32> {
     for channels in [3, 4] {
         let cfg = DetectorConfig::small(channels, 2);
         let pool = vec![fit(&frame(channels), cfg.input); batch * (steps + 1)];
+        let mut rng = seeded(0);
+        let ms = time_runs(frames, || {
+            augment(&pool, 0, cfg.input, &AugmentParams::default(), &mut rng);
+            Ok(())
+        })?;
+        cases.push(case("augment", "small", &cfg, "cpu", 1, ms));
         let run = RunParams {
             epochs: 1,
             batch,

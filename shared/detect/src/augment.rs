@@ -62,12 +62,8 @@ fn pad_of(channel: usize) -> u8 {
 }
 
 fn blank(width: usize, height: usize, channels: usize) -> Sample {
-    let mut pixels = vec![0u8; width * height * channels];
-    for px in pixels.chunks_exact_mut(channels) {
-        for (c, v) in px.iter_mut().enumerate() {
-            *v = pad_of(c);
-        }
-    }
+    let pad: Vec<u8> = (0..channels).map(pad_of).collect();
+    let pixels = pad.repeat(width * height);
     Sample {
         width,
         height,
@@ -111,7 +107,6 @@ fn taps(from: usize, to: usize, scale: f32, offset: f32, len: usize) -> Vec<Opti
 /// side, under 10% of their area, or thinner than 1:20 are dropped (the reference's rule).
 fn warp_into(dst: &mut Sample, src: &Sample, scale: f32, offset: (f32, f32), rect: [usize; 4]) {
     let [x0, y0, x1, y1] = rect;
-    let ch = dst.channels.min(src.channels);
     if src.width == 0 || src.height == 0 || scale <= 0.0 {
         return;
     }
@@ -119,10 +114,71 @@ fn warp_into(dst: &mut Sample, src: &Sample, scale: f32, offset: (f32, f32), rec
     // The warp is separable: columns and rows have their taps computed once.
     let xs = taps(x0, x1.max(x0), scale, offset.0, src.width);
     let ys = taps(y0, y1.max(y0), scale, offset.1, src.height);
+    let rows = (y0..y1).zip(&ys);
+    let cols = (x0, x1.max(x0));
+    match (dst.channels, src.channels) {
+        (3, 3) => warp_pixels::<3>(dst, src, cols, rows, &xs),
+        (4, 4) => warp_pixels::<4>(dst, src, cols, rows, &xs),
+        _ => warp_pixels_any(dst, src, cols, rows, &xs),
+    }
+    move_objects(dst, src, scale, offset, [x0, y0, x1, y1]);
+}
+
+/// The bilinear warp's pixels for `C` channels on both sides (the training path): the same
+/// arithmetic as [`warp_pixels_any`], with each row's two source rows and each pixel's
+/// neighbours found once.
+fn warp_pixels<'a, const C: usize>(
+    dst: &mut Sample,
+    src: &Sample,
+    (x0, x1): (usize, usize),
+    rows: impl Iterator<Item = (usize, &'a Option<Tap>)>,
+    xs: &[Option<Tap>],
+) {
+    let pad: [u8; C] = std::array::from_fn(pad_of);
+    let (sw, dw) = (src.width, dst.width);
+    for (y, ty) in rows {
+        let row = &mut dst.pixels[(y * dw + x0) * C..(y * dw + x1) * C];
+        let Some(ty) = ty else {
+            for out in row.chunks_exact_mut(C) {
+                out.copy_from_slice(&pad);
+            }
+            continue;
+        };
+        let r0 = &src.pixels[ty.i0 * sw * C..(ty.i0 + 1) * sw * C];
+        let r1 = &src.pixels[ty.i1 * sw * C..(ty.i1 + 1) * sw * C];
+        let (ay, nay) = (ty.a, 1.0 - ty.a);
+        for (out, tx) in row.chunks_exact_mut(C).zip(xs) {
+            let Some(tx) = tx else {
+                out.copy_from_slice(&pad);
+                continue;
+            };
+            let (ax, nax) = (tx.a, 1.0 - tx.a);
+            let (a0, a1) = (tx.i0 * C, tx.i1 * C);
+            let (p00, p10) = (&r0[a0..a0 + C], &r0[a1..a1 + C]);
+            let (p01, p11) = (&r1[a0..a0 + C], &r1[a1..a1 + C]);
+            for c in 0..C {
+                let top = f32::from(p00[c]) * nax + f32::from(p10[c]) * ax;
+                let bottom = f32::from(p01[c]) * nax + f32::from(p11[c]) * ax;
+                // Values are 0..255: adding 0.5 and truncating rounds to nearest.
+                out[c] = (top * nay + bottom * ay + 0.5) as u8;
+            }
+        }
+    }
+}
+
+/// The bilinear warp's pixels for any channel counts (the shared ones are written).
+fn warp_pixels_any<'a>(
+    dst: &mut Sample,
+    src: &Sample,
+    (x0, x1): (usize, usize),
+    rows: impl Iterator<Item = (usize, &'a Option<Tap>)>,
+    xs: &[Option<Tap>],
+) {
+    let ch = dst.channels.min(src.channels);
     let (sw, sc, dc) = (src.width, src.channels, dst.channels);
-    for (y, ty) in (y0..y1).zip(&ys) {
+    for (y, ty) in rows {
         let row = &mut dst.pixels[y * dst.width * dc..(y + 1) * dst.width * dc];
-        for (x, tx) in (x0..x1).zip(&xs) {
+        for (x, tx) in (x0..x1).zip(xs) {
             let out = &mut row[x * dc..x * dc + ch];
             let (Some(tx), Some(ty)) = (tx, ty) else {
                 for (c, v) in out.iter_mut().enumerate() {
@@ -141,11 +197,16 @@ fn warp_into(dst: &mut Sample, src: &Sample, scale: f32, offset: (f32, f32), rec
                 let px = |o: usize| f32::from(src.pixels[o + c]);
                 let top = px(p00) * (1.0 - tx.a) + px(p10) * tx.a;
                 let bottom = px(p01) * (1.0 - tx.a) + px(p11) * tx.a;
-                // Values are 0..255: adding 0.5 and truncating rounds to nearest.
                 *v = (top * (1.0 - ty.a) + bottom * ty.a + 0.5) as u8;
             }
         }
     }
+}
+
+/// `src`'s boxes mapped like its pixels into `dst`, cut to `rect`; those left under 2 pixels
+/// a side, under 10% of their area, or thinner than 1:20 are dropped.
+fn move_objects(dst: &mut Sample, src: &Sample, scale: f32, offset: (f32, f32), rect: [usize; 4]) {
+    let [x0, y0, x1, y1] = rect;
     for &(class, b) in &src.objects {
         let moved = BBox {
             x0: b.x0 * scale + offset.0,
@@ -376,5 +437,91 @@ mod tests {
         flip(&mut s);
         assert_eq!(s.objects[0].1, b(70.0, 5.0, 90.0, 20.0));
         assert_eq!(px(&s, 80, 10, 3), 255);
+    }
+
+    /// The warp as it was before its fast path (pixels only), which training must match bit
+    /// for bit: cells of a running experiment mix binaries from before and after.
+    #[allow(clippy::needless_range_loop)]
+    fn warp_reference(
+        dst: &mut Sample,
+        src: &Sample,
+        scale: f32,
+        offset: (f32, f32),
+        rect: [usize; 4],
+    ) {
+        let [x0, y0, x1, y1] = rect;
+        let ch = dst.channels.min(src.channels);
+        if src.width == 0 || src.height == 0 || scale <= 0.0 {
+            return;
+        }
+        let (x1, y1) = (x1.min(dst.width), y1.min(dst.height));
+        // The warp is separable: columns and rows have their taps computed once.
+        let xs = taps(x0, x1.max(x0), scale, offset.0, src.width);
+        let ys = taps(y0, y1.max(y0), scale, offset.1, src.height);
+        let (sw, sc, dc) = (src.width, src.channels, dst.channels);
+        for (y, ty) in (y0..y1).zip(&ys) {
+            let row = &mut dst.pixels[y * dst.width * dc..(y + 1) * dst.width * dc];
+            for (x, tx) in (x0..x1).zip(&xs) {
+                let out = &mut row[x * dc..x * dc + ch];
+                let (Some(tx), Some(ty)) = (tx, ty) else {
+                    for (c, v) in out.iter_mut().enumerate() {
+                        *v = pad_of(c);
+                    }
+                    continue;
+                };
+                let p = |yi: usize, xi: usize| (yi * sw + xi) * sc;
+                let (p00, p10, p01, p11) = (
+                    p(ty.i0, tx.i0),
+                    p(ty.i0, tx.i1),
+                    p(ty.i1, tx.i0),
+                    p(ty.i1, tx.i1),
+                );
+                for (c, v) in out.iter_mut().enumerate() {
+                    let px = |o: usize| f32::from(src.pixels[o + c]);
+                    let top = px(p00) * (1.0 - tx.a) + px(p10) * tx.a;
+                    let bottom = px(p01) * (1.0 - tx.a) + px(p11) * tx.a;
+                    // Values are 0..255: adding 0.5 and truncating rounds to nearest.
+                    *v = (top * (1.0 - ty.a) + bottom * ty.a + 0.5) as u8;
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn fast_warp_matches_the_reference_bit_for_bit() {
+        let mut rng = seeded(7);
+        for round in 0..60 {
+            let (sc, dc) = match round % 5 {
+                0 | 1 => (3, 3),
+                2 | 3 => (4, 4),
+                _ => (4, 3),
+            };
+            let (sw, sh) = (7 + below(&mut rng, 90), 5 + below(&mut rng, 60));
+            let src = Sample {
+                width: sw,
+                height: sh,
+                channels: sc,
+                pixels: (0..sw * sh * sc)
+                    .map(|_| below(&mut rng, 256) as u8)
+                    .collect(),
+                objects: Vec::new(),
+            };
+            let (dw, dh) = (5 + below(&mut rng, 120), 5 + below(&mut rng, 80));
+            let scale = 0.2 + 3.0 * unit(&mut rng);
+            let offset = (80.0 * unit(&mut rng) - 40.0, 60.0 * unit(&mut rng) - 30.0);
+            let x0 = below(&mut rng, dw);
+            let y0 = below(&mut rng, dh);
+            let rect = [
+                x0,
+                y0,
+                x0 + below(&mut rng, dw + 5),
+                y0 + below(&mut rng, dh + 5),
+            ];
+            let mut fast = blank(dw, dh, dc);
+            let mut reference = fast.clone();
+            warp_into(&mut fast, &src, scale, offset, rect);
+            warp_reference(&mut reference, &src, scale, offset, rect);
+            assert_eq!(fast.pixels, reference.pixels, "round {round}");
+        }
     }
 }
