@@ -299,10 +299,7 @@ fn bench_detector_prints_one_json_object_per_case() {
         Duration::from_secs(600),
     );
     assert!(small.status.success(), "{}", text(&small));
-    let cases: Vec<serde_json::Value> = String::from_utf8_lossy(&small.stdout)
-        .lines()
-        .map(|l| serde_json::from_str(l).expect("one JSON object per line"))
-        .collect();
+    let cases = json_lines(&small);
     assert_eq!(cases.len(), 3 * 2 + 2 + 2, "{cases:?}");
     assert!(cases.iter().all(|l| l["preset"] == "small"), "{cases:?}");
     // A count of zero is refused, not timed.

@@ -439,9 +439,9 @@ mod tests {
         assert_eq!(px(&s, 80, 10, 3), 255);
     }
 
-    /// The warp as it was before its fast path (pixels only), which training must match bit
-    /// for bit: cells of a running experiment mix binaries from before and after.
-    #[allow(clippy::needless_range_loop)]
+    /// The warp through the path for any channel counts, the code every warp took before the
+    /// fast path (pixels only), which training must match bit for bit: cells of a running
+    /// experiment mix binaries from before and after.
     fn warp_reference(
         dst: &mut Sample,
         src: &Sample,
@@ -450,41 +450,10 @@ mod tests {
         rect: [usize; 4],
     ) {
         let [x0, y0, x1, y1] = rect;
-        let ch = dst.channels.min(src.channels);
-        if src.width == 0 || src.height == 0 || scale <= 0.0 {
-            return;
-        }
         let (x1, y1) = (x1.min(dst.width), y1.min(dst.height));
-        // The warp is separable: columns and rows have their taps computed once.
         let xs = taps(x0, x1.max(x0), scale, offset.0, src.width);
         let ys = taps(y0, y1.max(y0), scale, offset.1, src.height);
-        let (sw, sc, dc) = (src.width, src.channels, dst.channels);
-        for (y, ty) in (y0..y1).zip(&ys) {
-            let row = &mut dst.pixels[y * dst.width * dc..(y + 1) * dst.width * dc];
-            for (x, tx) in (x0..x1).zip(&xs) {
-                let out = &mut row[x * dc..x * dc + ch];
-                let (Some(tx), Some(ty)) = (tx, ty) else {
-                    for (c, v) in out.iter_mut().enumerate() {
-                        *v = pad_of(c);
-                    }
-                    continue;
-                };
-                let p = |yi: usize, xi: usize| (yi * sw + xi) * sc;
-                let (p00, p10, p01, p11) = (
-                    p(ty.i0, tx.i0),
-                    p(ty.i0, tx.i1),
-                    p(ty.i1, tx.i0),
-                    p(ty.i1, tx.i1),
-                );
-                for (c, v) in out.iter_mut().enumerate() {
-                    let px = |o: usize| f32::from(src.pixels[o + c]);
-                    let top = px(p00) * (1.0 - tx.a) + px(p10) * tx.a;
-                    let bottom = px(p01) * (1.0 - tx.a) + px(p11) * tx.a;
-                    // Values are 0..255: adding 0.5 and truncating rounds to nearest.
-                    *v = (top * (1.0 - ty.a) + bottom * ty.a + 0.5) as u8;
-                }
-            }
-        }
+        warp_pixels_any(dst, src, (x0, x1.max(x0)), (y0..y1).zip(&ys), &xs);
     }
 
     #[test]
