@@ -169,6 +169,24 @@ fn a_run_with_predicted_attention_reports_caches_resumes_and_evaluates() {
     assert!(again.status.success(), "{t}");
     assert!(!t.contains("attention maps predicted"), "{t}");
     assert_eq!(json_lines(&again), rows);
+    // One factor reads the recording as it goes, several decode its frames once: the same
+    // scores, to the last bit.
+    let single = eval_detector(
+        &last,
+        &b,
+        &[
+            "--brightness",
+            "0.75",
+            "--every",
+            "6",
+            "--json",
+            "--attention-model",
+            &model,
+        ],
+    );
+    let out = cli(&dir, &single);
+    assert!(out.status.success(), "{}", text(&out));
+    assert_eq!(json_lines(&out), rows[..1].to_vec());
 }
 
 #[test]

@@ -16,7 +16,7 @@ use gazeflow_detect::infer::{fit, frame_sample};
 use gazeflow_heatmap::HeatmapParams;
 use gazeflow_msg::ImageView;
 use serde::{Deserialize, Serialize};
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 /// The simulator's obstacle classes by index (`gazeflow_sim::ObstacleClass`: 0 box, 1 car),
 /// the classes every detector here is trained on.
@@ -148,54 +148,160 @@ pub fn read_samples(
     opts: &ReadOptions,
     on_frame: &mut dyn FnMut(),
 ) -> Result<(Vec<Sample>, RecordingStats), LearnError> {
-    let predictor = check(path, opts)?;
-    let mut cache = predictor.map(|p| MapCache::open(path, &cache_key(p.hash(), opts)));
-    let mut stats = RecordingStats {
-        path: path.display().to_string(),
-        ..RecordingStats::default()
-    };
-    let mut samples = Vec::new();
-    let mut failure: Option<LearnError> = None;
+    let mut reader = Reader::new(path, opts)?;
     let mut index = 0usize;
     let every = opts.every.max(1);
-    // The aggregator's map is made only when it is the channel.
-    let heatmap = (opts.channel == AttentionChannel::Recorded).then(HeatmapParams::default);
-    stats.frames = gazeflow_dataset::read_frames(path, heatmap, |mut f| {
+    let heatmap = heatmap_for(opts.channel);
+    reader.stats.frames = gazeflow_dataset::read_frames(path, heatmap, |f| {
         on_frame();
-        let keep = index.is_multiple_of(every) && failure.is_none();
+        if index.is_multiple_of(every) {
+            reader.take(f);
+        }
         index += 1;
-        if !keep {
+    })?;
+    reader.finish()
+}
+
+/// The frames of a recording that one in `every` keeps, decoded once: scoring reads the same
+/// frames at every brightness, and decoding them was most of a scoring pass.
+pub struct Decoded {
+    path: PathBuf,
+    /// Frames read, kept or not.
+    frames: usize,
+    every: usize,
+    channel: AttentionChannel,
+    kept: Vec<gazeflow_dataset::FrameSample>,
+}
+
+/// Decodes the frames of `path` that [`read_samples`] with `every` and `channel` would read,
+/// or `None` once they take more than `limit_bytes` (a long recording is read again instead of
+/// held); `on_frame` is called for every frame read, for progress.
+pub fn decode(
+    path: &Path,
+    (every, channel): (usize, AttentionChannel),
+    limit_bytes: usize,
+    on_frame: &mut dyn FnMut(),
+) -> Result<Option<Decoded>, LearnError> {
+    let every = every.max(1);
+    let (mut kept, mut index, mut bytes, mut over) = (Vec::new(), 0usize, 0usize, false);
+    let frames = gazeflow_dataset::read_frames(path, heatmap_for(channel), |f| {
+        on_frame();
+        if index.is_multiple_of(every) && !over {
+            bytes += f.rgb.len() + f.attention.len();
+            over = bytes > limit_bytes;
+            kept.push(f);
+            if over {
+                kept = Vec::new();
+            }
+        }
+        index += 1;
+    })?;
+    Ok((!over).then(|| Decoded {
+        path: path.to_path_buf(),
+        frames,
+        every,
+        channel,
+        kept,
+    }))
+}
+
+impl Decoded {
+    /// Bytes of pixels and maps held.
+    pub fn bytes(&self) -> usize {
+        self.kept
+            .iter()
+            .map(|f| f.rgb.len() + f.attention.len())
+            .sum()
+    }
+}
+
+/// What [`read_samples`] gives for the decoded recording, without reading it again: the same
+/// samples and stats, bit for bit. `opts` must keep the frames and channel it was decoded with.
+pub fn samples_of(
+    decoded: &Decoded,
+    opts: &ReadOptions,
+) -> Result<(Vec<Sample>, RecordingStats), LearnError> {
+    if opts.every.max(1) != decoded.every || opts.channel != decoded.channel {
+        return Err(LearnError::Unusable {
+            path: decoded.path.display().to_string(),
+            what: "decoded for another frame step or attention channel".into(),
+        });
+    }
+    let mut reader = Reader::new(&decoded.path, opts)?;
+    reader.stats.frames = decoded.frames;
+    for f in &decoded.kept {
+        reader.take(f.clone());
+    }
+    reader.finish()
+}
+
+/// The aggregator's map is made only when it is the channel.
+fn heatmap_for(channel: AttentionChannel) -> Option<HeatmapParams> {
+    (channel == AttentionChannel::Recorded).then(HeatmapParams::default)
+}
+
+/// Turns the kept frames of one recording into samples, in order; the first failure stops it.
+struct Reader<'a, 'o> {
+    opts: &'o ReadOptions<'a>,
+    predictor: Option<&'a MapPredictor>,
+    cache: Option<MapCache>,
+    stats: RecordingStats,
+    samples: Vec<Sample>,
+    failure: Option<LearnError>,
+}
+
+impl<'a, 'o> Reader<'a, 'o> {
+    fn new(path: &Path, opts: &'o ReadOptions<'a>) -> Result<Self, LearnError> {
+        let predictor = check(path, opts)?;
+        Ok(Self {
+            opts,
+            predictor,
+            cache: predictor.map(|p| MapCache::open(path, &cache_key(p.hash(), opts))),
+            stats: RecordingStats {
+                path: path.display().to_string(),
+                ..RecordingStats::default()
+            },
+            samples: Vec::new(),
+            failure: None,
+        })
+    }
+
+    fn take(&mut self, mut f: gazeflow_dataset::FrameSample) {
+        if self.failure.is_some() {
             return;
         }
+        let opts = self.opts;
         let map = if opts.map_of_unperturbed {
-            let map = attention_of(&mut f, opts.channel, predictor, cache.as_mut());
+            let map = attention_of(&mut f, opts.channel, self.predictor, self.cache.as_mut());
             scale_brightness(&mut f.rgb, opts.brightness);
             map
         } else {
             scale_brightness(&mut f.rgb, opts.brightness);
-            attention_of(&mut f, opts.channel, predictor, cache.as_mut())
+            attention_of(&mut f, opts.channel, self.predictor, self.cache.as_mut())
         };
-        let sample = map.and_then(|map| labelled(&f, map.as_deref(), opts.input));
-        match sample {
+        match map.and_then(|map| labelled(&f, map.as_deref(), opts.input)) {
             Ok(s) => {
-                stats.objects += s.objects.len();
-                stats.empty += usize::from(s.objects.is_empty());
-                samples.push(s);
+                self.stats.objects += s.objects.len();
+                self.stats.empty += usize::from(s.objects.is_empty());
+                self.samples.push(s);
             }
-            Err(e) => failure = Some(e),
+            Err(e) => self.failure = Some(e),
         }
-    })?;
-    if let Some(e) = failure {
-        return Err(e);
     }
-    if let Some(c) = cache.as_mut() {
-        stats.predicted = c.added();
-        c.save()?;
-    } else if predictor.is_some() {
-        stats.predicted = samples.len();
+
+    fn finish(mut self) -> Result<(Vec<Sample>, RecordingStats), LearnError> {
+        if let Some(e) = self.failure {
+            return Err(e);
+        }
+        if let Some(c) = self.cache.as_mut() {
+            self.stats.predicted = c.added();
+            c.save()?;
+        } else if self.predictor.is_some() {
+            self.stats.predicted = self.samples.len();
+        }
+        self.stats.samples = self.samples.len();
+        Ok((self.samples, self.stats))
     }
-    stats.samples = samples.len();
-    Ok((samples, stats))
 }
 
 #[cfg(test)]

@@ -5,7 +5,9 @@ use crate::cli::TrainDetectorArgs;
 use anyhow::{bail, Context, Result};
 use gazeflow_detect::augment::Sample;
 use gazeflow_learn::attention_maps::{AttentionChannel, MapPredictor};
-use gazeflow_learn::detection::{read_samples, ReadOptions, RecordingStats};
+use gazeflow_learn::detection::{
+    decode, read_samples, samples_of, Decoded, ReadOptions, RecordingStats,
+};
 use std::path::PathBuf;
 
 /// Samples of a run.
@@ -59,6 +61,48 @@ pub fn read_all(
             })
         },
     )
+}
+
+/// The frames of `paths` that `every` keeps, decoded once for reading at several brightness
+/// factors, or `None` when they would hold more than `limit_bytes` (then each factor reads the
+/// recordings again, as [`read_all`]).
+pub fn decode_all(
+    paths: &[PathBuf],
+    every: usize,
+    channel: AttentionChannel,
+    limit_bytes: usize,
+) -> Result<Option<Vec<Decoded>>> {
+    let mut all = Vec::new();
+    let mut left = limit_bytes;
+    for path in paths {
+        let d = decode(path, (every, channel), left, &mut || {})
+            .with_context(|| format!("cannot read detection data from {}", path.display()))?;
+        let Some(d) = d else { return Ok(None) };
+        left = left.saturating_sub(d.bytes());
+        all.push(d);
+    }
+    Ok(Some(all))
+}
+
+/// [`read_all`] of decoded recordings: the same samples and stats, without reading them again.
+pub fn samples_all(
+    decoded: &[Decoded],
+    opts: &ReadOptions,
+) -> Result<(Vec<Sample>, Vec<RecordingStats>)> {
+    let (mut samples, mut stats) = (Vec::new(), Vec::new());
+    for d in decoded {
+        let (s, st) = samples_of(d, opts).context("cannot make detection samples")?;
+        if st.predicted > 0 {
+            tracing::info!(
+                "{}: {} attention maps predicted and cached",
+                st.path,
+                st.predicted
+            );
+        }
+        samples.extend(s);
+        stats.push(st);
+    }
+    Ok((samples, stats))
 }
 
 /// The run's samples at `input` (`[width, height]`).

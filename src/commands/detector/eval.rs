@@ -2,7 +2,7 @@
 //! With predicted attention the attention model sees the perturbed frame, as it would on the
 //! car.
 
-use super::data::{predictor, read_all};
+use super::data::{decode_all, predictor, read_all, samples_all};
 use crate::cli::EvalDetectorArgs;
 use anyhow::{bail, Context, Result};
 use gazeflow_detect::checkpoint;
@@ -49,6 +49,10 @@ pub struct Evaluation<'a> {
     pub map_of_unperturbed: bool,
 }
 
+/// The most memory the decoded frames of one evaluation may hold (4 GiB: the brightness
+/// experiment's 1,200 test frames at 848x480 hold 1.5 GB); beyond it each factor reads again.
+const DECODED_LIMIT_BYTES: usize = 4 << 30;
+
 /// Scores the checkpoint at each brightness; `each` gets every score as it is made.
 pub fn evaluate(e: &Evaluation, mut each: impl FnMut(&Scored)) -> Result<Vec<Scored>> {
     if e.every == 0 {
@@ -74,6 +78,12 @@ pub fn evaluate(e: &Evaluation, mut each: impl FnMut(&Scored)) -> Result<Vec<Sco
         );
     }
     let p = predictor(channel, e.attention_model, &device)?;
+    // Several factors read the same frames: decoded once (bit for bit what each read gives).
+    let decoded = if e.brightness.len() > 1 {
+        decode_all(e.data, e.every, channel, DECODED_LIMIT_BYTES)?
+    } else {
+        None
+    };
     let mut all = Vec::new();
     for &brightness in e.brightness {
         let opts = ReadOptions {
@@ -84,7 +94,10 @@ pub fn evaluate(e: &Evaluation, mut each: impl FnMut(&Scored)) -> Result<Vec<Sco
             input: cfg.input,
             map_of_unperturbed: e.map_of_unperturbed,
         };
-        let (samples, stats) = read_all(e.data, &opts)?;
+        let (samples, stats) = match &decoded {
+            Some(d) => samples_all(d, &opts)?,
+            None => read_all(e.data, &opts)?,
+        };
         if samples.is_empty() {
             bail!("no frames in the recordings");
         }
