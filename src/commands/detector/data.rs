@@ -75,6 +75,7 @@ pub fn decode_all(
     let mut all = Vec::new();
     let mut left = limit_bytes;
     for path in paths {
+        tracing::info!("decoding the frames of {} once", path.display());
         let d = decode(path, (every, channel), left, &mut || {})
             .with_context(|| format!("cannot read detection data from {}", path.display()))?;
         let Some(d) = d else { return Ok(None) };
