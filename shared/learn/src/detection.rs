@@ -163,11 +163,13 @@ pub fn read_samples(
 }
 
 /// The frames of a recording that one in `every` keeps, decoded once: scoring reads the same
-/// frames at every brightness, and decoding them was most of a scoring pass.
+/// frames at every brightness, and decoding them again for each was a third of its time.
 pub struct Decoded {
     path: PathBuf,
     /// Frames read, kept or not.
     frames: usize,
+    /// Bytes of pixels and maps held.
+    bytes: usize,
     every: usize,
     channel: AttentionChannel,
     kept: Vec<gazeflow_dataset::FrameSample>,
@@ -189,9 +191,10 @@ pub fn decode(
         if index.is_multiple_of(every) && !over {
             bytes += f.rgb.len() + f.attention.len();
             over = bytes > limit_bytes;
-            kept.push(f);
             if over {
                 kept = Vec::new();
+            } else {
+                kept.push(f);
             }
         }
         index += 1;
@@ -199,6 +202,7 @@ pub fn decode(
     Ok((!over).then(|| Decoded {
         path: path.to_path_buf(),
         frames,
+        bytes,
         every,
         channel,
         kept,
@@ -208,10 +212,7 @@ pub fn decode(
 impl Decoded {
     /// Bytes of pixels and maps held.
     pub fn bytes(&self) -> usize {
-        self.kept
-            .iter()
-            .map(|f| f.rgb.len() + f.attention.len())
-            .sum()
+        self.bytes
     }
 }
 
