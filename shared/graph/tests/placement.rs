@@ -124,6 +124,11 @@ fn zenoh_settings_are_explicit_and_tls_is_mutual() {
     assert_eq!(z["mode"], "peer");
     assert_eq!(z["connect"]["endpoints"][0], "tls/10.0.0.1:7448");
     assert_eq!(z["scouting"]["multicast"]["enabled"], false);
+    assert_eq!(
+        z["transport"]["link"]["rx"]["buffer_size"],
+        gazeflow_graph::zenoh_config::RX_BUFFER_BYTES,
+        "a flood's receive buffers are reused, not allocated a batch at a time"
+    );
     assert_eq!(z["transport"]["link"]["tls"]["enable_mtls"], true);
     assert_eq!(
         z["transport"]["link"]["tls"]["root_ca_certificate"],
