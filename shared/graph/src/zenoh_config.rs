@@ -11,16 +11,16 @@ pub const LEASE_MS: u64 = 3000;
 /// Bytes of receive buffers zenoh keeps for reuse on each link (128 batches of 64 KiB, about
 /// six 1.2 MB frames). zenoh's default keeps one batch: a raw frame is 19 batches, and while
 /// the bridge holds a frame's fragments until it copies them into the loan, every further batch
-/// was a fresh zeroed allocation (memset and page faults on zenoh's receive thread, about
-/// 80 us of CPU a frame). Measured on the 2-core machine, 10 interleaved floods: 0.84x ->
+/// was a fresh zeroed allocation (memset and page faults on zenoh's receive threads, about
+/// 60 us of CPU a frame). Measured on the 2-core machine, 10 interleaved floods: 0.84x ->
 /// 0.94x zenoh alone's throughput by the median (BENCHMARKS.md). Allocated when a link opens.
 pub const RX_BUFFER_BYTES: u64 = 8 * 1024 * 1024;
 
 /// The zenoh configuration of `machine`'s bridge: peer mode, explicit endpoints only (no
 /// multicast scouting, no gossip), a short lease so a dead link is noticed within seconds,
 /// redialling every 0.2-1 s, no message size cap below a whole frame, receive buffers a flood
-/// can reuse ([`RX_BUFFER_BYTES`]), and mutual TLS with the
-/// graph's CA when the machine names certificates.
+/// can reuse ([`RX_BUFFER_BYTES`]), and mutual TLS with the graph's CA when the machine names
+/// certificates.
 pub fn zenoh_config(graph: &Graph, machine: &str) -> serde_json::Value {
     use serde_json::json;
     let Some(m) = graph.machines.get(machine) else {
